@@ -1,0 +1,39 @@
+// job_schema.h: the versioned JSON job schema: defaults, units, ranges and validation.
+//
+// A job is {"version": 1, "scene": NAME, "params": {...}, "numerics": {...}, "output": {...}};
+// anything omitted takes its default. validate_job() reports every problem with the JSON pointer
+// of the offending field and the allowed range; normalize_job() returns the complete job.
+#pragma once
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace api {
+
+struct FieldError {
+  std::string pointer;   // JSON pointer of the offending field, e.g. "/params/d50"
+  std::string message;   // what is wrong and what is allowed
+};
+
+// Returns the list of problems (empty when the job is valid).
+std::vector<FieldError> validate_job(const nlohmann::json& job);
+
+// The job with every default filled in. Precondition: validate_job(job) is empty.
+nlohmann::json normalize_job(const nlohmann::json& job);
+
+// Scene templates: {"scenes": [{"name", "description", "defaults": {...}, "presets": {...}}],
+// "schema": JSON Schema of a job}.
+nlohmann::json scenes_catalog();
+
+// The complete default job of a scene (what `dem scene NAME` prints); throws on an unknown name.
+nlohmann::json default_job(const std::string& scene);
+
+// Limits the daemon enforces on top of validation (configurable there).
+struct JobLimits {
+  long long max_particles = 2'000'000;
+  long long max_steps = 2'000'000'000;
+};
+std::vector<FieldError> check_limits(const nlohmann::json& normalized_job, const JobLimits& lim);
+
+}  // namespace api

@@ -1,0 +1,229 @@
+// neighbor_list.cc: cell-grid Verlet list construction with history carry-over.
+#include "core/neighbor_list.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace dem {
+namespace {
+
+// Scratch buffers kept between rebuilds (one per thread of the caller; rebuild runs serially).
+struct Grid {
+  int n[3] = {1, 1, 1};
+  double lo[3] = {0, 0, 0};
+  double inv_cell = 1;
+  std::vector<uint32_t> cell_start, order, cell_of;
+};
+thread_local Grid g_grid;
+thread_local std::vector<uint32_t> g_tmp;
+thread_local PairList g_old;
+thread_local WallPairList g_old_w;
+
+inline int clampi(int v, int lo, int hi) { return v < lo ? lo : (v > hi ? hi : v); }
+
+template <class L>
+void resize_history(L& p, std::size_t n) {
+  for (auto* v : {&p.fs_x, &p.fs_y, &p.fs_z, &p.m_x, &p.m_y, &p.m_z, &p.m_tw, &p.n_x, &p.n_y,
+                  &p.n_z, &p.f_x, &p.f_y, &p.f_z, &p.fn})
+    v->assign(n, 0.0);
+}
+
+// copies history entry a of `from` into entry b of `to`
+template <class L>
+inline void copy_history(const L& from, std::size_t a, L& to, std::size_t b) {
+  to.fs_x[b] = from.fs_x[a]; to.fs_y[b] = from.fs_y[a]; to.fs_z[b] = from.fs_z[a];
+  to.m_x[b] = from.m_x[a];   to.m_y[b] = from.m_y[a];   to.m_z[b] = from.m_z[a];
+  to.m_tw[b] = from.m_tw[a];
+  to.n_x[b] = from.n_x[a];   to.n_y[b] = from.n_y[a];   to.n_z[b] = from.n_z[a];
+  to.fn[b] = from.fn[a];
+}
+
+void build_pairs(const Model& m, State& s) {
+  const std::size_t n = m.size();
+  Grid& g = g_grid;
+  const double cell = 2.0 * m.r_max + s.skin;
+  g.inv_cell = 1.0 / cell;
+  // the grid spans the grains' bounding box (not the whole domain, which may be huge), with at
+  // most ~4 cells per grain so that a sparse gas does not allocate a vast empty grid
+  const double* pos[3] = {s.x.data(), s.y.data(), s.z.data()};
+  double blo[3], bhi[3];
+  for (int k = 0; k < 3; ++k) {
+    blo[k] = n ? *std::min_element(pos[k], pos[k] + n) : 0;
+    bhi[k] = n ? *std::max_element(pos[k], pos[k] + n) : 0;
+  }
+  for (;;) {
+    double cells = 1;
+    for (int k = 0; k < 3; ++k) cells *= std::floor((bhi[k] - blo[k]) * g.inv_cell) + 1;
+    if (cells <= 4.0 * static_cast<double>(n) + 64) break;
+    g.inv_cell *= 0.5;
+  }
+  std::size_t ncell = 1;
+  for (int k = 0; k < 3; ++k) {
+    g.lo[k] = blo[k];
+    g.n[k] = static_cast<int>(std::floor((bhi[k] - blo[k]) * g.inv_cell)) + 1;
+    ncell *= static_cast<std::size_t>(g.n[k]);
+  }
+  // counting sort of grains by cell
+  g.cell_of.resize(n);
+  g.cell_start.assign(ncell + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    int c[3];
+    for (int k = 0; k < 3; ++k)
+      c[k] = clampi(static_cast<int>(std::floor((pos[k][i] - g.lo[k]) * g.inv_cell)), 0, g.n[k] - 1);
+    const uint32_t id = static_cast<uint32_t>((c[2] * g.n[1] + c[1]) * g.n[0] + c[0]);
+    g.cell_of[i] = id;
+    ++g.cell_start[id + 1];
+  }
+  for (std::size_t c = 0; c < ncell; ++c) g.cell_start[c + 1] += g.cell_start[c];
+  g.order.resize(n);
+  {
+    g_tmp.assign(g.cell_start.begin(), g.cell_start.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) g.order[g_tmp[g.cell_of[i]]++] = static_cast<uint32_t>(i);
+  }
+
+  // keep the old list for history transfer
+  std::swap(g_old, s.pairs);
+  PairList& p = s.pairs;
+  p.i.clear();
+  p.j.clear();
+  std::vector<uint32_t> cand;
+  cand.reserve(64);
+  for (std::size_t i = 0; i < n; ++i) {
+    const uint32_t ci = g.cell_of[i];
+    const int cx = static_cast<int>(ci % g.n[0]);
+    const int cy = static_cast<int>((ci / g.n[0]) % g.n[1]);
+    const int cz = static_cast<int>(ci / (static_cast<uint32_t>(g.n[0]) * g.n[1]));
+    const bool fixed_i = m.attached_wall[i] >= 0 || m.blocked[i] == kDofAll;
+    cand.clear();
+    for (int dz = -1; dz <= 1; ++dz) {
+      const int z = cz + dz;
+      if (z < 0 || z >= g.n[2]) continue;
+      for (int dy = -1; dy <= 1; ++dy) {
+        const int y = cy + dy;
+        if (y < 0 || y >= g.n[1]) continue;
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int x = cx + dx;
+          if (x < 0 || x >= g.n[0]) continue;
+          const uint32_t c = static_cast<uint32_t>((z * g.n[1] + y) * g.n[0] + x);
+          for (uint32_t k = g.cell_start[c]; k < g.cell_start[c + 1]; ++k) {
+            const uint32_t j = g.order[k];
+            if (j <= i) continue;
+            const bool fixed_j = m.attached_wall[j] >= 0 || m.blocked[j] == kDofAll;
+            if (fixed_i && fixed_j) continue;  // two prescribed grains never interact
+            const double ddx = s.x[j] - s.x[i], ddy = s.y[j] - s.y[i], ddz = s.z[j] - s.z[i];
+            const double cut = m.radius[i] + m.radius[j] + s.skin;
+            if (ddx * ddx + ddy * ddy + ddz * ddz < cut * cut) cand.push_back(j);
+          }
+        }
+      }
+    }
+    std::sort(cand.begin(), cand.end());
+    for (uint32_t j : cand) {
+      p.i.push_back(static_cast<uint32_t>(i));
+      p.j.push_back(j);
+    }
+  }
+  const std::size_t np = p.i.size();
+  resize_history(p, np);
+  for (auto* v : {&p.ti_x, &p.ti_y, &p.ti_z, &p.tj_x, &p.tj_y, &p.tj_z}) v->assign(np, 0.0);
+  // history carry-over: both lists are sorted by (i, j), so one merge pass suffices
+  {
+    std::size_t a = 0;
+    const std::size_t na = g_old.i.size();
+    for (std::size_t b = 0; b < np && a < na; ++b) {
+      while (a < na && (g_old.i[a] < p.i[b] || (g_old.i[a] == p.i[b] && g_old.j[a] < p.j[b]))) ++a;
+      if (a < na && g_old.i[a] == p.i[b] && g_old.j[a] == p.j[b]) copy_history(g_old, a, p, b);
+    }
+  }
+  // incidence CSR (pair order within each grain: deterministic)
+  p.inc_off.assign(n + 1, 0);
+  for (std::size_t k = 0; k < np; ++k) {
+    ++p.inc_off[p.i[k] + 1];
+    ++p.inc_off[p.j[k] + 1];
+  }
+  for (std::size_t i = 0; i < n; ++i) p.inc_off[i + 1] += p.inc_off[i];
+  p.inc.resize(2 * np);
+  g_tmp.assign(p.inc_off.begin(), p.inc_off.end() - 1);
+  for (std::size_t k = 0; k < np; ++k) {
+    p.inc[g_tmp[p.i[k]]++] = static_cast<uint32_t>(k);
+    p.inc[g_tmp[p.j[k]]++] = static_cast<uint32_t>(k) | 0x80000000u;
+  }
+}
+
+void build_wall_pairs(const Model& m, State& s) {
+  const std::size_t n = m.size();
+  std::swap(g_old_w, s.wall_pairs);
+  WallPairList& p = s.wall_pairs;
+  p.g.clear();
+  p.w.clear();
+  p.off.assign(n + 1, 0);
+  const std::size_t nw = m.walls.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (m.attached_wall[i] >= 0) {  // attached grains ride on their wall and touch no wall
+      p.off[i + 1] = static_cast<uint32_t>(p.g.size());
+      continue;
+    }
+    for (std::size_t w = 0; w < nw; ++w) {
+      const Wall& wl = m.walls[w];
+      const double px = wl.point[0] + s.wall_dx[w], py = wl.point[1] + s.wall_dy[w],
+                   pz = wl.point[2] + s.wall_dz[w];
+      const double dist = (s.x[i] - px) * wl.normal[0] + (s.y[i] - py) * wl.normal[1] +
+                          (s.z[i] - pz) * wl.normal[2];
+      if (dist > m.radius[i] + s.skin || dist < -m.radius[i]) continue;
+      if (wl.extent_axis >= 0) {
+        const double c = (wl.extent_axis == 0 ? s.x[i] - s.wall_dx[w]
+                          : wl.extent_axis == 1 ? s.y[i] - s.wall_dy[w] : s.z[i] - s.wall_dz[w]);
+        if (c < wl.extent_lo - s.skin || c > wl.extent_hi + s.skin) continue;
+      }
+      p.g.push_back(static_cast<uint32_t>(i));
+      p.w.push_back(static_cast<uint32_t>(w));
+    }
+    p.off[i + 1] = static_cast<uint32_t>(p.g.size());
+  }
+  const std::size_t np = p.g.size();
+  resize_history(p, np);
+  std::size_t a = 0;
+  const std::size_t na = g_old_w.g.size();
+  for (std::size_t b = 0; b < np && a < na; ++b) {
+    while (a < na && (g_old_w.g[a] < p.g[b] || (g_old_w.g[a] == p.g[b] && g_old_w.w[a] < p.w[b]))) ++a;
+    if (a < na && g_old_w.g[a] == p.g[b] && g_old_w.w[a] == p.w[b]) copy_history(g_old_w, a, p, b);
+  }
+}
+
+}  // namespace
+
+void rebuild_neighbor_lists(const Model& m, State& s) {
+  if (s.skin <= 0) s.skin = m.numerics.skin > 0 ? m.numerics.skin : 0.3 * m.r_mean;
+  build_pairs(m, s);
+  build_wall_pairs(m, s);
+  s.x_ref = s.x;
+  s.y_ref = s.y;
+  s.z_ref = s.z;
+  const std::size_t nw = m.walls.size();
+  s.wall_ref.resize(3 * nw);
+  for (std::size_t w = 0; w < nw; ++w) {
+    s.wall_ref[3 * w] = s.wall_dx[w];
+    s.wall_ref[3 * w + 1] = s.wall_dy[w];
+    s.wall_ref[3 * w + 2] = s.wall_dz[w];
+  }
+  s.max_disp2 = 0;
+  ++s.rebuilds;
+}
+
+bool neighbor_lists_stale(const Model& m, const State& s) {
+  if (!(s.max_disp2 < 1e300)) return true;  // never built (or non-finite)
+  const double d = std::sqrt(s.max_disp2);
+  if (2.0 * d > s.skin) return true;
+  double wmax = 0;
+  const std::size_t nw = m.walls.size();
+  if (s.wall_ref.size() != 3 * nw) return true;
+  for (std::size_t w = 0; w < nw; ++w) {
+    const double ax = s.wall_dx[w] - s.wall_ref[3 * w], ay = s.wall_dy[w] - s.wall_ref[3 * w + 1],
+                 az = s.wall_dz[w] - s.wall_ref[3 * w + 2];
+    wmax = std::max(wmax, std::sqrt(ax * ax + ay * ay + az * az));
+  }
+  return d + wmax > s.skin;
+}
+
+}  // namespace dem

@@ -1,0 +1,23 @@
+// neighbor_list.h: Verlet lists with a skin, built from a uniform cell grid in O(N).
+//
+// Why this design: a grain-grain pair enters the list when its gap is below the skin, and the list
+// is rebuilt only when some grain has moved more than half the skin since the last build (or a
+// wall has moved, together with a grain, more than the skin), so the expensive search runs every
+// few tens of steps. The grid spans the model's domain; in a one-grain layer it has a single cell
+// layer in z, so a planar scene pays for 9 neighbour cells, not 27. The pair list is sorted by
+// (i, j) so that history can be carried over by a merge, and so that forces can be gathered per
+// grain in a fixed order (bitwise the same for any thread count).
+#pragma once
+#include "core/model.h"
+#include "core/state.h"
+
+namespace dem {
+
+// Rebuilds the grain-grain and grain-wall candidate lists, carries contact history over and
+// refreshes the reference positions. Allocates only when the lists outgrow their capacity.
+void rebuild_neighbor_lists(const Model& m, State& s);
+
+// True when the lists must be rebuilt before computing forces at the current positions.
+bool neighbor_lists_stale(const Model& m, const State& s);
+
+}  // namespace dem

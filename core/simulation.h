@@ -1,0 +1,51 @@
+// simulation.h: one time step of the DEM, `step(const Model&, State&)`, and the quantities that
+// observers read between steps (energies, unbalanced force, a state hash, the stable time step).
+//
+// A step reads as a list of stages (simulation.cc):
+//   1. neighbour lists: rebuilt only when stale (neighbor_list.h);
+//   2. grain-grain contact law, eqs. 1-6 of the paper (contact_law.h), one pass over the pairs;
+//   3. grain-wall contact law, the wall acting as a grain of the same radius;
+//   4. per grain: gather forces in a fixed order, gravity, Cundall local damping (eq. 7),
+//      leapfrog update of velocity, position and rotation, with blocked DOFs held;
+//   5. walls and attached grains move with their prescribed velocity; wall resultants summed.
+// The step is specialised at compile time for planar (one-grain layer) vs 3D motion, with or
+// without rolling resistance and damping, so an unused feature costs nothing.
+#pragma once
+#include <cstdint>
+#include <string>
+
+#include "core/model.h"
+#include "core/state.h"
+
+namespace dem {
+
+// Advances the state by one time step s.dt. Never allocates except when a neighbour list
+// outgrows its capacity. Thread count from m.numerics.threads; the result is bitwise the same
+// for any thread count.
+void step(const Model& m, State& s);
+
+// Which compiled variant step() uses for this model (for benchmarks and tests).
+std::string step_variant(const Model& m);
+
+// Forces the general 3D kernel even for a planar model (tests compare the two).
+void set_force_general_kernel(bool on);
+
+// Stable time-step estimates [s].
+double pwave_dt(const Model& m);                 // min R / sqrt(E_c / rho)
+double stiffness_dt(const Model& m, const State& s);  // min sqrt(m/K), sqrt(I/K_rot) over grains
+double stable_dt(const Model& m, const State& s);     // min of the two
+
+// Sets s.dt from the model: numerics.dt if given, else dt_safety * stable_dt.
+void choose_time_step(const Model& m, State& s);
+
+// Observers (deterministic: chunked sums in a fixed order). Energies in J, forces in N.
+double kinetic_energy(const Model& m, const State& s);  // translational + rotational, free grains
+double elastic_energy(const Model& m, const State& s);  // springs of all touching contacts
+double gravity_energy(const Model& m, const State& s);  // -sum m g.x over free grains
+// Unbalanced force ratio: mean |resultant force| over free grains / mean |contact normal force|.
+double unbalanced_force(const Model& m, const State& s);
+
+// FNV-1a hash of positions, velocities, angular velocities, rotations and contact history.
+uint64_t state_hash(const State& s);
+
+}  // namespace dem

@@ -1,0 +1,82 @@
+// state.h: the mutable state of a DEM simulation (structure of arrays).
+//
+// Everything that changes during a run is here, preallocated so that a step never allocates
+// (the contact lists grow only when the neighbour list is rebuilt, and keep their capacity).
+#pragma once
+#include <cstdint>
+#include <vector>
+
+namespace dem {
+
+// Per-pair arrays of the Verlet list (grain-grain candidates within r_i + r_j + skin).
+// Pairs are sorted by (i, j) with i < j; the contact history (shear spring, moment) travels with
+// a pair across rebuilds and is reset when the grains separate.
+struct PairList {
+  std::vector<uint32_t> i, j;          // grain indices, i < j (P)
+  // history: tangential spring force on j [N], stored in the tangent plane. In planar mode only
+  // fs[0] is used, as the signed component along t = e_z x n (the layout of the history depends
+  // on the step variant, which is fixed by the model for the whole run).
+  std::vector<double> fs_x, fs_y, fs_z;
+  std::vector<double> m_x, m_y, m_z;   // bending moment on j [N m] (planar: m_z only)
+  std::vector<double> m_tw;            // twisting moment on j about n [N m] (twisting only)
+  std::vector<double> n_x, n_y, n_z;   // contact normal at the previous step (3D only) [-]
+  // per-step outputs: force on j (i gets the opposite) [N], torques on i and j [N m]
+  std::vector<double> f_x, f_y, f_z, ti_x, ti_y, ti_z, tj_x, tj_y, tj_z;
+  std::vector<double> fn;              // normal force magnitude, 0 when not touching [N]
+  // incidence (CSR, built at rebuild): for grain g, entries inc[off[g]..off[g+1]) are
+  // pair indices; the high bit marks that g is the pair's j.
+  std::vector<uint32_t> inc_off, inc;
+  std::size_t size() const { return i.size(); }
+};
+
+// Grain-wall candidates (grain within r + skin of the wall), sorted by (grain, wall).
+struct WallPairList {
+  std::vector<uint32_t> g, w;
+  std::vector<double> fs_x, fs_y, fs_z, m_x, m_y, m_z, m_tw, n_x, n_y, n_z;  // history, as above
+  std::vector<double> f_x, f_y, f_z;   // force on the grain [N]
+  std::vector<double> fn;              // normal force magnitude [N]
+  std::vector<uint32_t> off;           // CSR by grain: pairs of g are off[g]..off[g+1]
+  std::size_t size() const { return g.size(); }
+};
+
+struct State {
+  double time = 0;                 // simulated time [s]
+  int64_t step = 0;                // steps taken
+  double dt = 0;                   // current time step [s]
+
+  // grains (N)
+  std::vector<double> x, y, z;     // position [m]
+  std::vector<double> vx, vy, vz;  // velocity at t - dt/2 (leapfrog) [m/s]
+  std::vector<double> wx, wy, wz;  // angular velocity at t - dt/2 [rad/s]
+  std::vector<double> qw, qx, qy, qz;  // orientation quaternion [-] (3D mode only)
+  std::vector<double> rot_z;       // accumulated rotation about +z, not wrapped [rad]
+  std::vector<double> fx, fy, fz;  // resultant force of the last step, before damping [N]
+  std::vector<double> tx, ty, tz;  // resultant torque of the last step, before damping [N m]
+
+  // walls (W): displacement from the model's point and velocity (set by the loading programme)
+  std::vector<double> wall_dx, wall_dy, wall_dz;  // [m]
+  std::vector<double> wall_vx, wall_vy, wall_vz;  // [m/s]
+  std::vector<double> wall_fx, wall_fy, wall_fz;  // force of the grains on the wall [N]
+
+  PairList pairs;
+  WallPairList wall_pairs;
+
+  // neighbour-list bookkeeping
+  std::vector<double> x_ref, y_ref, z_ref;  // positions at the last rebuild [m]
+  std::vector<double> wall_ref;             // wall displacement along its normal at rebuild [m]
+  double skin = 0;                          // skin in use [m]
+  int64_t rebuilds = 0;
+  double max_disp2 = 0;                     // max squared displacement since rebuild [m^2]
+
+  // diagnostics of the last step
+  double max_overlap_ratio = 0;   // max U / min(Ra, Rb) [-]
+  int64_t contacts = 0;           // grain-grain pairs touching
+
+  std::size_t size() const { return x.size(); }
+};
+
+// Sizes the state for the model (zero velocities, identity orientation); positions must then
+// be filled in by the scene.
+void init_state(const struct Model& m, State& s);
+
+}  // namespace dem

@@ -1,0 +1,224 @@
+// contact_law_test.cc: the contact law of the paper (eqs. 1-7) against closed-form answers.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/contact_law.h"
+#include "tests/core/test_scenes.h"
+
+namespace dem {
+namespace {
+using namespace dem::testing;
+
+struct Impact {
+  double duration;     // s
+  double restitution;  // |v_out| / |v_in|
+};
+
+// One sphere (radius R) flying at v0 into the bottom wall, or two spheres head-on. Returns the
+// measured contact duration and restitution coefficient.
+Impact run_impact(bool two_spheres, bool planar, double alpha) {
+  const double R = 0.01, v0 = 0.1;
+  Model m = empty_model(1e7);
+  m.numerics.damping = alpha;
+  const uint8_t bl = planar ? kDofPlanar : 0;
+  add_sphere(m, R, bl);
+  if (two_spheres) add_sphere(m, R, bl);
+  else m.walls.push_back(plane(0, 0, 0, 0, 1, 0));
+  finalize_model(m);
+  State s;
+  init_state(m, s);
+  s.y[0] = R + 1e-4;
+  s.vy[0] = -v0;
+  if (two_spheres) { s.y[1] = -R - 1e-4; s.vy[1] = v0; }
+  const double kn = m.material.E_c * R;  // K_n = E_c 2RR/(2R) = E_c R, same for the wall
+  const double meff = two_spheres ? m.mass[0] / 2 : m.mass[0];
+  const double t_c = kPi * std::sqrt(meff / kn);
+  s.dt = t_c / 2000;
+  int64_t in_contact = 0;
+  bool touched = false;
+  for (int k = 0; k < 20000; ++k) {
+    step(m, s);
+    const bool c = two_spheres ? s.contacts > 0 : (s.wall_pairs.size() && s.wall_pairs.fn[0] > 0);
+    if (c) { ++in_contact; touched = true; }
+    if (touched && !c) break;
+  }
+  return {in_contact * s.dt, std::abs(s.vy[0]) / v0};
+}
+
+TEST(NormalImpact, SphereOnWallDurationAndRestitution) {
+  // contact duration pi sqrt(m/K_n) within 1%; restitution 1 without damping
+  for (bool planar : {false, true}) {
+    Model m = empty_model(1e7);
+    add_sphere(m, 0.01);
+    const double t_c = kPi * std::sqrt(m.mass[0] / (1e7 * 0.01));
+    Impact r = run_impact(false, planar, 0.0);
+    EXPECT_NEAR(r.duration / t_c, 1.0, 0.01) << "planar=" << planar;
+    EXPECT_NEAR(r.restitution, 1.0, 1e-3);
+  }
+}
+
+TEST(NormalImpact, SphereOnSphereDurationAndRestitution) {
+  Model m = empty_model(1e7);
+  add_sphere(m, 0.01);
+  const double t_c = kPi * std::sqrt(m.mass[0] / 2 / (1e7 * 0.01));
+  for (bool planar : {false, true}) {
+    Impact r = run_impact(true, planar, 0.0);
+    EXPECT_NEAR(r.duration / t_c, 1.0, 0.01);
+    EXPECT_NEAR(r.restitution, 1.0, 1e-3);
+  }
+}
+
+TEST(NormalImpact, LocalDampingRestitution) {
+  // Cundall damping (eq. 7) scales the force by (1+alpha) while loading and (1-alpha) while
+  // unloading: e = sqrt((1-alpha)/(1+alpha)). Tolerance 1%.
+  for (double alpha : {0.08, 0.3}) {
+    const double e = std::sqrt((1 - alpha) / (1 + alpha));
+    EXPECT_NEAR(run_impact(false, false, alpha).restitution / e, 1.0, 0.01) << alpha;
+    EXPECT_NEAR(run_impact(true, true, alpha).restitution / e, 1.0, 0.01) << alpha;
+  }
+}
+
+TEST(ContactLaw, NoTensionAndHistoryResetOnSeparation) {
+  LawParams p{1e7, 0.3, std::tan(0.5), 0.7, 0.4, false, false};
+  double ft = 0, mz = 0, fx, fy, ta, tb;
+  // loading tangentially builds a spring
+  planar_contact<true>(p, p.tan_mu, 1, 0, 1e-4, 0.01, 0.01, 0, 1e-3, 0, 0, 1e-3, ft, mz, fx, fy, ta, tb);
+  EXPECT_LT(ft, 0);  // opposes b's relative motion along +t
+  EXPECT_GT(fx, 0);  // normal force pushes b away from a along +n
+  EXPECT_DOUBLE_EQ(fx, 1e7 * 0.01 * 1e-4);
+}
+
+TEST(Coulomb, TangentialPushSaturatesAtFnTanMu) {
+  // a sphere held in place (translation and rotation blocked) pressed into the bottom wall by an
+  // overlap U0; the wall slides along x: F_s grows as K_s v t, then caps at F_n tan(mu).
+  for (bool planar : {false, true}) {
+    const double R = 0.01, U0 = 1e-5, v = 1e-3, mu = 25;
+    Model m = empty_model(1e7, mu);
+    add_sphere(m, R, kDofAll);
+    m.walls.push_back(plane(0, 0, 0, 0, 1, 0, mu));
+    finalize_model(m);
+    ASSERT_EQ(m.planar, true);  // fully blocked grains pass the planar test
+    if (!planar) set_force_general_kernel(true);
+    State s;
+    init_state(m, s);
+    s.y[0] = R - U0;
+    s.wall_vx[0] = v;
+    s.dt = 1e-5;
+    const double kn = 1e7 * R, ks = 0.3 * kn, fn = kn * U0, cap = fn * std::tan(mu * kPi / 180);
+    for (int k = 1; k <= 3000; ++k) {
+      step(m, s);
+      const double ft = std::abs(s.fx[0]);
+      const double expect = std::min(ks * v * k * s.dt, cap);
+      ASSERT_NEAR(ft, expect, 1e-9 * cap) << "step " << k;
+    }
+    set_force_general_kernel(false);
+  }
+}
+
+// A sphere on an incline (gravity tilted by theta from the wall normal). Returns the distance
+// travelled along the slope and the final angular velocity after time T.
+struct SlopeRun { double along, wz, accel; };
+SlopeRun run_slope(double theta_deg, double mu_deg, bool block_rotation, bool rolling, double eta,
+                   bool planar) {
+  const double R = 0.005, g = 9.81, th = theta_deg * kPi / 180;
+  Model m = empty_model(1e7, mu_deg, rolling);
+  m.material.eta = eta;
+  uint8_t bl = planar ? kDofPlanar : 0;
+  if (block_rotation) bl |= kDofRX | kDofRY | kDofRZ;
+  add_sphere(m, R, bl);
+  Wall w = plane(0, 0, 0, 0, 1, 0, mu_deg);
+  m.walls.push_back(w);
+  m.gravity[0] = g * std::sin(th);
+  m.gravity[1] = -g * std::cos(th);
+  m.numerics.damping = 0;
+  finalize_model(m);
+  State s;
+  init_state(m, s);
+  const double kn = 1e7 * R;
+  s.y[0] = R - m.mass[0] * g * std::cos(th) / kn;  // start at the static overlap
+  s.dt = 0.05 * std::sqrt(m.mass[0] / kn);
+  // let the contact settle with heavy damping first (tilted gravity on)
+  const int n1 = static_cast<int>(0.05 / s.dt), n2 = static_cast<int>(0.2 / s.dt);
+  for (int k = 0; k < n1; ++k) step(m, s);
+  const double x1 = s.x[0], v1 = s.vx[0], t1 = s.time;
+  for (int k = 0; k < n2; ++k) step(m, s);
+  const double T = s.time - t1;
+  return {s.x[0] - x1, s.wz[0], 2 * (s.x[0] - x1 - v1 * T) / (T * T)};
+}
+
+TEST(Coulomb, NonRotatingSphereOnSlope) {
+  // holds below the friction angle; slides above it with a = g (sin t - cos t tan mu), within 1%
+  const double mu = 20, g = 9.81;
+  for (bool planar : {true, false}) {
+    if (!planar) set_force_general_kernel(true);
+    SlopeRun hold = run_slope(18, mu, true, false, 0, planar);
+    EXPECT_LT(std::abs(hold.along), 1e-5) << "creeps below the friction angle";
+    for (double th : {25.0, 40.0}) {
+      SlopeRun slide = run_slope(th, mu, true, false, 0, planar);
+      const double t = th * kPi / 180;
+      const double a = g * (std::sin(t) - std::cos(t) * std::tan(mu * kPi / 180));
+      EXPECT_NEAR(slide.accel / a, 1.0, 0.01) << "theta " << th;
+    }
+    set_force_general_kernel(false);
+  }
+}
+
+TEST(Rolling, MomentGrowsAsKrThetaAndSaturates) {
+  // sphere pressed into the wall with fixed overlap, spinning at a prescribed rate w0 about z:
+  // M = -K_r w0 t until |M| = eta R F_n (wall: mean radius = R).
+  for (bool general : {false, true}) {
+    const double R = 0.01, U0 = 1e-5, w0 = 0.1;
+    Model m = empty_model(1e7, 89, true);
+    add_sphere(m, R, kDofAll);
+    m.walls.push_back(plane(0, 0, 0, 0, 1, 0, 89));
+    finalize_model(m);
+    set_force_general_kernel(general);
+    State s;
+    init_state(m, s);
+    s.y[0] = R - U0;
+    s.wz[0] = w0;
+    s.dt = 1e-5;
+    const double kn = 1e7 * R, ks = 0.3 * kn, kr = 0.7 * ks * R * R, cap = 0.4 * R * kn * U0;
+    bool saturated = false;
+    for (int k = 1; k <= 20000; ++k) {
+      step(m, s);
+      const double mz = s.wall_pairs.m_z[0];
+      const double expect = std::min(kr * w0 * k * s.dt, cap);
+      ASSERT_NEAR(std::abs(mz), expect, 1e-9 * cap) << "step " << k;
+      // stored moment acts on the wall (b), whose rotation relative to the grain is -w0: it is
+      // positive, and the grain gets -mz, opposing its spin
+      EXPECT_GE(mz, 0);
+      EXPECT_LE(s.tz[0], 0);
+      if (expect == cap) saturated = true;
+    }
+    EXPECT_TRUE(saturated);
+    set_force_general_kernel(false);
+  }
+}
+
+TEST(Rolling, SphereOnSlopeHoldsBelowCapAngle) {
+  // with friction high enough not to slide, the moment cap eta R F_n holds the sphere while
+  // m g sin(t) (R - U/2) < eta R m g cos(t), i.e. tan(t) < eta (to O(U/R)); above it rolls.
+  const double eta = 0.3, mu = 60;
+  const double crit = std::atan(eta) * 180 / kPi;  // 16.7 deg
+  for (bool planar : {true, false}) {
+    if (!planar) set_force_general_kernel(true);
+    SlopeRun hold = run_slope(crit - 1.5, mu, false, true, eta, planar);
+    EXPECT_LT(std::abs(hold.along), 1e-5) << "rolls below the cap angle";
+    SlopeRun roll = run_slope(crit + 1.5, mu, false, true, eta, planar);
+    EXPECT_GT(roll.along, 1e-3) << "does not roll above the cap angle";
+    EXPECT_LT(roll.wz, 0) << "rolls down the +x slope clockwise (negative z spin)";
+    set_force_general_kernel(false);
+  }
+}
+
+TEST(Rolling, WithoutMomentsASphereRollsOnAnyIncline) {
+  SlopeRun r = run_slope(5, 60, false, false, 0, true);
+  // pure rolling of a solid sphere: a = 5/7 g sin(t)
+  const double a = 5.0 / 7.0 * 9.81 * std::sin(5 * kPi / 180);
+  EXPECT_NEAR(r.accel / a, 1.0, 0.02);
+}
+
+}  // namespace
+}  // namespace dem

@@ -1,0 +1,196 @@
+// simulation_test.cc: conserved quantities, determinism, kernel specialisations, the guard.
+#include "core/simulation.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "core/neighbor_list.h"
+#include "core/stability.h"
+#include "tests/core/test_scenes.h"
+
+namespace dem {
+namespace {
+using namespace dem::testing;
+
+// 1000 spheres with random velocities in a closed 3D box: frictionless, undamped, no rolling.
+void gas_box(Model& m, State& s, bool walls, bool friction) {
+  m = empty_model(1e6, friction ? 30 : 0, friction);
+  const double r = 0.001, L = 0.03;
+  GenerateParams gp;
+  gp.count = 1000; gp.r_lo = 0.8 * r; gp.r_hi = 1.2 * r; gp.seed = 3;
+  for (int k = 0; k < 3; ++k) { gp.lo[k] = 0; gp.hi[k] = L; }
+  Generated g = generate_grains(gp);
+  ASSERT_EQ(g.error, "");
+  for (double ri : g.r) add_sphere(m, ri);
+  if (walls) {
+    for (int k = 0; k < 3; ++k) {
+      double n0[3] = {0, 0, 0};
+      n0[k] = 1;
+      m.walls.push_back(plane(0, 0, 0, n0[0], n0[1], n0[2], 0));
+      m.walls.push_back(plane(k == 0 ? L : 0, k == 1 ? L : 0, k == 2 ? L : 0, -n0[0], -n0[1], -n0[2], 0));
+    }
+  }
+  for (int k = 0; k < 3; ++k) { m.domain_lo[k] = walls ? -0.005 : -1; m.domain_hi[k] = walls ? L + 0.005 : 1; }
+  finalize_or_fail(m);
+  init_state(m, s);
+  s.x = g.x; s.y = g.y; s.z = g.z;
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> nd(0, 0.05);
+  for (std::size_t i = 0; i < m.size(); ++i) {
+    s.vx[i] = nd(rng); s.vy[i] = nd(rng); s.vz[i] = nd(rng);
+    if (friction) { s.wx[i] = 10 * nd(rng); s.wz[i] = 10 * nd(rng); }
+  }
+  s.dt = 0.1 * pwave_dt(m);
+}
+
+TEST(Energy, UndampedFrictionlessBoxConservesEnergy) {
+  // total energy (kinetic + elastic) within 1e-3 relative over 1e5 steps
+  Model m;
+  State s;
+  gas_box(m, s, true, false);
+  m.numerics.threads = 2;
+  const double e0 = kinetic_energy(m, s) + elastic_energy(m, s);
+  double worst = 0;
+  for (int k = 0; k < 100000; ++k) {
+    step(m, s);
+    if (k % 1000 == 999) {
+      // leapfrog velocities lag half a step; the drift test uses the same staggering throughout
+      const double e = kinetic_energy(m, s) + elastic_energy(m, s);
+      worst = std::max(worst, std::abs(e - e0) / e0);
+    }
+  }
+  EXPECT_LT(worst, 1e-3);
+  EXPECT_GT(s.rebuilds, 5);  // the gas moved: lists were rebuilt and history carried
+}
+
+TEST(Momentum, ConservedToRoundingWithoutWalls) {
+  Model m;
+  State s;
+  gas_box(m, s, false, true);
+  auto momentum = [&](int k) {
+    double p = 0;
+    for (std::size_t i = 0; i < m.size(); ++i)
+      p += m.mass[i] * (k == 0 ? s.vx[i] : k == 1 ? s.vy[i] : s.vz[i]);
+    return p;
+  };
+  double p0[3], scale = 0;
+  for (int k = 0; k < 3; ++k) p0[k] = momentum(k);
+  for (std::size_t i = 0; i < m.size(); ++i) scale += m.mass[i] * 0.05;
+  int64_t touched = 0;
+  for (int k = 0; k < 5000; ++k) { step(m, s); touched += s.contacts; }
+  ASSERT_GT(touched, 100);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(momentum(k), p0[k], 1e-12 * scale);
+}
+
+TEST(Determinism, SameHashForOneAndTwoThreads) {
+  for (bool planar : {true, false}) {
+    uint64_t h[2];
+    for (int t = 1; t <= 2; ++t) {
+      Model m;
+      State s;
+      dense_box(m, s, planar ? 800 : 500, planar);
+      m.numerics.threads = t;
+      m.numerics.rolling = true;
+      for (int k = 0; k < 1000; ++k) step(m, s);
+      h[t - 1] = state_hash(s);
+    }
+    EXPECT_EQ(h[0], h[1]) << "planar=" << planar;
+  }
+}
+
+TEST(Specialisation, PlanarKernelMatchesGeneralKernel) {
+  // the one-grain-layer kernel must give the general 3D kernel's result (rolling on and off,
+  // damping on and off), to 1e-8 of the grain size after 1000 steps of a dense packing
+  // (rounding differences grow chaotically in a dense packing, ~1e-13 m here by then; any
+  // difference in the physics shows at once at 1e-9 relative or more)
+  for (bool rolling : {true, false}) {
+    for (double damping : {0.0, 0.2}) {
+      Model m;
+      State a, b;
+      dense_box(m, a, 300, true);
+      m.numerics.rolling = rolling;
+      m.numerics.damping = damping;
+      // start both from the settled positions with no contact history (the planar kernel keeps
+      // the tangential spring as a scalar along t, the general one as a vector)
+      a.pairs = PairList{};
+      a.wall_pairs = WallPairList{};
+      a.max_disp2 = std::numeric_limits<double>::infinity();
+      b = a;
+      for (int k = 0; k < 1000; ++k) step(m, a);
+      set_force_general_kernel(true);
+      EXPECT_NE(step_variant(m).find("3d"), std::string::npos);
+      for (int k = 0; k < 1000; ++k) step(m, b);
+      set_force_general_kernel(false);
+      double worst = 0;
+      for (std::size_t i = 0; i < m.size(); ++i)
+        worst = std::max({worst, std::abs(a.x[i] - b.x[i]), std::abs(a.y[i] - b.y[i]),
+                          std::abs(a.rot_z[i] - b.rot_z[i]) * m.radius[i]});
+      EXPECT_LT(worst, 1e-8 * 0.002) << "rolling=" << rolling << " damping=" << damping;
+      EXPECT_GT(a.contacts, 200);
+    }
+  }
+}
+
+TEST(NeighborList, FindsEveryTouchingPairAsBruteForce) {
+  Model m;
+  State s;
+  dense_box(m, s, 600, false);
+  for (int k = 0; k < 2000; ++k) step(m, s);
+  std::size_t brute = 0;
+  for (std::size_t i = 0; i < m.size(); ++i)
+    for (std::size_t j = i + 1; j < m.size(); ++j) {
+      const double dx = s.x[j] - s.x[i], dy = s.y[j] - s.y[i], dz = s.z[j] - s.z[i];
+      const double rs = m.radius[i] + m.radius[j];
+      if (dx * dx + dy * dy + dz * dz < rs * rs) ++brute;
+    }
+  // forces were computed at the positions before the last move: recompute by stepping 0 time
+  State t = s;
+  t.dt = 0;
+  step(m, t);
+  EXPECT_EQ(static_cast<std::size_t>(t.contacts), brute);
+  EXPECT_GT(brute, 500u);
+}
+
+TEST(Stability, TooLargeTimeStepIsReportedNotNaN) {
+  Model m;
+  State s;
+  dense_box(m, s, 400, true);
+  m.numerics.damping = 0;
+  s.dt = 20 * stable_dt(m, s);
+  GuardState g;
+  std::string err;
+  for (int k = 0; k < 200000 && err.empty(); ++k) {
+    step(m, s);
+    if (k % m.numerics.guard_interval == 0) err = check_stability(m, s, g);
+  }
+  ASSERT_FALSE(err.empty()) << "the guard never fired";
+  EXPECT_NE(err.find("unstable at step"), std::string::npos) << err;
+  EXPECT_NE(err.find("stable estimate"), std::string::npos) << err;
+}
+
+TEST(Stability, StableSettlingPassesTheGuard) {
+  Model m;
+  State s;
+  dense_box(m, s, 400, true);
+  GuardState g;
+  for (int k = 0; k < 20000; ++k) {
+    step(m, s);
+    if (k % m.numerics.guard_interval == 0) ASSERT_EQ(check_stability(m, s, g), "") << k;
+  }
+}
+
+TEST(Model, RejectsBadMaterial) {
+  Model m = empty_model();
+  m.material.E_c = -1;
+  add_sphere(m, 0.001);
+  EXPECT_NE(finalize_model(m).find("E_c"), std::string::npos);
+  Model m2 = empty_model();
+  add_sphere(m2, 0.0);
+  EXPECT_NE(finalize_model(m2).find("radius"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace dem
