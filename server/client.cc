@@ -1,0 +1,333 @@
+#include "server/client.h"
+
+#include <httplib.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+namespace server {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+void SseParser::feed(const char* data, size_t n) {
+  buf_.append(data, n);
+  size_t start = 0;
+  for (;;) {
+    size_t nl = buf_.find('\n', start);
+    if (nl == std::string::npos) break;
+    std::string l = buf_.substr(start, nl - start);
+    if (!l.empty() && l.back() == '\r') l.pop_back();
+    line(l);
+    start = nl + 1;
+  }
+  buf_.erase(0, start);
+}
+
+void SseParser::line(const std::string& l) {
+  if (l.empty()) {  // dispatch
+    if (has_data_) {
+      if (cur_.event.empty()) cur_.event = "message";
+      if (!cur_.id.empty()) last_id_ = cur_.id;
+      on_event_(cur_);
+    }
+    cur_ = Message{};
+    has_data_ = false;
+    return;
+  }
+  if (l[0] == ':') return;  // comment (keep-alive)
+  auto colon = l.find(':');
+  std::string field = l.substr(0, colon);
+  std::string value = colon == std::string::npos ? "" : l.substr(colon + 1);
+  if (!value.empty() && value[0] == ' ') value.erase(0, 1);
+  if (field == "id") {
+    cur_.id = value;
+  } else if (field == "event") {
+    cur_.event = value;
+  } else if (field == "data") {
+    if (has_data_) cur_.data += "\n";
+    cur_.data += value;
+    has_data_ = true;
+  }
+}
+
+std::string client_usage() {
+  return "  dem submit JOB.json [--priority P] [--idempotency-key K]   prints the job id\n"
+         "  dem status ID            the job as JSON\n"
+         "  dem watch ID             progress on stderr, the summary JSON on stdout at the end\n"
+         "  dem cancel ID\n"
+         "  dem fetch ID --out DIR   result.h5, result.xdmf and series.json into DIR\n"
+         "  dem list [--state S] [--limit N]\n"
+         "  every one takes --server URL (default $DEMD_URL or http://127.0.0.1:8080);\n"
+         "  $DEMD_TOKEN is sent as the bearer token\n";
+}
+
+bool is_client_command(const std::string& cmd) {
+  return cmd == "submit" || cmd == "status" || cmd == "watch" || cmd == "cancel" ||
+         cmd == "fetch" || cmd == "list";
+}
+
+namespace {
+
+struct Conn {
+  ClientOptions opt;
+  std::unique_ptr<httplib::Client> cli;
+  explicit Conn(ClientOptions o) : opt(std::move(o)) {
+    cli = std::make_unique<httplib::Client>(opt.url);
+    cli->set_connection_timeout(5, 0);
+    cli->set_read_timeout(60, 0);
+    if (!opt.token.empty()) cli->set_bearer_token_auth(opt.token);
+  }
+};
+
+// Prints why a request failed; returns the exit status to use.
+int report(const httplib::Result& res, const std::string& what, const ClientOptions& opt) {
+  if (!res) {
+    std::fprintf(stderr, "dem: cannot reach demd at %s (%s): %s\n", opt.url.c_str(),
+                 httplib::to_string(res.error()).c_str(), what.c_str());
+    return 3;
+  }
+  json p = json::parse(res->body, nullptr, false);
+  if (p.is_object() && p.contains("title")) {
+    std::fprintf(stderr, "dem: %s: %d %s: %s\n", what.c_str(), res->status,
+                 p.value("title", "").c_str(), p.value("detail", "").c_str());
+    if (p.contains("errors") && p["errors"].is_array()) {
+      for (const auto& e : p["errors"]) {
+        std::string where = e.value("pointer", e.value("parameter", ""));
+        std::fprintf(stderr, "  %s: %s\n", where.c_str(), e.value("message", "").c_str());
+      }
+    }
+  } else {
+    std::fprintf(stderr, "dem: %s: HTTP %d\n", what.c_str(), res->status);
+  }
+  return 1;
+}
+
+bool take_option(std::vector<std::string>& args, const std::string& name, std::string* value) {
+  for (size_t i = 0; i < args.size(); ++i) {
+    if (args[i] == name && i + 1 < args.size()) {
+      *value = args[i + 1];
+      args.erase(args.begin() + static_cast<long>(i), args.begin() + static_cast<long>(i) + 2);
+      return true;
+    }
+    if (args[i].rfind(name + "=", 0) == 0) {
+      *value = args[i].substr(name.size() + 1);
+      args.erase(args.begin() + static_cast<long>(i));
+      return true;
+    }
+  }
+  return false;
+}
+
+void progress_bar(const json& p) {
+  double frac = p.value("progress", 0.0);
+  if (frac < 0) frac = 0;
+  if (frac > 1) frac = 1;
+  const int width = 30;
+  int fill = static_cast<int>(frac * width + 0.5);
+  std::string bar(static_cast<size_t>(fill), '#');
+  bar.resize(width, ' ');
+  std::string eta = "";
+  if (p.contains("eta_s") && p["eta_s"].is_number()) {
+    char b[32];
+    std::snprintf(b, sizeof b, " eta %.0fs", p["eta_s"].get<double>());
+    eta = b;
+  }
+  std::fprintf(stderr, "\r[%s] %5.1f%% %-6s step %lld u/h %.4f%s   ", bar.c_str(), frac * 100,
+               p.value("phase", "").c_str(), p.value("step", 0LL), p.value("u_over_h", 0.0),
+               eta.c_str());
+  std::fflush(stderr);
+}
+
+bool is_terminal_state(const std::string& s) {
+  return s == "succeeded" || s == "failed" || s == "cancelled";
+}
+
+int cmd_watch(Conn& c, const std::string& id) {
+  std::string last_id;
+  bool ended = false;
+  for (int attempt = 0; attempt < 30 && !ended; ++attempt) {
+    if (attempt > 0) std::this_thread::sleep_for(std::chrono::seconds(1));
+    httplib::Headers h;
+    if (!last_id.empty()) h.emplace("Last-Event-ID", last_id);
+    SseParser parser([&](const SseParser::Message& m) {
+      json d = json::parse(m.data, nullptr, false);
+      if (m.event == "progress" && d.is_object()) progress_bar(d);
+      if (m.event == "state" && d.is_object()) {
+        std::string st = d.value("state", "");
+        if (is_terminal_state(st)) ended = true;
+        std::fprintf(stderr, "\n%s %s\n", id.c_str(), st.c_str());
+      }
+    });
+    int status = 0;
+    auto res = c.cli->Get(
+        "/api/v1/jobs/" + id + "/events", h,
+        [&](const httplib::Response& r) {
+          status = r.status;
+          return r.status == 200;
+        },
+        [&](const char* data, size_t n) {
+          parser.feed(data, n);
+          return true;
+        });
+    if (!parser.last_id().empty()) last_id = parser.last_id();
+    if (res && status != 200) return report(res, "watch " + id, c.opt);
+    if (!res && attempt == 0 && last_id.empty()) return report(res, "watch " + id, c.opt);
+    if (res && !ended) ended = true;  // the server closed the stream: the job has ended
+  }
+  auto res = c.cli->Get("/api/v1/jobs/" + id);
+  if (!res || res->status != 200) return report(res, "status " + id, c.opt);
+  json j = json::parse(res->body, nullptr, false);
+  std::string st = j.value("state", "");
+  if (st == "succeeded") {
+    std::cout << j["summary"].dump(2) << std::endl;
+    return 0;
+  }
+  std::cout << j.dump(2) << std::endl;
+  if (j.contains("error") && j["error"].is_string()) {
+    std::fprintf(stderr, "dem: job %s %s: %s\n", id.c_str(), st.c_str(),
+                 j["error"].get<std::string>().c_str());
+  }
+  return 1;
+}
+
+int download(Conn& c, const std::string& path, const fs::path& dest) {
+  fs::path tmp = dest;
+  tmp += ".part";
+  std::ofstream out(tmp, std::ios::binary);
+  if (!out) {
+    std::fprintf(stderr, "dem: cannot write %s\n", tmp.string().c_str());
+    return 1;
+  }
+  int status = 0;
+  std::string err_body;
+  auto res = c.cli->Get(
+      path, httplib::Headers{},
+      [&](const httplib::Response& r) {
+        status = r.status;
+        return true;
+      },
+      [&](const char* data, size_t n) {
+        if (status == 200) {
+          out.write(data, static_cast<std::streamsize>(n));
+        } else {
+          err_body.append(data, n);
+        }
+        return true;
+      });
+  out.close();
+  if (!res || status != 200) {
+    fs::remove(tmp);
+    if (res) res.value().body = err_body;
+    return report(res, "fetch " + path, c.opt);
+  }
+  fs::rename(tmp, dest);
+  std::fprintf(stderr, "%s\n", dest.string().c_str());
+  return 0;
+}
+
+}  // namespace
+
+int run_client_command(const std::string& cmd, std::vector<std::string> args) {
+  ClientOptions opt;
+  if (const char* u = std::getenv("DEMD_URL"); u && *u) opt.url = u;
+  if (const char* t = std::getenv("DEMD_TOKEN"); t && *t) opt.token = t;
+  std::string v;
+  if (take_option(args, "--server", &v)) opt.url = v;
+  while (!opt.url.empty() && opt.url.back() == '/') opt.url.pop_back();
+  Conn c(opt);
+
+  if (cmd == "list") {
+    std::string path = "/api/v1/jobs?limit=";
+    std::string limit = "50", state;
+    take_option(args, "--limit", &limit);
+    path += limit;
+    if (take_option(args, "--state", &state)) path += "&state=" + state;
+    auto res = c.cli->Get(path);
+    if (!res || res->status != 200) return report(res, "list", opt);
+    json j = json::parse(res->body, nullptr, false);
+    std::printf("%-16s  %-9s  %6s  %-14s  %s\n", "ID", "STATE", "PROG", "SCENE", "CREATED");
+    for (const auto& job : j["jobs"]) {
+      std::string scene = job["scene"].is_string() ? job["scene"].get<std::string>() : "";
+      std::string created = job["created_at"].is_string() ? job["created_at"].get<std::string>() : "";
+      std::printf("%-16s  %-9s  %5.1f%%  %-14s  %s\n", job.value("id", "").c_str(),
+                  job.value("state", "").c_str(), 100 * job.value("progress", 0.0),
+                  scene.c_str(), created.c_str());
+    }
+    return 0;
+  }
+  if (args.empty()) {
+    std::fprintf(stderr, "dem %s: missing argument\n%s", cmd.c_str(), client_usage().c_str());
+    return 2;
+  }
+  if (cmd == "submit") {
+    std::string prio, key;
+    bool has_prio = take_option(args, "--priority", &prio);
+    take_option(args, "--idempotency-key", &key);
+    std::ifstream f(args[0]);
+    if (!f) {
+      std::fprintf(stderr, "dem: cannot read %s\n", args[0].c_str());
+      return 2;
+    }
+    std::stringstream ss;
+    ss << f.rdbuf();
+    std::string body = ss.str();
+    if (has_prio) {
+      json j = json::parse(body, nullptr, false);
+      if (j.is_object()) {
+        try {
+          j["priority"] = std::stoi(prio);
+        } catch (...) {
+          std::fprintf(stderr, "dem: --priority needs an integer\n");
+          return 2;
+        }
+        body = j.dump();
+      }
+    }
+    httplib::Headers h;
+    if (!key.empty()) h.emplace("Idempotency-Key", key);
+    auto res = c.cli->Post("/api/v1/jobs", h, body, "application/json");
+    if (!res || (res->status != 201 && res->status != 200)) return report(res, "submit", opt);
+    json j = json::parse(res->body, nullptr, false);
+    std::printf("%s\n", j.value("id", "").c_str());
+    return 0;
+  }
+  const std::string id = args[0];
+  if (cmd == "status") {
+    auto res = c.cli->Get("/api/v1/jobs/" + id);
+    if (!res || res->status != 200) return report(res, "status " + id, opt);
+    std::cout << json::parse(res->body, nullptr, false).dump(2) << std::endl;
+    return 0;
+  }
+  if (cmd == "cancel") {
+    auto res = c.cli->Delete("/api/v1/jobs/" + id);
+    if (!res || (res->status != 200 && res->status != 202)) return report(res, "cancel " + id, opt);
+    json j = json::parse(res->body, nullptr, false);
+    std::printf("%s %s\n", id.c_str(), j.value("state", "").c_str());
+    return 0;
+  }
+  if (cmd == "watch") return cmd_watch(c, id);
+  if (cmd == "fetch") {
+    std::string out = ".";
+    take_option(args, "--out", &out);
+    std::error_code ec;
+    fs::create_directories(out, ec);
+    int rc = download(c, "/api/v1/jobs/" + id + "/result", fs::path(out) / "result.h5");
+    if (rc == 0) rc = download(c, "/api/v1/jobs/" + id + "/result?format=xdmf", fs::path(out) / "result.xdmf");
+    if (rc == 0) rc = download(c, "/api/v1/jobs/" + id + "/series", fs::path(out) / "series.json");
+    return rc;
+  }
+  std::fprintf(stderr, "dem: unknown command %s\n", cmd.c_str());
+  return 2;
+}
+
+}  // namespace server

@@ -1,0 +1,344 @@
+#include "server/daemon.h"
+
+#include <httplib.h>
+
+#include <algorithm>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "api/job_runner.h"
+
+namespace server {
+
+namespace fs = std::filesystem;
+
+std::string daemon_usage() {
+  return "usage: demd [--listen HOST:PORT] [--data DIR] [--workers N] [--threads-per-job M]\n"
+         "            [--web DIR] [--token-file FILE] [--max-body BYTES] [--max-queue N]\n"
+         "            [--max-particles N] [--job-timeout-s S]\n"
+         "  --listen HOST:PORT   address to serve (default 127.0.0.1:8080; a non-loopback\n"
+         "                       address needs --token-file)\n"
+         "  --data DIR           job database and job outputs (default ./data)\n"
+         "  --workers N          jobs run at once (default: from the core count)\n"
+         "  --threads-per-job M  engine threads per job (default: cores / workers)\n"
+         "  --web DIR            static web files served at / (default " DEMD_WEB_DIR ")\n"
+         "  --token-file FILE    require \"Authorization: Bearer TOKEN\" on every /api call\n"
+         "  --max-body BYTES     largest accepted request body (default 1048576)\n"
+         "  --max-queue N        most waiting jobs before submissions get 503 (default 1000)\n"
+         "  --max-particles N    largest job accepted (default 2000000)\n"
+         "  --job-timeout-s S    stop and fail a job running longer than S (default 0: none)\n";
+}
+
+bool is_loopback(const std::string& host) {
+  return host == "localhost" || host == "::1" || host == "[::1]" || host.rfind("127.", 0) == 0;
+}
+
+namespace {
+bool to_ll(const std::string& s, long long* v) {
+  try {
+    size_t pos = 0;
+    *v = std::stoll(s, &pos);
+    return pos == s.size();
+  } catch (...) {
+    return false;
+  }
+}
+bool to_double(const std::string& s, double* v) {
+  try {
+    size_t pos = 0;
+    *v = std::stod(s, &pos);
+    return pos == s.size();
+  } catch (...) {
+    return false;
+  }
+}
+}  // namespace
+
+std::string parse_daemon_args(int argc, char** argv, DaemonOptions* o) {
+  for (int i = 1; i < argc; ++i) {
+    std::string a = argv[i];
+    std::string val;
+    bool has_val = false;
+    if (a == "-h" || a == "--help") return "help";
+    if (auto eq = a.find('='); a.rfind("--", 0) == 0 && eq != std::string::npos) {
+      val = a.substr(eq + 1);
+      a = a.substr(0, eq);
+      has_val = true;
+    }
+    auto next = [&](std::string* out) -> bool {
+      if (has_val) {
+        *out = val;
+        return true;
+      }
+      if (i + 1 >= argc) return false;
+      *out = argv[++i];
+      return true;
+    };
+    std::string v;
+    long long n = 0;
+    double d = 0;
+    if (a == "--listen") {
+      if (!next(&v)) return "--listen needs HOST:PORT";
+      auto colon = v.rfind(':');
+      if (colon == std::string::npos) return "--listen needs HOST:PORT, got " + v;
+      std::string host = v.substr(0, colon);
+      if (host.size() >= 2 && host.front() == '[' && host.back() == ']') {
+        host = host.substr(1, host.size() - 2);
+      }
+      if (!to_ll(v.substr(colon + 1), &n) || n < 0 || n > 65535) return "bad port in --listen " + v;
+      o->host = host.empty() ? "127.0.0.1" : host;
+      o->port = static_cast<int>(n);
+    } else if (a == "--data") {
+      if (!next(&v)) return "--data needs a folder";
+      o->data_dir = v;
+    } else if (a == "--web") {
+      if (!next(&v)) return "--web needs a folder";
+      o->web_dir = v;
+    } else if (a == "--token-file") {
+      if (!next(&v)) return "--token-file needs a file";
+      o->token_file = v;
+    } else if (a == "--workers" || a == "--threads-per-job" || a == "--max-body" ||
+               a == "--max-queue" || a == "--max-particles") {
+      if (!next(&v) || !to_ll(v, &n) || n < 1) return a + " needs a positive integer";
+      if (a == "--workers") o->workers = static_cast<int>(n);
+      if (a == "--threads-per-job") o->threads_per_job = static_cast<int>(n);
+      if (a == "--max-body") o->max_body = static_cast<size_t>(n);
+      if (a == "--max-queue") o->max_queue = static_cast<size_t>(n);
+      if (a == "--max-particles") o->max_particles = n;
+    } else if (a == "--job-timeout-s") {
+      if (!next(&v) || !to_double(v, &d) || d < 0) return "--job-timeout-s needs seconds >= 0";
+      o->job_timeout_s = d;
+    } else {
+      return "unknown argument " + std::string(argv[i]);
+    }
+  }
+  return "";
+}
+
+Daemon::Daemon(DaemonOptions options, RunFn run) : opt_(std::move(options)), run_(std::move(run)) {
+  if (!run_) run_ = [](const nlohmann::json& j, const api::RunOptions& o, const api::RunCallbacks& c) {
+    return api::run_job(j, o, c);
+  };
+}
+
+Daemon::~Daemon() { stop(); }
+
+std::string Daemon::base_url() const {
+  std::string host = opt_.host.find(':') != std::string::npos ? "[" + opt_.host + "]" : opt_.host;
+  return "http://" + host + ":" + std::to_string(port_);
+}
+
+namespace {
+
+const char* status_title(int s) {
+  switch (s) {
+    case 400: return "Bad Request";
+    case 401: return "Unauthorized";
+    case 404: return "Not Found";
+    case 405: return "Method Not Allowed";
+    case 408: return "Request Timeout";
+    case 413: return "Payload Too Large";
+    case 414: return "URI Too Long";
+    case 416: return "Range Not Satisfiable";
+    case 431: return "Request Header Fields Too Large";
+    case 500: return "Internal Server Error";
+    case 503: return "Service Unavailable";
+    default: return s >= 500 ? "Server Error" : "Client Error";
+  }
+}
+
+HttpRequest to_request(const httplib::Request& req) {
+  HttpRequest r;
+  r.method = req.method;
+  r.path = req.path;
+  for (const auto& [k, v] : req.params) r.query.emplace(k, v);
+  for (const auto& [k, v] : req.headers) r.headers.emplace(k, v);
+  r.body = req.body;
+  r.remote = req.remote_addr + ":" + std::to_string(req.remote_port);
+  return r;
+}
+
+void apply(HttpResponse out, httplib::Response& res) {
+  res.status = out.status;
+  for (const auto& [k, v] : out.headers) res.set_header(k, v);
+  if (out.stream) {
+    auto stream = std::move(out.stream);
+    res.set_chunked_content_provider(
+        out.content_type, [stream](size_t /*offset*/, httplib::DataSink& sink) {
+          bool failed = false;
+          StreamSink s;
+          s.write = [&](const std::string& text) {
+            if (failed) return false;
+            if (!sink.write(text.data(), text.size())) failed = true;
+            return !failed;
+          };
+          s.alive = [&] { return !failed && sink.is_writable(); };
+          stream(s);
+          if (failed) return false;
+          sink.done();
+          return true;
+        });
+    return;
+  }
+  if (!out.file_path.empty()) {
+    std::error_code ec;
+    auto size = fs::file_size(out.file_path, ec);
+    auto file = std::make_shared<std::ifstream>(out.file_path, std::ios::binary);
+    if (ec || !*file) {
+      HttpResponse p = problem(404, "", "Not Found", "the file went away");
+      res.status = 404;
+      res.set_content(p.body, p.content_type);
+      return;
+    }
+    res.set_content_provider(
+        static_cast<size_t>(size), out.content_type,
+        [file](size_t offset, size_t length, httplib::DataSink& sink) {
+          char buf[65536];
+          size_t n = std::min(length, sizeof buf);
+          file->clear();
+          file->seekg(static_cast<std::streamoff>(offset));
+          file->read(buf, static_cast<std::streamsize>(n));
+          std::streamsize got = file->gcount();
+          if (got <= 0) return false;
+          return sink.write(buf, static_cast<size_t>(got));
+        });
+    return;
+  }
+  res.set_content(out.body, out.content_type);
+}
+
+}  // namespace
+
+bool Daemon::start(std::string* error) {
+  if (started_) return true;
+  // Writes to a client that went away must fail with EPIPE, not kill the daemon.
+  std::signal(SIGPIPE, SIG_IGN);
+  int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (opt_.workers <= 0) opt_.workers = std::max(1, cores / 4);
+  if (opt_.threads_per_job <= 0) opt_.threads_per_job = std::max(1, cores / opt_.workers);
+
+  std::string token = opt_.token;
+  if (!opt_.token_file.empty()) {
+    std::ifstream f(opt_.token_file);
+    if (!f) {
+      *error = "cannot read the token file " + opt_.token_file;
+      return false;
+    }
+    std::stringstream ss;
+    ss << f.rdbuf();
+    token = ss.str();
+    while (!token.empty() && std::isspace(static_cast<unsigned char>(token.back()))) token.pop_back();
+    while (!token.empty() && std::isspace(static_cast<unsigned char>(token.front()))) token.erase(0, 1);
+    if (token.empty()) {
+      *error = "the token file " + opt_.token_file + " is empty";
+      return false;
+    }
+  }
+  if (!is_loopback(opt_.host) && token.empty()) {
+    *error = "refusing to listen on the non-loopback address " + opt_.host +
+             " without --token-file (anyone on the network could submit jobs)";
+    return false;
+  }
+  try {
+    fs::create_directories(fs::path(opt_.data_dir) / "jobs");
+    store_ = std::make_unique<JobStore>((fs::path(opt_.data_dir) / "demd.sqlite").string());
+  } catch (const std::exception& e) {
+    *error = e.what();
+    return false;
+  }
+  long long first_event =
+      std::chrono::duration_cast<std::chrono::milliseconds>(
+          std::chrono::system_clock::now().time_since_epoch()).count() * 1000;
+  bus_ = std::make_unique<EventBus>(10000, first_event);
+  QueueConfig qc;
+  qc.data_dir = opt_.data_dir;
+  qc.workers = opt_.workers;
+  qc.threads_per_job = opt_.threads_per_job;
+  qc.max_queue = opt_.max_queue;
+  qc.job_timeout_s = opt_.job_timeout_s;
+  qc.checkpoint_interval_s = opt_.checkpoint_interval_s;
+  queue_ = std::make_unique<JobQueue>(qc, *store_, *bus_, run_);
+  ApiConfig ac;
+  ac.web_dir = opt_.web_dir;
+  ac.token = token;
+  ac.max_body = opt_.max_body;
+  ac.limits.max_particles = opt_.max_particles;
+  ac.sse_keepalive = std::chrono::milliseconds(opt_.sse_keepalive_ms);
+  api_ = std::make_unique<Api>(ac, *store_, *queue_, *bus_);
+
+  http_ = std::make_unique<httplib::Server>();
+  int nthreads = std::max(4, opt_.http_threads);
+  http_->new_task_queue = [nthreads] { return new httplib::ThreadPool(nthreads); };
+  http_->set_payload_max_length(opt_.max_body);
+  http_->set_keep_alive_timeout(1);
+  http_->set_read_timeout(10, 0);
+  http_->set_write_timeout(5, 0);
+  Api* api = api_.get();
+  httplib::Server::Handler handler = [api](const httplib::Request& req, httplib::Response& res) {
+    apply(api->handle(to_request(req)), res);
+  };
+  http_->Get(".*", handler);
+  http_->Post(".*", handler);
+  http_->Put(".*", handler);
+  http_->Patch(".*", handler);
+  http_->Delete(".*", handler);
+  http_->Options(".*", handler);
+  size_t max_body = opt_.max_body;
+  // Errors httplib produces itself (body over the limit, unparsable request) get a problem body.
+  httplib::Server::HandlerWithResponse on_error = [max_body](const httplib::Request&,
+                                                             httplib::Response& res) {
+    if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
+    HttpResponse p =
+        res.status == 413
+            ? problem(413, "body-too-large", "Payload Too Large",
+                      "this daemon accepts request bodies of at most " + std::to_string(max_body) +
+                          " bytes (demd --max-body)")
+            : problem(res.status, "", status_title(res.status), "");
+    res.set_content(p.body, p.content_type);
+    return httplib::Server::HandlerResponse::Handled;
+  };
+  http_->set_error_handler(on_error);
+  http_->set_logger([](const httplib::Request& req, const httplib::Response& res) {
+    std::fprintf(stderr, "demd: %s:%d %s %s -> %d\n", req.remote_addr.c_str(), req.remote_port,
+                 req.method.c_str(), req.path.c_str(), res.status);
+  });
+
+  if (opt_.port == 0) {
+    int p = http_->bind_to_any_port(opt_.host);
+    if (p <= 0) {
+      *error = "cannot listen on " + opt_.host;
+      return false;
+    }
+    port_ = p;
+  } else {
+    if (!http_->bind_to_port(opt_.host, opt_.port)) {
+      *error = "cannot listen on " + opt_.host + ":" + std::to_string(opt_.port) +
+               " (in use, or not an address of this machine)";
+      return false;
+    }
+    port_ = opt_.port;
+  }
+  queue_->start();
+  listen_thread_ = std::thread([this] { http_->listen_after_bind(); });
+  started_ = true;
+  std::fprintf(stderr, "demd: listening on %s (data %s, %d workers x %d threads%s)\n",
+               base_url().c_str(), opt_.data_dir.c_str(), opt_.workers, opt_.threads_per_job,
+               token.empty() ? "" : ", bearer token required");
+  return true;
+}
+
+void Daemon::stop() {
+  if (!started_ || stopped_) return;
+  stopped_ = true;
+  bus_->close();     // event streams end
+  http_->stop();     // no new connections; in-flight requests finish
+  if (listen_thread_.joinable()) listen_thread_.join();
+  queue_->shutdown();  // running jobs checkpoint and go back to "queued"
+  std::fprintf(stderr, "demd: stopped\n");
+}
+
+}  // namespace server

@@ -1,0 +1,89 @@
+// daemon.h: demd's command line and the daemon itself (store + queue + event bus + HTTP server),
+// so that tests can run a real daemon in-process on a free loopback port.
+//
+// Threads: construct, start() and stop() from one owning thread; port() from any.
+#pragma once
+#include <atomic>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "server/event_bus.h"
+#include "server/http_api.h"
+#include "server/job_queue.h"
+#include "server/job_store.h"
+
+#ifndef DEMD_WEB_DIR
+#define DEMD_WEB_DIR "web"
+#endif
+
+namespace httplib {
+class Server;
+}
+
+namespace server {
+
+struct DaemonOptions {
+  std::string host = "127.0.0.1";
+  int port = 8080;                  // 0: any free port (see Daemon::port())
+  std::string data_dir = "data";
+  int workers = 0;                  // 0: from the core count
+  int threads_per_job = 0;          // 0: cores / workers
+  std::string web_dir = DEMD_WEB_DIR;
+  std::string token_file;
+  size_t max_body = 1 << 20;
+  size_t max_queue = 1000;
+  long long max_particles = 2'000'000;
+  double job_timeout_s = 0;         // 0: none
+  // Not on the command line (tests tune these):
+  std::string token;                // used when token_file is empty
+  int sse_keepalive_ms = 10000;
+  double checkpoint_interval_s = 30;
+  int http_threads = 64;
+};
+
+// Parses demd's arguments (argv[0] is skipped). Returns "" or an error message; "help" for --help.
+std::string parse_daemon_args(int argc, char** argv, DaemonOptions* out);
+std::string daemon_usage();
+
+// True for 127.0.0.0/8, ::1 and "localhost".
+bool is_loopback(const std::string& host);
+
+class Daemon {
+ public:
+  explicit Daemon(DaemonOptions options, RunFn run = nullptr);  // nullptr: api::run_job
+  ~Daemon();  // stop()
+  Daemon(const Daemon&) = delete;
+  Daemon& operator=(const Daemon&) = delete;
+
+  // Opens the store, recovers jobs, binds and starts serving. False with *error on failure
+  // (a non-loopback address without a token, an unreadable token file, a busy port, ...).
+  bool start(std::string* error);
+
+  // Stops accepting, ends event streams, cancels running jobs (they go back to "queued" and
+  // resume at the next start) and waits for the workers. Idempotent.
+  void stop();
+
+  int port() const { return port_; }
+  std::string base_url() const;
+  Api& api() { return *api_; }
+  JobQueue& queue() { return *queue_; }
+  JobStore& store() { return *store_; }
+  EventBus& bus() { return *bus_; }
+  const DaemonOptions& options() const { return opt_; }
+
+ private:
+  DaemonOptions opt_;
+  RunFn run_;
+  std::unique_ptr<JobStore> store_;
+  std::unique_ptr<EventBus> bus_;
+  std::unique_ptr<JobQueue> queue_;
+  std::unique_ptr<Api> api_;
+  std::unique_ptr<httplib::Server> http_;
+  std::thread listen_thread_;
+  std::atomic<int> port_{0};
+  bool started_ = false;
+  bool stopped_ = false;
+};
+
+}  // namespace server

@@ -1,0 +1,632 @@
+#include "server/http_api.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "api/job_schema.h"
+
+namespace server {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+bool CaseInsensitiveLess::operator()(const std::string& a, const std::string& b) const {
+  return std::lexicographical_compare(a.begin(), a.end(), b.begin(), b.end(), [](char x, char y) {
+    return std::tolower(static_cast<unsigned char>(x)) < std::tolower(static_cast<unsigned char>(y));
+  });
+}
+
+std::string HttpRequest::header(const std::string& name) const {
+  auto it = headers.find(name);
+  return it == headers.end() ? "" : it->second;
+}
+
+std::string HttpRequest::param(const std::string& name) const {
+  auto it = query.find(name);
+  return it == query.end() ? "" : it->second;
+}
+
+bool HttpRequest::has_param(const std::string& name) const { return query.count(name) > 0; }
+
+json HttpResponse::json() const { return json::parse(body, nullptr, false); }
+
+std::string HttpResponse::header(const std::string& name) const {
+  CaseInsensitiveLess less;
+  for (const auto& [k, v] : headers) {
+    if (!less(k, name) && !less(name, k)) return v;
+  }
+  return "";
+}
+
+HttpResponse problem(int status, const std::string& type, const std::string& title,
+                     const std::string& detail, json errors) {
+  HttpResponse res;
+  res.status = status;
+  res.content_type = "application/problem+json";
+  json j{{"type", type.empty() ? "about:blank" : "urn:demd:problem:" + type},
+         {"title", title},
+         {"status", status},
+         {"detail", detail}};
+  if (!errors.is_null()) j["errors"] = std::move(errors);
+  res.body = safe_dump(j);
+  return res;
+}
+
+namespace {
+
+HttpResponse json_response(int status, const json& j) {
+  HttpResponse res;
+  res.status = status;
+  res.body = safe_dump(j);
+  return res;
+}
+
+HttpResponse not_found(const std::string& detail) {
+  return problem(404, "", "Not Found", detail);
+}
+
+HttpResponse method_not_allowed(const std::string& allow) {
+  HttpResponse r = problem(405, "", "Method Not Allowed", "allowed methods: " + allow);
+  r.headers.emplace_back("Allow", allow);
+  return r;
+}
+
+std::vector<std::string> split_path(const std::string& path) {
+  std::vector<std::string> seg;
+  std::string cur;
+  for (char c : path) {
+    if (c == '/') {
+      if (!cur.empty()) seg.push_back(cur);
+      cur.clear();
+    } else {
+      cur += c;
+    }
+  }
+  if (!cur.empty()) seg.push_back(cur);
+  return seg;
+}
+
+// FNV-1a, 64 bit: stable across builds and runs (std::hash is not promised to be).
+std::string fnv1a_hex(const std::string& s) {
+  unsigned long long h = 1469598103934665603ULL;
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", h);
+  return buf;
+}
+
+bool constant_time_equal(const std::string& a, const std::string& b) {
+  if (a.size() != b.size()) return false;
+  unsigned char d = 0;
+  for (size_t i = 0; i < a.size(); ++i) d |= static_cast<unsigned char>(a[i] ^ b[i]);
+  return d == 0;
+}
+
+bool parse_ll(const std::string& s, long long* out) {
+  if (s.empty() || s.size() > 18) return false;
+  for (char c : s) {
+    if (!std::isdigit(static_cast<unsigned char>(c))) return false;
+  }
+  *out = std::stoll(s);
+  return true;
+}
+
+json errors_json(const std::vector<api::FieldError>& errs) {
+  json a = json::array();
+  for (const auto& e : errs) a.push_back({{"pointer", e.pointer}, {"message", e.message}});
+  return a;
+}
+
+bool read_file(const fs::path& p, std::string* out) {
+  std::ifstream f(p, std::ios::binary);
+  if (!f) return false;
+  std::ostringstream ss;
+  ss << f.rdbuf();
+  *out = ss.str();
+  return true;
+}
+
+std::string content_type_for(const fs::path& p) {
+  static const std::map<std::string, std::string> types = {
+      {".html", "text/html; charset=utf-8"}, {".htm", "text/html; charset=utf-8"},
+      {".js", "text/javascript; charset=utf-8"}, {".mjs", "text/javascript; charset=utf-8"},
+      {".css", "text/css; charset=utf-8"},   {".json", "application/json"},
+      {".svg", "image/svg+xml"},             {".png", "image/png"},
+      {".jpg", "image/jpeg"},                {".jpeg", "image/jpeg"},
+      {".gif", "image/gif"},                 {".ico", "image/x-icon"},
+      {".wasm", "application/wasm"},         {".txt", "text/plain; charset=utf-8"},
+      {".map", "application/json"},          {".woff2", "font/woff2"},
+      {".woff", "font/woff"},                {".webmanifest", "application/manifest+json"},
+      {".h5", "application/x-hdf5"},         {".xdmf", "application/xml"},
+  };
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  auto it = types.find(ext);
+  return it == types.end() ? "application/octet-stream" : it->second;
+}
+
+const char* kFieldNames[] = {"rotation", "void_ratio", "particles", "contacts"};
+
+}  // namespace
+
+Api::Api(ApiConfig config, JobStore& store, JobQueue& queue, EventBus& bus)
+    : config_(std::move(config)), store_(store), queue_(queue), bus_(bus), started_at_(now_unix()) {}
+
+HttpResponse Api::handle(const HttpRequest& req) {
+  ++requests_total_;
+  try {
+    std::vector<std::string> seg = split_path(req.path);
+    if (!seg.empty() && seg[0] == "api") {
+      if (!config_.token.empty()) {
+        std::string auth = req.header("Authorization");
+        const std::string prefix = "Bearer ";
+        bool ok = auth.size() > prefix.size() && auth.compare(0, prefix.size(), prefix) == 0 &&
+                  constant_time_equal(auth.substr(prefix.size()), config_.token);
+        if (!ok) {
+          HttpResponse r = problem(401, "unauthorized", "Unauthorized",
+                                   auth.empty() ? "this daemon needs an \"Authorization: Bearer "
+                                                  "TOKEN\" header (the token is in its --token-file)"
+                                                : "the bearer token is not valid");
+          r.headers.emplace_back("WWW-Authenticate", "Bearer realm=\"demd\"");
+          return r;
+        }
+      }
+      if (seg.size() < 2 || seg[1] != "v1") {
+        return not_found("unknown API version; this daemon serves /api/v1");
+      }
+      return route_api(req, seg);
+    }
+    return static_file(req);
+  } catch (const std::exception& e) {
+    return problem(500, "", "Internal Server Error", e.what());
+  }
+}
+
+HttpResponse Api::route_api(const HttpRequest& req, const std::vector<std::string>& seg) {
+  const std::string& m = req.method;
+  const bool get = (m == "GET" || m == "HEAD");
+  if (seg.size() == 3) {
+    const std::string& what = seg[2];
+    if (what == "health") {
+      if (!get) return method_not_allowed("GET");
+      return json_response(200, {{"status", "ok"},
+                                 {"uptime_s", now_unix() - started_at_},
+                                 {"queued", queue_.queued()},
+                                 {"running", queue_.running()},
+                                 {"workers", queue_.config().workers}});
+    }
+    if (what == "metrics") {
+      if (!get) return method_not_allowed("GET");
+      return metrics();
+    }
+    if (what == "scenes") {
+      if (!get) return method_not_allowed("GET");
+      return json_response(200, api::scenes_catalog());
+    }
+    if (what == "events") {
+      if (!get) return method_not_allowed("GET");
+      return events(req, "");
+    }
+    if (what == "jobs") {
+      if (get) return list_jobs(req);
+      if (m == "POST") return submit(req);
+      return method_not_allowed("GET, POST");
+    }
+    return not_found("no such route: " + req.path);
+  }
+  if (seg.size() >= 4 && seg[2] == "jobs") {
+    const std::string& id = seg[3];
+    auto rec = store_.get(id);
+    if (!rec) return not_found("no job with id " + id);
+    if (seg.size() == 4) {
+      if (get) return json_response(200, rec->to_api_json());
+      if (m == "DELETE") {
+        auto res = queue_.cancel(id, config_.cancel_wait);
+        if (res.status == JobQueue::Status::kNotFound) return not_found("no job with id " + id);
+        if (res.status == JobQueue::Status::kConflict) {
+          return problem(409, "job-terminal", "Conflict",
+                         "job " + id + " is already " + to_string(res.record.state) +
+                             "; only queued or running jobs can be cancelled");
+        }
+        // Still running when the wait ran out: the cancellation is under way.
+        return json_response(res.record.state == JobState::kRunning ? 202 : 200,
+                             res.record.to_api_json());
+      }
+      return method_not_allowed("GET, DELETE");
+    }
+    const std::string& what = seg[4];
+    if (what == "retry" && seg.size() == 5) {
+      if (m != "POST") return method_not_allowed("POST");
+      auto res = queue_.retry(id);
+      switch (res.status) {
+        case JobQueue::Status::kOk:
+          return json_response(200, res.record.to_api_json());
+        case JobQueue::Status::kNotFound:
+          return not_found("no job with id " + id);
+        case JobQueue::Status::kConflict:
+          return problem(409, "job-not-retryable", "Conflict",
+                         "job " + id + " is " + to_string(res.record.state) +
+                             "; only failed or cancelled jobs can be retried");
+        case JobQueue::Status::kFull: {
+          HttpResponse r = problem(503, "queue-full", "Queue Full",
+                                   "the queue already holds its limit of " +
+                                       std::to_string(queue_.config().max_queue) +
+                                       " waiting jobs (demd --max-queue); retry later");
+          r.headers.emplace_back("Retry-After", "5");
+          return r;
+        }
+        default:
+          return problem(503, "shutting-down", "Service Unavailable", "the daemon is stopping");
+      }
+    }
+    if (what == "events" && seg.size() == 5) {
+      if (!get) return method_not_allowed("GET");
+      return events(req, id);
+    }
+    if (what == "series" || what == "fields" || what == "result") {
+      if (!get) return method_not_allowed("GET");
+      return job_files(req, *rec, what, seg);
+    }
+  }
+  return not_found("no such route: " + req.path);
+}
+
+HttpResponse Api::submit(const HttpRequest& req) {
+  if (req.body.size() > config_.max_body) {
+    return problem(413, "body-too-large", "Payload Too Large",
+                   "the request body has " + std::to_string(req.body.size()) +
+                       " bytes; this daemon accepts at most " + std::to_string(config_.max_body) +
+                       " bytes (demd --max-body)");
+  }
+  json body = json::parse(req.body, nullptr, false);
+  if (body.is_discarded()) {
+    std::string detail;
+    try {
+      json ignored = json::parse(req.body);
+      (void)ignored;
+    } catch (const std::exception& e) {
+      detail = e.what();
+    }
+    return problem(400, "malformed-json", "Bad Request",
+                   "the request body is not valid JSON: " + detail);
+  }
+  if (!body.is_object()) {
+    return problem(422, "invalid-job", "Invalid Job", "the job has 1 problem",
+                   json::array({{{"pointer", ""}, {"message", "a job must be a JSON object"}}}));
+  }
+  std::string key = req.header("Idempotency-Key");
+  if (key.size() > 200) {
+    return problem(400, "bad-idempotency-key", "Bad Request",
+                   "the Idempotency-Key header may have at most 200 characters");
+  }
+  // "priority" is the daemon's field, not the engine's: take it off before validation.
+  json job = body;
+  int priority = 0;
+  if (job.contains("priority")) {
+    const json& p = job["priority"];
+    if (!p.is_number_integer() || p.get<long long>() < -1000 || p.get<long long>() > 1000) {
+      return problem(422, "invalid-job", "Invalid Job", "the job has 1 problem",
+                     json::array({{{"pointer", "/priority"},
+                                   {"message", "priority must be an integer from -1000 to 1000 "
+                                               "(higher runs first; default 0)"}}}));
+    }
+    priority = p.get<int>();
+    job.erase("priority");
+  }
+  std::vector<api::FieldError> errs;
+  json normalized;
+  try {
+    errs = api::validate_job(job);
+    if (errs.empty()) {
+      normalized = api::normalize_job(job);
+      errs = api::check_limits(normalized, config_.limits);
+      if (!errs.empty()) {
+        return problem(422, "limits-exceeded", "Job Exceeds Limits",
+                       "the job exceeds this daemon's limits (demd --max-particles; max steps " +
+                           std::to_string(config_.limits.max_steps) + ")",
+                       errors_json(errs));
+      }
+    }
+  } catch (const std::exception& e) {
+    errs.push_back({"", e.what()});
+  }
+  if (!errs.empty()) {
+    return problem(422, "invalid-job", "Invalid Job",
+                   "the job has " + std::to_string(errs.size()) +
+                       (errs.size() == 1 ? " problem" : " problems"),
+                   errors_json(errs));
+  }
+  auto res = queue_.submit(normalized, priority, key, fnv1a_hex(body.dump()));
+  switch (res.status) {
+    case JobQueue::Status::kOk: {
+      HttpResponse r = json_response(201, res.record.to_api_json());
+      r.headers.emplace_back("Location", "/api/v1/jobs/" + res.record.id);
+      return r;
+    }
+    case JobQueue::Status::kExisting: {
+      HttpResponse r = json_response(200, res.record.to_api_json());
+      r.headers.emplace_back("Location", "/api/v1/jobs/" + res.record.id);
+      return r;
+    }
+    case JobQueue::Status::kConflict:
+      return problem(409, "idempotency-key-reused", "Conflict",
+                     "the Idempotency-Key was already used for job " + res.record.id +
+                         " with a different body");
+    case JobQueue::Status::kFull: {
+      HttpResponse r = problem(503, "queue-full", "Queue Full",
+                               "the queue already holds its limit of " +
+                                   std::to_string(queue_.config().max_queue) +
+                                   " waiting jobs (demd --max-queue); retry later");
+      r.headers.emplace_back("Retry-After", "5");
+      return r;
+    }
+    default:
+      return problem(503, "shutting-down", "Service Unavailable", "the daemon is stopping");
+  }
+}
+
+HttpResponse Api::list_jobs(const HttpRequest& req) {
+  std::optional<JobState> state;
+  if (req.has_param("state")) {
+    state = parse_state(req.param("state"));
+    if (!state) {
+      return problem(400, "bad-parameter", "Bad Request", "unknown state filter",
+                     json::array({{{"parameter", "state"},
+                                   {"message", "one of queued, running, succeeded, failed, "
+                                               "cancelled"}}}));
+    }
+  }
+  long long limit = 50;
+  if (req.has_param("limit")) {
+    if (!parse_ll(req.param("limit"), &limit) || limit < 1 || limit > 500) {
+      return problem(400, "bad-parameter", "Bad Request", "bad limit",
+                     json::array({{{"parameter", "limit"},
+                                   {"message", "an integer from 1 to 500 (default 50)"}}}));
+    }
+  }
+  long long cursor = 0;
+  if (req.has_param("cursor") && !req.param("cursor").empty()) {
+    if (!parse_ll(req.param("cursor"), &cursor) || cursor < 1) {
+      return problem(400, "bad-parameter", "Bad Request", "bad cursor",
+                     json::array({{{"parameter", "cursor"},
+                                   {"message", "pass the next_cursor of the previous page"}}}));
+    }
+  }
+  bool more = false;
+  auto recs = store_.list(state, cursor, static_cast<size_t>(limit), &more);
+  json jobs = json::array();
+  for (const auto& r : recs) jobs.push_back(r.to_api_json());
+  json out{{"jobs", jobs},
+           {"next_cursor", more && !recs.empty() ? json(std::to_string(recs.back().seq))
+                                                 : json(nullptr)}};
+  return json_response(200, out);
+}
+
+HttpResponse Api::job_files(const HttpRequest& req, const JobRecord& r, const std::string& what,
+                            const std::vector<std::string>& seg) {
+  fs::path dir = queue_.job_dir(r.id);
+  if (what == "series") {
+    if (seg.size() != 5) return not_found("no such route: " + req.path);
+    fs::path p = dir / "series.json";
+    if (!fs::is_regular_file(p)) {
+      return not_found("job " + r.id + " has no series yet (state " + to_string(r.state) + ")");
+    }
+    HttpResponse res;
+    res.file_path = p.string();
+    return res;
+  }
+  if (what == "result") {
+    if (seg.size() != 5) return not_found("no such route: " + req.path);
+    std::string format = req.has_param("format") ? req.param("format") : "h5";
+    if (format != "h5" && format != "hdf5" && format != "xdmf") {
+      return problem(400, "bad-parameter", "Bad Request", "unknown result format",
+                     json::array({{{"parameter", "format"}, {"message", "h5 (default) or xdmf"}}}));
+    }
+    fs::path p = dir / (format == "xdmf" ? "result.xdmf" : "result.h5");
+    if (r.state != JobState::kSucceeded || !fs::is_regular_file(p)) {
+      return not_found("job " + r.id + " has no result (state " + to_string(r.state) +
+                       "); results exist once a job has succeeded");
+    }
+    HttpResponse res;
+    res.file_path = p.string();
+    res.content_type = content_type_for(p);
+    res.headers.emplace_back("Content-Disposition", "attachment; filename=\"" + r.id + "-" +
+                                                        p.filename().string() + "\"");
+    return res;
+  }
+  // fields/{name}
+  if (seg.size() != 6) return not_found("use /api/v1/jobs/ID/fields/NAME?frame=latest|N");
+  const std::string& name = seg[5];
+  if (std::find(std::begin(kFieldNames), std::end(kFieldNames), name) == std::end(kFieldNames)) {
+    return not_found("unknown field \"" + name +
+                     "\"; fields are rotation, void_ratio, particles, contacts");
+  }
+  std::string frame_s = req.has_param("frame") ? req.param("frame") : "latest";
+  long long frame = -1;
+  if (frame_s != "latest" && !parse_ll(frame_s, &frame)) {
+    return problem(400, "bad-parameter", "Bad Request", "bad frame",
+                   json::array({{{"parameter", "frame"},
+                                 {"message", "\"latest\" or a frame number from frames/index"}}}));
+  }
+  std::string index_text;
+  json index;
+  if (read_file(dir / "frames" / "index.json", &index_text)) {
+    index = json::parse(index_text, nullptr, false);
+  }
+  if (!index.is_array() || index.empty()) {
+    return not_found("job " + r.id + " has written no frames yet (state " + to_string(r.state) + ")");
+  }
+  bool found = false;
+  long long latest = -1;
+  for (const auto& e : index) {
+    if (!e.is_object() || !e.contains("frame") || !e["frame"].is_number_integer()) continue;
+    long long f = e["frame"].get<long long>();
+    latest = std::max(latest, f);
+    if (f == frame) found = true;
+  }
+  if (frame_s == "latest") {
+    frame = latest;
+    found = latest >= 0;
+  }
+  if (!found) return not_found("job " + r.id + " has no frame " + frame_s);
+  char num[32];
+  std::snprintf(num, sizeof num, "%06lld", frame);
+  fs::path p = dir / "frames" / num / (name + ".json");
+  if (!fs::is_regular_file(p)) {
+    return not_found("frame " + std::to_string(frame) + " of job " + r.id + " has no " + name);
+  }
+  HttpResponse res;
+  res.file_path = p.string();
+  res.headers.emplace_back("X-Demd-Frame", std::to_string(frame));
+  return res;
+}
+
+HttpResponse Api::events(const HttpRequest& req, const std::string& job_id) {
+  std::string last = req.header("Last-Event-ID");
+  if (last.empty()) last = req.param("last_event_id");
+  long long last_id = 0;
+  bool has_last = !last.empty();
+  if (has_last && !parse_ll(last, &last_id)) {
+    return problem(400, "bad-parameter", "Bad Request",
+                   "Last-Event-ID must be the id of an event this daemon sent");
+  }
+  HttpResponse res;
+  res.content_type = "text/event-stream";
+  res.headers.emplace_back("Cache-Control", "no-cache");
+  res.headers.emplace_back("X-Accel-Buffering", "no");
+  res.stream = [this, job_id, has_last, last_id](StreamSink& sink) {
+    run_stream(sink, job_id, has_last, last_id);
+  };
+  return res;
+}
+
+void Api::run_stream(StreamSink& sink, std::string job_id, bool has_last_id, long long last_id) {
+  struct Counter {
+    std::atomic<int>& n;
+    explicit Counter(std::atomic<int>& c) : n(c) { ++n; }
+    ~Counter() { --n; }
+  } counter(open_streams_);
+  const bool per_job = !job_id.empty();
+  long long cursor;
+  std::vector<Event> replay;
+  if (per_job) {
+    auto rec = store_.get(job_id);
+    if (!rec) return;
+    const bool terminal = is_terminal(rec->state);
+    // Without Last-Event-ID a job's stream replays what the ring still holds of that job.
+    cursor = has_last_id ? last_id : 0;
+    replay = bus_.since(cursor, job_id);
+    bool has_end = false;
+    for (const auto& e : replay) {
+      if (e.type == "state" && is_terminal(parse_state(e.data.value("state", "")).value_or(JobState::kQueued))) {
+        has_end = true;
+      }
+    }
+    if (terminal && !has_end) {
+      // The job ended before the replayed range: send its final state (without an id, so
+      // the client's Last-Event-ID stays where it was) and end the stream.
+      if (!sink.write("retry: 2000\n\n")) return;
+      for (const auto& e : replay) {
+        if (!sink.write(format_sse(e))) return;
+      }
+      json data = rec->to_api_json();
+      data.erase("job");
+      data["job_id"] = job_id;
+      sink.write("event: state\ndata: " + safe_dump(data) + "\n\n");
+      return;
+    }
+  } else {
+    cursor = has_last_id ? last_id : bus_.last_id();
+    replay = bus_.since(cursor);
+  }
+  if (!sink.write("retry: 2000\n\n")) return;
+  auto last_write = std::chrono::steady_clock::now();
+  auto send = [&](const std::vector<Event>& evs) -> bool {  // false: stop the stream
+    for (const auto& e : evs) {
+      if (!sink.write(format_sse(e))) return false;
+      cursor = e.id;
+      last_write = std::chrono::steady_clock::now();
+      if (per_job && e.type == "state" &&
+          is_terminal(parse_state(e.data.value("state", "")).value_or(JobState::kQueued))) {
+        return false;
+      }
+    }
+    return true;
+  };
+  if (!send(replay)) return;
+  const auto poll = std::min<std::chrono::milliseconds>(config_.sse_keepalive,
+                                                        std::chrono::milliseconds(500));
+  while (sink.alive() && !bus_.closed()) {
+    auto evs = bus_.wait_after(cursor, job_id, poll);
+    if (!evs.empty()) {
+      if (!send(evs)) return;
+    } else if (std::chrono::steady_clock::now() - last_write >= config_.sse_keepalive) {
+      if (!sink.write(": keep-alive\n\n")) return;
+      last_write = std::chrono::steady_clock::now();
+    }
+  }
+}
+
+HttpResponse Api::metrics() {
+  std::ostringstream o;
+  auto counts = store_.count_by_state();
+  o << "# HELP demd_queue_depth Jobs waiting to run.\n# TYPE demd_queue_depth gauge\n"
+    << "demd_queue_depth " << queue_.queued() << "\n";
+  o << "# HELP demd_queue_capacity Most jobs that may wait (--max-queue).\n"
+       "# TYPE demd_queue_capacity gauge\n"
+    << "demd_queue_capacity " << queue_.config().max_queue << "\n";
+  o << "# HELP demd_workers Worker threads.\n# TYPE demd_workers gauge\n"
+    << "demd_workers " << queue_.config().workers << "\n";
+  o << "# HELP demd_jobs Jobs by state.\n# TYPE demd_jobs gauge\n";
+  for (const auto& [st, n] : counts) o << "demd_jobs{state=\"" << to_string(st) << "\"} " << n << "\n";
+  o << "# HELP demd_particle_steps_per_second Particle-steps per second of the running jobs.\n"
+       "# TYPE demd_particle_steps_per_second gauge\n"
+    << "demd_particle_steps_per_second " << queue_.running_particle_steps_per_s() << "\n";
+  o << "# HELP demd_http_requests_total HTTP requests received.\n"
+       "# TYPE demd_http_requests_total counter\n"
+    << "demd_http_requests_total " << requests_total_.load() << "\n";
+  o << "# HELP demd_event_streams Open Server-Sent Events streams.\n"
+       "# TYPE demd_event_streams gauge\n"
+    << "demd_event_streams " << open_streams_.load() << "\n";
+  HttpResponse res;
+  res.content_type = "text/plain; version=0.0.4; charset=utf-8";
+  res.body = o.str();
+  return res;
+}
+
+HttpResponse Api::static_file(const HttpRequest& req) {
+  if (req.method != "GET" && req.method != "HEAD") return method_not_allowed("GET");
+  if (config_.web_dir.empty()) return not_found("this daemon serves no web files");
+  std::string rel = req.path;
+  if (rel.empty() || rel == "/") rel = "/index.html";
+  if (rel.find('\0') != std::string::npos || rel.find('\\') != std::string::npos) {
+    return problem(400, "bad-path", "Bad Request", "the path has characters that are not allowed");
+  }
+  for (const auto& s : split_path(rel)) {
+    if (s == "..") return problem(400, "bad-path", "Bad Request", "\"..\" is not allowed in paths");
+  }
+  std::error_code ec;
+  fs::path base = fs::canonical(config_.web_dir, ec);
+  if (ec) return not_found("the web folder is missing");
+  fs::path full = fs::weakly_canonical(base / rel.substr(1), ec);
+  if (ec) return not_found("no such file: " + req.path);
+  std::string b = base.string() + "/";
+  std::string f = full.string();
+  if (f.compare(0, b.size(), b) != 0) return not_found("no such file: " + req.path);
+  if (fs::is_directory(full, ec)) full /= "index.html";
+  if (!fs::is_regular_file(full, ec)) return not_found("no such file: " + req.path);
+  HttpResponse res;
+  res.file_path = full.string();
+  res.content_type = content_type_for(full);
+  return res;
+}
+
+}  // namespace server

@@ -1,0 +1,331 @@
+#include "server/job_queue.h"
+
+#include <cstdio>
+#include <filesystem>
+
+namespace server {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+namespace {
+void log_state(const JobRecord& r, const std::string& extra = "") {
+  std::fprintf(stderr, "demd: job %s %s (attempt %d)%s%s\n", r.id.c_str(), to_string(r.state),
+               r.attempts, extra.empty() ? "" : ": ", extra.c_str());
+}
+}  // namespace
+
+JobQueue::JobQueue(QueueConfig config, JobStore& store, EventBus& bus, RunFn run)
+    : config_(std::move(config)), store_(store), bus_(bus), run_(std::move(run)) {}
+
+JobQueue::~JobQueue() { shutdown(); }
+
+std::string JobQueue::job_dir(const std::string& id) const {
+  return (fs::path(config_.data_dir) / "jobs" / id).string();
+}
+
+void JobQueue::publish_state(const JobRecord& r) {
+  json data = r.to_api_json();
+  data.erase("job");
+  bus_.publish("state", r.id, std::move(data));
+}
+
+void JobQueue::start() {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (started_) return;
+  started_ = true;
+  for (const JobRecord& r : store_.all()) {
+    if (r.state == JobState::kRunning) {
+      auto rec = store_.modify(r.id, [](JobRecord& x) {
+        x.state = JobState::kQueued;
+        x.resume = true;
+        x.attempts += 1;
+      });
+      log_state(*rec, "recovered after an unclean stop, will resume");
+      pending_.insert(Key{-rec->priority, rec->seq, rec->id});
+    } else if (r.state == JobState::kQueued) {
+      pending_.insert(Key{-r.priority, r.seq, r.id});
+    }
+  }
+  int n = std::max(1, config_.workers);
+  for (int i = 0; i < n; ++i) workers_.emplace_back([this] { worker_loop(); });
+  watchdog_ = std::thread([this] { watchdog_loop(); });
+}
+
+void JobQueue::shutdown() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (stopping_) {
+      // Already stopping (or stopped): fall through to join whatever is left.
+    }
+    stopping_ = true;
+    for (auto& [id, run] : running_) {
+      if (run->reason == StopReason::kNone) run->reason = StopReason::kShutdown;
+      run->cancel = true;
+    }
+  }
+  cv_.notify_all();
+  done_cv_.notify_all();
+  for (auto& t : workers_) {
+    if (t.joinable()) t.join();
+  }
+  workers_.clear();
+  if (watchdog_.joinable()) watchdog_.join();
+}
+
+JobQueue::Result JobQueue::submit(const json& normalized_job, int priority,
+                                  const std::string& idempotency_key,
+                                  const std::string& body_hash) {
+  std::unique_lock<std::mutex> lock(mu_);
+  if (!idempotency_key.empty()) {
+    if (auto existing = store_.find_by_idempotency_key(idempotency_key)) {
+      return {existing->body_hash == body_hash ? Status::kExisting : Status::kConflict,
+              *existing};
+    }
+  }
+  if (stopping_) return {Status::kStopping, {}};
+  if (pending_.size() >= config_.max_queue) return {Status::kFull, {}};
+  JobRecord r;
+  do {
+    r.id = random_job_id();
+  } while (store_.get(r.id));
+  r.seq = store_.next_seq();
+  r.state = JobState::kQueued;
+  r.priority = priority;
+  r.job = normalized_job;
+  r.idempotency_key = idempotency_key;
+  r.body_hash = body_hash;
+  r.created_at = now_unix();
+  r.attempts = 1;
+  store_.insert(r);  // durable before anyone hears of the job
+  pending_.insert(Key{-r.priority, r.seq, r.id});
+  lock.unlock();
+  cv_.notify_all();
+  log_state(r);
+  publish_state(r);
+  return {Status::kOk, r};
+}
+
+JobQueue::Result JobQueue::cancel(const std::string& id, std::chrono::milliseconds wait) {
+  std::unique_lock<std::mutex> lock(mu_);
+  auto rec = store_.get(id);
+  if (!rec) return {Status::kNotFound, {}};
+  auto rit = running_.find(id);
+  if (rit != running_.end()) {
+    std::shared_ptr<Running> run = rit->second;
+    if (run->reason == StopReason::kNone) run->reason = StopReason::kUser;
+    run->cancel = true;
+    done_cv_.wait_for(lock, wait, [&] { return running_.count(id) == 0; });
+    return {Status::kOk, *store_.get(id)};
+  }
+  Key key{-rec->priority, rec->seq, rec->id};
+  if (pending_.erase(key)) {
+    auto r = store_.modify(id, [](JobRecord& x) {
+      x.state = JobState::kCancelled;
+      x.finished_at = now_unix();
+    });
+    lock.unlock();
+    log_state(*r, "cancelled while queued");
+    publish_state(*r);
+    return {Status::kOk, *r};
+  }
+  return {Status::kConflict, *rec};
+}
+
+JobQueue::Result JobQueue::retry(const std::string& id) {
+  std::unique_lock<std::mutex> lock(mu_);
+  auto rec = store_.get(id);
+  if (!rec) return {Status::kNotFound, {}};
+  if (rec->state != JobState::kFailed && rec->state != JobState::kCancelled) {
+    return {Status::kConflict, *rec};
+  }
+  if (stopping_) return {Status::kStopping, *rec};
+  if (pending_.size() >= config_.max_queue) return {Status::kFull, *rec};
+  auto r = store_.modify(id, [](JobRecord& x) {
+    x.state = JobState::kQueued;
+    x.attempts += 1;
+    x.resume = false;
+    x.error.clear();
+    x.summary = nullptr;
+    x.progress = 0;
+    x.phase.clear();
+    x.step = 0;
+    x.eta_s = -1;
+    x.particle_steps_per_s = 0;
+    x.started_at = 0;
+    x.finished_at = 0;
+  });
+  pending_.insert(Key{-r->priority, r->seq, r->id});
+  lock.unlock();
+  cv_.notify_all();
+  log_state(*r, "retried");
+  publish_state(*r);
+  return {Status::kOk, *r};
+}
+
+size_t JobQueue::queued() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return pending_.size();
+}
+
+size_t JobQueue::running() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return running_.size();
+}
+
+double JobQueue::running_particle_steps_per_s() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  double s = 0;
+  for (const auto& [id, run] : running_) s += run->particle_steps_per_s;
+  return s;
+}
+
+void JobQueue::worker_loop() {
+  for (;;) {
+    std::string id;
+    std::shared_ptr<Running> run;
+    {
+      std::unique_lock<std::mutex> lock(mu_);
+      cv_.wait(lock, [&] { return stopping_ || !pending_.empty(); });
+      if (stopping_) return;
+      id = std::get<2>(*pending_.begin());
+      pending_.erase(pending_.begin());
+      run = std::make_shared<Running>();
+      run->started = std::chrono::steady_clock::now();
+      running_[id] = run;
+    }
+    run_one(id, run);
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      running_.erase(id);
+    }
+    done_cv_.notify_all();
+  }
+}
+
+void JobQueue::run_one(const std::string& id, std::shared_ptr<Running> run) {
+  auto rec = store_.modify(id, [](JobRecord& x) {
+    x.state = JobState::kRunning;
+    x.started_at = now_unix();
+    x.finished_at = 0;
+  });
+  if (!rec) return;
+  log_state(*rec, rec->resume ? "resuming from checkpoint" : "");
+  publish_state(*rec);
+
+  api::RunOptions opts;
+  opts.out_dir = job_dir(id);
+  opts.threads = std::max(1, config_.threads_per_job);
+  opts.resume = rec->resume;
+  opts.checkpoint_interval_s = config_.checkpoint_interval_s;
+  opts.cancel = &run->cancel;
+
+  auto last_persist = std::chrono::steady_clock::now();
+  api::RunCallbacks cb;
+  // Both callbacks run on this worker thread (the runner's thread).
+  cb.on_progress = [&](const json& p) {
+    auto now = std::chrono::steady_clock::now();
+    bool persist = std::chrono::duration<double>(now - last_persist).count() >=
+                   config_.progress_persist_s;
+    if (persist) last_persist = now;
+    double ps = p.value("particle_steps_per_s", 0.0);
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      run->particle_steps_per_s = ps;
+    }
+    try {
+      store_.modify(
+          id,
+          [&](JobRecord& x) {
+            x.progress = p.value("progress", x.progress);
+            x.phase = p.value("phase", x.phase);
+            x.step = p.value("step", x.step);
+            x.u_over_h = p.value("u_over_h", x.u_over_h);
+            x.eta_s = p.value("eta_s", x.eta_s);
+            x.particle_steps_per_s = ps;
+            if (p.contains("K")) x.latest["K"] = p["K"];
+            if (p.contains("contacts")) x.latest["contacts"] = p["contacts"];
+          },
+          persist);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "demd: job %s: cannot record progress: %s\n", id.c_str(), e.what());
+    }
+    bus_.publish("progress", id, p);
+  };
+  cb.on_frame = [&](const json& f) { bus_.publish("frame", id, f); };
+
+  api::RunResult result;
+  try {
+    result = run_(rec->job, opts, cb);
+  } catch (const std::exception& e) {
+    result.status = api::RunResult::Status::kFailed;
+    result.error = std::string("internal error: ") + e.what();
+  } catch (...) {
+    result.status = api::RunResult::Status::kFailed;
+    result.error = "internal error";
+  }
+
+  StopReason reason;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    reason = run->reason;
+  }
+  using S = api::RunResult::Status;
+  JobState final_state;
+  std::string error;
+  bool requeue = false;
+  if (result.status == S::kSucceeded) {
+    final_state = JobState::kSucceeded;
+  } else if (reason == StopReason::kShutdown) {
+    final_state = JobState::kQueued;  // daemon shutdown: resume at next start
+    requeue = true;
+  } else if (reason == StopReason::kTimeout) {
+    final_state = JobState::kFailed;
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "the job ran longer than the daemon's limit of %g s (demd --job-timeout-s); "
+                  "reduce the job's size or raise the limit",
+                  config_.job_timeout_s);
+    error = buf;
+  } else if (result.status == S::kCancelled || reason == StopReason::kUser) {
+    final_state = JobState::kCancelled;
+  } else {
+    final_state = JobState::kFailed;
+    error = result.error.empty() ? "the run failed without a message" : result.error;
+  }
+  auto done = store_.modify(id, [&](JobRecord& x) {
+    x.state = final_state;
+    x.particle_steps_per_s = 0;
+    if (requeue) {
+      x.resume = true;
+      x.attempts += 1;
+    } else {
+      x.finished_at = now_unix();
+      x.error = error;
+      if (!result.summary.is_null()) x.summary = result.summary;
+      if (final_state == JobState::kSucceeded) x.progress = 1;
+    }
+  });
+  if (done) {
+    log_state(*done, requeue ? "stopped by daemon shutdown, will resume" : error);
+    publish_state(*done);
+  }
+}
+
+void JobQueue::watchdog_loop() {
+  std::unique_lock<std::mutex> lock(mu_);
+  while (!stopping_) {
+    cv_.wait_for(lock, std::chrono::milliseconds(200));
+    if (config_.job_timeout_s <= 0) continue;
+    auto now = std::chrono::steady_clock::now();
+    for (auto& [id, run] : running_) {
+      if (run->reason == StopReason::kNone &&
+          std::chrono::duration<double>(now - run->started).count() > config_.job_timeout_s) {
+        run->reason = StopReason::kTimeout;
+        run->cancel = true;
+      }
+    }
+  }
+}
+
+}  // namespace server

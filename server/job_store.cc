@@ -1,0 +1,292 @@
+#include "server/job_store.h"
+
+#include <sqlite3.h>
+
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <random>
+#include <stdexcept>
+
+namespace server {
+
+using nlohmann::json;
+
+const char* to_string(JobState s) {
+  switch (s) {
+    case JobState::kQueued: return "queued";
+    case JobState::kRunning: return "running";
+    case JobState::kSucceeded: return "succeeded";
+    case JobState::kFailed: return "failed";
+    case JobState::kCancelled: return "cancelled";
+  }
+  return "unknown";
+}
+
+std::optional<JobState> parse_state(const std::string& s) {
+  for (JobState st : {JobState::kQueued, JobState::kRunning, JobState::kSucceeded,
+                      JobState::kFailed, JobState::kCancelled}) {
+    if (s == to_string(st)) return st;
+  }
+  return std::nullopt;
+}
+
+double now_unix() {
+  using namespace std::chrono;
+  return duration<double>(system_clock::now().time_since_epoch()).count();
+}
+
+json iso8601(double t) {
+  if (t <= 0) return nullptr;
+  std::time_t secs = static_cast<std::time_t>(t);
+  int ms = static_cast<int>((t - static_cast<double>(secs)) * 1000.0);
+  if (ms > 999) ms = 999;
+  std::tm tm{};
+  gmtime_r(&secs, &tm);
+  char buf[80];
+  std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900,
+                tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, ms);
+  return std::string(buf);
+}
+
+std::string random_job_id() {
+  static thread_local std::random_device rd;
+  unsigned long long v = (static_cast<unsigned long long>(rd()) << 32) ^ rd();
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", v);
+  return buf;
+}
+
+json JobRecord::to_storage_json() const {
+  return json{{"id", id},
+              {"seq", seq},
+              {"state", to_string(state)},
+              {"priority", priority},
+              {"job", job},
+              {"idempotency_key", idempotency_key},
+              {"body_hash", body_hash},
+              {"created_at", created_at},
+              {"started_at", started_at},
+              {"finished_at", finished_at},
+              {"attempts", attempts},
+              {"resume", resume},
+              {"progress", progress},
+              {"phase", phase},
+              {"step", step},
+              {"u_over_h", u_over_h},
+              {"eta_s", eta_s},
+              {"particle_steps_per_s", particle_steps_per_s},
+              {"latest", latest},
+              {"summary", summary},
+              {"error", error}};
+}
+
+JobRecord JobRecord::from_storage_json(const json& j) {
+  JobRecord r;
+  r.id = j.value("id", "");
+  r.seq = j.value("seq", 0LL);
+  r.state = parse_state(j.value("state", "queued")).value_or(JobState::kQueued);
+  r.priority = j.value("priority", 0);
+  r.job = j.value("job", json::object());
+  r.idempotency_key = j.value("idempotency_key", "");
+  r.body_hash = j.value("body_hash", "");
+  r.created_at = j.value("created_at", 0.0);
+  r.started_at = j.value("started_at", 0.0);
+  r.finished_at = j.value("finished_at", 0.0);
+  r.attempts = j.value("attempts", 1);
+  r.resume = j.value("resume", false);
+  r.progress = j.value("progress", 0.0);
+  r.phase = j.value("phase", "");
+  r.step = j.value("step", 0LL);
+  r.u_over_h = j.value("u_over_h", 0.0);
+  r.eta_s = j.value("eta_s", -1.0);
+  r.particle_steps_per_s = j.value("particle_steps_per_s", 0.0);
+  r.latest = j.value("latest", json::object());
+  if (j.contains("summary")) r.summary = j["summary"];
+  r.error = j.value("error", "");
+  return r;
+}
+
+json JobRecord::to_api_json() const {
+  json j{{"id", id},
+         {"state", to_string(state)},
+         {"priority", priority},
+         {"scene", job.is_object() && job.contains("scene") ? job["scene"] : json(nullptr)},
+         {"progress", progress},
+         {"phase", phase.empty() ? json(nullptr) : json(phase)},
+         {"step", step},
+         {"u_over_h", u_over_h},
+         {"eta_s", eta_s < 0 ? json(nullptr) : json(eta_s)},
+         {"particle_steps_per_s", particle_steps_per_s},
+         {"latest", latest},
+         {"summary", summary},
+         {"error", error.empty() ? json(nullptr) : json(error)},
+         {"created_at", iso8601(created_at)},
+         {"started_at", iso8601(started_at)},
+         {"finished_at", iso8601(finished_at)},
+         {"attempts", attempts},
+         {"resume", resume},
+         {"job", job}};
+  return j;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+namespace {
+struct Stmt {
+  sqlite3_stmt* s = nullptr;
+  Stmt(sqlite3* db, const char* sql) {
+    if (sqlite3_prepare_v2(db, sql, -1, &s, nullptr) != SQLITE_OK) {
+      throw std::runtime_error(std::string("sqlite prepare: ") + sqlite3_errmsg(db));
+    }
+  }
+  ~Stmt() { sqlite3_finalize(s); }
+};
+}  // namespace
+
+JobStore::JobStore(const std::string& path) {
+  if (sqlite3_open_v2(path.c_str(), &db_,
+                      SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX,
+                      nullptr) != SQLITE_OK) {
+    std::string msg = db_ ? sqlite3_errmsg(db_) : "out of memory";
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw std::runtime_error("cannot open job database " + path + ": " + msg);
+  }
+  sqlite3_busy_timeout(db_, 5000);
+  exec_locked("PRAGMA journal_mode=WAL");
+  exec_locked("PRAGMA synchronous=FULL");
+  exec_locked(
+      "CREATE TABLE IF NOT EXISTS jobs ("
+      " id TEXT PRIMARY KEY,"
+      " seq INTEGER NOT NULL UNIQUE,"
+      " state TEXT NOT NULL,"
+      " idem_key TEXT,"
+      " data TEXT NOT NULL)");
+  exec_locked("CREATE UNIQUE INDEX IF NOT EXISTS jobs_idem ON jobs(idem_key) WHERE idem_key IS NOT NULL");
+  Stmt st(db_, "SELECT data FROM jobs ORDER BY seq");
+  while (sqlite3_step(st.s) == SQLITE_ROW) {
+    const char* txt = reinterpret_cast<const char*>(sqlite3_column_text(st.s, 0));
+    json j = json::parse(txt ? txt : "{}", nullptr, false);
+    if (j.is_discarded()) continue;
+    JobRecord r = JobRecord::from_storage_json(j);
+    if (r.id.empty()) continue;
+    max_seq_ = std::max(max_seq_, r.seq);
+    by_seq_[r.seq] = r.id;
+    if (!r.idempotency_key.empty()) by_key_[r.idempotency_key] = r.id;
+    jobs_[r.id] = std::move(r);
+  }
+}
+
+JobStore::~JobStore() {
+  if (db_) sqlite3_close(db_);
+}
+
+void JobStore::exec_locked(const char* sql) {
+  char* err = nullptr;
+  if (sqlite3_exec(db_, sql, nullptr, nullptr, &err) != SQLITE_OK) {
+    std::string msg = err ? err : "unknown error";
+    sqlite3_free(err);
+    throw std::runtime_error(std::string("sqlite: ") + msg + " in: " + sql);
+  }
+}
+
+long long JobStore::next_seq() {
+  std::lock_guard<std::mutex> lock(mu_);
+  return ++max_seq_;
+}
+
+void JobStore::write_locked(const JobRecord& r, bool insert) {
+  const char* sql = insert
+      ? "INSERT INTO jobs (id, seq, state, idem_key, data) VALUES (?1, ?2, ?3, ?4, ?5)"
+      : "UPDATE jobs SET seq = ?2, state = ?3, idem_key = ?4, data = ?5 WHERE id = ?1";
+  Stmt st(db_, sql);
+  std::string data = r.to_storage_json().dump();
+  sqlite3_bind_text(st.s, 1, r.id.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_int64(st.s, 2, r.seq);
+  sqlite3_bind_text(st.s, 3, to_string(r.state), -1, SQLITE_STATIC);
+  if (r.idempotency_key.empty()) {
+    sqlite3_bind_null(st.s, 4);
+  } else {
+    sqlite3_bind_text(st.s, 4, r.idempotency_key.c_str(), -1, SQLITE_TRANSIENT);
+  }
+  sqlite3_bind_text(st.s, 5, data.c_str(), -1, SQLITE_TRANSIENT);
+  if (sqlite3_step(st.s) != SQLITE_DONE) {
+    throw std::runtime_error(std::string("sqlite write: ") + sqlite3_errmsg(db_));
+  }
+}
+
+void JobStore::insert(const JobRecord& r) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (jobs_.count(r.id)) throw std::runtime_error("duplicate job id " + r.id);
+  write_locked(r, true);  // autocommit: durable on return (synchronous=FULL)
+  max_seq_ = std::max(max_seq_, r.seq);
+  by_seq_[r.seq] = r.id;
+  if (!r.idempotency_key.empty()) by_key_[r.idempotency_key] = r.id;
+  jobs_[r.id] = r;
+}
+
+std::optional<JobRecord> JobStore::modify(const std::string& id,
+                                          const std::function<void(JobRecord&)>& fn,
+                                          bool persist) {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = jobs_.find(id);
+  if (it == jobs_.end()) return std::nullopt;
+  fn(it->second);
+  if (persist) write_locked(it->second, false);
+  return it->second;
+}
+
+std::optional<JobRecord> JobStore::get(const std::string& id) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = jobs_.find(id);
+  if (it == jobs_.end()) return std::nullopt;
+  return it->second;
+}
+
+std::optional<JobRecord> JobStore::find_by_idempotency_key(const std::string& key) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = by_key_.find(key);
+  if (it == by_key_.end()) return std::nullopt;
+  return jobs_.at(it->second);
+}
+
+std::vector<JobRecord> JobStore::list(std::optional<JobState> state, long long before_seq,
+                                      size_t limit, bool* more) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::vector<JobRecord> out;
+  if (more) *more = false;
+  auto it = before_seq > 0 ? by_seq_.lower_bound(before_seq) : by_seq_.end();
+  while (it != by_seq_.begin()) {
+    --it;
+    const JobRecord& r = jobs_.at(it->second);
+    if (state && r.state != *state) continue;
+    if (out.size() == limit) {
+      if (more) *more = true;
+      break;
+    }
+    out.push_back(r);
+  }
+  return out;
+}
+
+std::vector<JobRecord> JobStore::all() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::vector<JobRecord> out;
+  out.reserve(jobs_.size());
+  for (const auto& [seq, id] : by_seq_) out.push_back(jobs_.at(id));
+  return out;
+}
+
+std::map<JobState, size_t> JobStore::count_by_state() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::map<JobState, size_t> out;
+  for (JobState st : {JobState::kQueued, JobState::kRunning, JobState::kSucceeded,
+                      JobState::kFailed, JobState::kCancelled}) {
+    out[st] = 0;
+  }
+  for (const auto& [id, r] : jobs_) out[r.state]++;
+  return out;
+}
+
+}  // namespace server

@@ -1,0 +1,108 @@
+// job_store.h: durable job records. Every record lives in memory (the daemon reads from there)
+// and in SQLite (DATA/demd.sqlite, WAL, synchronous=FULL) so that a restart finds it again.
+//
+// Threads: every public method of JobStore may be called from any thread; one internal mutex
+// serialises them (the SQLite connection is used only under it).
+#pragma once
+#include <functional>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+struct sqlite3;
+
+namespace server {
+
+enum class JobState { kQueued, kRunning, kSucceeded, kFailed, kCancelled };
+const char* to_string(JobState s);
+std::optional<JobState> parse_state(const std::string& s);
+inline bool is_terminal(JobState s) {
+  return s == JobState::kSucceeded || s == JobState::kFailed || s == JobState::kCancelled;
+}
+
+// Seconds since the Unix epoch (wall clock), with sub-second resolution.
+double now_unix();
+// "2024-05-01T12:00:00.123Z"; null for t <= 0.
+nlohmann::json iso8601(double t);
+// JSON text; invalid UTF-8 in strings is replaced instead of throwing.
+inline std::string safe_dump(const nlohmann::json& j, int indent = -1) {
+  return j.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+// 16 lower-case hex characters from std::random_device (64 random bits).
+std::string random_job_id();
+
+struct JobRecord {
+  std::string id;
+  long long seq = 0;               // insertion order, strictly increasing
+  JobState state = JobState::kQueued;
+  int priority = 0;                // higher runs first; FIFO (by seq) within a priority
+  nlohmann::json job;              // the normalised job
+  std::string idempotency_key;     // empty when none was given
+  std::string body_hash;           // hash of the canonical submitted body
+  double created_at = 0, started_at = 0, finished_at = 0;  // unix seconds; 0 = not yet
+  int attempts = 1;                // 1 at submission, +1 on every requeue (recovery, retry)
+  bool resume = false;             // next run continues from the checkpoint
+  // Live progress (from the runner's progress callback).
+  double progress = 0;
+  std::string phase;
+  long long step = 0;
+  double u_over_h = 0;
+  double eta_s = -1;               // < 0: unknown
+  double particle_steps_per_s = 0;
+  nlohmann::json latest = nlohmann::json::object();   // {"K", "contacts"}
+  nlohmann::json summary;          // the final summary (null until the run ends)
+  std::string error;
+
+  nlohmann::json to_storage_json() const;  // every field, for the database
+  static JobRecord from_storage_json(const nlohmann::json& j);
+  nlohmann::json to_api_json() const;      // the object the HTTP API returns
+};
+
+class JobStore {
+ public:
+  // Opens or creates the database at `path` and loads every record. Throws std::runtime_error.
+  explicit JobStore(const std::string& path);
+  ~JobStore();
+  JobStore(const JobStore&) = delete;
+  JobStore& operator=(const JobStore&) = delete;
+
+  // The next sequence number (strictly increasing, also across restarts).
+  long long next_seq();
+
+  // Inserts and commits; returns only once the row is durable. Throws on failure.
+  void insert(const JobRecord& r);
+
+  // Applies `fn` to the record under the store's lock; when `persist`, writes it to disk
+  // (committed on return). Returns the modified copy, or nullopt when the id is unknown.
+  std::optional<JobRecord> modify(const std::string& id, const std::function<void(JobRecord&)>& fn,
+                                  bool persist = true);
+
+  std::optional<JobRecord> get(const std::string& id) const;
+  std::optional<JobRecord> find_by_idempotency_key(const std::string& key) const;
+
+  // Newest first (descending seq). `before_seq` > 0 starts after that record (the cursor);
+  // `state` filters when set. Returns at most `limit` records; `*more` tells whether others follow.
+  std::vector<JobRecord> list(std::optional<JobState> state, long long before_seq, size_t limit,
+                              bool* more) const;
+
+  // Every record, in ascending seq order.
+  std::vector<JobRecord> all() const;
+  std::map<JobState, size_t> count_by_state() const;
+
+ private:
+  void write_locked(const JobRecord& r, bool insert);
+  void exec_locked(const char* sql);
+
+  mutable std::mutex mu_;
+  sqlite3* db_ = nullptr;
+  std::map<std::string, JobRecord> jobs_;       // by id
+  std::map<long long, std::string> by_seq_;     // seq -> id
+  std::map<std::string, std::string> by_key_;   // idempotency key -> id
+  long long max_seq_ = 0;
+};
+
+}  // namespace server
