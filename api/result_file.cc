@@ -522,6 +522,7 @@ bool ResultWriter::open(const std::string& path_h5, std::string* err) {
     Hid fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, "H5Pcreate");
     // Close every object with the file, so a failed close cannot leave the file open.
     check(H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG), "H5Pset_fclose_degree");
+    errno = 0;
     hid_t f = H5Fcreate(impl_->tmp_path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
     if (f < 0)
       fail("cannot create " + impl_->tmp_path + ": " +
