@@ -756,7 +756,7 @@ void ResultWriter::Impl::frame(const dem::Frame& f, const FrameExtras& ex) {
       Hid ds(H5Dopen2(gg, gf.name.c_str(), H5P_DEFAULT), H5Dclose, "reopen grid " + gf.name);
       attr_values<double>(ds, "origin", gf.origin, 2);
       attr_values<double>(ds, "spacing", gf.spacing, 2);
-      attr_string(ds, "centering", "cell");
+      attr_string(ds, "centering", "node");
       GridMeta gm{gf.name, gf.nx, gf.ny, {gf.origin[0], gf.origin[1]},
                   {gf.spacing[0], gf.spacing[1]}};
       meta.grids.push_back(gm);
@@ -853,8 +853,8 @@ std::string ResultWriter::Impl::xdmf() const {
     for (const GridMeta& g : m.grids) {
       // XDMF lists dimensions, origin and spacing slowest axis first: (y, x).
       o << "        <Grid Name=\"" << xml_escape(g.name) << "\" GridType=\"Uniform\">\n"
-        << "          <Topology TopologyType=\"2DCoRectMesh\" Dimensions=\"" << g.ny + 1 << " "
-        << g.nx + 1 << "\"/>\n"
+        << "          <Topology TopologyType=\"2DCoRectMesh\" Dimensions=\"" << g.ny << " "
+        << g.nx << "\"/>\n"
         << "          <Geometry GeometryType=\"ORIGIN_DXDY\">\n"
         << "            <DataItem Name=\"Origin\" Dimensions=\"2\" NumberType=\"Float\" "
            "Precision=\"8\" Format=\"XML\">"
@@ -864,7 +864,7 @@ std::string ResultWriter::Impl::xdmf() const {
         << fmt_double(g.spacing[1]) << " " << fmt_double(g.spacing[0]) << "</DataItem>\n"
         << "          </Geometry>\n"
         << "          <Attribute Name=\"" << xml_escape(g.name)
-        << "\" AttributeType=\"Scalar\" Center=\"Cell\">\n";
+        << "\" AttributeType=\"Scalar\" Center=\"Node\">\n";
       item("            ", std::to_string(g.ny) + " " + std::to_string(g.nx),
            H5TypeOf<double>::xdmf(), fp + "/grids/" + g.name);
       o << "          </Attribute>\n"

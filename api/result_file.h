@@ -27,10 +27,11 @@ struct ResultSeries {
   std::vector<std::vector<double>> columns;
 };
 
-// A scalar field on a regular grid of nx x ny cells. values is row-major, ny rows of nx:
-// values[k * nx + i] belongs to the cell [origin[0] + i*spacing[0], origin[0] + (i+1)*spacing[0]]
-// x [origin[1] + k*spacing[1], origin[1] + (k+1)*spacing[1]] (origin = lower-left corner of the
-// grid, not a cell centre). Stored as an (ny x nx) dataset.
+// A scalar field sampled on a regular lattice of nx x ny points (the window centres of
+// core/analysis_grid.h: copy dem::Grid's origin_x/y, spacing_x/y, values). values is row-major,
+// ny rows of nx: values[k * nx + i] is the value at the point
+// (origin[0] + i*spacing[0], origin[1] + k*spacing[1]); origin is the first sample point, not a
+// corner. Stored as an (ny x nx) dataset; in XDMF a node-centred 2DCoRectMesh.
 struct GridField {
   std::string name, units;
   int nx = 0, ny = 0;

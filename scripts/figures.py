@@ -191,7 +191,9 @@ def fig_grid(fr, out_dir, written, tag, name, label, cmap):
         note("skipping %s map of %s: bad origin/spacing attributes" % (name, tag))
         return
     ny, nx = d.shape
-    extent = [origin[0], origin[0] + nx * spacing[0], origin[1], origin[1] + ny * spacing[1]]
+    # values are samples at origin + (i, k) * spacing (window centres): pixel centres there
+    extent = [origin[0] - 0.5 * spacing[0], origin[0] + (nx - 0.5) * spacing[0],
+              origin[1] - 0.5 * spacing[1], origin[1] + (ny - 0.5) * spacing[1]]
     fig, ax = plt.subplots(figsize=(8, 8 * max(0.3, (ny * spacing[1]) / (nx * spacing[0]))))
     kw = {}
     if name == "rotation":

@@ -584,6 +584,7 @@ TEST_F(ResultFileTest, LayoutDatasetsShapesAndUnits) {
       EXPECT_EQ(str_attr(f.id, p, "units"), d.units) << p;
     }
     EXPECT_EQ(dbl_attr(f.id, g + "/grids/rotation", "origin"), (std::vector<double>{0.0, -0.01}));
+    EXPECT_EQ(str_attr(f.id, g + "/grids/rotation", "centering"), "node");
     EXPECT_EQ(dbl_attr(f.id, g + "/grids/rotation", "spacing"),
               (std::vector<double>{0.01, 0.005}));
     // position = (x, y, 0)
@@ -664,7 +665,7 @@ TEST_F(ResultFileTest, XdmfIsWellFormedAndConsistentWithTheHdf5File) {
     collect(*by_name["rotation"], "Topology", &topo);
     ASSERT_EQ(topo.size(), 1u);
     EXPECT_EQ(topo[0]->attrs.at("TopologyType"), "2DCoRectMesh");
-    EXPECT_EQ(topo[0]->attrs.at("Dimensions"), "3 4");  // (ny+1) (nx+1) nodes
+    EXPECT_EQ(topo[0]->attrs.at("Dimensions"), "2 3");  // ny nx nodes (node-centred values)
     std::vector<const XmlNode*> geo;
     collect(*by_name["rotation"], "Geometry", &geo);
     ASSERT_EQ(geo.size(), 1u);
