@@ -1,0 +1,138 @@
+// cli_run.cc: `dem run`, `dem scene`, `dem validate`.
+#include "api/cli_run.h"
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include "api/job_runner.h"
+#include "api/job_schema.h"
+
+namespace api {
+namespace {
+
+using nlohmann::json;
+
+std::atomic<bool> g_cancel{false};
+void on_signal(int) { g_cancel = true; }
+
+int usage() {
+  std::fprintf(stderr,
+               "usage: dem run JOB.json --out DIR [--threads N] [--quiet]\n"
+               "       dem scene NAME            (earth_pressure | box_settle)\n"
+               "       dem validate JOB.json\n");
+  return 2;
+}
+
+// Reads and parses a job file; prints the problem and returns false on failure.
+bool load_job(const std::string& path, json* job) {
+  std::ifstream in(path);
+  if (!in) {
+    std::fprintf(stderr, "dem: cannot open %s\n", path.c_str());
+    return false;
+  }
+  std::stringstream ss;
+  ss << in.rdbuf();
+  *job = json::parse(ss.str(), nullptr, false);
+  if (job->is_discarded()) {
+    // re-parse with exceptions to get the position of the error
+    try {
+      (void)json::parse(ss.str());
+    } catch (const json::parse_error& e) {
+      std::fprintf(stderr, "dem: %s is not valid JSON: %s\n", path.c_str(), e.what());
+    }
+    return false;
+  }
+  const auto errs = validate_job(*job);
+  if (!errs.empty()) {
+    std::fprintf(stderr, "dem: %s is not a valid job:\n", path.c_str());
+    for (auto& e : errs) std::fprintf(stderr, "  %s: %s\n", e.pointer.empty() ? "/" : e.pointer.c_str(), e.message.c_str());
+    return false;
+  }
+  return true;
+}
+
+void draw_bar(const json& p) {
+  const double frac = p.value("overall", p.value("progress", 0.0));
+  const int width = 30;
+  const int fill = static_cast<int>(frac * width + 0.5);
+  std::string bar(fill, '#');
+  bar.resize(width, '.');
+  std::fprintf(stderr, "\r[%s] %5.1f%% %-6s", bar.c_str(), 100 * frac, p.value("phase", "").c_str());
+  if (p.contains("u_over_h")) std::fprintf(stderr, " u/h %.4f K %7.2f", p["u_over_h"].get<double>(), p["K"].get<double>());
+  std::fprintf(stderr, " contacts %lld eta %4.0fs ", static_cast<long long>(p.value("contacts", 0LL)),
+               p.value("eta_s", 0.0));
+  std::fflush(stderr);
+}
+
+int cmd_run(int argc, char** argv) {
+  std::string job_path, out;
+  int threads = 0;
+  bool quiet = false;
+  for (int i = 2; i < argc; ++i) {
+    std::string a = argv[i];
+    if (a == "--out" && i + 1 < argc) out = argv[++i];
+    else if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
+    else if (a == "--quiet") quiet = true;
+    else if (!a.empty() && a[0] != '-' && job_path.empty()) job_path = a;
+    else return usage();
+  }
+  if (job_path.empty() || out.empty()) return usage();
+  json job;
+  if (!load_job(job_path, &job)) return 2;
+  RunOptions opt;
+  opt.out_dir = out;
+  opt.threads = threads > 0 ? threads : std::max(1u, std::thread::hardware_concurrency());
+  opt.cancel = &g_cancel;
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  RunCallbacks cb;
+  if (!quiet) cb.on_progress = draw_bar;
+  RunResult r = run_job(job, opt, cb);
+  if (!quiet) std::fprintf(stderr, "\n");
+  if (r.status == RunResult::Status::kSucceeded) {
+    std::printf("%s\n", r.summary.dump().c_str());
+    return 0;
+  }
+  if (r.status == RunResult::Status::kCancelled) {
+    std::fprintf(stderr, "dem: cancelled; checkpoint kept in %s\n", out.c_str());
+    return 1;
+  }
+  std::fprintf(stderr, "dem: run failed: %s\n", r.error.c_str());
+  std::printf("%s\n", json{{"error", r.error}}.dump().c_str());
+  return 1;
+}
+
+}  // namespace
+
+int cli_run(int argc, char** argv) {
+  if (argc < 2) return usage();
+  const std::string cmd = argv[1];
+  if (cmd == "run") return cmd_run(argc, argv);
+  if (cmd == "scene") {
+    if (argc != 3) return usage();
+    try {
+      std::printf("%s\n", default_job(argv[2]).dump(2).c_str());
+      return 0;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "dem: %s\n", e.what());
+      return 2;
+    }
+  }
+  if (cmd == "validate") {
+    if (argc != 3) return usage();
+    json job;
+    if (!load_job(argv[2], &job)) return 2;
+    std::printf("%s\n", normalize_job(job).dump(2).c_str());
+    return 0;
+  }
+  return usage();
+}
+
+}  // namespace api

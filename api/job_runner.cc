@@ -1,0 +1,742 @@
+// job_runner.cc: JSON job -> scene -> engine loop -> analyses -> result files.
+//
+// The engine loop runs in chunks of numerics.guard_interval steps; between chunks (never inside
+// the hot loop) the runner samples the series, takes frames, runs the stability guard, reports
+// progress, checks for cancellation and writes checkpoints.
+#include "api/job_runner.h"
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <algorithm>
+#include <fstream>
+#include <sstream>
+
+#include "api/job_schema.h"
+#include "api/packing_io.h"
+#include "api/result_file.h"
+#include "core/analysis_grid.h"
+#include "core/analysis_shear.h"
+#include "core/frame.h"
+#include "core/generate.h"
+#include "core/scene_earth_pressure.h"
+#include "core/simulation.h"
+#include "core/stability.h"
+#include "core/state_io.h"
+
+namespace api {
+namespace {
+
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+constexpr double kPi = 3.14159265358979323846;
+
+bool make_dirs(const std::string& path) {
+  std::string cur;
+  std::stringstream ss(path);
+  std::string part;
+  if (!path.empty() && path[0] == '/') cur = "/";
+  while (std::getline(ss, part, '/')) {
+    if (part.empty()) continue;
+    cur += part + "/";
+    if (mkdir(cur.c_str(), 0755) != 0 && errno != EEXIST) return false;
+  }
+  return true;
+}
+
+// Writes a file atomically: to NAME.tmp, flushed and synced, then renamed over NAME.
+bool write_atomic(const std::string& path, const std::string& data) {
+  const std::string tmp = path + ".tmp";
+  FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (!f) return false;
+  bool ok = std::fwrite(data.data(), 1, data.size(), f) == data.size();
+  ok = std::fflush(f) == 0 && ok;
+  ok = fsync(fileno(f)) == 0 && ok;
+  ok = std::fclose(f) == 0 && ok;
+  return ok && std::rename(tmp.c_str(), path.c_str()) == 0;
+}
+
+bool read_file(const std::string& path, std::string* out) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  *out = ss.str();
+  return true;
+}
+
+// JSON numbers must be finite: a non-finite value never reaches a file or a response.
+double fin(double v) { return std::isfinite(v) ? v : 0.0; }
+
+dem::Numerics numerics_from(const json& n) {
+  dem::Numerics num;
+  num.dt = n["dt"].get<double>();
+  num.dt_safety = n["dt_safety"].get<double>();
+  num.damping = n["damping"].get<double>();
+  num.skin = n["skin"].get<double>();
+  num.rolling = n["rolling"].get<bool>();
+  num.twisting = n["twisting"].get<bool>();
+  num.rolling_limit_radius = n["rolling_limit_radius"] == "min" ? dem::RollingLimitRadius::kMin
+                                                                : dem::RollingLimitRadius::kMean;
+  num.max_overlap_ratio = n["max_overlap_ratio"].get<double>();
+  return num;
+}
+
+dem::Material material_from(const json& m) {
+  dem::Material mat;
+  mat.E_c = m["E_c"].get<double>();
+  mat.nu_c = m["nu_c"].get<double>();
+  mat.friction_deg = m["friction_deg"].get<double>();
+  mat.beta = m["beta"].get<double>();
+  mat.eta = m["eta"].get<double>();
+  mat.density = m["density"].get<double>();
+  return mat;
+}
+
+// The series recorded during a run, column-major.
+struct Series {
+  std::vector<std::string> names = {"u_over_h", "K", "wall_force_x", "wall_force_y", "contacts",
+                                    "contacts_region", "kinetic_energy", "unbalanced", "dt",
+                                    "step", "time", "wall_time"};
+  std::vector<std::string> units = {"-", "-", "N", "N", "-", "-", "J", "-", "s", "-", "s", "s"};
+  std::vector<std::vector<double>> cols = std::vector<std::vector<double>>(12);
+  void add(const std::vector<double>& row) {
+    for (std::size_t k = 0; k < cols.size(); ++k) cols[k].push_back(fin(row[k]));
+  }
+  json to_json() const {
+    json rows = json::array();
+    for (std::size_t r = 0; r < cols[0].size(); ++r) {
+      json row = json::array();
+      for (auto& c : cols) row.push_back(c[r]);
+      rows.push_back(row);
+    }
+    return {{"columns", names}, {"units", units}, {"rows", rows}};
+  }
+};
+
+class Runner {
+ public:
+  Runner(const json& job, const RunOptions& opt, const RunCallbacks& cb)
+      : job_(normalize_job(job)), opt_(opt), cb_(cb) {}
+
+  RunResult run();
+
+ private:
+  std::string setup();
+  std::string settle();
+  std::string push();
+  std::string run_box();
+  std::string chunk(const dem::Model& m, int64_t steps);
+  void record(const dem::Model& m);
+  std::string take_frame(const dem::Model& m);
+  void progress(const std::string& phase, double frac, bool force = false);
+  bool cancelled() const { return opt_.cancel && opt_.cancel->load(); }
+  void checkpoint(bool force = false);
+  bool restore();
+  dem::Frame make_frame(const dem::Model& m);
+  dem::Rect body_rect(const dem::Model& m) const;
+  double K() const;
+  double u_over_h() const {
+    return std::abs(S_.state.wall_dx[S_.wall]) / S_.h;
+  }
+
+  json job_;
+  RunOptions opt_;
+  RunCallbacks cb_;
+  std::string scene_;
+  dem::EarthPressureScene S_;  // box_settle reuses its models and state fields
+  bool box_ = false;
+  double box_duration_ = 0;
+  int phase_ = 0;              // 0 settle, 1 push, 2 done
+  double gamma_ = 16750;
+  Series series_;
+  std::vector<double> frame_marks_;   // u/h (or time) of the frames still to take
+  int next_frame_ = 0;
+  json frame_index_ = json::array();
+  double next_sample_ = 0;
+  std::vector<double> rot_ref_, fx_prev_, fy_prev_;  // rotation at push start; positions at last frame
+  json settle_info_ = json::object();
+  dem::GuardState guard_;
+  int64_t total_steps_ = 0;
+  double wall_s_ = 0;                 // accumulated wall time over attempts [s]
+  Clock::time_point t0_ = Clock::now(), last_progress_{}, last_ckpt_ = Clock::now();
+  int64_t region_c0_ = 0;
+  double region_[4] = {0, 0, 0, 0};  // x0, x1, y0, y1 of the contact-count region [m]
+};
+
+double Runner::K() const {
+  // K = 2 E_h / (gamma h^2 d50): E_h the horizontal force on the wall of a layer d50 deep
+  return 2.0 * std::abs(S_.state.wall_fx[S_.wall]) / (gamma_ * S_.h * S_.h * S_.layer_depth);
+}
+
+void Runner::progress(const std::string& phase, double frac, bool force) {
+  const auto now = Clock::now();
+  if (!force && now - last_progress_ < std::chrono::milliseconds(250)) return;
+  last_progress_ = now;
+  if (!cb_.on_progress) return;
+  const double el = wall_s_ + std::chrono::duration<double>(now - t0_).count();
+  json p = {{"phase", phase}, {"progress", fin(std::min(1.0, std::max(0.0, frac)))},
+            {"step", total_steps_}, {"time_s", fin(S_.state.time)},
+            {"contacts", S_.state.contacts}, {"elapsed_s", fin(el)}};
+  if (!box_) { p["u_over_h"] = fin(u_over_h()); p["K"] = fin(K()); }
+  // ETA from the overall fraction (settling counts as the first 20%)
+  const double overall = box_ ? frac : (phase == "settle" ? 0.2 * frac : 0.2 + 0.8 * frac);
+  p["overall"] = fin(overall);
+  p["eta_s"] = overall > 1e-3 ? fin(el * (1 - overall) / overall) : 0.0;
+  p["particle_steps_per_s"] = el > 0 ? fin(total_steps_ * double(S_.push.size()) / el) : 0.0;
+  cb_.on_progress(p);
+}
+
+std::string Runner::chunk(const dem::Model& m, int64_t steps) {
+  for (int64_t k = 0; k < steps; ++k) dem::step(m, S_.state);
+  total_steps_ += steps;
+  return dem::check_stability(m, S_.state, guard_);
+}
+
+dem::Frame Runner::make_frame(const dem::Model& m) {
+  const dem::State& s = S_.state;
+  dem::Frame f;
+  f.index = next_frame_;
+  f.step = s.step;
+  f.time = s.time;
+  f.u_over_h = box_ ? 0 : u_over_h();
+  f.layer_depth = S_.layer_depth;
+  std::vector<int32_t> pos(m.size(), -1);
+  for (std::size_t k = 0; k < S_.free_grains.size(); ++k) {
+    const uint32_t i = S_.free_grains[k];
+    pos[i] = static_cast<int32_t>(k);
+    f.id.push_back(i);
+    f.x.push_back(s.x[i]); f.y.push_back(s.y[i]); f.r.push_back(m.radius[i]);
+    f.vx.push_back(s.vx[i]); f.vy.push_back(s.vy[i]);
+    // paper: positive = clockwise, i.e. negative rotation about +z (x right, y up)
+    const double ref = rot_ref_.empty() ? 0.0 : rot_ref_[i];
+    f.omega_deg.push_back(-(s.rot_z[i] - ref) * 180.0 / kPi);
+    f.dx.push_back(fx_prev_.empty() ? 0.0 : s.x[i] - fx_prev_[i]);
+    f.dy.push_back(fy_prev_.empty() ? 0.0 : s.y[i] - fy_prev_[i]);
+  }
+  const dem::PairList& P = s.pairs;
+  for (std::size_t k = 0; k < P.size(); ++k) {
+    if (P.fn[k] <= 0) continue;
+    const int32_t a = pos[P.i[k]], b = pos[P.j[k]];
+    if (a < 0 || b < 0) continue;
+    f.ci.push_back(a); f.cj.push_back(b);
+    f.fn.push_back(P.fn[k]); f.fx.push_back(P.f_x[k]); f.fy.push_back(P.f_y[k]);
+  }
+  fx_prev_ = s.x;
+  fy_prev_ = s.y;
+  return f;
+}
+
+json grid_json(const dem::Grid& g, const char* units) {
+  json v = json::array();
+  for (double x : g.values) v.push_back(fin(x));
+  return {{"nx", g.nx}, {"ny", g.ny}, {"origin", {g.origin_x, g.origin_y}},
+          {"spacing", {g.spacing_x, g.spacing_y}}, {"window", g.window_x}, {"values", v},
+          {"counts", g.counts}, {"units", units}};
+}
+
+GridField grid_field(const dem::Grid& g, const char* name, const char* units) {
+  GridField f;
+  f.name = name; f.units = units; f.nx = g.nx; f.ny = g.ny;
+  f.origin[0] = g.origin_x;  // node-centred: values sit at the window centres
+  f.origin[1] = g.origin_y;
+  f.spacing[0] = g.spacing_x; f.spacing[1] = g.spacing_y;
+  f.values = g.values;
+  for (double& v : f.values) v = fin(v);
+  return f;
+}
+
+// Analyses of one frame: the windowed grids and the shear zones (the earth-pressure body lies
+// in [x0, x1] x [y0, y1]). Deterministic: the same frame always gives the same extras.
+struct Analysis { FrameExtras extras; json shear = json::object(); dem::Grid e, w; bool grids = false; };
+
+Analysis analyse_frame(const dem::Frame& f, const dem::Rect& body, double d50, double window,
+                       double stride, double wall_top) {
+  Analysis a;
+  dem::WindowSpec spec{body, window * d50, stride * d50};
+  if (f.size() == 0 || !(body.x1 - body.x0 > spec.size) || !(body.y1 - body.y0 > spec.size)) return a;
+  a.e = dem::void_ratio_grid(f, spec);
+  a.w = dem::rotation_grid(f, spec);
+  a.grids = true;
+  a.extras.grids.push_back(grid_field(a.w, "rotation", "deg"));
+  a.extras.grids.push_back(grid_field(a.e, "void_ratio", "-"));
+  dem::ShearZoneParams sp;
+  sp.wall_x = body.x0;
+  sp.bottom_y = body.y0;
+  sp.wall_top_y = wall_top;
+  dem::ShearZones z = dem::find_shear_zones(a.w, sp);
+  a.shear = {{"curved", {{"found", z.curved.found},
+                         {"inclination_deg", fin(z.curved.fit_inclination_deg)},
+                         {"chord_inclination_deg", fin(z.curved.chord_inclination_deg)},
+                         {"thickness_m", fin(z.curved.thickness)},
+                         {"thickness_d50", fin(z.curved.thickness / d50)}}},
+             {"radial", {{"found", z.radial.found},
+                         {"inclination_to_vertical_deg", fin(z.radial.inclination_to_vertical_deg)}}},
+             {"grains_in_shear", dem::count_in_shear(f, 5.0)}};
+  a.extras.shear_json = a.shear.dump();
+  return a;
+}
+
+std::string frame_dir(const std::string& out, int index) {
+  char b[16];
+  std::snprintf(b, sizeof b, "%06d", index);
+  return out + "/frames/" + b;
+}
+
+// Reads a frame back from its JSON files (for the final HDF5 file, so that a resumed run writes
+// exactly what an uninterrupted one does).
+bool load_frame(const std::string& dir, const json& entry, dem::Frame* f) {
+  std::string pt, ct;
+  if (!read_file(dir + "/particles.json", &pt) || !read_file(dir + "/contacts.json", &ct)) return false;
+  const json p = json::parse(pt, nullptr, false), c = json::parse(ct, nullptr, false);
+  if (p.is_discarded() || c.is_discarded()) return false;
+  f->index = entry["frame"]; f->step = entry["step"]; f->time = entry["time"];
+  f->u_over_h = entry["u_over_h"]; f->layer_depth = entry.value("layer_depth", 0.0);
+  p["id"].get_to(f->id); p["x"].get_to(f->x); p["y"].get_to(f->y); p["r"].get_to(f->r);
+  p["vx"].get_to(f->vx); p["vy"].get_to(f->vy); p["omega_deg"].get_to(f->omega_deg);
+  p["dx"].get_to(f->dx); p["dy"].get_to(f->dy);
+  c["i"].get_to(f->ci); c["j"].get_to(f->cj); c["fn"].get_to(f->fn);
+  c["fx"].get_to(f->fx); c["fy"].get_to(f->fy);
+  return true;
+}
+
+dem::Rect Runner::body_rect(const dem::Model& m) const {
+  if (box_) return dem::Rect{0, 0, 0, 0};
+  const double top = dem::measure_body(S_, m, S_.state).top;
+  return dem::Rect{S_.x_inner + S_.state.wall_dx[S_.wall], S_.y_inner,
+                   S_.push.walls[S_.far].point[0], top};
+}
+
+std::string Runner::take_frame(const dem::Model& m) {
+  dem::Frame f = make_frame(m);
+  json fields = json::array({"particles", "contacts"});
+  const std::string dir = frame_dir(opt_.out_dir, f.index);
+  make_dirs(dir);
+  const dem::Rect body = body_rect(m);
+  Analysis a = analyse_frame(f, body, S_.d50, job_["output"]["window"], job_["output"]["stride"], S_.h);
+  if (a.grids) {
+    write_atomic(dir + "/void_ratio.json", grid_json(a.e, "-").dump());
+    write_atomic(dir + "/rotation.json", grid_json(a.w, "deg").dump());
+    fields.push_back("void_ratio");
+    fields.push_back("rotation");
+  }
+  json pj = {{"id", f.id}, {"x", f.x}, {"y", f.y}, {"r", f.r}, {"vx", f.vx}, {"vy", f.vy},
+             {"omega_deg", f.omega_deg}, {"dx", f.dx}, {"dy", f.dy}};
+  write_atomic(dir + "/particles.json", pj.dump());
+  double mean = 0;
+  for (double v : f.fn) mean += v;
+  mean = f.fn.empty() ? 0 : mean / f.fn.size();
+  json cj = {{"i", f.ci}, {"j", f.cj}, {"fn", f.fn}, {"fx", f.fx}, {"fy", f.fy}, {"mean_fn", mean}};
+  write_atomic(dir + "/contacts.json", cj.dump());
+  json entry = {{"frame", f.index}, {"u_over_h", fin(f.u_over_h)}, {"step", f.step},
+                {"time", fin(f.time)}, {"layer_depth", f.layer_depth}, {"fields", fields},
+                {"shear", a.shear}, {"body", {body.x0, body.y0, body.x1, body.y1}}};
+  frame_index_.push_back(entry);
+  write_atomic(opt_.out_dir + "/frames/index.json", frame_index_.dump());
+  ++next_frame_;
+  if (cb_.on_frame) cb_.on_frame(entry);
+  return "";
+}
+
+void Runner::record(const dem::Model& m) {
+  const dem::State& s = S_.state;
+  // contacts in the region: a fixed window in the middle of the body
+  int64_t region = 0;
+  const dem::PairList& P = s.pairs;
+  for (std::size_t k = 0; k < P.size(); ++k) {
+    if (P.fn[k] <= 0) continue;
+    const double x = s.x[P.i[k]], y = s.y[P.i[k]];
+    if (x >= region_[0] && x < region_[1] && y >= region_[2] && y < region_[3]) ++region;
+  }
+  const double el = wall_s_ + std::chrono::duration<double>(Clock::now() - t0_).count();
+  series_.add({box_ ? 0 : u_over_h(), box_ ? 0 : K(), s.wall_fx[S_.wall], s.wall_fy[S_.wall],
+               double(s.contacts), double(region), dem::kinetic_energy(m, s),
+               dem::unbalanced_force(m, s), s.dt, double(s.step), s.time, el});
+}
+
+std::string Runner::setup() {
+  scene_ = job_["scene"].get<std::string>();
+  const json& p = job_["params"];
+  const json& n = job_["numerics"];
+  box_ = scene_ == "box_settle";
+  for (double v : job_["output"]["frames_at"]) frame_marks_.push_back(v);
+  if (box_) {
+    dem::Model m;
+    m.material = material_from(p["material"]);
+    m.numerics = numerics_from(n);
+    const bool planar = p["planar"].get<bool>();
+    const double bx = p["box"][0], by = p["box"][1], bz = p["box"][2];
+    dem::GenerateParams gp;
+    gp.count = p["count"].get<std::size_t>();
+    gp.r_lo = p["r_min"]; gp.r_hi = p["r_max"];
+    gp.lo[0] = 0; gp.hi[0] = bx; gp.lo[1] = 0; gp.hi[1] = by;
+    gp.lo[2] = planar ? -gp.r_hi : 0; gp.hi[2] = planar ? gp.r_hi : bz;
+    gp.planar = planar;
+    gp.seed = p["seed"].get<uint64_t>();
+    dem::Generated g = dem::generate_grains(gp);
+    if (!g.error.empty()) return g.error;
+    for (double r : g.r) dem::add_sphere(m, r, planar ? dem::kDofPlanar : 0);
+    auto wall = [&](double px, double py, double pz, double nx, double ny, double nz, const char* name) {
+      dem::Wall w; w.name = name;
+      w.point[0] = px; w.point[1] = py; w.point[2] = pz;
+      w.normal[0] = nx; w.normal[1] = ny; w.normal[2] = nz;
+      w.friction_deg = m.material.friction_deg;
+      m.walls.push_back(w);
+    };
+    wall(0, 0, 0, 0, 1, 0, "bottom");
+    wall(0, 0, 0, 1, 0, 0, "left");
+    wall(bx, 0, 0, -1, 0, 0, "right");
+    if (!planar) { wall(0, 0, 0, 0, 0, 1, "back"); wall(0, 0, bz, 0, 0, -1, "front"); }
+    m.domain_lo[0] = -0.1 * bx; m.domain_hi[0] = 1.1 * bx;
+    m.domain_lo[1] = -0.1 * by; m.domain_hi[1] = 1.1 * by;
+    m.domain_lo[2] = planar ? -gp.r_hi : -0.1 * bz; m.domain_hi[2] = planar ? gp.r_hi : 1.1 * bz;
+    const std::string err = dem::finalize_model(m);
+    if (!err.empty()) return err;
+    S_ = dem::EarthPressureScene{};
+    S_.push = m;
+    S_.settle = m;
+    S_.wall = 1;
+    S_.d50 = gp.r_lo + gp.r_hi;
+    S_.layer_depth = S_.d50;
+    dem::init_state(m, S_.state);
+    S_.state.x = g.x; S_.state.y = g.y; S_.state.z = g.z;
+    for (std::size_t i = 0; i < m.size(); ++i) S_.free_grains.push_back(static_cast<uint32_t>(i));
+    box_duration_ = p["duration"].get<double>();
+    region_[0] = 0; region_[1] = bx; region_[2] = 0; region_[3] = by;
+    return "";
+  }
+  dem::EarthPressureParams ep;
+  ep.d50 = p["d50"]; ep.count = p["count"].get<std::size_t>();
+  ep.length = p["length"]; ep.height = p["height"];
+  ep.wall_velocity = p["wall_velocity"];
+  ep.passive = p["mode"] == "passive";
+  ep.u_over_h_end = p["u_over_h_end"];
+  ep.seed = p["seed"].get<uint64_t>();
+  const std::string b = p["boundary"];
+  ep.boundary = b == "no_slip" ? dem::Boundary::kNoSlip : b == "frictional" ? dem::Boundary::kFrictional
+                                                                           : dem::Boundary::kRoughGrains;
+  ep.wall_friction_deg = p["wall_friction_deg"];
+  ep.settle_friction_deg = p["settle_friction_deg"];
+  ep.material = material_from(p["material"]);
+  ep.numerics = numerics_from(n);
+  gamma_ = p["gamma"];
+  const std::string packing = p["packing"];
+  if (!packing.empty()) {
+    Packing pk;
+    std::string err;
+    const bool h5 = packing.size() > 3 && packing.substr(packing.size() - 3) == ".h5";
+    if (!(h5 ? read_packing_h5(packing, &pk, &err) : read_packing_csv(packing, &pk, &err)))
+      return "params.packing: " + err;
+    ep.given_x = pk.x; ep.given_y = pk.y; ep.given_r = pk.r;
+  }
+  const std::string err = dem::build_earth_pressure(ep, &S_);
+  if (!err.empty()) return err;
+  // contact-count region: a 0.25 h square in the middle of the body (the paper's Fig. 7B zoom)
+  region_[0] = 0.35 * ep.length; region_[1] = region_[0] + 0.25 * ep.height;
+  region_[2] = 0.25 * ep.height; region_[3] = region_[2] + 0.25 * ep.height;
+  return "";
+}
+
+std::string Runner::settle() {
+  dem::State& s = S_.state;
+  const dem::Model& m = S_.settle;
+  const json& p = job_["params"];
+  const double tmax = p["settle_max_time"], crit = p["settle_max_unbalanced"];
+  const int gi = m.numerics.guard_interval;
+  if (s.step == 0) dem::choose_time_step(m, s);
+  int64_t since_dt = 0;
+  while (true) {
+    std::string err = chunk(m, gi);
+    if (!err.empty()) return "settling: " + err;
+    if (cancelled()) return "";
+    since_dt += gi;
+    if (since_dt >= 20 * gi) {  // follow the stiffness estimate as contacts form
+      dem::choose_time_step(m, s);
+      since_dt = 0;
+    }
+    const double ub = dem::unbalanced_force(m, s);
+    // equilibrium: unbalanced force below the criterion, and kinetic energy per grain below
+    // 1e-6 of the potential energy of lifting a grain by d50 (both needed; grains in free fall
+    // have a large unbalanced force, grains rocking in place a large kinetic energy)
+    const double ke = dem::kinetic_energy(m, s) / std::max<std::size_t>(1, S_.free_grains.size());
+    const double ref = m.material.density * kPi / 6 * std::pow(S_.d50, 3) * 9.81 * S_.d50;
+    const bool eq = s.time > 0.05 && ub < crit && ke < 1e-6 * ref;
+    progress("settle", s.time / tmax);
+    checkpoint();
+    if (eq || s.time >= tmax) {
+      const dem::BodyMeasure b = dem::measure_body(S_, m, s);
+      settle_info_ = {{"time_s", fin(s.time)}, {"steps", s.step}, {"unbalanced", fin(ub)},
+                      {"reached_equilibrium", eq}, {"height_m", fin(b.top)}, {"e0_3d", fin(b.e3d)},
+                      {"e0_2d", fin(b.e2d)}, {"contacts", s.contacts}};
+      return "";
+    }
+  }
+}
+
+std::string Runner::push() {
+  dem::State& s = S_.state;
+  const dem::Model& m = S_.push;
+  const json& p = job_["params"];
+  const double v = p["wall_velocity"].get<double>() * (p["mode"] == "passive" ? 1 : -1);
+  const double end = p["u_over_h_end"];
+  const double every = job_["output"]["series_every"], fevery = job_["output"]["frame_every"];
+  const int gi = m.numerics.guard_interval;
+  if (rot_ref_.empty()) {  // start of the push
+    rot_ref_ = s.rot_z;
+    fx_prev_ = s.x; fy_prev_ = s.y;
+    dem::choose_time_step(m, s);
+    s.wall_vx[S_.wall] = v;
+    for (double u = fevery; fevery > 0 && u < end + 1e-12; u += fevery) frame_marks_.push_back(u);
+    std::sort(frame_marks_.begin(), frame_marks_.end());
+    frame_marks_.erase(std::unique(frame_marks_.begin(), frame_marks_.end(),
+                                   [](double a, double b) { return std::abs(a - b) < 1e-9; }),
+                       frame_marks_.end());
+    record(m);
+    take_frame(m);  // frame 0: the settled packing
+    next_sample_ = every;
+  }
+  while (u_over_h() < end - 1e-12) {
+    // steps to the next sample (series or frame), at most a guard interval
+    const double target = std::min({next_sample_, end,
+                                    frame_marks_.empty() ? 1e9 : frame_marks_.front()});
+    const double du = (target - u_over_h()) * S_.h;
+    int64_t n = static_cast<int64_t>(std::ceil(du / (std::abs(v) * s.dt) - 1e-9));
+    n = std::max<int64_t>(1, std::min<int64_t>(n, gi));
+    for (int64_t k = 0; k < n; ++k) dem::step(m, s);
+    total_steps_ += n;
+    if (s.step % gi < n) {
+      std::string err = dem::check_stability(m, s, guard_);
+      if (!err.empty()) return "push: " + err;
+      if (cancelled()) return "";
+      progress("push", u_over_h() / end);
+      checkpoint();
+    }
+    const double u = u_over_h();
+    if (u >= next_sample_ - 1e-12) {
+      record(m);
+      while (next_sample_ <= u + 1e-12) next_sample_ += every;
+    }
+    while (!frame_marks_.empty() && u >= frame_marks_.front() - 1e-9) {
+      frame_marks_.erase(frame_marks_.begin());
+      take_frame(m);
+    }
+  }
+  s.wall_vx[S_.wall] = 0;
+  return "";
+}
+
+std::string Runner::run_box() {
+  dem::State& s = S_.state;
+  const dem::Model& m = S_.push;
+  const double every = job_["output"]["series_every"];
+  const int gi = m.numerics.guard_interval;
+  if (s.step == 0) {
+    dem::choose_time_step(m, s);
+    record(m);
+    next_sample_ = every;
+  }
+  while (s.time < box_duration_) {
+    std::string err = chunk(m, gi);
+    if (!err.empty()) return err;
+    if (cancelled()) return "";
+    if (s.step % (20 * gi) == 0) dem::choose_time_step(m, s);
+    progress("run", s.time / box_duration_);
+    checkpoint();
+    if (s.time >= next_sample_) {
+      record(m);
+      while (next_sample_ <= s.time) next_sample_ += every;
+    }
+    while (!frame_marks_.empty() && s.time >= frame_marks_.front()) {
+      frame_marks_.erase(frame_marks_.begin());
+      take_frame(m);
+    }
+  }
+  take_frame(m);
+  return "";
+}
+
+void Runner::checkpoint(bool force) {
+  if (opt_.checkpoint_interval_s <= 0 && !force) return;
+  const auto now = Clock::now();
+  if (!force && now - last_ckpt_ < std::chrono::duration<double>(opt_.checkpoint_interval_s)) return;
+  last_ckpt_ = now;
+  json meta = {{"phase", phase_}, {"next_frame", next_frame_}, {"frame_index", frame_index_},
+               {"next_sample", next_sample_}, {"frame_marks", frame_marks_},
+               {"settle", settle_info_}, {"total_steps", total_steps_},
+               {"wall_s", wall_s_ + std::chrono::duration<double>(now - t0_).count()},
+               {"series", series_.cols}, {"guard_ke", guard_.ke_prev}, {"guard_n", guard_.growth_checks}};
+  std::string blob = dem::serialize_state(S_.state);
+  auto vec = [](const std::vector<double>& v) {
+    return std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(double));
+  };
+  json::binary_t bin;
+  const std::string all = blob;
+  std::string m = meta.dump();
+  uint64_t sizes[5] = {m.size(), all.size(), rot_ref_.size(), fx_prev_.size(), fy_prev_.size()};
+  std::string out(reinterpret_cast<const char*>(sizes), sizeof sizes);
+  out += m + all + vec(rot_ref_) + vec(fx_prev_) + vec(fy_prev_);
+  write_atomic(opt_.out_dir + "/checkpoint.bin", out);
+}
+
+bool Runner::restore() {
+  std::string in;
+  if (!read_file(opt_.out_dir + "/checkpoint.bin", &in) || in.size() < 40) return false;
+  uint64_t sizes[5];
+  std::memcpy(sizes, in.data(), sizeof sizes);
+  std::size_t pos = sizeof sizes;
+  const uint64_t need = sizes[0] + sizes[1] + 8 * (sizes[2] + sizes[3] + sizes[4]);
+  if (in.size() != pos + need) return false;
+  json meta = json::parse(in.substr(pos, sizes[0]), nullptr, false);
+  if (meta.is_discarded()) return false;
+  pos += sizes[0];
+  dem::State st = S_.state;
+  if (!dem::deserialize_state(in.substr(pos, sizes[1]), st)) return false;
+  if (st.x.size() != S_.state.x.size()) return false;
+  pos += sizes[1];
+  auto take = [&](std::vector<double>& v, uint64_t n) {
+    v.resize(n);
+    std::memcpy(v.data(), in.data() + pos, n * 8);
+    pos += n * 8;
+  };
+  take(rot_ref_, sizes[2]); take(fx_prev_, sizes[3]); take(fy_prev_, sizes[4]);
+  S_.state = st;
+  phase_ = meta["phase"]; next_frame_ = meta["next_frame"]; frame_index_ = meta["frame_index"];
+  next_sample_ = meta["next_sample"]; frame_marks_ = meta["frame_marks"].get<std::vector<double>>();
+  settle_info_ = meta["settle"]; total_steps_ = meta["total_steps"]; wall_s_ = meta["wall_s"];
+  series_.cols = meta["series"].get<std::vector<std::vector<double>>>();
+  guard_.ke_prev = meta["guard_ke"]; guard_.growth_checks = meta["guard_n"];
+  return true;
+}
+
+RunResult Runner::run() {
+  RunResult res;
+  if (!make_dirs(opt_.out_dir + "/frames")) {
+    res.error = "cannot create the output folder " + opt_.out_dir;
+    return res;
+  }
+  write_atomic(opt_.out_dir + "/job.json", job_.dump(2));
+  std::string err = setup();
+  if (!err.empty()) { res.error = err; return res; }
+  const int threads = job_["numerics"]["threads"].get<int>() > 0 ? job_["numerics"]["threads"].get<int>()
+                                                                  : std::max(1, opt_.threads);
+  S_.settle.numerics.threads = S_.push.numerics.threads = threads;
+  bool resumed = false;
+  if (opt_.resume) resumed = restore();
+  if (!box_) {
+    if (phase_ == 0) {
+      err = settle();
+      if (err.empty() && !cancelled()) phase_ = 1;
+    }
+    if (err.empty() && !cancelled() && phase_ == 1) {
+      err = push();
+      if (err.empty() && !cancelled()) phase_ = 2;
+    }
+  } else {
+    err = run_box();
+    if (err.empty() && !cancelled()) phase_ = 2;
+  }
+  const double el = wall_s_ + std::chrono::duration<double>(Clock::now() - t0_).count();
+  write_atomic(opt_.out_dir + "/series.json", series_.to_json().dump());
+  if (!err.empty()) {
+    res.status = RunResult::Status::kFailed;
+    res.error = err;
+    checkpoint(true);
+    return res;
+  }
+  if (cancelled()) {
+    res.status = RunResult::Status::kCancelled;
+    checkpoint(true);  // keep what was done so far: a retry or restart resumes from here
+    return res;
+  }
+  // summary
+  const std::size_t n = S_.push.size();
+  json sum = {{"steps", total_steps_}, {"particles", n}, {"wall_s", fin(el)},
+              {"particle_steps_per_s", el > 0 ? fin(total_steps_ * double(n) / el) : 0.0},
+              {"step_variant", dem::step_variant(S_.push)}, {"threads", threads},
+              {"dt_s", fin(S_.state.dt)}, {"resumed", resumed}, {"frames", next_frame_}};
+  if (!box_) {
+    const auto& uh = series_.cols[0];
+    const auto& Kc = series_.cols[1];
+    const auto& ct = series_.cols[4];
+    double kmax = 0, ukmax = 0, res_sum = 0;
+    int res_n = 0;
+    for (std::size_t r = 0; r < uh.size(); ++r) {
+      if (Kc[r] > kmax) { kmax = Kc[r]; ukmax = uh[r]; }
+      if (uh[r] >= 0.10 - 1e-9 && uh[r] <= 0.15 + 1e-9) { res_sum += Kc[r]; ++res_n; }
+    }
+    sum["K_max"] = fin(kmax);
+    sum["u_over_h_at_K_max"] = fin(ukmax);
+    sum["K_residual"] = res_n ? fin(res_sum / res_n) : 0.0;
+    sum["contacts_start"] = ct.empty() ? 0.0 : ct.front();
+    sum["contacts_end"] = ct.empty() ? 0.0 : ct.back();
+    sum["settle"] = settle_info_;
+    sum["e0"] = settle_info_.value("e0_3d", 0.0);
+    sum["e0_definition"] = "e = (body area x layer depth d50 - grain volume) / grain volume";
+    // inertial number I = gamma_dot d50 sqrt(rho / p) with gamma_dot = v / h and p the mean
+    // geostatic pressure gamma h / 2 (GDR MiDi 2004)
+    const double v = job_["params"]["wall_velocity"];
+    const double pr = gamma_ * S_.h / 2;
+    sum["inertial_number"] = fin(v / S_.h * S_.d50 * std::sqrt(S_.push.material.density / pr));
+    if (!frame_index_.empty()) sum["shear_final"] = frame_index_.back()["shear"];
+  }
+  write_atomic(opt_.out_dir + "/summary.json", sum.dump(2));
+  // the complete result file
+  {
+    ResultWriter w;
+    std::string werr;
+    if (!w.open(opt_.out_dir + "/result.h5", &werr)) {
+      res.error = "result file: " + werr;
+      return res;
+    }
+    w.write_job(job_.dump());
+    for (const json& entry : frame_index_) {
+      dem::Frame f;
+      const std::string dir = frame_dir(opt_.out_dir, entry["frame"]);
+      if (!load_frame(dir, entry, &f)) {
+        res.error = "result file: cannot read back frame " + dir;
+        return res;
+      }
+      const json& b = entry["body"];
+      Analysis a = analyse_frame(f, dem::Rect{b[0], b[1], b[2], b[3]}, S_.d50,
+                                 job_["output"]["window"], job_["output"]["stride"], S_.h);
+      w.write_frame(f, a.extras);
+    }
+    ResultSeries rs{series_.names, series_.units, series_.cols};
+    w.write_series(rs);
+    w.write_summary(sum.dump());
+    if (!w.close(&werr)) {
+      res.error = "result file: " + werr;
+      return res;
+    }
+  }
+  std::remove((opt_.out_dir + "/checkpoint.bin").c_str());
+  progress(box_ ? "run" : "push", 1.0, true);
+  res.status = RunResult::Status::kSucceeded;
+  res.summary = sum;
+  return res;
+}
+
+}  // namespace
+
+RunResult run_job(const json& job, const RunOptions& options, const RunCallbacks& callbacks) {
+  try {
+    const auto errs = validate_job(job);
+    if (!errs.empty()) {
+      RunResult r;
+      r.error = "invalid job: " + errs.front().pointer + " " + errs.front().message;
+      return r;
+    }
+    Runner runner(job, options, callbacks);
+    return runner.run();
+  } catch (const std::exception& e) {
+    RunResult r;
+    r.error = std::string("internal error: ") + e.what();
+    return r;
+  }
+}
+
+}  // namespace api

@@ -1,0 +1,350 @@
+// job_schema.cc: one table of fields drives defaults, validation and the published JSON Schema.
+#include "api/job_schema.h"
+
+#include <cmath>
+#include <sstream>
+
+namespace api {
+namespace {
+
+using nlohmann::json;
+
+enum class Type { kNumber, kInteger, kBool, kString, kEnum, kNumberArray };
+
+struct Field {
+  const char* pointer;      // JSON pointer inside the job
+  Type type;
+  json def;                 // default value
+  double lo, hi;            // allowed range (numbers; array elements)
+  bool lo_open, hi_open;    // exclusive bounds
+  const char* unit;         // SI unit, "-" for dimensionless
+  const char* help;
+  std::vector<std::string> choices;  // kEnum
+};
+
+const double kInf = std::numeric_limits<double>::infinity();
+
+// Fields shared by every scene (numerics, output).
+std::vector<Field> common_fields() {
+  return {
+      {"/numerics/preset", Type::kEnum, "default", 0, 0, false, false, "-",
+       "accuracy preset: sets dt_safety, wall_velocity scaling and skin (docs/benchmarks.md)",
+       {"fast", "default", "reference"}},
+      {"/numerics/dt", Type::kNumber, 0.0, 0, 1, false, false, "s",
+       "time step; 0 = dt_safety x stable estimate", {}},
+      {"/numerics/dt_safety", Type::kNumber, 0.0, 0, 1, true, false, "-",
+       "safety factor on the stable time step; 0 = from the preset", {}},
+      {"/numerics/damping", Type::kNumber, 0.08, 0, 1, false, true, "-",
+       "Cundall local damping alpha (paper eq. 7)", {}},
+      {"/numerics/skin", Type::kNumber, 0.0, 0, 1, false, false, "m",
+       "Verlet skin; 0 = 0.3 x mean radius", {}},
+      {"/numerics/threads", Type::kInteger, 0, 0, 256, false, false, "-",
+       "engine threads; 0 = the runner's choice", {}},
+      {"/numerics/rolling", Type::kBool, true, 0, 0, false, false, "-",
+       "contact moments (paper eqs. 5-6)", {}},
+      {"/numerics/twisting", Type::kBool, false, 0, 0, false, false, "-",
+       "twisting moment about the normal (off in the paper)", {}},
+      {"/numerics/rolling_limit_radius", Type::kEnum, "mean", 0, 0, false, false, "-",
+       "radius in the rolling cap: mean (paper eq. 6) or min (YADE's code)", {"mean", "min"}},
+      {"/numerics/max_overlap_ratio", Type::kNumber, 0.5, 0, 1, true, false, "-",
+       "stability guard: largest overlap / radius before the run is stopped", {}},
+      {"/output/frames_at", Type::kNumberArray, json::array({0.02, 0.045, 0.06, 0.09, 0.15}), 0, 10,
+       false, false, "-", "u/h (or time for box_settle) at which frames are taken", {}},
+      {"/output/frame_every", Type::kNumber, 0.01, 0, 10, false, false, "-",
+       "regular frame cadence in u/h (box_settle: s); 0 = none", {}},
+      {"/output/series_every", Type::kNumber, 1e-4, 0, 1, true, false, "-",
+       "series sampling interval in u/h (box_settle: s)", {}},
+      {"/output/window", Type::kNumber, 5.0, 1, 100, false, false, "d50",
+       "averaging window for grids, in units of d50", {}},
+      {"/output/stride", Type::kNumber, 1.0, 0.1, 100, false, false, "d50",
+       "window stride for grids, in units of d50", {}},
+      {"/priority", Type::kInteger, 0, -1000, 1000, false, false, "-",
+       "queue priority (higher runs first)", {}},
+      {"/version", Type::kInteger, 1, 1, 1, false, false, "-", "job schema version", {}},
+  };
+}
+
+std::vector<Field> material_fields() {
+  return {
+      {"/params/material/E_c", Type::kNumber, 0.3e9, 0, 1e13, true, false, "Pa",
+       "contact modulus E_c (paper eq. 3)", {}},
+      {"/params/material/nu_c", Type::kNumber, 0.3, 0, 10, true, false, "-",
+       "stiffness ratio K_s/K_n (paper eq. 3)", {}},
+      {"/params/material/friction_deg", Type::kNumber, 18.0, 0, 90, false, true, "deg",
+       "inter-particle friction angle mu (paper eq. 4)", {}},
+      {"/params/material/beta", Type::kNumber, 0.7, 0, 100, false, false, "-",
+       "rolling stiffness coefficient (paper eq. 5)", {}},
+      {"/params/material/eta", Type::kNumber, 0.4, 0, 100, false, false, "-",
+       "rolling limit coefficient (paper eq. 6)", {}},
+      {"/params/material/density", Type::kNumber, 2600.0, 0, 1e6, true, false, "kg/m^3",
+       "grain density (paper: 25.5 kN/m^3)", {}},
+  };
+}
+
+std::vector<Field> earth_pressure_fields() {
+  std::vector<Field> f = {
+      {"/params/preset", Type::kEnum, "d50_5mm", 0, 0, false, false, "-",
+       "grain-size preset of the paper: sets d50 and count unless they are given",
+       {"d50_5mm", "d50_2mm", "d50_1mm"}},
+      {"/params/d50", Type::kNumber, 0.005, 1e-4, 0.05, false, false, "m",
+       "mean grain diameter; diameters uniform in [0.5, 1.5] d50", {}},
+      {"/params/count", Type::kInteger, 2600, 10, 2000000, false, false, "-", "number of grains", {}},
+      {"/params/wall_velocity", Type::kNumber, 0.05, 0, 10, true, false, "m/s",
+       "wall translation speed (quasi-static: see the inertial number in the summary)", {}},
+      {"/params/u_over_h_end", Type::kNumber, 0.15, 0, 1, true, false, "-",
+       "normalised wall displacement u/h at which the push ends", {}},
+      {"/params/seed", Type::kInteger, 1, 0, 2147483647, false, false, "-", "random seed", {}},
+      {"/params/mode", Type::kEnum, "passive", 0, 0, false, false, "-",
+       "passive: wall pushed into the backfill; active: moved away", {"passive", "active"}},
+      {"/params/length", Type::kNumber, 0.4, 0.01, 10, false, false, "m", "sand body length", {}},
+      {"/params/height", Type::kNumber, 0.2, 0.01, 10, false, false, "m", "wall height h", {}},
+      {"/params/boundary", Type::kEnum, "rough_grains", 0, 0, false, false, "-",
+       "wall and bottom: rows of fixed grains (rough_grains), no-slip planes, or frictional planes",
+       {"rough_grains", "no_slip", "frictional"}},
+      {"/params/wall_friction_deg", Type::kNumber, 18.0, 0, 90, false, true, "deg",
+       "friction angle of wall and bottom planes (boundary = frictional)", {}},
+      {"/params/gamma", Type::kNumber, 16750.0, 0, 1e6, true, false, "N/m^3",
+       "unit weight used to normalise K = 2 E_h / (gamma h^2 d50)", {}},
+      {"/params/settle_friction_deg", Type::kNumber, 0.0, 0, 90, false, true, "deg",
+       "friction while settling (lower: denser packing); rolling is off while settling", {}},
+      {"/params/settle_max_unbalanced", Type::kNumber, 0.01, 0, 1, true, false, "-",
+       "settling ends when the unbalanced force ratio falls below this", {}},
+      {"/params/settle_max_time", Type::kNumber, 2.0, 0, 100, true, false, "s",
+       "simulated time limit of settling", {}},
+      {"/params/packing", Type::kString, "", 0, 0, false, false, "-",
+       "start from grains in a CSV (x,y,z,r) or a demd HDF5 result instead of generating", {}},
+  };
+  for (auto& m : material_fields()) f.push_back(m);
+  return f;
+}
+
+std::vector<Field> box_fields() {
+  std::vector<Field> f = {
+      {"/params/count", Type::kInteger, 500, 1, 2000000, false, false, "-", "number of grains", {}},
+      {"/params/r_min", Type::kNumber, 0.0005, 1e-6, 1, false, false, "m", "smallest radius", {}},
+      {"/params/r_max", Type::kNumber, 0.0015, 1e-6, 1, false, false, "m", "largest radius", {}},
+      {"/params/box", Type::kNumberArray, json::array({0.05, 0.1, 0.05}), 1e-5, 100, false, false,
+       "m", "box size [x, y, z] (generation volume)", {}},
+      {"/params/planar", Type::kBool, true, 0, 0, false, false, "-",
+       "one-grain layer in x-y (out-of-plane motion blocked)", {}},
+      {"/params/seed", Type::kInteger, 1, 0, 2147483647, false, false, "-", "random seed", {}},
+      {"/params/duration", Type::kNumber, 0.05, 0, 1000, true, false, "s", "simulated time", {}},
+  };
+  for (auto& m : material_fields()) f.push_back(m);
+  return f;
+}
+
+const std::vector<std::string>& scene_names() {
+  static const std::vector<std::string> names = {"earth_pressure", "box_settle"};
+  return names;
+}
+
+std::vector<Field> fields_of(const std::string& scene) {
+  std::vector<Field> f = scene == "earth_pressure" ? earth_pressure_fields() : box_fields();
+  for (auto& c : common_fields()) f.push_back(c);
+  return f;
+}
+
+std::string range_text(const Field& f) {
+  std::ostringstream os;
+  if (f.type == Type::kEnum) {
+    os << "one of";
+    for (auto& c : f.choices) os << " \"" << c << "\"";
+    return os.str();
+  }
+  os << (f.lo_open ? "(" : "[") << f.lo << ", ";
+  if (std::isinf(f.hi)) os << "inf"; else os << f.hi;
+  os << (f.hi_open ? ")" : "]");
+  if (std::string(f.unit) != "-") os << " " << f.unit;
+  return os.str();
+}
+
+bool in_range(const Field& f, double v) {
+  if (!std::isfinite(v)) return false;
+  if (f.lo_open ? !(v > f.lo) : !(v >= f.lo)) return false;
+  if (f.hi_open ? !(v < f.hi) : !(v <= f.hi)) return false;
+  return true;
+}
+
+void check_value(const Field& f, const json& v, std::vector<FieldError>& errs) {
+  const std::string p = f.pointer;
+  switch (f.type) {
+    case Type::kNumber:
+    case Type::kInteger: {
+      if (!v.is_number()) { errs.push_back({p, std::string("must be a number in ") + range_text(f)}); return; }
+      if (f.type == Type::kInteger && !v.is_number_integer()) {
+        const double d = v.get<double>();
+        if (std::floor(d) != d) { errs.push_back({p, "must be an integer in " + range_text(f)}); return; }
+      }
+      if (!in_range(f, v.get<double>())) errs.push_back({p, "must be in " + range_text(f)});
+      return;
+    }
+    case Type::kBool:
+      if (!v.is_boolean()) errs.push_back({p, "must be true or false"});
+      return;
+    case Type::kString:
+      if (!v.is_string()) errs.push_back({p, "must be a string"});
+      else if (v.get<std::string>().size() > 4096) errs.push_back({p, "must be at most 4096 characters"});
+      return;
+    case Type::kEnum:
+      if (!v.is_string()) { errs.push_back({p, "must be " + range_text(f)}); return; }
+      for (auto& c : f.choices) if (v.get<std::string>() == c) return;
+      errs.push_back({p, "must be " + range_text(f)});
+      return;
+    case Type::kNumberArray:
+      if (!v.is_array()) { errs.push_back({p, "must be an array of numbers in " + range_text(f)}); return; }
+      if (v.size() > 1000) { errs.push_back({p, "must have at most 1000 elements"}); return; }
+      for (std::size_t k = 0; k < v.size(); ++k)
+        if (!v[k].is_number() || !in_range(f, v[k].get<double>()))
+          errs.push_back({p + "/" + std::to_string(k), "must be a number in " + range_text(f)});
+      return;
+  }
+}
+
+// Reports members of an object that no field of the schema names.
+void check_unknown(const json& obj, const std::string& prefix, const std::vector<Field>& fields,
+                   std::vector<FieldError>& errs) {
+  for (auto it = obj.begin(); it != obj.end(); ++it) {
+    const std::string p = prefix + "/" + it.key();
+    bool known = false, is_parent = false;
+    for (auto& f : fields) {
+      const std::string fp = f.pointer;
+      if (fp == p) known = true;
+      else if (fp.compare(0, p.size() + 1, p + "/") == 0) is_parent = true;
+    }
+    if (known) continue;
+    if (is_parent) {
+      if (!it.value().is_object()) errs.push_back({p, "must be an object"});
+      else check_unknown(it.value(), p, fields, errs);
+      continue;
+    }
+    errs.push_back({p, "unknown field"});
+  }
+}
+
+}  // namespace
+
+std::vector<FieldError> validate_job(const json& job) {
+  std::vector<FieldError> errs;
+  if (!job.is_object()) return {{"", "the job must be a JSON object"}};
+  if (!job.contains("scene")) return {{"/scene", "required: one of \"earth_pressure\" \"box_settle\""}};
+  if (!job["scene"].is_string()) return {{"/scene", "must be a string"}};
+  const std::string scene = job["scene"].get<std::string>();
+  bool known = false;
+  for (auto& s : scene_names()) known |= s == scene;
+  if (!known) return {{"/scene", "unknown scene \"" + scene + "\"; one of \"earth_pressure\" \"box_settle\""}};
+  const auto fields = fields_of(scene);
+  json copy = job;
+  copy.erase("scene");
+  check_unknown(copy, "", fields, errs);
+  for (auto& f : fields) {
+    const json::json_pointer ptr(f.pointer);
+    if (job.contains(ptr)) check_value(f, job.at(ptr), errs);
+  }
+  if (!errs.empty()) return errs;
+  // cross-field checks
+  const json n = normalize_job(job);
+  const json& p = n["params"];
+  if (scene == "box_settle") {
+    if (p["r_max"].get<double>() < p["r_min"].get<double>())
+      errs.push_back({"/params/r_max", "must be >= /params/r_min"});
+    for (int k = 0; k < (p["planar"].get<bool>() ? 2 : 3); ++k)
+      if (p["box"][k].get<double>() < 2 * p["r_max"].get<double>())
+        errs.push_back({"/params/box/" + std::to_string(k), "must be at least 2 r_max (grains larger than the box)"});
+    if (p["box"].size() != 3) errs.push_back({"/params/box", "must have 3 elements"});
+  } else {
+    const double d50 = p["d50"].get<double>();
+    if (p["height"].get<double>() < 10 * d50) errs.push_back({"/params/height", "must be at least 10 d50"});
+    if (p["length"].get<double>() < 10 * d50) errs.push_back({"/params/length", "must be at least 10 d50"});
+  }
+  const double dt = n["numerics"]["dt"].get<double>();
+  if (dt > 0) {
+    // stable estimate for a fixed dt: P-wave time of the smallest grain (with a margin of 2:
+    // the stiffness estimate of a dense packing is at most about this)
+    const double rmin = scene == "box_settle" ? p["r_min"].get<double>() : 0.25 * p["d50"].get<double>();
+    const double c = std::sqrt(p["material"]["E_c"].get<double>() / p["material"]["density"].get<double>());
+    const double est = rmin / c;
+    if (dt > est) {
+      std::ostringstream os;
+      os << "must be at most the stable estimate " << est << " s (P-wave time of the smallest grain)";
+      errs.push_back({"/numerics/dt", os.str()});
+    }
+  }
+  return errs;
+}
+
+json normalize_job(const json& job) {
+  const std::string scene = job.at("scene").get<std::string>();
+  json out = {{"scene", scene}};
+  for (auto& f : fields_of(scene)) {
+    const json::json_pointer ptr(f.pointer);
+    out[ptr] = job.contains(ptr) ? job.at(ptr) : f.def;
+  }
+  if (scene == "earth_pressure") {
+    // the paper's grain-size presets fill d50 and count unless they are given
+    const std::string preset = out["params"]["preset"].get<std::string>();
+    const double d50 = preset == "d50_1mm" ? 0.001 : preset == "d50_2mm" ? 0.002 : 0.005;
+    const int count = preset == "d50_1mm" ? 62600 : preset == "d50_2mm" ? 15600 : 2600;
+    if (!job.contains(json::json_pointer("/params/d50"))) out["params"]["d50"] = d50;
+    if (!job.contains(json::json_pointer("/params/count"))) out["params"]["count"] = count;
+  }
+  // accuracy presets (measured in docs/benchmarks.md): the time-step safety factor
+  const std::string acc = out["numerics"]["preset"].get<std::string>();
+  if (out["numerics"]["dt_safety"].get<double>() == 0)
+    out["numerics"]["dt_safety"] = acc == "fast" ? 0.7 : acc == "reference" ? 0.25 : 0.5;
+  return out;
+}
+
+json default_job(const std::string& scene) {
+  for (auto& s : scene_names())
+    if (s == scene) return normalize_job(json{{"scene", scene}});
+  throw std::invalid_argument("unknown scene \"" + scene + "\"; one of earth_pressure, box_settle");
+}
+
+json scenes_catalog() {
+  json scenes = json::array();
+  for (auto& name : scene_names()) {
+    json fields = json::array();
+    for (auto& f : fields_of(name)) {
+      json e = {{"pointer", f.pointer}, {"default", f.def}, {"unit", f.unit}, {"help", f.help},
+                {"range", range_text(f)}};
+      const char* t = f.type == Type::kNumber ? "number" : f.type == Type::kInteger ? "integer"
+                    : f.type == Type::kBool ? "boolean" : f.type == Type::kNumberArray ? "array" : "string";
+      e["type"] = t;
+      if (f.type == Type::kEnum) e["enum"] = f.choices;
+      if (f.type == Type::kNumber || f.type == Type::kInteger || f.type == Type::kNumberArray) {
+        e["minimum"] = f.lo;
+        if (std::isfinite(f.hi)) e["maximum"] = f.hi;
+        e["exclusive_minimum"] = f.lo_open;
+        e["exclusive_maximum"] = f.hi_open;
+      }
+      fields.push_back(e);
+    }
+    json sc = {{"name", name}, {"defaults", default_job(name)}, {"fields", fields}};
+    if (name == "earth_pressure") {
+      sc["description"] = "Passive (or active) earth pressure behind a very rough translating wall, "
+                          "one-grain layer (Widulinski, Kozicki, Tejchman, seed paper)";
+      sc["presets"] = {{"d50_5mm", {{"d50", 0.005}, {"count", 2600}}},
+                       {"d50_2mm", {{"d50", 0.002}, {"count", 15600}}},
+                       {"d50_1mm", {{"d50", 0.001}, {"count", 62600}}}};
+    } else {
+      sc["description"] = "N spheres generated at random in a box and settled under gravity";
+    }
+    sc["accuracy_presets"] = {
+        {"fast", {{"dt_safety", 0.7}, {"error", "see docs/benchmarks.md"}}},
+        {"default", {{"dt_safety", 0.5}, {"error", "see docs/benchmarks.md"}}},
+        {"reference", {{"dt_safety", 0.25}, {"error", "reference"}}}};
+    scenes.push_back(sc);
+  }
+  return {{"version", 1}, {"scenes", scenes}};
+}
+
+std::vector<FieldError> check_limits(const json& n, const JobLimits& lim) {
+  std::vector<FieldError> errs;
+  const long long count = n["params"]["count"].get<long long>();
+  if (count > lim.max_particles)
+    errs.push_back({"/params/count", "exceeds this server's limit of " + std::to_string(lim.max_particles) + " grains"});
+  return errs;
+}
+
+}  // namespace api

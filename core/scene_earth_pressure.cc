@@ -1,0 +1,151 @@
+// scene_earth_pressure.cc: building the seed scene.
+#include "core/scene_earth_pressure.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "core/generate.h"
+
+namespace dem {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+}
+
+std::string build_earth_pressure(const EarthPressureParams& p, EarthPressureScene* sc) {
+  EarthPressureScene& S = *sc;
+  S = EarthPressureScene{};
+  S.h = p.height;
+  S.d50 = p.d50;
+  S.layer_depth = p.d50;
+  Model m;
+  m.material = p.material;
+  m.numerics = p.numerics;
+  m.gravity[0] = 0; m.gravity[1] = -9.81; m.gravity[2] = 0;
+  const bool rough = p.boundary == Boundary::kRoughGrains;
+  Wall bottom, wall, far;
+  bottom.name = "bottom";
+  bottom.normal[0] = 0; bottom.normal[1] = 1; bottom.normal[2] = 0;
+  wall.name = "wall";
+  wall.normal[0] = 1; wall.normal[1] = 0; wall.normal[2] = 0;
+  wall.extent_axis = 1; wall.extent_lo = -1; wall.extent_hi = p.height;
+  far.name = "far";
+  far.point[0] = p.length;
+  far.normal[0] = -1; far.normal[1] = 0; far.normal[2] = 0;
+  far.friction_deg = 0;  // the far end is smooth: it stands for the rest of an infinite backfill
+  const WallSurface surf = p.boundary == Boundary::kNoSlip ? WallSurface::kNoSlip : WallSurface::kFrictional;
+  bottom.surface = wall.surface = surf;
+  bottom.friction_deg = wall.friction_deg = p.wall_friction_deg;
+  m.walls = {bottom, wall, far};
+
+  const double rb = 0.5 * p.d50;  // boundary grains: diameter d50
+  S.x_inner = 0;
+  S.y_inner = 0;
+  if (rough) {
+    // bottom row: touching grains of diameter d50 on y = 0, fixed (attached to the bottom)
+    const int nb = static_cast<int>(std::floor(p.length / p.d50));
+    for (int k = 0; k < nb; ++k) add_sphere(m, rb, kDofAll, 0);
+    // wall column: from just above the bottom row to the wall top, riding with the wall. The
+    // lowest wall grain clears the bottom row (its bottom at y = d50 + d50/10) so the moving wall
+    // never sweeps into the fixed bottom grains.
+    const double y0 = p.d50 + 0.1 * p.d50 + rb;
+    const int nw = static_cast<int>(std::floor((p.height - y0 + rb) / p.d50)) + 1;
+    for (int k = 0; k < nw; ++k) add_sphere(m, rb, kDofAll, 1);
+    S.x_inner = p.d50;
+    S.y_inner = p.d50;
+  }
+  const std::size_t nboundary = m.size();
+
+  // free grains: given, or generated at random in a tall box above the bottom
+  std::vector<double> gx, gy, gr;
+  if (!p.given_r.empty()) {
+    gx = p.given_x; gy = p.given_y; gr = p.given_r;
+    for (std::size_t i = 0; i < gr.size(); ++i) {
+      if (gx[i] - gr[i] < S.x_inner - 1e-12 || gx[i] + gr[i] > p.length + 1e-12 || gy[i] - gr[i] < S.y_inner - 1e-12) {
+        std::ostringstream os;
+        os << "packing: grain " << i << " at (" << gx[i] << ", " << gy[i] << ") m, r " << gr[i]
+           << " m lies outside the body [" << S.x_inner << ", " << p.length << "] x [" << S.y_inner << ", inf) m";
+        return os.str();
+      }
+    }
+  } else {
+    const double mean_area = kPi / 4 * p.d50 * p.d50 * (1.0 + 1.0 / 12.0);  // E[d^2] for d ~ U[.5,1.5] d50
+    const double width = p.length - S.x_inner;
+    const double gen_height = p.count * mean_area / (0.33 * width) + p.d50;
+    GenerateParams gp;
+    gp.count = p.count;
+    gp.r_lo = 0.25 * p.d50;
+    gp.r_hi = 0.75 * p.d50;
+    gp.lo[0] = S.x_inner; gp.hi[0] = p.length;
+    gp.lo[1] = S.y_inner; gp.hi[1] = S.y_inner + gen_height;
+    gp.lo[2] = -p.d50; gp.hi[2] = p.d50;
+    gp.planar = true;
+    gp.seed = p.seed;
+    Generated g = generate_grains(gp);
+    if (!g.error.empty()) return g.error;
+    gx = g.x; gy = g.y; gr = g.r;
+  }
+  for (std::size_t i = 0; i < gr.size(); ++i) add_sphere(m, gr[i], kDofPlanar);
+
+  double ymax = 0;
+  for (std::size_t i = 0; i < gy.size(); ++i) ymax = std::max(ymax, gy[i] + gr[i]);
+  const double umax = p.u_over_h_end * p.height;
+  m.domain_lo[0] = -umax - 0.1 * p.length; m.domain_hi[0] = p.length + 0.05;
+  m.domain_lo[1] = -0.05;                  m.domain_hi[1] = std::max(ymax, p.height) * 2 + 0.1;
+  m.domain_lo[2] = -p.d50;                 m.domain_hi[2] = p.d50;
+
+  // settling model: the same grains with settle friction and no contact moments; the wall plane
+  // is unbounded while settling (it confines the grains poured above its top)
+  Model settle = m;
+  settle.walls[1].extent_axis = -1;
+  settle.material.friction_deg = p.settle_friction_deg;
+  settle.numerics.rolling = m.numerics.rolling;  // same step variant: history layout identical
+  settle.material.beta = 0;                      // ... but no rolling stiffness while settling
+  std::string err = finalize_model(settle);
+  if (!err.empty()) return err;
+  err = finalize_model(m);
+  if (!err.empty()) return err;
+  S.settle = settle;
+  S.push = m;
+
+  State& s = S.state;
+  init_state(m, s);
+  std::size_t k = 0;
+  if (rough) {
+    const int nb = static_cast<int>(std::floor(p.length / p.d50));
+    for (int b = 0; b < nb; ++b, ++k) { s.x[k] = rb + b * p.d50; s.y[k] = rb; }
+    const double y0 = p.d50 + 0.1 * p.d50 + rb;
+    for (; k < nboundary; ++k) { s.x[k] = rb; s.y[k] = y0 + (k - nb) * p.d50; }
+  }
+  for (std::size_t i = 0; i < gr.size(); ++i, ++k) { s.x[k] = gx[i]; s.y[k] = gy[i]; }
+  for (std::size_t i = nboundary; i < m.size(); ++i) S.free_grains.push_back(static_cast<uint32_t>(i));
+  return "";
+}
+
+BodyMeasure measure_body(const EarthPressureScene& sc, const Model& m, const State& s) {
+  BodyMeasure b{};
+  const double u = s.wall_dx[sc.wall];
+  const double x0 = sc.x_inner + u, x1 = m.walls[sc.far].point[0];
+  const double col = 2 * sc.d50;
+  const int ncol = std::max(1, static_cast<int>((x1 - x0) / col));
+  std::vector<double> top(ncol, 0.0);
+  double vs = 0, as = 0;
+  for (uint32_t i : sc.free_grains) {
+    const double r = m.radius[i];
+    int c = static_cast<int>((s.x[i] - x0) / col);
+    if (c >= 0 && c < ncol) top[c] = std::max(top[c], s.y[i] + r);
+    vs += 4.0 / 3.0 * kPi * r * r * r;
+    as += kPi * r * r;
+  }
+  double sum = 0;
+  int used = 0;
+  for (double t : top) if (t > 0) { sum += t; ++used; }
+  b.top = used ? sum / used : 0;
+  b.area = (x1 - x0) * (b.top - sc.y_inner);
+  b.e3d = vs > 0 ? (b.area * sc.layer_depth - vs) / vs : 0;
+  b.e2d = as > 0 ? (b.area - as) / as : 0;
+  return b;
+}
+
+}  // namespace dem

@@ -1,0 +1,83 @@
+// state_io.cc: a flat little-endian dump of every array, prefixed by its length.
+#include "core/state_io.h"
+
+#include <cstring>
+#include <functional>
+
+namespace dem {
+namespace {
+
+constexpr uint64_t kMagic = 0x64656d6473743031ull;  // "demdst01"
+
+template <class F>
+void visit(State& s, F f) {
+  f(&s.time); f(&s.step); f(&s.dt); f(&s.skin); f(&s.rebuilds); f(&s.max_disp2);
+  f(&s.max_overlap_ratio); f(&s.contacts);
+  for (auto* v : {&s.x, &s.y, &s.z, &s.vx, &s.vy, &s.vz, &s.wx, &s.wy, &s.wz, &s.qw, &s.qx, &s.qy,
+                  &s.qz, &s.rot_z, &s.fx, &s.fy, &s.fz, &s.tx, &s.ty, &s.tz, &s.wall_dx, &s.wall_dy,
+                  &s.wall_dz, &s.wall_vx, &s.wall_vy, &s.wall_vz, &s.wall_fx, &s.wall_fy, &s.wall_fz,
+                  &s.x_ref, &s.y_ref, &s.z_ref, &s.wall_ref})
+    f(v);
+  PairList& p = s.pairs;
+  for (auto* v : {&p.i, &p.j, &p.inc_off, &p.inc}) f(v);
+  for (auto* v : {&p.fs_x, &p.fs_y, &p.fs_z, &p.m_x, &p.m_y, &p.m_z, &p.m_tw, &p.n_x, &p.n_y, &p.n_z,
+                  &p.f_x, &p.f_y, &p.f_z, &p.ti_x, &p.ti_y, &p.ti_z, &p.tj_x, &p.tj_y, &p.tj_z, &p.fn})
+    f(v);
+  WallPairList& w = s.wall_pairs;
+  for (auto* v : {&w.g, &w.w, &w.off}) f(v);
+  for (auto* v : {&w.fs_x, &w.fs_y, &w.fs_z, &w.m_x, &w.m_y, &w.m_z, &w.m_tw, &w.n_x, &w.n_y, &w.n_z,
+                  &w.f_x, &w.f_y, &w.f_z, &w.fn})
+    f(v);
+}
+
+struct Writer {
+  std::string out;
+  template <class T> void operator()(T* v) {
+    out.append(reinterpret_cast<const char*>(v), sizeof(T));
+  }
+  template <class T> void operator()(std::vector<T>* v) {
+    uint64_t n = v->size();
+    out.append(reinterpret_cast<const char*>(&n), sizeof n);
+    out.append(reinterpret_cast<const char*>(v->data()), n * sizeof(T));
+  }
+};
+
+struct Reader {
+  const std::string& in;
+  std::size_t pos = 0;
+  bool ok = true;
+  bool take(void* dst, std::size_t n) {
+    if (!ok || pos + n > in.size()) return ok = false;
+    std::memcpy(dst, in.data() + pos, n);
+    pos += n;
+    return true;
+  }
+  template <class T> void operator()(T* v) { take(v, sizeof(T)); }
+  template <class T> void operator()(std::vector<T>* v) {
+    uint64_t n = 0;
+    if (!take(&n, sizeof n) || n > (in.size() - pos) / sizeof(T)) { ok = false; return; }
+    v->resize(n);
+    take(v->data(), n * sizeof(T));
+  }
+};
+
+}  // namespace
+
+std::string serialize_state(const State& s) {
+  Writer w;
+  uint64_t magic = kMagic;
+  w(&magic);
+  visit(const_cast<State&>(s), std::ref(w));
+  return w.out;
+}
+
+bool deserialize_state(const std::string& bytes, State& s) {
+  Reader r{bytes};
+  uint64_t magic = 0;
+  r(&magic);
+  if (magic != kMagic) return false;
+  visit(s, std::ref(r));
+  return r.ok && r.pos == bytes.size();
+}
+
+}  // namespace dem
