@@ -327,6 +327,9 @@ HttpResponse Api::submit(const HttpRequest& req) {
     errs = api::validate_job(job);
     if (errs.empty()) {
       normalized = api::normalize_job(job);
+      if (normalized.is_object() && (normalized.contains("priority") || body.contains("priority"))) {
+        normalized["priority"] = priority;  // the normalised job shows the priority it runs with
+      }
       errs = api::check_limits(normalized, config_.limits);
       if (!errs.empty()) {
         return problem(422, "limits-exceeded", "Job Exceeds Limits",
