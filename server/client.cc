@@ -128,7 +128,10 @@ bool take_option(std::vector<std::string>& args, const std::string& name, std::s
   return false;
 }
 
+bool g_bar_drawn = false;  // a progress bar is on the current stderr line
+
 void progress_bar(const json& p) {
+  g_bar_drawn = true;
   double frac = p.value("progress", 0.0);
   if (frac < 0) frac = 0;
   if (frac > 1) frac = 1;
@@ -165,7 +168,8 @@ int cmd_watch(Conn& c, const std::string& id) {
       if (m.event == "state" && d.is_object()) {
         std::string st = d.value("state", "");
         if (is_terminal_state(st)) ended = true;
-        std::fprintf(stderr, "\n%s %s\n", id.c_str(), st.c_str());
+        std::fprintf(stderr, "%s%s %s\n", g_bar_drawn ? "\n" : "", id.c_str(), st.c_str());
+        g_bar_drawn = false;
       }
     });
     int status = 0;

@@ -141,6 +141,9 @@ JobQueue::Result JobQueue::retry(const std::string& id) {
   }
   if (stopping_) return {Status::kStopping, *rec};
   if (pending_.size() >= config_.max_queue) return {Status::kFull, *rec};
+  // A retry starts afresh: the outputs of the failed or cancelled attempt go.
+  std::error_code ec;
+  fs::remove_all(job_dir(id), ec);
   auto r = store_.modify(id, [](JobRecord& x) {
     x.state = JobState::kQueued;
     x.attempts += 1;
