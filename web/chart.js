@@ -1,0 +1,147 @@
+// chart.js: a small line chart on a Canvas 2D (x against y, axes with ticks), redrawn at most
+// once per animation frame and on resize.
+import { fmtNum } from './api.js';
+
+export function niceTicks(lo, hi, n = 5) {
+  if (!(hi > lo)) { hi = lo + 1; }
+  const span = hi - lo;
+  const step0 = span / n;
+  const mag = Math.pow(10, Math.floor(Math.log10(step0)));
+  const err = step0 / mag;
+  const step = (err >= 7.5 ? 10 : err >= 3.5 ? 5 : err >= 1.5 ? 2 : 1) * mag;
+  const ticks = [];
+  for (let t = Math.ceil(lo / step) * step; t <= hi + step * 1e-9; t += step) ticks.push(Math.abs(t) < step * 1e-9 ? 0 : t);
+  return ticks;
+}
+
+export class LineChart {
+  constructor(canvas, { xLabel = '', yLabel = '', color = '#1f5fbf', background = '#ffffff' } = {}) {
+    this.canvas = canvas;
+    this.ctx = canvas.getContext('2d');
+    this.xLabel = xLabel;
+    this.yLabel = yLabel;
+    this.color = color;
+    this.background = background;
+    this.xs = [];
+    this.ys = [];
+    this.n = 0;
+    this.message = 'no data yet';
+    this.pending = false;
+    this.ro = new ResizeObserver(() => this.request());
+    this.ro.observe(canvas);
+  }
+
+  // xs, ys: arrays (or typed arrays) of equal length; n: how many points to use.
+  setData(xs, ys, n = Math.min(xs.length, ys.length), labels = {}) {
+    this.xs = xs;
+    this.ys = ys;
+    this.n = n;
+    if (labels.xLabel != null) this.xLabel = labels.xLabel;
+    if (labels.yLabel != null) this.yLabel = labels.yLabel;
+    if (labels.message != null) this.message = labels.message;
+    this.request();
+  }
+
+  request() {
+    if (this.pending) return;
+    this.pending = true;
+    requestAnimationFrame(() => { this.pending = false; this.draw(); });
+  }
+
+  draw() {
+    const c = this.canvas, ctx = this.ctx;
+    const dpr = window.devicePixelRatio || 1;
+    const w = Math.max(1, Math.round(c.clientWidth * dpr)), h = Math.max(1, Math.round(c.clientHeight * dpr));
+    if (c.width !== w || c.height !== h) { c.width = w; c.height = h; }
+    ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+    const W = w / dpr, H = h / dpr;
+    ctx.fillStyle = this.background;
+    ctx.fillRect(0, 0, W, H);
+    const L = 56, R = 12, T = 10, B = 38;
+    const pw = W - L - R, ph = H - T - B;
+    if (pw < 20 || ph < 20) return;
+    let x0 = Infinity, x1 = -Infinity, y0 = Infinity, y1 = -Infinity;
+    const { xs, ys, n } = this;
+    for (let i = 0; i < n; i++) {
+      const x = xs[i], y = ys[i];
+      if (!isFinite(x) || !isFinite(y)) continue;
+      if (x < x0) x0 = x; if (x > x1) x1 = x;
+      if (y < y0) y0 = y; if (y > y1) y1 = y;
+    }
+    const empty = !(x1 >= x0);
+    if (empty) { x0 = 0; x1 = 1; y0 = 0; y1 = 1; }
+    if (x1 === x0) { x1 = x0 + (Math.abs(x0) || 1) * 0.1; }
+    if (y1 === y0) { const d = (Math.abs(y0) || 1) * 0.1; y0 -= d; y1 += d; }
+    const padY = (y1 - y0) * 0.05; y0 -= padY; y1 += padY;
+    if (y0 < 0 && y0 > -padY * 1.5 && (y1 - y0) > 0) y0 = Math.min(0, y0 + padY);
+    const X = (x) => L + ((x - x0) / (x1 - x0)) * pw;
+    const Y = (y) => T + ph - ((y - y0) / (y1 - y0)) * ph;
+
+    ctx.font = '11px system-ui, sans-serif';
+    ctx.strokeStyle = '#e3e6ea';
+    ctx.fillStyle = '#5b6470';
+    ctx.lineWidth = 1;
+    ctx.textAlign = 'center';
+    ctx.textBaseline = 'top';
+    ctx.beginPath();
+    for (const t of niceTicks(x0, x1, Math.max(2, Math.floor(pw / 70)))) {
+      const px = Math.round(X(t)) + 0.5;
+      ctx.moveTo(px, T); ctx.lineTo(px, T + ph);
+      ctx.fillText(fmtNum(t), px, T + ph + 4);
+    }
+    ctx.textAlign = 'right';
+    ctx.textBaseline = 'middle';
+    for (const t of niceTicks(y0, y1, Math.max(2, Math.floor(ph / 40)))) {
+      const py = Math.round(Y(t)) + 0.5;
+      ctx.moveTo(L, py); ctx.lineTo(L + pw, py);
+      ctx.fillText(fmtNum(t), L - 4, py);
+    }
+    ctx.stroke();
+    ctx.strokeStyle = '#8a939e';
+    ctx.strokeRect(L + 0.5, T + 0.5, pw - 1, ph - 1);
+    ctx.fillStyle = '#2c333b';
+    ctx.textAlign = 'center';
+    ctx.textBaseline = 'bottom';
+    ctx.fillText(this.xLabel, L + pw / 2, H - 2);
+    ctx.save();
+    ctx.translate(12, T + ph / 2);
+    ctx.rotate(-Math.PI / 2);
+    ctx.textBaseline = 'middle';
+    ctx.fillText(this.yLabel, 0, 0);
+    ctx.restore();
+
+    if (empty) {
+      ctx.fillStyle = '#8a939e';
+      ctx.textBaseline = 'middle';
+      ctx.fillText(this.message, L + pw / 2, T + ph / 2);
+      return;
+    }
+    ctx.save();
+    ctx.beginPath();
+    ctx.rect(L, T, pw, ph);
+    ctx.clip();
+    ctx.strokeStyle = this.color;
+    ctx.lineWidth = 1.6;
+    ctx.lineJoin = 'round';
+    ctx.beginPath();
+    let pen = false;
+    // Many points: one vertex per pixel column (min and max) keeps the path short.
+    const decimate = n > pw * 4;
+    let col = -1, cmin = 0, cmax = 0;
+    for (let i = 0; i < n; i++) {
+      const x = xs[i], y = ys[i];
+      if (!isFinite(x) || !isFinite(y)) { pen = false; continue; }
+      const px = X(x), py = Y(y);
+      if (decimate) {
+        const cc = Math.floor(px);
+        if (cc === col) { if (py < cmin) cmin = py; if (py > cmax) cmax = py; continue; }
+        if (col >= 0 && pen) { ctx.lineTo(col, cmin); ctx.lineTo(col, cmax); }
+        col = cc; cmin = cmax = py;
+      }
+      if (pen) ctx.lineTo(px, py); else { ctx.moveTo(px, py); pen = true; }
+    }
+    if (decimate && col >= 0 && pen) { ctx.lineTo(col, cmin); ctx.lineTo(col, cmax); }
+    ctx.stroke();
+    ctx.restore();
+  }
+}

@@ -1,0 +1,255 @@
+// form.js: the job form, generated from GET /api/v1/scenes (each scene's `fields`: pointer, type,
+// default, unit, help, range, minimum/maximum, enum). Validation is the server's: a 422
+// problem+json `errors: [{pointer, message}]` is shown beside the field each pointer names.
+import { el, fmtNum } from './api.js';
+
+const GROUPS = [
+  { prefix: '/params/material/', title: 'Material', open: false },
+  { prefix: '/params/', title: 'Scene parameters', open: true },
+  { prefix: '/output/', title: 'Output (frames and series)', open: true },
+  { prefix: '/numerics/', title: 'Numerics', open: false },
+  { prefix: '/', title: 'Queue', open: false },
+];
+const HIDDEN = new Set(['/version']);
+
+const idFor = (pointer) => 'f' + pointer.replace(/[^a-zA-Z0-9]+/g, '-');
+const nameOf = (pointer) => pointer.split('/').pop();
+
+function fmtDefault(f) {
+  const d = f.default;
+  if (Array.isArray(d)) return d.join(', ');
+  if (typeof d === 'number') return fmtNum(d, 6);
+  if (d === '') return '(empty)';
+  return String(d);
+}
+
+export class JobForm {
+  constructor(root, { onSubmit }) {
+    this.root = root;
+    this.onSubmit = onSubmit;
+    this.catalog = null;
+    this.scene = null;
+    this.inputs = new Map();   // pointer -> {field, input, error, row}
+  }
+
+  setCatalog(catalog) {
+    this.catalog = catalog;
+    const scenes = catalog.scenes || [];
+    const want = this.scene ? this.scene.name : 'earth_pressure';
+    this.render((scenes.find((s) => s.name === want) || scenes[0] || null));
+  }
+
+  render(scene) {
+    this.scene = scene;
+    this.inputs.clear();
+    const scenes = (this.catalog && this.catalog.scenes) || [];
+    const form = el('form', { class: 'job-form', novalidate: true, autocomplete: 'off' });
+    form.addEventListener('submit', (e) => { e.preventDefault(); this.submit(); });
+
+    const sceneSel = el('select', { id: 'scene-select', name: 'scene' });
+    for (const s of scenes) sceneSel.append(el('option', { value: s.name, text: s.name, selected: scene && s.name === scene.name }));
+    sceneSel.addEventListener('change', () => {
+      this.render(scenes.find((s) => s.name === sceneSel.value));
+    });
+    const head = el('div', { class: 'form-head' },
+      el('label', { for: 'scene-select', text: 'Scene template' }), sceneSel,
+      el('p', { class: 'scene-desc', text: scene ? scene.description || '' : 'no scenes' }));
+    form.append(head);
+    this.formError = el('div', { class: 'form-errors', role: 'alert', hidden: true });
+    form.append(this.formError);
+    if (!scene) { this.root.replaceChildren(form); return; }
+
+    // d50 presets of the paper (earth_pressure): quick buttons that fill d50 and count
+    const presets = scene.presets && Object.keys(scene.presets).length ? scene.presets : null;
+    if (presets) {
+      const bar = el('div', { class: 'preset-bar' }, el('span', { text: 'Grain-size presets: ' }));
+      for (const [name, vals] of Object.entries(presets)) {
+        const txt = Object.entries(vals).map(([k, v]) => `${k} ${v}`).join(', ');
+        bar.append(el('button', {
+          type: 'button', class: 'preset', 'data-preset': name, title: txt, text: name,
+          onclick: () => this.applyPreset(name),
+        }));
+      }
+      form.append(bar);
+    }
+
+    const groups = GROUPS.map((g) => ({ ...g, fields: [] }));
+    for (const f of scene.fields || []) {
+      if (HIDDEN.has(f.pointer)) continue;
+      groups.find((g) => f.pointer.startsWith(g.prefix)).fields.push(f);
+    }
+    for (const g of groups) {
+      if (!g.fields.length) continue;
+      const box = el('details', { class: 'group', open: g.open },
+        el('summary', { text: `${g.title} (${g.fields.length})` }));
+      const grid = el('div', { class: 'fields' });
+      for (const f of g.fields) grid.append(this.fieldRow(f, scene));
+      box.append(grid);
+      form.append(box);
+    }
+    const preview = el('pre', { class: 'json-preview' });
+    const previewBox = el('details', { class: 'group preview' }, el('summary', { text: 'Job JSON' }), preview);
+    previewBox.addEventListener('toggle', () => { if (previewBox.open) preview.textContent = JSON.stringify(this.collect().job, null, 2); });
+    form.addEventListener('input', () => { if (previewBox.open) preview.textContent = JSON.stringify(this.collect().job, null, 2); });
+    form.append(previewBox);
+    this.submitBtn = el('button', { type: 'submit', class: 'primary', id: 'submit-job', text: 'Submit job' });
+    this.status = el('span', { class: 'submit-status', role: 'status' });
+    form.append(el('div', { class: 'form-actions' }, this.submitBtn,
+      el('button', { type: 'button', text: 'Reset to defaults', onclick: () => this.render(this.scene) }), this.status));
+    this.form = form;
+    this.root.replaceChildren(form);
+  }
+
+  // The value a field shows initially: the scene's normalised defaults (presets applied).
+  initial(f, scene) {
+    let v = scene.defaults;
+    for (const part of f.pointer.split('/').slice(1)) v = v == null ? undefined : v[part];
+    return v === undefined ? f.default : v;
+  }
+
+  fieldRow(f, scene) {
+    const id = idFor(f.pointer);
+    const value = this.initial(f, scene);
+    let input;
+    if (f.type === 'boolean') {
+      input = el('input', { type: 'checkbox', id, checked: !!value });
+    } else if (Array.isArray(f.enum)) {
+      input = el('select', { id });
+      for (const c of f.enum) input.append(el('option', { value: c, text: c, selected: c === value }));
+      if (f.pointer === '/params/preset') input.addEventListener('change', () => this.applyPreset(input.value));
+    } else {
+      const numeric = f.type === 'number' || f.type === 'integer';
+      input = el('input', {
+        type: 'text', id, inputmode: numeric ? (f.type === 'integer' ? 'numeric' : 'decimal') : null,
+        value: Array.isArray(value) ? value.join(', ') : value == null ? '' : String(value),
+        placeholder: fmtDefault(f), spellcheck: 'false',
+      });
+    }
+    input.dataset.pointer = f.pointer;
+    const unit = f.unit && f.unit !== '-' ? f.unit : '';
+    const errId = id + '-error';
+    input.setAttribute('aria-describedby', `${id}-hint ${errId}`);
+    const error = el('div', { class: 'field-error', id: errId, role: 'alert', hidden: true });
+    const hint = el('small', { class: 'hint', id: `${id}-hint` },
+      f.help || '', el('br'), `default ${fmtDefault(f)}${unit ? ' ' + unit : ''}`, f.range && f.type !== 'string' ? ` · range ${f.range}` : '');
+    const row = el('div', { class: `field type-${f.type}`, 'data-pointer': f.pointer },
+      el('label', { for: id, title: f.pointer }, nameOf(f.pointer)),
+      el('div', { class: 'control' }, input, unit ? el('span', { class: 'unit', text: unit }) : null),
+      hint, error);
+    input.addEventListener('input', () => this.clearError(f.pointer));
+    this.inputs.set(f.pointer, { field: f, input, error, row });
+    return row;
+  }
+
+  applyPreset(name) {
+    const p = this.scene && this.scene.presets && this.scene.presets[name];
+    if (!p) return;
+    const sel = this.inputs.get('/params/preset');
+    if (sel) sel.input.value = name;
+    for (const [k, v] of Object.entries(p)) {
+      const e = this.inputs.get(`/params/${k}`);
+      if (e) { e.input.value = String(v); this.clearError(e.field.pointer); }
+    }
+  }
+
+  // The job the form describes, and the problems found before sending (unparsable numbers).
+  collect() {
+    const job = { scene: this.scene.name };
+    const local = [];
+    for (const [pointer, { field: f, input }] of this.inputs) {
+      let v;
+      if (f.type === 'boolean') v = input.checked;
+      else if (Array.isArray(f.enum)) v = input.value;
+      else if (f.type === 'array') {
+        const parts = input.value.split(/[\s,;]+/).filter((s) => s !== '');
+        v = parts.map(Number);
+        if (parts.some((s, k) => !isFinite(v[k]))) { local.push({ pointer, message: 'must be a list of numbers separated by commas' }); continue; }
+      } else if (f.type === 'number' || f.type === 'integer') {
+        const t = input.value.trim();
+        if (t === '') continue;                // the default
+        v = Number(t);
+        if (!isFinite(v)) { local.push({ pointer, message: `must be a number${f.range ? ' in ' + f.range : ''}` }); continue; }
+      } else {
+        v = input.value;
+        if (v === '' && f.default === '') continue;
+      }
+      setPointer(job, pointer, v);
+    }
+    return { job, local };
+  }
+
+  clearError(pointer) {
+    const e = this.inputs.get(pointer);
+    if (!e) return;
+    e.error.hidden = true;
+    e.error.textContent = '';
+    e.row.classList.remove('invalid');
+    e.input.removeAttribute('aria-invalid');
+  }
+
+  clearErrors() {
+    for (const p of this.inputs.keys()) this.clearError(p);
+    this.formError.hidden = true;
+    this.formError.replaceChildren();
+  }
+
+  // errors: [{pointer, message}] (RFC 6901 pointers; /output/frames_at/2 goes to frames_at).
+  showErrors(errors, title) {
+    this.clearErrors();
+    const loose = [];
+    let first = null;
+    for (const { pointer = '', message = '' } of errors || []) {
+      let p = pointer;
+      while (p && !this.inputs.has(p)) p = p.slice(0, p.lastIndexOf('/'));
+      const e = p && this.inputs.get(p);
+      if (!e) { loose.push(`${pointer || 'job'}: ${message}`); continue; }
+      const sub = pointer !== p ? ` (${pointer.slice(p.length + 1)})` : '';
+      e.error.textContent = e.error.textContent ? `${e.error.textContent}; ${message}${sub}` : `${message}${sub}`;
+      e.error.hidden = false;
+      e.row.classList.add('invalid');
+      e.input.setAttribute('aria-invalid', 'true');
+      const det = e.row.closest('details');
+      if (det) det.open = true;
+      if (!first) first = e.input;
+    }
+    const n = (errors || []).length;
+    this.formError.replaceChildren(el('strong', { text: title || `The job has ${n} problem${n === 1 ? '' : 's'}` }));
+    if (loose.length) {
+      const ul = el('ul');
+      for (const m of loose) ul.append(el('li', { text: m }));
+      this.formError.append(ul);
+    }
+    this.formError.hidden = false;
+    if (first) first.focus({ preventScroll: false });
+  }
+
+  async submit() {
+    if (!this.scene) return;
+    const { job, local } = this.collect();
+    if (local.length) { this.showErrors(local); return; }
+    this.clearErrors();
+    this.submitBtn.disabled = true;
+    this.status.textContent = 'submitting…';
+    try {
+      await this.onSubmit(job, this);
+      this.status.textContent = '';
+    } catch (e) {
+      this.status.textContent = '';
+      const p = e.problem;
+      if (p && Array.isArray(p.errors)) this.showErrors(p.errors, p.detail || p.title);
+      else this.showErrors([{ pointer: '', message: e.message }], 'The job was not accepted');
+    } finally {
+      this.submitBtn.disabled = false;
+    }
+  }
+}
+
+export function setPointer(obj, pointer, value) {
+  const parts = pointer.split('/').slice(1).map((s) => s.replace(/~1/g, '/').replace(/~0/g, '~'));
+  let o = obj;
+  for (let k = 0; k < parts.length - 1; k++) {
+    if (o[parts[k]] == null || typeof o[parts[k]] !== 'object') o[parts[k]] = {};
+    o = o[parts[k]];
+  }
+  o[parts[parts.length - 1]] = value;
+}
