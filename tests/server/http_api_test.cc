@@ -583,7 +583,7 @@ TEST(HttpApi, RecoveryRequeuesJobsFoundRunning) {
 
 // The real engine, end to end (the generic small scene).
 TEST(EndToEnd, RealRunJobSmallScene) {
-  TestDaemon t(nullptr, [](server::DaemonOptions& o) { o.threads_per_job = 2; });
+  TestDaemon t(nullptr);  // one engine thread: OpenMP spinning on a busy 2-core machine is slow
   std::string id = t.submit(tiny_job());
   json j = t.wait_state(id, "terminal", std::chrono::seconds(60));
   ASSERT_EQ(j["state"], "succeeded") << j.dump();
