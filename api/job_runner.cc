@@ -19,8 +19,10 @@
 #include "api/job_schema.h"
 #include "api/packing_io.h"
 #include "api/result_file.h"
+#include "core/analysis_chains.h"
 #include "core/analysis_grid.h"
 #include "core/analysis_shear.h"
+#include "core/analysis_vortex.h"
 #include "core/frame.h"
 #include "core/generate.h"
 #include "core/scene_earth_pressure.h"
@@ -129,6 +131,7 @@ class Runner {
   std::string setup();
   std::string settle();
   std::string push();
+  std::string rebuild_trimmed();
   std::string run_box();
   std::string chunk(const dem::Model& m, int64_t steps);
   void record(const dem::Model& m);
@@ -160,6 +163,11 @@ class Runner {
   double next_sample_ = 0;
   std::vector<double> rot_ref_, fx_prev_, fy_prev_;  // rotation at push start; positions at last frame
   json settle_info_ = json::object();
+  dem::EarthPressureParams ep_;       // the scene's parameters (rebuilt when trimming)
+  bool trimmed_ = false;
+  int64_t removed_ = 0;
+  int threads_ = 1;
+  std::vector<double> trim_x_, trim_y_, trim_r_;  // grains kept by the trim [m]
   dem::GuardState guard_;
   int64_t total_steps_ = 0;
   double wall_s_ = 0;                 // accumulated wall time over attempts [s]
@@ -252,7 +260,13 @@ GridField grid_field(const dem::Grid& g, const char* name, const char* units) {
 
 // Analyses of one frame: the windowed grids and the shear zones (the earth-pressure body lies
 // in [x0, x1] x [y0, y1]). Deterministic: the same frame always gives the same extras.
-struct Analysis { FrameExtras extras; json shear = json::object(); dem::Grid e, w; bool grids = false; };
+struct Analysis {
+  FrameExtras extras;
+  json shear = json::object();  // shear zones, chains and vortex counts (also in frames/index.json)
+  json vortices = json::array();
+  dem::Grid e, w;
+  bool grids = false;
+};
 
 Analysis analyse_frame(const dem::Frame& f, const dem::Rect& body, double d50, double window,
                        double stride, double wall_top) {
@@ -278,6 +292,30 @@ Analysis analyse_frame(const dem::Frame& f, const dem::Rect& body, double d50, d
                          {"inclination_to_vertical_deg", fin(z.radial.inclination_to_vertical_deg)}}},
              {"grains_in_shear", dem::count_in_shear(f, 5.0)}};
   a.extras.shear_json = a.shear.dump();
+  // force chains (Peters et al. 2005) and contacts above the mean normal force
+  const dem::ForceChains chains = dem::find_force_chains(f);
+  a.extras.chain_id.assign(chains.chain_of.begin(), chains.chain_of.end());
+  a.extras.contact_strong = dem::strong_contacts(f).strong;
+  // vortices in the displacement fluctuations since the previous frame (Graftieaux et al. 2001)
+  dem::VortexParams vp;
+  vp.bounds = body;
+  vp.d50 = d50;
+  json vort = json::array();
+  int anticlockwise = 0;
+  if (f.index > 0) {
+    const dem::VortexField vf = dem::find_vortices(f, vp);
+    for (const dem::Vortex& v : vf.vortices) {
+      vort.push_back({{"x", fin(v.x)}, {"y", fin(v.y)}, {"diameter", fin(v.diameter)},
+                      {"sense", v.sense > 0 ? "anticlockwise" : "clockwise"},
+                      {"circulation", fin(v.circulation)}});
+      anticlockwise += v.sense > 0;
+    }
+  }
+  a.extras.vortices_json = vort.dump();
+  a.shear["force_chains"] = {{"count", chains.count}, {"mean_length", fin(chains.mean_length)},
+                             {"grains_in_chains", chains.grains_in_chains}};
+  a.shear["vortices"] = {{"count", vort.size()}, {"anticlockwise", anticlockwise}};
+  a.vortices = vort;
   return a;
 }
 
@@ -323,6 +361,8 @@ std::string Runner::take_frame(const dem::Model& m) {
     write_atomic(dir + "/rotation.json", grid_json(a.w, "deg").dump());
     fields.push_back("void_ratio");
     fields.push_back("rotation");
+    write_atomic(dir + "/vortices.json", a.vortices.dump());
+    fields.push_back("vortices");
   }
   json pj = {{"id", f.id}, {"x", f.x}, {"y", f.y}, {"r", f.r}, {"vx", f.vx}, {"vy", f.vy},
              {"omega_deg", f.omega_deg}, {"dx", f.dx}, {"dy", f.dy}};
@@ -330,7 +370,8 @@ std::string Runner::take_frame(const dem::Model& m) {
   double mean = 0;
   for (double v : f.fn) mean += v;
   mean = f.fn.empty() ? 0 : mean / f.fn.size();
-  json cj = {{"i", f.ci}, {"j", f.cj}, {"fn", f.fn}, {"fx", f.fx}, {"fy", f.fy}, {"mean_fn", mean}};
+  json cj = {{"i", f.ci}, {"j", f.cj}, {"fn", f.fn}, {"fx", f.fx}, {"fy", f.fy}, {"mean_fn", mean},
+             {"strong", a.extras.contact_strong}, {"chain_id", a.extras.chain_id}};
   write_atomic(dir + "/contacts.json", cj.dump());
   json entry = {{"frame", f.index}, {"u_over_h", fin(f.u_over_h)}, {"step", f.step},
                 {"time", fin(f.time)}, {"layer_depth", f.layer_depth}, {"fields", fields},
@@ -421,6 +462,7 @@ std::string Runner::setup() {
                                                                            : dem::Boundary::kRoughGrains;
   ep.wall_friction_deg = p["wall_friction_deg"];
   ep.settle_friction_deg = p["settle_friction_deg"];
+  ep.settle_damping = p["settle_damping"];
   ep.material = material_from(p["material"]);
   ep.numerics = numerics_from(n);
   gamma_ = p["gamma"];
@@ -433,6 +475,7 @@ std::string Runner::setup() {
       return "params.packing: " + err;
     ep.given_x = pk.x; ep.given_y = pk.y; ep.given_r = pk.r;
   }
+  ep_ = ep;
   const std::string err = dem::build_earth_pressure(ep, &S_);
   if (!err.empty()) return err;
   // contact-count region: a 0.25 h square in the middle of the body (the paper's Fig. 7B zoom)
@@ -448,33 +491,59 @@ std::string Runner::settle() {
   const double tmax = p["settle_max_time"], crit = p["settle_max_unbalanced"];
   const int gi = m.numerics.guard_interval;
   if (s.step == 0) dem::choose_time_step(m, s);
-  int64_t since_dt = 0;
   while (true) {
     std::string err = chunk(m, gi);
     if (!err.empty()) return "settling: " + err;
     if (cancelled()) return "";
-    since_dt += gi;
-    if (since_dt >= 20 * gi) {  // follow the stiffness estimate as contacts form
-      dem::choose_time_step(m, s);
-      since_dt = 0;
-    }
+    // follow the stiffness estimate as contacts form (on a step count, so that a resumed run
+    // makes the same choices)
+    if (s.step % (20 * gi) == 0) dem::choose_time_step(m, s);
     const double ub = dem::unbalanced_force(m, s);
-    // equilibrium: unbalanced force below the criterion, and kinetic energy per grain below
-    // 1e-6 of the potential energy of lifting a grain by d50 (both needed; grains in free fall
-    // have a large unbalanced force, grains rocking in place a large kinetic energy)
-    const double ke = dem::kinetic_energy(m, s) / std::max<std::size_t>(1, S_.free_grains.size());
-    const double ref = m.material.density * kPi / 6 * std::pow(S_.d50, 3) * 9.81 * S_.d50;
-    const bool eq = s.time > 0.05 && ub < crit && ke < 1e-6 * ref;
+    // equilibrium: YADE's unbalanced-force ratio below the criterion, and a mean coordination
+    // number of at least 3 (grains still falling have few contacts, and a few violent impacts
+    // can make the ratio small), checked after 0.05 s
+    int64_t wc = 0;
+    for (double f : s.wall_pairs.fn) wc += f > 0;
+    const double z = 2.0 * double(s.contacts + wc) / std::max<std::size_t>(1, S_.free_grains.size());
+    const bool eq = s.time > 0.05 && ub < crit && z >= 3.0;
     progress("settle", s.time / tmax);
     checkpoint();
     if (eq || s.time >= tmax) {
       const dem::BodyMeasure b = dem::measure_body(S_, m, s);
-      settle_info_ = {{"time_s", fin(s.time)}, {"steps", s.step}, {"unbalanced", fin(ub)},
+      if (!trimmed_ && p["trim_to_height"].get<bool>() && b.top > S_.h + 0.25 * S_.d50) {
+        // the body must not stand higher than the wall: remove the grains whose centres lie
+        // above h, and settle the rest again (they are nearly at rest already)
+        trim_x_.clear(); trim_y_.clear(); trim_r_.clear();
+        for (uint32_t i : S_.free_grains)
+          if (s.y[i] <= S_.h) {
+            trim_x_.push_back(s.x[i]); trim_y_.push_back(s.y[i]); trim_r_.push_back(S_.push.radius[i]);
+          }
+        trimmed_ = true;
+        removed_ = static_cast<int64_t>(S_.free_grains.size() - trim_r_.size());
+        const std::string e = rebuild_trimmed();
+        if (!e.empty()) return e;
+        dem::choose_time_step(m, s);
+        guard_ = dem::GuardState{};
+        continue;
+      }
+      const double ke = dem::kinetic_energy(m, s);
+      settle_info_ = {{"time_s", fin(s.time)}, {"steps", total_steps_}, {"unbalanced", fin(ub)},
+                      {"kinetic_energy_J", fin(ke)}, {"coordination", fin(z)},
                       {"reached_equilibrium", eq}, {"height_m", fin(b.top)}, {"e0_3d", fin(b.e3d)},
-                      {"e0_2d", fin(b.e2d)}, {"contacts", s.contacts}};
+                      {"e0_2d", fin(b.e2d)}, {"contacts", s.contacts},
+                      {"grains", S_.free_grains.size()}, {"grains_removed_above_h", removed_}};
       return "";
     }
   }
+}
+
+std::string Runner::rebuild_trimmed() {
+  ep_.given_x = trim_x_; ep_.given_y = trim_y_; ep_.given_r = trim_r_;
+  const std::string err = dem::build_earth_pressure(ep_, &S_);
+  if (!err.empty()) return "trimming: " + err;
+  const int threads = S_.push.numerics.threads;
+  S_.settle.numerics.threads = S_.push.numerics.threads = threads_ > 0 ? threads_ : threads;
+  return "";
 }
 
 std::string Runner::push() {
@@ -568,7 +637,9 @@ void Runner::checkpoint(bool force) {
                {"next_sample", next_sample_}, {"frame_marks", frame_marks_},
                {"settle", settle_info_}, {"total_steps", total_steps_},
                {"wall_s", wall_s_ + std::chrono::duration<double>(now - t0_).count()},
-               {"series", series_.cols}, {"guard_ke", guard_.ke_prev}, {"guard_n", guard_.growth_checks}};
+               {"series", series_.cols}, {"guard_ke", guard_.ke_prev}, {"guard_n", guard_.growth_checks},
+               {"trimmed", trimmed_}, {"removed", removed_}, {"trim_x", trim_x_}, {"trim_y", trim_y_},
+               {"trim_r", trim_r_}};
   std::string blob = dem::serialize_state(S_.state);
   auto vec = [](const std::vector<double>& v) {
     return std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(double));
@@ -593,6 +664,14 @@ bool Runner::restore() {
   json meta = json::parse(in.substr(pos, sizes[0]), nullptr, false);
   if (meta.is_discarded()) return false;
   pos += sizes[0];
+  if (meta.value("trimmed", false)) {  // the run had removed grains above h: rebuild that scene
+    trimmed_ = true;
+    removed_ = meta["removed"];
+    trim_x_ = meta["trim_x"].get<std::vector<double>>();
+    trim_y_ = meta["trim_y"].get<std::vector<double>>();
+    trim_r_ = meta["trim_r"].get<std::vector<double>>();
+    if (!rebuild_trimmed().empty()) return false;
+  }
   dem::State st = S_.state;
   if (!dem::deserialize_state(in.substr(pos, sizes[1]), st)) return false;
   if (st.x.size() != S_.state.x.size()) return false;
@@ -624,6 +703,7 @@ RunResult Runner::run() {
   const int threads = job_["numerics"]["threads"].get<int>() > 0 ? job_["numerics"]["threads"].get<int>()
                                                                   : std::max(1, opt_.threads);
   S_.settle.numerics.threads = S_.push.numerics.threads = threads;
+  threads_ = threads;
   bool resumed = false;
   if (opt_.resume) resumed = restore();
   if (!box_) {

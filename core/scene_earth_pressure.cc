@@ -29,7 +29,8 @@ std::string build_earth_pressure(const EarthPressureParams& p, EarthPressureScen
   bottom.normal[0] = 0; bottom.normal[1] = 1; bottom.normal[2] = 0;
   wall.name = "wall";
   wall.normal[0] = 1; wall.normal[1] = 0; wall.normal[2] = 0;
-  wall.extent_axis = 1; wall.extent_lo = -1; wall.extent_hi = p.height;
+  // the wall plane is unbounded (grains heaved above h meet the plane, never fall behind it);
+  // its rough grains stop at h
   far.name = "far";
   far.point[0] = p.length;
   far.normal[0] = -1; far.normal[1] = 0; far.normal[2] = 0;
@@ -62,10 +63,11 @@ std::string build_earth_pressure(const EarthPressureParams& p, EarthPressureScen
   if (!p.given_r.empty()) {
     gx = p.given_x; gy = p.given_y; gr = p.given_r;
     for (std::size_t i = 0; i < gr.size(); ++i) {
-      if (gx[i] - gr[i] < S.x_inner - 1e-12 || gx[i] + gr[i] > p.length + 1e-12 || gy[i] - gr[i] < S.y_inner - 1e-12) {
+      // centres inside the body (settled grains may nestle between the boundary grains)
+      if (!(gx[i] > 0 && gx[i] < p.length && gy[i] > 0 && gr[i] > 0)) {
         std::ostringstream os;
         os << "packing: grain " << i << " at (" << gx[i] << ", " << gy[i] << ") m, r " << gr[i]
-           << " m lies outside the body [" << S.x_inner << ", " << p.length << "] x [" << S.y_inner << ", inf) m";
+           << " m: its centre must lie inside the body (0, " << p.length << ") x (0, inf) m";
         return os.str();
       }
     }
@@ -95,10 +97,9 @@ std::string build_earth_pressure(const EarthPressureParams& p, EarthPressureScen
   m.domain_lo[1] = -0.05;                  m.domain_hi[1] = std::max(ymax, p.height) * 2 + 0.1;
   m.domain_lo[2] = -p.d50;                 m.domain_hi[2] = p.d50;
 
-  // settling model: the same grains with settle friction and no contact moments; the wall plane
-  // is unbounded while settling (it confines the grains poured above its top)
+  // settling model: the same grains with settle friction and no contact moments
   Model settle = m;
-  settle.walls[1].extent_axis = -1;
+  settle.numerics.damping = p.settle_damping;
   settle.material.friction_deg = p.settle_friction_deg;
   settle.numerics.rolling = m.numerics.rolling;  // same step variant: history layout identical
   settle.material.beta = 0;                      // ... but no rolling stiffness while settling

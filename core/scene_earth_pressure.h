@@ -4,7 +4,7 @@
 //
 // Geometry (x right, y up, the layer in the x-y plane, centres at z = 0):
 //   wall 0 "bottom"  plane y = 0, normal +y
-//   wall 1 "wall"    plane x = 0, normal +x, extent 0 <= y <= h (moves)
+//   wall 1 "wall"    plane x = 0, normal +x, unbounded (moves); its rough grains reach h
 //   wall 2 "far"     plane x = length, normal -x, frictionless, fixed
 // Boundary "rough_grains" (default) adds a row of fixed grains of diameter d50 on the bottom and
 // a column on the wall (riding with it); "no_slip" and "frictional" use the planes alone.
@@ -32,6 +32,7 @@ struct EarthPressureParams {
   Boundary boundary = Boundary::kRoughGrains;
   double wall_friction_deg = 18;  // planes' friction (kFrictional) [deg]
   double settle_friction_deg = 0; // friction while settling [deg]
+  double settle_damping = 0.3;    // Cundall damping while settling [-]
   Material material;
   Numerics numerics;
   // optional given grains (centres x, y and radii) instead of generated ones [m]

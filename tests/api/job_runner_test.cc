@@ -1,0 +1,170 @@
+// job_runner_test.cc: jobs run end to end through run_job(): files, summary, HDF5, resume.
+#include "api/job_runner.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "api/result_file.h"
+
+namespace api {
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+std::string temp_dir(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("demd_runner_test_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  return p.string();
+}
+
+json read_json(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return json::parse(ss.str());
+}
+
+// A tiny earth-pressure job: ~150 grains of d50 = 1 cm, short settling and push.
+json tiny_earth_pressure() {
+  return {{"scene", "earth_pressure"},
+          {"params", {{"d50", 0.01}, {"count", 150}, {"length", 0.15}, {"height", 0.1},
+                      {"wall_velocity", 0.2}, {"u_over_h_end", 0.03}, {"settle_max_time", 1.0}}},
+          {"output", {{"frames_at", {0.01, 0.03}}, {"frame_every", 0.0}, {"series_every", 0.001}}}};
+}
+
+TEST(JobRunner, BoxSettleWritesSummaryAndFiles) {
+  const std::string out = temp_dir("box");
+  json job = {{"scene", "box_settle"},
+              {"params", {{"count", 100}, {"box", {0.02, 0.04, 0.02}}, {"duration", 0.02}}}};
+  RunOptions opt;
+  opt.out_dir = out;
+  int progress_calls = 0;
+  RunCallbacks cb;
+  cb.on_progress = [&](const json&) { ++progress_calls; };
+  RunResult r = run_job(job, opt, cb);
+  ASSERT_EQ(r.status, RunResult::Status::kSucceeded) << r.error;
+  EXPECT_EQ(r.summary["particles"], 100);
+  EXPECT_GT(r.summary["steps"].get<int64_t>(), 100);
+  EXPECT_GT(r.summary["particle_steps_per_s"].get<double>(), 0);
+  EXPECT_GE(progress_calls, 1);
+  for (const char* f : {"job.json", "series.json", "summary.json", "result.h5", "result.xdmf", "frames/index.json"})
+    EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
+  EXPECT_FALSE(fs::exists(out + "/checkpoint.bin"));
+  fs::remove_all(out);
+}
+
+TEST(JobRunner, TinyEarthPressureRunCompletesWithResultFile) {
+  const std::string out = temp_dir("ep");
+  RunOptions opt;
+  opt.out_dir = out;
+  RunResult r = run_job(tiny_earth_pressure(), opt);
+  ASSERT_EQ(r.status, RunResult::Status::kSucceeded) << r.error;
+  const json& s = r.summary;
+  EXPECT_GT(s["K_max"].get<double>(), 0);
+  EXPECT_GT(s["contacts_start"].get<double>(), 100);
+  EXPECT_GT(s["e0"].get<double>(), 0);
+  EXPECT_TRUE(s["settle"]["reached_equilibrium"].get<bool>()) << s.dump();
+  // the series: K is derived from the wall force, K = 2 E_h / (gamma h^2 d50)
+  ResultSeries rs;
+  std::string err;
+  ASSERT_TRUE(read_result_series(out + "/result.h5", &rs, &err)) << err;
+  int ik = -1, ifx = -1, iu = -1;
+  for (std::size_t k = 0; k < rs.names.size(); ++k) {
+    if (rs.names[k] == "K") ik = static_cast<int>(k);
+    if (rs.names[k] == "wall_force_x") ifx = static_cast<int>(k);
+    if (rs.names[k] == "u_over_h") iu = static_cast<int>(k);
+  }
+  ASSERT_GE(ik, 0); ASSERT_GE(ifx, 0); ASSERT_GE(iu, 0);
+  ASSERT_GT(rs.columns[ik].size(), 20u);
+  for (std::size_t r2 = 0; r2 < rs.columns[ik].size(); ++r2) {
+    const double K = 2 * std::abs(rs.columns[ifx][r2]) / (16750.0 * 0.1 * 0.1 * 0.01);
+    ASSERT_NEAR(rs.columns[ik][r2], K, 1e-9 * (1 + K));
+    ASSERT_TRUE(std::isfinite(rs.columns[ik][r2]));
+  }
+  EXPECT_NEAR(rs.columns[iu].back(), 0.03, 0.002);
+  // frames: the settled packing plus the two requested
+  std::vector<int> frames;
+  ASSERT_TRUE(read_frame_indices(out + "/result.h5", &frames, &err)) << err;
+  EXPECT_EQ(frames.size(), 3u);
+  dem::Frame f;
+  ASSERT_TRUE(read_frame(out + "/result.h5", -1, &f, &err)) << err;
+  EXPECT_GT(f.size(), 100u);
+  EXPECT_NEAR(f.u_over_h, 0.03, 0.002);
+  FrameExtras ex;
+  ASSERT_TRUE(read_frame_extras(out + "/result.h5", -1, &ex, &err)) << err;
+  EXPECT_EQ(ex.grids.size(), 2u);
+  EXPECT_TRUE(fs::exists(out + "/result.xdmf"));
+  // every field the daemon serves exists for the last frame
+  for (const char* name : {"particles", "contacts", "rotation", "void_ratio"})
+    EXPECT_TRUE(fs::exists(out + "/frames/000002/" + std::string(name) + ".json")) << name;
+  fs::remove_all(out);
+}
+
+TEST(JobRunner, ResumedRunMatchesUninterruptedRun) {
+  const std::string a = temp_dir("full"), b = temp_dir("resumed");
+  RunOptions oa;
+  oa.out_dir = a;
+  RunResult ra = run_job(tiny_earth_pressure(), oa);
+  ASSERT_EQ(ra.status, RunResult::Status::kSucceeded) << ra.error;
+
+  // cancel in the middle of the push, then resume from the checkpoint written on cancel
+  std::atomic<bool> cancel{false};
+  RunOptions ob;
+  ob.out_dir = b;
+  ob.cancel = &cancel;
+  RunCallbacks cb;
+  cb.on_frame = [&](const json& e) { if (e["frame"] == 1) cancel = true; };
+  RunResult rb = run_job(tiny_earth_pressure(), ob, cb);
+  ASSERT_EQ(rb.status, RunResult::Status::kCancelled) << rb.error;
+  ASSERT_TRUE(fs::exists(b + "/checkpoint.bin"));
+  cancel = false;
+  ob.resume = true;
+  RunResult rc = run_job(tiny_earth_pressure(), ob);
+  ASSERT_EQ(rc.status, RunResult::Status::kSucceeded) << rc.error;
+  EXPECT_TRUE(rc.summary["resumed"].get<bool>());
+  for (const char* k : {"K_max", "u_over_h_at_K_max", "contacts_end", "steps", "e0"})
+    EXPECT_EQ(ra.summary[k], rc.summary[k]) << k;
+  const json sa = read_json(a + "/series.json"), sb = read_json(b + "/series.json");
+  ASSERT_EQ(sa["rows"].size(), sb["rows"].size());
+  const std::size_t wall_col = sa["columns"].size() - 1;  // wall_time differs, nothing else
+  for (std::size_t r = 0; r < sa["rows"].size(); ++r)
+    for (std::size_t c = 0; c < wall_col; ++c) ASSERT_EQ(sa["rows"][r][c], sb["rows"][r][c]) << r << "," << c;
+  EXPECT_EQ(read_json(a + "/frames/000002/particles.json"), read_json(b + "/frames/000002/particles.json"));
+  fs::remove_all(a);
+  fs::remove_all(b);
+}
+
+TEST(JobRunner, InvalidJobFailsWithTheFieldNamed) {
+  RunOptions opt;
+  opt.out_dir = temp_dir("bad");
+  RunResult r = run_job({{"scene", "earth_pressure"}, {"params", {{"d50", -1}}}}, opt);
+  EXPECT_EQ(r.status, RunResult::Status::kFailed);
+  EXPECT_NE(r.error.find("/params/d50"), std::string::npos) << r.error;
+}
+
+TEST(JobRunner, BadPackingFileFailsWithTheLine) {
+  const std::string out = temp_dir("pack");
+  fs::create_directories(out);
+  {
+    std::ofstream f(out + "/p.csv");
+    f << "x,y,z,r\n0.05,0.05,0,0.004\n0.06,abc,0,0.004\n";
+  }
+  json job = tiny_earth_pressure();
+  job["params"]["packing"] = out + "/p.csv";
+  RunOptions opt;
+  opt.out_dir = out + "/run";
+  RunResult r = run_job(job, opt);
+  EXPECT_EQ(r.status, RunResult::Status::kFailed);
+  EXPECT_NE(r.error.find(":3"), std::string::npos) << r.error;
+  fs::remove_all(out);
+}
+
+}  // namespace
+}  // namespace api

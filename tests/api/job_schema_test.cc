@@ -1,0 +1,112 @@
+// job_schema_test.cc: defaults, ranges and the error paths of job validation.
+#include "api/job_schema.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+namespace api {
+namespace {
+
+using nlohmann::json;
+
+bool has_error(const std::vector<FieldError>& errs, const std::string& pointer) {
+  for (auto& e : errs)
+    if (e.pointer == pointer) return true;
+  return false;
+}
+
+TEST(JobSchema, DefaultJobIsValidAndHasThePapersValues) {
+  const json j = default_job("earth_pressure");
+  EXPECT_TRUE(validate_job(j).empty());
+  EXPECT_DOUBLE_EQ(j["params"]["d50"], 0.005);
+  EXPECT_EQ(j["params"]["count"], 2600);
+  EXPECT_DOUBLE_EQ(j["params"]["material"]["E_c"], 0.3e9);
+  EXPECT_DOUBLE_EQ(j["params"]["material"]["nu_c"], 0.3);
+  EXPECT_DOUBLE_EQ(j["params"]["material"]["friction_deg"], 18);
+  EXPECT_DOUBLE_EQ(j["params"]["material"]["beta"], 0.7);
+  EXPECT_DOUBLE_EQ(j["params"]["material"]["eta"], 0.4);
+  EXPECT_DOUBLE_EQ(j["numerics"]["damping"], 0.08);
+  EXPECT_DOUBLE_EQ(j["params"]["u_over_h_end"], 0.15);
+  EXPECT_EQ(j["params"]["mode"], "passive");
+}
+
+TEST(JobSchema, PresetsFillD50AndCountUnlessGiven) {
+  json j = normalize_job({{"scene", "earth_pressure"}, {"params", {{"preset", "d50_1mm"}}}});
+  EXPECT_DOUBLE_EQ(j["params"]["d50"], 0.001);
+  EXPECT_EQ(j["params"]["count"], 62600);
+  j = normalize_job({{"scene", "earth_pressure"}, {"params", {{"preset", "d50_2mm"}, {"count", 100}}}});
+  EXPECT_EQ(j["params"]["count"], 100);
+  EXPECT_DOUBLE_EQ(j["params"]["d50"], 0.002);
+}
+
+TEST(JobSchema, ErrorsNameTheFieldAndTheRange) {
+  auto errs = validate_job({{"scene", "earth_pressure"}, {"params", {{"d50", -1}}}});
+  ASSERT_EQ(errs.size(), 1u);
+  EXPECT_EQ(errs[0].pointer, "/params/d50");
+  EXPECT_NE(errs[0].message.find("m"), std::string::npos);
+  EXPECT_NE(errs[0].message.find("["), std::string::npos) << errs[0].message;
+
+  errs = validate_job({{"scene", "earth_pressure"},
+                       {"params", {{"material", {{"E_c", 0}}}, {"mode", "sideways"}, {"count", 1.5}}},
+                       {"numerics", {{"damping", 1.0}}}});
+  EXPECT_TRUE(has_error(errs, "/params/material/E_c"));
+  EXPECT_TRUE(has_error(errs, "/params/mode"));
+  EXPECT_TRUE(has_error(errs, "/params/count"));
+  EXPECT_TRUE(has_error(errs, "/numerics/damping"));
+}
+
+TEST(JobSchema, RejectsUnknownFieldsWrongTypesAndNonFinite) {
+  auto errs = validate_job({{"scene", "earth_pressure"}, {"params", {{"d5O", 0.005}}}, {"extra", 1}});
+  EXPECT_TRUE(has_error(errs, "/params/d5O"));
+  EXPECT_TRUE(has_error(errs, "/extra"));
+  errs = validate_job({{"scene", "earth_pressure"}, {"params", {{"d50", "5mm"}}}});
+  EXPECT_TRUE(has_error(errs, "/params/d50"));
+  errs = validate_job({{"scene", "earth_pressure"}, {"params", 7}});
+  EXPECT_TRUE(has_error(errs, "/params"));
+  errs = validate_job({{"scene", "earth_pressure"}, {"params", {{"wall_velocity", 1e308}}}});
+  EXPECT_TRUE(has_error(errs, "/params/wall_velocity"));
+  json nan_job = {{"scene", "earth_pressure"}, {"params", {{"d50", std::numeric_limits<double>::quiet_NaN()}}}};
+  EXPECT_TRUE(has_error(validate_job(nan_job), "/params/d50"));
+  EXPECT_TRUE(has_error(validate_job(json::array()), ""));
+  EXPECT_TRUE(has_error(validate_job({{"scene", "nope"}}), "/scene"));
+  EXPECT_TRUE(has_error(validate_job(json::object()), "/scene"));
+}
+
+TEST(JobSchema, CrossFieldChecks) {
+  auto errs = validate_job({{"scene", "box_settle"}, {"params", {{"r_min", 0.002}, {"r_max", 0.001}}}});
+  EXPECT_TRUE(has_error(errs, "/params/r_max"));
+  errs = validate_job({{"scene", "box_settle"}, {"params", {{"box", {0.001, 0.1, 0.1}}}}});
+  EXPECT_TRUE(has_error(errs, "/params/box/0"));
+  // a fixed time step above the stable estimate is rejected before the run
+  errs = validate_job({{"scene", "earth_pressure"}, {"numerics", {{"dt", 1e-3}}}});
+  ASSERT_TRUE(has_error(errs, "/numerics/dt"));
+  EXPECT_NE(errs[0].message.find("stable estimate"), std::string::npos);
+}
+
+TEST(JobSchema, CatalogListsEveryFieldWithUnitAndDefault) {
+  const json c = scenes_catalog();
+  ASSERT_EQ(c["scenes"].size(), 2u);
+  for (auto& sc : c["scenes"]) {
+    EXPECT_FALSE(sc["fields"].empty());
+    for (auto& f : sc["fields"]) {
+      EXPECT_TRUE(f.contains("unit")) << f.dump();
+      EXPECT_TRUE(f.contains("default")) << f.dump();
+      EXPECT_TRUE(validate_job(sc["defaults"]).empty());
+    }
+  }
+  EXPECT_THROW(default_job("nope"), std::invalid_argument);
+}
+
+TEST(JobSchema, LimitsAreEnforcedWithTheLimitStated) {
+  JobLimits lim;
+  lim.max_particles = 1000;
+  auto errs = check_limits(normalize_job({{"scene", "earth_pressure"}}), lim);
+  ASSERT_EQ(errs.size(), 1u);
+  EXPECT_EQ(errs[0].pointer, "/params/count");
+  EXPECT_NE(errs[0].message.find("1000"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace api
