@@ -20,7 +20,7 @@ const frameEntries = new Map();  // id -> Map(frame -> index entry from frame ev
 let nextCursor = null;
 
 const stats = { transport: 'connecting', events: 0, progressEvents: 0, polls: 0, listRenders: 0 };
-window.demdConsole = { stats, jobs };
+window.demdConsole = { stats, jobs, histories };
 
 function toast(msg, kind = 'error') {
   const t = el('div', { class: `toast ${kind}`, role: kind === 'error' ? 'alert' : 'status', text: msg });
@@ -585,6 +585,7 @@ class JobView {
     const j = jobs.get(id);
     if (!j) return;
     $('#view-title').textContent = `Job ${id}`;
+    $('#job-view').dataset.state = j.state;
     const st = $('#view-state');
     st.textContent = j.state;
     st.className = `state state-${j.state}`;
@@ -611,10 +612,10 @@ class JobView {
       ['created', j.created_at || '–'], ['finished', j.finished_at || '–'],
     ];
     const dl = $('#view-meta');
-    if (dl.childElementCount !== meta.length * 2) {
-      dl.replaceChildren(...meta.flatMap(([k]) => [el('dt', { text: k }), el('dd')]));
+    if (dl.childElementCount !== meta.length) {
+      dl.replaceChildren(...meta.map(([k]) => el('div', {}, el('dt', { text: k }), el('dd'))));
     }
-    meta.forEach(([, v], k) => { const dd = dl.children[k * 2 + 1]; if (dd.textContent !== v) dd.textContent = v; });
+    meta.forEach(([, v], k) => { const dd = dl.children[k].lastChild; if (dd.textContent !== v) dd.textContent = v; });
     const err = $('#view-error');
     err.hidden = !j.error;
     err.textContent = j.error ? `Error: ${j.error}` : '';
@@ -669,6 +670,7 @@ async function submitJob(job) {
 
 function init() {
   jobView = new JobView();
+  window.demdConsole.view = jobView;
   form = new JobForm($('#form-root'), { onSubmit: submitJob });
   $('#more').addEventListener('click', () => loadJobs(true));
   $('#state-filter').addEventListener('change', (e) => { filter = e.target.value; scheduleRender(); });

@@ -1,0 +1,384 @@
+// console_test.mjs: end-to-end test of the browser console (web/) in headless Chromium.
+//
+//   node tests/web/console_test.mjs [DEMD_BIN] [OUT_DIR]
+//   (or DEMD_BIN=... DEMD_WEB_TEST_OUT=... node tests/web/console_test.mjs)
+//
+// Starts demd on a free loopback port with a temporary data folder, drives the page through
+// playwright-core with the system's /usr/bin/chromium (never a downloaded browser), and saves
+// screenshots under OUT_DIR. Exits 0 when every check passes, 1 when one fails, 77 (skipped)
+// when chromium, playwright-core or the demd binary is missing.
+import { spawn } from 'node:child_process';
+import fs from 'node:fs';
+import net from 'node:net';
+import os from 'node:os';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+
+const HERE = path.dirname(fileURLToPath(import.meta.url));
+const REPO = path.resolve(HERE, '../..');
+const CHROMIUM = process.env.CHROMIUM || '/usr/bin/chromium';
+const DEMD = process.argv[2] || process.env.DEMD_BIN || path.join(REPO, 'build-web/server/demd');
+const OUT = path.resolve(process.argv[3] || process.env.DEMD_WEB_TEST_OUT || path.join(path.dirname(path.dirname(DEMD)), 'web-test'));
+const WEB = process.env.DEMD_WEB_DIR || path.join(REPO, 'web');
+const DEADLINE_MS = 170_000;
+
+function skip(why) { console.log(`SKIP: ${why}`); process.exit(77); }
+if (!fs.existsSync(CHROMIUM)) skip(`no ${CHROMIUM} (apt-get install -y chromium)`);
+if (!fs.existsSync(DEMD)) skip(`no demd binary at ${DEMD} (pass it as argv[1] or DEMD_BIN)`);
+let chromium;
+try {
+  ({ chromium } = await import('playwright-core'));
+} catch {
+  skip('playwright-core is not installed (cd tests/web && npm install)');
+}
+
+// ---- tiny runner --------------------------------------------------------------------------
+let passed = 0, failed = 0;
+const failures = [];
+async function check(name, fn) {
+  const t0 = Date.now();
+  try {
+    await fn();
+    passed++;
+    console.log(`ok - ${name} (${Date.now() - t0} ms)`);
+  } catch (e) {
+    failed++;
+    failures.push(name);
+    console.log(`not ok - ${name}: ${e && e.message ? e.message.split('\n')[0] : e}`);
+  }
+}
+function assert(cond, msg) { if (!cond) throw new Error(msg); }
+
+// ---- demd ---------------------------------------------------------------------------------
+function freePort() {
+  return new Promise((resolve, reject) => {
+    const s = net.createServer();
+    s.once('error', reject);
+    s.listen(0, '127.0.0.1', () => { const p = s.address().port; s.close(() => resolve(p)); });
+  });
+}
+
+const tmp = fs.mkdtempSync(path.join(os.tmpdir(), 'demd-web-test-'));
+fs.mkdirSync(OUT, { recursive: true });
+const port = await freePort();
+const base = `http://127.0.0.1:${port}`;
+const demdLog = fs.openSync(path.join(OUT, 'demd.log'), 'w');
+const demd = spawn(DEMD, ['--listen', `127.0.0.1:${port}`, '--data', path.join(tmp, 'data'), '--web', WEB,
+  '--workers', '2', '--threads-per-job', '1'], { stdio: ['ignore', demdLog, demdLog] });
+let demdExit = null;
+demd.on('exit', (code, sig) => { demdExit = code ?? sig; });
+
+let context = null;
+async function cleanup() {
+  try { if (context) await context.close(); } catch { /* already gone */ }
+  if (demdExit === null) {
+    demd.kill('SIGTERM');
+    await new Promise((r) => { const t = setTimeout(() => { demd.kill('SIGKILL'); r(); }, 5000); demd.once('exit', () => { clearTimeout(t); r(); }); });
+  }
+  fs.rmSync(tmp, { recursive: true, force: true });
+}
+const watchdog = setTimeout(async () => {
+  console.log(`not ok - the test ran past ${DEADLINE_MS / 1000} s`);
+  console.log(`${passed} passed, ${failed + 1} failed`);
+  await cleanup();
+  process.exit(1);
+}, DEADLINE_MS);
+
+async function api(method, p, body) {
+  const r = await fetch(base + '/api/v1' + p, { method, headers: body ? { 'Content-Type': 'application/json' } : {}, body: body ? JSON.stringify(body) : undefined });
+  const text = await r.text();
+  return { status: r.status, data: text ? JSON.parse(text) : null };
+}
+
+for (let i = 0; ; i++) {
+  try { if ((await fetch(base + '/api/v1/health')).ok) break; } catch { /* not yet */ }
+  if (demdExit !== null || i > 100) { console.log(`demd did not start (exit ${demdExit}); see ${OUT}/demd.log`); await cleanup(); process.exit(1); }
+  await new Promise((r) => setTimeout(r, 100));
+}
+
+// ---- browser ------------------------------------------------------------------------------
+const profile = fs.mkdtempSync(path.join(tmp, 'chromium-'));
+context = await chromium.launchPersistentContext(profile, {
+  executablePath: CHROMIUM,
+  headless: true,
+  viewport: { width: 1400, height: 1000 },
+  args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+    '--disable-background-networking', '--disable-component-update', '--disable-sync'],
+});
+const pageErrors = [];
+const page = context.pages()[0] || await context.newPage();
+page.on('pageerror', (e) => pageErrors.push(e.message));
+page.on('console', (m) => { if (m.type() === 'error') console.log(`  [page console] ${m.text()}`); });
+page.setDefaultTimeout(30_000);
+const shot = (name, p = page) => p.screenshot({ path: path.join(OUT, name), fullPage: false });
+
+// Non-background pixels of a canvas (background: white; near-white counts as background).
+const inkPixels = (sel, p = page) => p.evaluate((s) => {
+  const c = document.querySelector(s);
+  const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+  let n = 0;
+  for (let k = 0; k < d.length; k += 4) if (d[k] < 235 || d[k + 1] < 235 || d[k + 2] < 235) n++;
+  return n;
+}, sel);
+// Pixels of a canvas close to an RGB colour.
+const colourPixels = (sel, rgb, tol = 40) => page.evaluate(([s, [r, g, b], t]) => {
+  const c = document.querySelector(s);
+  const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+  let n = 0;
+  for (let k = 0; k < d.length; k += 4) if (Math.abs(d[k] - r) + Math.abs(d[k + 1] - g) + Math.abs(d[k + 2] - b) < t) n++;
+  return n;
+}, [sel, rgb, tol]);
+
+const inp = (ptr) => `#form-root :is(input, select)[data-pointer="${ptr}"]`;
+const QUICK = {
+  '/params/count': '400', '/params/d50': '0.005', '/params/length': '0.1', '/params/height': '0.06',
+  '/params/wall_velocity': '0.05', '/params/u_over_h_end': '0.06', '/params/settle_max_time': '0.3',
+  '/output/frames_at': '0.02', '/output/frame_every': '0.02', '/numerics/threads': '1',
+};
+async function fillForm(values) {
+  await page.goto(`${base}/#/submit`);
+  await page.waitForSelector('#submit-job');
+  await page.click('#form-root button:text("Reset to defaults")');
+  await page.$$eval('#form-root details.group:not(.preview)', (ds) => ds.forEach((d) => { d.open = true; }));
+  for (const [ptr, v] of Object.entries(values)) await page.fill(inp(ptr), v);
+}
+
+let quickId = null;
+
+await check('page loads, the form is generated from /api/v1/scenes and the event stream opens', async () => {
+  await page.goto(base + '/');
+  await page.waitForSelector('#conn[data-state="sse"]', { timeout: 10_000 });
+  await page.waitForSelector('#scene-select option[value="earth_pressure"]', { state: 'attached' });
+  const nFields = await page.locator('#form-root .field').count();
+  const scenes = (await api('GET', '/scenes')).data.scenes;
+  const ep = scenes.find((s) => s.name === 'earth_pressure');
+  assert(nFields === ep.fields.filter((f) => f.pointer !== '/version').length, `form has ${nFields} fields`);
+  const hint = await page.textContent('.field[data-pointer="/params/d50"] .hint');
+  assert(/default 0\.005 m/.test(hint) && /0\.0001/.test(hint), `d50 hint shows default, unit and range: ${hint}`);
+  // the d50 presets fill d50 and count
+  await page.click('button[data-preset="d50_2mm"]');
+  assert(await page.inputValue(inp('/params/d50')) === '0.002', 'preset sets d50');
+  assert(await page.inputValue(inp('/params/count')) === '15600', 'preset sets count');
+  assert(await page.inputValue(inp('/params/preset')) === 'd50_2mm', 'preset select follows');
+});
+
+await check('submit a small earth-pressure job through the form; its bar reaches 100% from the event stream', async () => {
+  await fillForm(QUICK);
+  await page.click('#submit-job');
+  await page.waitForURL(/#\/job\/[0-9a-f]+/);
+  quickId = page.url().split('/').pop();
+  const bar = `li.job[data-id="${quickId}"] .bar`;
+  await page.waitForSelector(bar);
+  const seen = new Set();
+  const t0 = Date.now();
+  for (;;) {
+    const v = await page.getAttribute(bar, 'aria-valuenow');
+    seen.add(v);
+    if (v === '100') break;
+    assert(Date.now() - t0 < 60_000, `progress stuck at ${v}%`);
+    await page.waitForTimeout(100);
+  }
+  await page.waitForSelector(`li.job[data-id="${quickId}"][data-state="succeeded"]`, { timeout: 10_000 });
+  const stats = await page.evaluate(() => window.demdConsole.stats);
+  assert(stats.transport === 'sse' && stats.polls === 0, `updates came by ${stats.transport} (${stats.polls} polls)`);
+  assert(stats.progressEvents > 0, 'no progress events arrived');
+  const mid = [...seen].filter((v) => v !== null && Number(v) > 0 && Number(v) < 100);
+  assert(mid.length > 0, `no intermediate progress seen (${[...seen].join(',')})`);
+  console.log(`  progress values seen: ${[...seen].join(' ')}; ${stats.progressEvents} progress events`);
+  const rowText = await page.textContent(`li.job[data-id="${quickId}"]`);
+  assert(/K \d/.test(rowText), `the row shows K: ${rowText}`);
+  assert(/\d+:\d\d/.test(rowText), `the row shows the elapsed time: ${rowText}`);
+});
+
+await check('the finished job shows K and contacts against u/h, the grains and the heat maps', async () => {
+  await page.goto(`${base}/#/job/${quickId}`);
+  await page.waitForSelector('#view-state.state-succeeded');
+  await page.waitForFunction(() => /samples/.test(document.querySelector('#series-note').textContent));
+  await page.waitForFunction(() => /grains/.test(document.querySelector('#grain-info').textContent));
+  await page.waitForTimeout(300);
+  const kLine = await colourPixels('#chart-k', [0xc0, 0x39, 0x2b]);
+  const cLine = await colourPixels('#chart-c', [0x1f, 0x5f, 0xbf]);
+  const grains = await inkPixels('#grain-canvas');
+  const heatW = await inkPixels('#heat-rotation');
+  const heatE = await inkPixels('#heat-void');
+  console.log(`  K line ${kLine} px, contacts line ${cLine} px, grain view ${grains} px, heat maps ${heatW} / ${heatE} px`);
+  assert(kLine > 100, `the K chart has ${kLine} line pixels`);
+  assert(cLine > 100, `the contacts chart has ${cLine} line pixels`);
+  assert(grains > 5000, `the grain view has ${grains} non-background pixels`);
+  assert(heatE > 1000, `the void-ratio map has ${heatE} non-background pixels`);
+  const info = await page.textContent('#grain-info');
+  assert(/400 grains/.test(info), `grain info: ${info}`);
+  // other series on demand
+  await page.selectOption('#series-select', 'kinetic_energy');
+  await page.waitForTimeout(200);
+  assert(await colourPixels('#chart-x', [0x2c, 0x7a, 0x3f]) > 50, 'the selected series is drawn');
+  // downloads
+  const h5 = await page.getAttribute('#dl-h5', 'href');
+  const xdmf = await page.getAttribute('#dl-xdmf', 'href');
+  assert(h5 === `/api/v1/jobs/${quickId}/result` && xdmf === `/api/v1/jobs/${quickId}/result?format=xdmf`, `download links ${h5} ${xdmf}`);
+  const r = await fetch(base + xdmf);
+  assert(r.ok && (await r.text()).includes('Xdmf'), 'the XDMF download works');
+  // the frame slider steps through frames
+  const max = Number(await page.getAttribute('#frame-slider', 'max'));
+  assert(max >= 1, `frames 0..${max}`);
+  await page.click('#frame-prev');
+  await page.waitForFunction((m) => document.querySelector('#frame-label').textContent.startsWith(`frame ${m - 1} `), max);
+  await shot('job.png');
+});
+
+await check('colour modes, force network, fluctuation arrows, zoom and pan redraw the grain view', async () => {
+  const before = await page.evaluate(() => window.demdConsole.view.grains.draws);
+  for (const mode of ['void', 'speed', 'rotation']) {
+    await page.selectOption('#color-mode', mode);
+    await page.waitForTimeout(100);
+    assert(await inkPixels('#grain-canvas') > 5000, `mode ${mode} draws grains`);
+  }
+  await page.check('#ov-forces');
+  await page.waitForTimeout(100);
+  const green = await colourPixels('#grain-canvas', [0x2c, 0xa0, 0x2c], 60);
+  const red = await colourPixels('#grain-canvas', [0xd6, 0x27, 0x28], 60);
+  assert(green + red > 20, `force network drawn (${red} red, ${green} green px)`);
+  await page.uncheck('#ov-forces');
+  await page.check('#ov-arrows');
+  await page.waitForTimeout(100);
+  assert(await colourPixels('#grain-canvas', [0x0b, 0x3d, 0x91], 60) > 20, 'fluctuation arrows drawn');
+  const box = await page.locator('#grain-canvas').boundingBox();
+  const s0 = await page.evaluate(() => window.demdConsole.view.grains.scale);
+  await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
+  await page.mouse.wheel(0, -400);
+  await page.waitForTimeout(100);
+  const s1 = await page.evaluate(() => window.demdConsole.view.grains.scale);
+  assert(s1 > s0 * 1.3, `wheel zooms in (${s0} -> ${s1})`);
+  const tx0 = await page.evaluate(() => window.demdConsole.view.grains.tx);
+  await page.mouse.down();
+  await page.mouse.move(box.x + box.width / 2 + 80, box.y + box.height / 2, { steps: 4 });
+  await page.mouse.up();
+  const tx1 = await page.evaluate(() => window.demdConsole.view.grains.tx);
+  assert(Math.abs(tx1 - tx0 - 80) < 2, `drag pans (${tx0} -> ${tx1})`);
+  await page.dblclick('#grain-canvas');
+  await page.uncheck('#ov-arrows');
+  const after = await page.evaluate(() => window.demdConsole.view.grains.draws);
+  assert(after > before, 'redrawn');
+});
+
+await check('62,600 grains and 120,000 contacts draw in one batched pass without stutter', async () => {
+  const r = await page.evaluate(async () => {
+    const { GrainView } = await import('/grains.js');
+    const c = document.createElement('canvas');
+    c.style.cssText = 'width:1000px;height:500px;position:fixed;left:0;top:0;';
+    document.body.append(c);
+    const n = 62600, m = 120000;
+    const P = { n, id: new Int32Array(n), x: new Float32Array(n), y: new Float32Array(n), r: new Float32Array(n),
+      vx: new Float32Array(n), vy: new Float32Array(n), omega: new Float32Array(n), dx: new Float32Array(n), dy: new Float32Array(n) };
+    const cols = 313;
+    for (let k = 0; k < n; k++) {
+      P.id[k] = k; P.x[k] = (k % cols) * 0.001 + 0.0005; P.y[k] = Math.floor(k / cols) * 0.001 + 0.0005;
+      P.r[k] = 0.0004 + 0.0001 * Math.sin(k); P.omega[k] = 60 * Math.sin(k * 0.37); P.vx[k] = Math.cos(k); P.vy[k] = Math.sin(k);
+      P.dx[k] = 1e-5 * Math.cos(k * 0.1); P.dy[k] = 1e-5 * Math.sin(k * 0.1);
+    }
+    const C = { m, i: new Int32Array(m), j: new Int32Array(m), fn: new Float32Array(m), mean: 1 };
+    for (let k = 0; k < m; k++) { C.i[k] = k % n; C.j[k] = (k + 1) % n; C.fn[k] = 1 + Math.sin(k); }
+    const v = new GrainView(c, null);
+    v.setData({ particles: P, contacts: C });
+    const time = (f) => { const t = []; for (let k = 0; k < 5; k++) { const t0 = performance.now(); f(); t.push(performance.now() - t0); } t.sort((a, b) => a - b); return t[2]; };
+    const discs = time(() => v.draw());
+    v.overlays.forces = true; const forces = time(() => v.draw());
+    v.overlays.forces = false; v.overlays.arrows = true; const arrows = time(() => v.draw());
+    v.overlays.arrows = false; v.zoomAt(500, 250, 8); const zoomed = time(() => v.draw());
+    c.remove();
+    return { discs, forces, arrows, zoomed };
+  });
+  console.log(`  median draw: discs ${r.discs.toFixed(1)} ms, +forces ${r.forces.toFixed(1)} ms, +arrows ${r.arrows.toFixed(1)} ms, zoomed x8 ${r.zoomed.toFixed(1)} ms (software rendering)`);
+  assert(r.discs < 400 && r.zoomed < 100, `draws too slow: ${JSON.stringify(r)}`);
+});
+
+await check('an invalid value (d50 = -1) shows the server\'s message beside that field', async () => {
+  const before = (await api('GET', '/jobs')).data.jobs.length;
+  await fillForm({ '/params/d50': '-1', '/numerics/damping': '2' });
+  await page.click('#submit-job');
+  const err = page.locator('.field[data-pointer="/params/d50"] .field-error');
+  await err.waitFor({ state: 'visible' });
+  const msg = await err.textContent();
+  assert(/must be in \[0\.0001, 0\.05\] m/.test(msg), `d50 error: ${msg}`);
+  // the error sits right under that field's input, not somewhere else
+  const inRow = await page.evaluate(() => {
+    const input = document.querySelector('.field[data-pointer="/params/d50"] input');
+    const e = document.querySelector('.field[data-pointer="/params/d50"] .field-error');
+    return input.closest('.field') === e.closest('.field') && input.getAttribute('aria-invalid') === 'true';
+  });
+  assert(inRow, 'error and input share the field');
+  // a field in a collapsed group is opened and marked too
+  const damp = await page.textContent('.field[data-pointer="/numerics/damping"] .field-error');
+  assert(/must be in/.test(damp), `damping error: ${damp}`);
+  assert(await page.locator('.field[data-pointer="/numerics/damping"]').isVisible(), 'the numerics group is open');
+  assert(/2 problems/.test(await page.textContent('.form-errors')), 'the summary counts the problems');
+  assert((await page.locator('.field-error:visible').count()) === 2, 'only the two bad fields are marked');
+  await shot('invalid.png');
+  const after = (await api('GET', '/jobs')).data.jobs.length;
+  assert(after === before, 'no job was created');
+  // fixing the value clears its message
+  await page.fill(inp('/params/d50'), '0.005');
+  assert(!(await err.isVisible()), 'editing clears the message');
+});
+
+await check('cancel a running job from the list; its state changes to cancelled', async () => {
+  await fillForm({ '/numerics/threads': '1' });   // the default job: 2600 grains, runs for minutes
+  await page.click('#submit-job');
+  await page.waitForURL(/#\/job\/[0-9a-f]+/);
+  const id = page.url().split('/').pop();
+  const row = `li.job[data-id="${id}"]`;
+  await page.waitForSelector(`${row}[data-state="running"]`, { timeout: 20_000 });
+  await page.waitForFunction((s) => Number(document.querySelector(s).getAttribute('aria-valuenow')) > 0, `${row} .bar`, { timeout: 20_000 });
+  await page.click(`${row} button.cancel`);
+  await page.waitForSelector(`${row}[data-state="cancelled"]`, { timeout: 20_000 });
+  assert(await page.isVisible(`${row} button.retry`), 'a cancelled job offers retry');
+  assert(!(await page.isVisible(`${row} button.cancel`)), 'and no cancel');
+  await page.waitForSelector('#view-state.state-cancelled');
+  const j = (await api('GET', `/jobs/${id}`)).data;
+  assert(j.state === 'cancelled', `server says ${j.state}`);
+  await page.goto(`${base}/#/`);
+  await page.waitForSelector(`${row}[data-state="cancelled"]`);
+  await shot('jobs.png');
+});
+
+await check('when the event stream drops, the page falls back to polling', async () => {
+  const p2 = await context.newPage();
+  p2.on('pageerror', (e) => pageErrors.push(e.message));
+  await p2.route('**/api/v1/events**', (route) => route.abort());
+  await p2.goto(base + '/');
+  await p2.waitForSelector('#conn[data-state="polling"]', { timeout: 10_000 });
+  const r = await api('POST', '/jobs', { scene: 'earth_pressure', params: { count: 300, d50: 0.005, length: 0.1, height: 0.06, wall_velocity: 0.2, u_over_h_end: 0.03, settle_max_time: 0.2 }, output: { frames_at: [], frame_every: 0 }, numerics: { threads: 1 } });
+  assert(r.status === 201, `submit ${r.status}`);
+  await p2.waitForSelector(`li.job[data-id="${r.data.id}"][data-state="succeeded"]`, { timeout: 40_000 });
+  const st = await p2.evaluate(() => window.demdConsole.stats);
+  assert(st.polls > 0 && st.events === 0, `polls ${st.polls}, events ${st.events}`);
+  await p2.close();
+});
+
+await check('a narrow window shows one column without horizontal scrolling', async () => {
+  await page.setViewportSize({ width: 400, height: 860 });
+  await page.goto(`${base}/#/`);
+  await page.waitForSelector(`li.job[data-id="${quickId}"]`);
+  const wide = await page.evaluate(() => document.documentElement.scrollWidth);
+  assert(wide <= 401, `page is ${wide} px wide`);
+  assert(!(await page.isVisible('#detail')), 'the list alone on #/');
+  await shot('narrow-jobs.png');
+  await page.goto(`${base}/#/job/${quickId}`);
+  await page.waitForFunction(() => /grains/.test(document.querySelector('#grain-info').textContent));
+  assert(await page.evaluate(() => document.documentElement.scrollWidth) <= 401, 'job view fits');
+  assert(await inkPixels('#grain-canvas') > 2000, 'grains drawn in the narrow view');
+  await page.waitForTimeout(300);
+  await page.screenshot({ path: path.join(OUT, 'narrow-job.png'), fullPage: true });
+  await page.setViewportSize({ width: 1400, height: 1000 });
+});
+
+await check('no uncaught errors in the page', async () => {
+  assert(pageErrors.length === 0, pageErrors.join(' | '));
+});
+
+clearTimeout(watchdog);
+await cleanup();
+console.log(`screenshots in ${OUT}`);
+if (failures.length) console.log(`failed: ${failures.join('; ')}`);
+console.log(`${passed} passed, ${failed} failed`);
+process.exit(failed ? 1 : 0);
