@@ -402,6 +402,8 @@ class JobView {
     this.heatE.setGrid(null, 'loading…');
     $('#series-select').replaceChildren(el('option', { value: '', text: 'other series…' }));
     $('#view-summary').replaceChildren();
+    $('#grain-info').textContent = '';
+    $('#grain-hover').textContent = '';
     if (!jobs.has(id)) fetchJob(id).then(() => this.afterOpen(id));
     else this.afterOpen(id);
     this.render();

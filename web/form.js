@@ -1,7 +1,7 @@
 // form.js: the job form, generated from GET /api/v1/scenes (each scene's `fields`: pointer, type,
 // default, unit, help, range, minimum/maximum, enum). Validation is the server's: a 422
 // problem+json `errors: [{pointer, message}]` is shown beside the field each pointer names.
-import { el, fmtNum } from './api.js';
+import { el } from './api.js';
 
 const GROUPS = [
   { prefix: '/params/material/', title: 'Material', open: false },
@@ -18,7 +18,7 @@ const nameOf = (pointer) => pointer.split('/').pop();
 function fmtDefault(f) {
   const d = f.default;
   if (Array.isArray(d)) return d.join(', ');
-  if (typeof d === 'number') return fmtNum(d, 6);
+  if (typeof d === 'number') return Math.abs(d) >= 1e6 ? d.toExponential() : String(d);
   if (d === '') return '(empty)';
   return String(d);
 }

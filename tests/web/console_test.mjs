@@ -365,9 +365,10 @@ await check('a narrow window shows one column without horizontal scrolling', asy
   await shot('narrow-jobs.png');
   await page.goto(`${base}/#/job/${quickId}`);
   await page.waitForFunction(() => /grains/.test(document.querySelector('#grain-info').textContent));
-  assert(await page.evaluate(() => document.documentElement.scrollWidth) <= 401, 'job view fits');
-  assert(await inkPixels('#grain-canvas') > 2000, 'grains drawn in the narrow view');
   await page.waitForTimeout(300);
+  assert(await page.evaluate(() => document.documentElement.scrollWidth) <= 401, 'job view fits');
+  const ink = await inkPixels('#grain-canvas');
+  assert(ink > 2000, `grains drawn in the narrow view (${ink} px)`);
   await page.screenshot({ path: path.join(OUT, 'narrow-job.png'), fullPage: true });
   await page.setViewportSize({ width: 1400, height: 1000 });
 });
