@@ -131,7 +131,7 @@ export class JobForm {
     input.setAttribute('aria-describedby', `${id}-hint ${errId}`);
     const error = el('div', { class: 'field-error', id: errId, role: 'alert', hidden: true });
     const hint = el('small', { class: 'hint', id: `${id}-hint` },
-      f.help || '', el('br'), `default ${fmtDefault(f)}${unit ? ' ' + unit : ''}`, f.range && f.type !== 'string' ? ` · range ${f.range}` : '');
+      f.help || '', el('br'), `default ${fmtDefault(f)}${unit ? ' ' + unit : ''}`, f.range && !['string', 'boolean'].includes(f.type) && !Array.isArray(f.enum) ? ` · range ${f.range}` : '');
     const row = el('div', { class: `field type-${f.type}`, 'data-pointer': f.pointer },
       el('label', { for: id, title: f.pointer }, nameOf(f.pointer)),
       el('div', { class: 'control' }, input, unit ? el('span', { class: 'unit', text: unit }) : null),
