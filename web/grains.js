@@ -10,6 +10,7 @@ import { fmtNum } from './api.js';
 const BINS = 12;          // colour bins of the continuous modes
 const FORCE_BINS = 6;     // line-width bins of the force network
 const MAX_ARROWS = 8000;  // arrows drawn at most (evenly thinned when zoomed out)
+const RASTER_BELOW_PX = 4; // mean grain radius (device px) below which discs are rasterised
 const TAU = Math.PI * 2;
 
 export class GrainView {
@@ -266,13 +267,69 @@ export class GrainView {
       return;
     }
     const s = this.scale, tx = this.tx, ty = this.ty;
-    ctx.setTransform(dpr * s, 0, 0, -dpr * s, dpr * tx, dpr * ty);
     // visible world rectangle (with a margin of the largest grain)
     const vx0 = -tx / s, vx1 = (W - tx) / s, vy1 = ty / s, vy0 = (ty - H) / s;
+    const dimmed = this.overlays.forces;
+    // Many small discs (zoomed out): rasterise them straight into a reused pixel buffer, an
+    // order of magnitude faster than path filling without a GPU. Otherwise: one path per class.
+    if (this.p.n > 4000 && this.meanR * s * dpr < RASTER_BELOW_PX) this._drawRaster(ctx, w, h, s * dpr, tx * dpr, ty * dpr, dimmed);
+    else this._drawPaths(ctx, dpr, s, tx, ty, vx0, vx1, vy0, vy1, dimmed);
+    ctx.setTransform(dpr * s, 0, 0, -dpr * s, dpr * tx, dpr * ty);
+    this._drawBody(ctx, s);
+    if (this.overlays.forces && this.c && this.c.m) this._drawForces(ctx, s, vx0, vx1, vy0, vy1);
+    if (this.overlays.arrows && this.arrowScale > 0) this._drawArrows(ctx, s, vx0, vx1, vy0, vy1);
+    if (this.overlays.vortices) this._drawVortices(ctx, s);
+    ctx.setTransform(1, 0, 0, 1, 0, 0);
+    this._drawScaleBar(ctx, dpr, W, H);
+    this.draws++;
+    this.lastDrawMs = performance.now() - t0;
+  }
+
+  _drawRaster(ctx, w, h, S, TX, TY, dimmed) {
+    if (!this.img || this.img.width !== w || this.img.height !== h) {
+      this.img = ctx.createImageData(w, h);
+      this.px = new Uint32Array(this.img.data.buffer);
+    }
+    const px = this.px;
+    px.fill(0xffffffff);
+    const { x, y, r } = this.p;
+    const order = this.order, off = this.offsets;
+    if (this.packedFor !== this.colors || this.packedDim !== dimmed) {
+      this.packed = this.colors.map((c) => packColor(c, dimmed ? 0.35 : 1));
+      this.packedFor = this.colors; this.packedDim = dimmed;
+    }
+    for (let k = 0; k < this.K; k++) {
+      const col = this.packed[k];
+      for (let q = off[k]; q < off[k + 1]; q++) {
+        const i = order[q];
+        const cx = TX + x[i] * S, cy = TY - y[i] * S, rr = r[i] * S;
+        if (cx + rr < 0 || cx - rr >= w || cy + rr < 0 || cy - rr >= h) continue;
+        if (rr < 0.75) {   // at most a pixel: one pixel, so that no grain disappears
+          const X = cx | 0, Y = cy | 0;
+          if (X >= 0 && X < w && Y >= 0 && Y < h) px[Y * w + X] = col;
+          continue;
+        }
+        const r2 = rr * rr;
+        let j0 = Math.ceil(cy - rr - 0.5), j1 = Math.floor(cy + rr - 0.5);
+        if (j0 < 0) j0 = 0; if (j1 > h - 1) j1 = h - 1;
+        for (let j = j0; j <= j1; j++) {
+          const dy = j + 0.5 - cy;
+          const half = Math.sqrt(r2 - dy * dy);
+          let i0 = Math.ceil(cx - half - 0.5), i1 = Math.floor(cx + half - 0.5);
+          if (i0 < 0) i0 = 0; if (i1 > w - 1) i1 = w - 1;
+          const row = j * w;
+          for (let a = i0; a <= i1; a++) px[row + a] = col;
+        }
+      }
+    }
+    ctx.putImageData(this.img, 0, 0);
+  }
+
+  _drawPaths(ctx, dpr, s, tx, ty, vx0, vx1, vy0, vy1, dimmed) {
+    ctx.setTransform(dpr * s, 0, 0, -dpr * s, dpr * tx, dpr * ty);
     const { x, y, r } = this.p;
     const order = this.order, off = this.offsets;
     const tiny = 1.2 / (s * dpr);   // below this radius a square is indistinguishable from a disc
-    const dimmed = this.overlays.forces;
     ctx.globalAlpha = dimmed ? 0.35 : 1;
     for (let k = 0; k < this.K; k++) {
       const a = off[k], b = off[k + 1];
@@ -289,14 +346,6 @@ export class GrainView {
       ctx.fill();
     }
     ctx.globalAlpha = 1;
-    this._drawBody(ctx, s);
-    if (this.overlays.forces && this.c && this.c.m) this._drawForces(ctx, s, vx0, vx1, vy0, vy1);
-    if (this.overlays.arrows && this.arrowScale > 0) this._drawArrows(ctx, s, vx0, vx1, vy0, vy1);
-    if (this.overlays.vortices) this._drawVortices(ctx, s);
-    ctx.setTransform(1, 0, 0, 1, 0, 0);
-    this._drawScaleBar(ctx, dpr, W, H);
-    this.draws++;
-    this.lastDrawMs = performance.now() - t0;
   }
 
   _drawBody(ctx, s) {
@@ -314,7 +363,7 @@ export class GrainView {
     const { i: I, j: J } = this.c;
     const { x, y } = this.p;
     const off = this.coffsets, order = this.corder;
-    ctx.lineCap = 'round';
+    ctx.lineCap = 'butt';
     for (let b = 0; b < 2 * FORCE_BINS; b++) {
       const a0 = off[b], a1 = off[b + 1];
       if (a0 === a1) continue;
@@ -420,6 +469,16 @@ export class GrainView {
     }
     return -1;
   }
+}
+
+// '#rrggbb' or 'rgb(r,g,b)' as a little-endian RGBA word, blended with white at `alpha`.
+function packColor(css, alpha) {
+  let r = 0, g = 0, b = 0;
+  const m = /^#([0-9a-f]{2})([0-9a-f]{2})([0-9a-f]{2})$/i.exec(css);
+  if (m) { r = parseInt(m[1], 16); g = parseInt(m[2], 16); b = parseInt(m[3], 16); }
+  else { const n = css.match(/[\d.]+/g) || [0, 0, 0]; [r, g, b] = n.map(Number); }
+  const mix = (c) => Math.round(255 - (255 - c) * alpha);
+  return ((255 << 24) | (mix(b) << 16) | (mix(g) << 8) | mix(r)) >>> 0;
 }
 
 function percentile(a, q) {

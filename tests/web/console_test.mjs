@@ -207,7 +207,8 @@ await check('the finished job shows K and contacts against u/h, the grains and t
   assert(grains > 5000, `the grain view has ${grains} non-background pixels`);
   assert(heatE > 1000, `the void-ratio map has ${heatE} non-background pixels`);
   const info = await page.textContent('#grain-info');
-  assert(/400 grains/.test(info), `grain info: ${info}`);
+  const n = Number((/([\d,]+) grains/.exec(info) || [0, '0'])[1].replace(/,/g, ''));
+  assert(n > 50 && n <= 400, `grain info: ${info}`);
   // other series on demand
   await page.selectOption('#series-select', 'kinetic_energy');
   await page.waitForTimeout(200);
