@@ -165,6 +165,7 @@ class Runner {
   json settle_info_ = json::object();
   dem::EarthPressureParams ep_;       // the scene's parameters (rebuilt when trimming)
   bool trimmed_ = false;
+  int settle_stage_ = 0;              // 0 deposition under increased gravity, 1 at 1 g
   int64_t removed_ = 0;
   int threads_ = 1;
   std::vector<double> trim_x_, trim_y_, trim_r_;  // grains kept by the trim [m]
@@ -486,12 +487,18 @@ std::string Runner::setup() {
 
 std::string Runner::settle() {
   dem::State& s = S_.state;
-  const dem::Model& m = S_.settle;
   const json& p = job_["params"];
   const double tmax = p["settle_max_time"], crit = p["settle_max_unbalanced"];
-  const int gi = m.numerics.guard_interval;
-  if (s.step == 0) dem::choose_time_step(m, s);
+  const double gfac = p["settle_gravity_factor"];
+  // stage 0: deposition under gravity x settle_gravity_factor (time scales as 1/sqrt(g), the
+  // packing geometry hardly depends on g for such stiff contacts); stage 1: equilibrium at 1 g
+  dem::Model heavy = S_.settle;
+  for (double& g : heavy.gravity) g *= gfac;
+  if (gfac == 1.0 && settle_stage_ == 0) settle_stage_ = 1;
+  const int gi = S_.settle.numerics.guard_interval;
+  if (s.step == 0) dem::choose_time_step(settle_stage_ == 0 ? heavy : S_.settle, s);
   while (true) {
+    const dem::Model& m = settle_stage_ == 0 ? heavy : S_.settle;
     std::string err = chunk(m, gi);
     if (!err.empty()) return "settling: " + err;
     if (cancelled()) return "";
@@ -508,6 +515,10 @@ std::string Runner::settle() {
     const bool eq = s.time > 0.05 && ub < crit && z >= 3.0;
     progress("settle", s.time / tmax);
     checkpoint();
+    if (settle_stage_ == 0 && (eq || s.time >= tmax)) {
+      settle_stage_ = 1;  // deposited: now find the equilibrium under the real gravity
+      continue;
+    }
     if (eq || s.time >= tmax) {
       const dem::BodyMeasure b = dem::measure_body(S_, m, s);
       if (!trimmed_ && p["trim_to_height"].get<bool>() && b.top > S_.h + 0.25 * S_.d50) {
@@ -638,7 +649,7 @@ void Runner::checkpoint(bool force) {
                {"settle", settle_info_}, {"total_steps", total_steps_},
                {"wall_s", wall_s_ + std::chrono::duration<double>(now - t0_).count()},
                {"series", series_.cols}, {"guard_ke", guard_.ke_prev}, {"guard_n", guard_.growth_checks},
-               {"trimmed", trimmed_}, {"removed", removed_}, {"trim_x", trim_x_}, {"trim_y", trim_y_},
+               {"trimmed", trimmed_}, {"settle_stage", settle_stage_}, {"removed", removed_}, {"trim_x", trim_x_}, {"trim_y", trim_y_},
                {"trim_r", trim_r_}};
   std::string blob = dem::serialize_state(S_.state);
   auto vec = [](const std::vector<double>& v) {
@@ -664,6 +675,7 @@ bool Runner::restore() {
   json meta = json::parse(in.substr(pos, sizes[0]), nullptr, false);
   if (meta.is_discarded()) return false;
   pos += sizes[0];
+  settle_stage_ = meta.value("settle_stage", 0);
   if (meta.value("trimmed", false)) {  // the run had removed grains above h: rebuild that scene
     trimmed_ = true;
     removed_ = meta["removed"];

@@ -109,6 +109,8 @@ std::vector<Field> earth_pressure_fields() {
        "friction while settling (lower: denser packing); rolling is off while settling", {}},
       {"/params/settle_damping", Type::kNumber, 0.3, 0, 1, false, true, "-",
        "Cundall damping while settling (the push uses numerics.damping)", {}},
+      {"/params/settle_gravity_factor", Type::kNumber, 10.0, 1, 100, false, false, "-",
+       "gravity multiplier during deposition (then equilibrium is found at 1 g)", {}},
       {"/params/trim_to_height", Type::kBool, true, 0, 0, false, false, "-",
        "after settling, remove grains whose centres lie above the wall height h", {}},
       {"/params/settle_max_unbalanced", Type::kNumber, 0.01, 0, 1, true, false, "-",

@@ -34,7 +34,8 @@ constexpr uint32_t kJBit = 0x80000000u;
 inline double damp(double a, double v_half, double dt, double alpha) {
   const double v = v_half + 0.5 * dt * a;
   const double fv = a * v;
-  return fv > 0 ? a * (1.0 - alpha) : (fv < 0 ? a * (1.0 + alpha) : a);
+  const double sgn = static_cast<double>((fv > 0) - (fv < 0));
+  return a * (1.0 - alpha * sgn);
 }
 
 // Leapfrog update of one translational or rotational component (blocked components keep their
@@ -46,7 +47,10 @@ inline void advance(double& v, double a, double dt, double alpha, bool blocked) 
   v += dt * a;
 }
 
-template <bool kPlanar, bool kRolling, bool kDamping>
+// kSerial (one thread): the pair loop adds each pair's force straight into the grains'
+// accumulators instead of storing it for the per-grain gather. Both add the contributions of a
+// grain in increasing pair index, so the two paths give bitwise the same sums.
+template <bool kPlanar, bool kRolling, bool kDamping, bool kSerial>
 void step_impl(const Model& m, State& s) {
   if (neighbor_lists_stale(m, s)) rebuild_neighbor_lists(m, s);
   const LawParams lp = law_params(m);
@@ -61,8 +65,18 @@ void step_impl(const Model& m, State& s) {
   double maxov = 0;
   int64_t ncont = 0;
   double maxd2 = 0;
+  if (kSerial) {
+    std::fill(s.fx.begin(), s.fx.end(), 0.0);
+    std::fill(s.fy.begin(), s.fy.end(), 0.0);
+    std::fill(s.tz.begin(), s.tz.end(), 0.0);
+    if (!kPlanar) {
+      std::fill(s.fz.begin(), s.fz.end(), 0.0);
+      std::fill(s.tx.begin(), s.tx.end(), 0.0);
+      std::fill(s.ty.begin(), s.ty.end(), 0.0);
+    }
+  }
 
-#pragma omp parallel num_threads(threads) if (threads > 1)
+#pragma omp parallel num_threads(threads) if (!kSerial && threads > 1)
   {
     // stage 2: grain-grain contact law, each pair computed once, result stored on the pair
 #pragma omp for schedule(static) reduction(max : maxov) reduction(+ : ncont)
@@ -78,7 +92,7 @@ void step_impl(const Model& m, State& s) {
         P.m_x[k] = P.m_y[k] = P.m_z[k] = P.m_tw[k] = 0;
         P.n_x[k] = P.n_y[k] = P.n_z[k] = 0;
         P.f_x[k] = P.f_y[k] = P.f_z[k] = P.fn[k] = 0;
-        P.ti_x[k] = P.ti_y[k] = P.ti_z[k] = P.tj_x[k] = P.tj_y[k] = P.tj_z[k] = 0;
+        if (!kSerial) P.ti_x[k] = P.ti_y[k] = P.ti_z[k] = P.tj_x[k] = P.tj_y[k] = P.tj_z[k] = 0;
         continue;
       }
       const double d = std::sqrt(d2);
@@ -92,7 +106,13 @@ void step_impl(const Model& m, State& s) {
         P.fn[k] = planar_contact<kRolling>(lp, lp.tan_mu, dx * inv, dy * inv, U, ra, rb,
                                            s.vx[b] - s.vx[a], s.vy[b] - s.vy[a], s.wz[a], s.wz[b],
                                            dt, P.fs_x[k], P.m_z[k], fx, fy, ta, tb);
-        P.f_x[k] = fx; P.f_y[k] = fy; P.ti_z[k] = ta; P.tj_z[k] = tb;
+        P.f_x[k] = fx; P.f_y[k] = fy;
+        if (kSerial) {
+          s.fx[a] -= fx; s.fy[a] -= fy; s.tz[a] += ta;
+          s.fx[b] += fx; s.fy[b] += fy; s.tz[b] += tb;
+        } else {
+          P.ti_z[k] = ta; P.tj_z[k] = tb;
+        }
       } else {
         const double nv[3] = {dx * inv, dy * inv, dz * inv};
         const double dv[3] = {s.vx[b] - s.vx[a], s.vy[b] - s.vy[a], s.vz[b] - s.vz[a]};
@@ -106,8 +126,15 @@ void step_impl(const Model& m, State& s) {
         P.m_x[k] = mb[0]; P.m_y[k] = mb[1]; P.m_z[k] = mb[2];
         P.n_x[k] = npv[0]; P.n_y[k] = npv[1]; P.n_z[k] = npv[2];
         P.f_x[k] = f[0]; P.f_y[k] = f[1]; P.f_z[k] = f[2];
-        P.ti_x[k] = ta[0]; P.ti_y[k] = ta[1]; P.ti_z[k] = ta[2];
-        P.tj_x[k] = tb[0]; P.tj_y[k] = tb[1]; P.tj_z[k] = tb[2];
+        if (kSerial) {
+          s.fx[a] -= f[0]; s.fy[a] -= f[1]; s.fz[a] -= f[2];
+          s.tx[a] += ta[0]; s.ty[a] += ta[1]; s.tz[a] += ta[2];
+          s.fx[b] += f[0]; s.fy[b] += f[1]; s.fz[b] += f[2];
+          s.tx[b] += tb[0]; s.ty[b] += tb[1]; s.tz[b] += tb[2];
+        } else {
+          P.ti_x[k] = ta[0]; P.ti_y[k] = ta[1]; P.ti_z[k] = ta[2];
+          P.tj_x[k] = tb[0]; P.tj_y[k] = tb[1]; P.tj_z[k] = tb[2];
+        }
       }
     }
 
@@ -115,7 +142,11 @@ void step_impl(const Model& m, State& s) {
 #pragma omp for schedule(static) reduction(max : maxd2, maxov)
     for (std::size_t i = 0; i < n; ++i) {
       double fx = 0, fy = 0, fz = 0, tx = 0, ty = 0, tz = 0;
-      for (uint32_t e = P.inc_off[i]; e < P.inc_off[i + 1]; ++e) {
+      if (kSerial) {
+        fx = s.fx[i]; fy = s.fy[i]; tz = s.tz[i];
+        if (!kPlanar) { fz = s.fz[i]; tx = s.tx[i]; ty = s.ty[i]; }
+      }
+      for (uint32_t e = P.inc_off[i]; !kSerial && e < P.inc_off[i + 1]; ++e) {
         const uint32_t code = P.inc[e];
         const uint32_t k = code & ~kJBit;
         if (code & kJBit) {
@@ -252,10 +283,11 @@ StepFn select(const Model& m, const char** name) {
   const bool planar = m.planar && !g_force_general;
   const bool rolling = m.numerics.rolling;
   const bool damping = m.numerics.damping > 0;
-#define DEM_SEL(P, R, D, NAME)                              \
-  if (planar == P && rolling == R && damping == D) {        \
-    if (name) *name = NAME;                                 \
-    return &step_impl<P, R, D>;                             \
+  const bool serial = m.numerics.threads <= 1;
+#define DEM_SEL(P, R, D, NAME)                                                  \
+  if (planar == P && rolling == R && damping == D) {                            \
+    if (name) *name = NAME;                                                     \
+    return serial ? &step_impl<P, R, D, true> : &step_impl<P, R, D, false>;     \
   }
   DEM_SEL(true, true, true, "planar+rolling+damping")
   DEM_SEL(true, true, false, "planar+rolling")

@@ -1,0 +1,207 @@
+// throughput.cc: particle-steps per second of the engine in the dense phase of a scene.
+//
+//   dem_bench_throughput scene  [--d50 0.005] [--count N] [--steps S] [--threads 1,2]
+//       the seed scene: settle, then push the wall; times S push steps per thread count
+//   dem_bench_throughput scaling [--n 1000,10000,100000] [--steps S]
+//       dense random packings, one-grain layer and 3D box, rolling on and off
+// Output: one CSV row per measurement on stdout (with a header), progress on stderr. Each
+// figure is the median of 3 repeats. Memory per grain counts the model, the state and the lists.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "core/generate.h"
+#include "core/model.h"
+#include "core/scene_earth_pressure.h"
+#include "core/simulation.h"
+#include "core/state.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::vector<long> parse_list(const std::string& s) {
+  std::vector<long> v;
+  std::size_t p = 0;
+  while (p < s.size()) {
+    std::size_t q = s.find(',', p);
+    if (q == std::string::npos) q = s.size();
+    v.push_back(std::atol(s.substr(p, q - p).c_str()));
+    p = q + 1;
+  }
+  return v;
+}
+
+template <class V>
+std::size_t bytes(const V& v) { return v.capacity() * sizeof(typename V::value_type); }
+
+std::size_t memory_bytes(const dem::Model& m, const dem::State& s) {
+  std::size_t b = 0;
+  for (auto* v : {&m.radius, &m.mass, &m.inertia, &m.inv_mass, &m.inv_inertia}) b += bytes(*v);
+  b += bytes(m.blocked) + bytes(m.attached_wall);
+  for (auto* v : {&s.x, &s.y, &s.z, &s.vx, &s.vy, &s.vz, &s.wx, &s.wy, &s.wz, &s.qw, &s.qx, &s.qy, &s.qz,
+                  &s.rot_z, &s.fx, &s.fy, &s.fz, &s.tx, &s.ty, &s.tz, &s.x_ref, &s.y_ref, &s.z_ref})
+    b += bytes(*v);
+  const dem::PairList& p = s.pairs;
+  b += bytes(p.i) + bytes(p.j) + bytes(p.inc) + bytes(p.inc_off);
+  for (auto* v : {&p.fs_x, &p.fs_y, &p.fs_z, &p.m_x, &p.m_y, &p.m_z, &p.m_tw, &p.n_x, &p.n_y, &p.n_z,
+                  &p.f_x, &p.f_y, &p.f_z, &p.ti_x, &p.ti_y, &p.ti_z, &p.tj_x, &p.tj_y, &p.tj_z, &p.fn})
+    b += bytes(*v);
+  return b;
+}
+
+// Median particle-steps/s of `steps` steps, 3 repeats on copies of the state.
+double measure(const dem::Model& m, const dem::State& s0, long steps) {
+  std::vector<double> r;
+  for (int rep = 0; rep < 3; ++rep) {
+    dem::State s = s0;
+    dem::step(m, s);  // warm the lists
+    const auto t0 = Clock::now();
+    for (long k = 0; k < steps; ++k) dem::step(m, s);
+    const double t = std::chrono::duration<double>(Clock::now() - t0).count();
+    r.push_back(steps * double(m.size()) / t);
+  }
+  std::sort(r.begin(), r.end());
+  return r[1];
+}
+
+void dense_packing(std::size_t n, bool planar, dem::Model& m, dem::State& s) {
+  // grains on a jittered lattice, touching their neighbours after a short settle
+  const double r = 0.001;
+  m = dem::Model{};
+  m.material.E_c = 0.3e9;
+  m.gravity[1] = -9.81;
+  const double side = planar ? std::sqrt(double(n)) : std::cbrt(double(n));
+  const double w = side * 2.05 * r;
+  dem::GenerateParams gp;
+  gp.count = n; gp.r_lo = 0.9 * r; gp.r_hi = 1.0 * r; gp.planar = planar; gp.seed = 5;
+  gp.lo[0] = 0; gp.hi[0] = w * 1.4; gp.lo[1] = 0; gp.hi[1] = w * 1.4;
+  gp.lo[2] = planar ? -r : 0; gp.hi[2] = planar ? r : w * 1.4;
+  dem::Generated g = dem::generate_grains(gp);
+  for (double ri : g.r) dem::add_sphere(m, ri, planar ? dem::kDofPlanar : 0);
+  auto wall = [&](double px, double py, double pz, double nx, double ny, double nz) {
+    dem::Wall wl;
+    wl.point[0] = px; wl.point[1] = py; wl.point[2] = pz;
+    wl.normal[0] = nx; wl.normal[1] = ny; wl.normal[2] = nz;
+    m.walls.push_back(wl);
+  };
+  wall(0, 0, 0, 0, 1, 0); wall(0, 0, 0, 1, 0, 0); wall(gp.hi[0], 0, 0, -1, 0, 0);
+  if (!planar) { wall(0, 0, 0, 0, 0, 1); wall(0, 0, gp.hi[2], 0, 0, -1); }
+  for (int k = 0; k < 3; ++k) { m.domain_lo[k] = -0.01; m.domain_hi[k] = 2 * w + 0.01; }
+  if (planar) { m.domain_lo[2] = -r; m.domain_hi[2] = r; }
+  dem::finalize_model(m);
+  dem::init_state(m, s);
+  s.x = g.x; s.y = g.y; s.z = g.z;
+  // a quick compaction: strong gravity and damping, then back to the paper's values
+  dem::Model c = m;
+  c.gravity[1] = -2000;
+  c.numerics.damping = 0.5;
+  dem::choose_time_step(c, s);
+  for (int k = 0; k < 3000; ++k) dem::step(c, s);
+  dem::choose_time_step(m, s);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string mode = argc > 1 ? argv[1] : "scene";
+  double d50 = 0.005;
+  long count = 0, steps = 2000;
+  std::vector<long> threads = {1, 2}, ns = {1000, 10000, 100000};
+  for (int i = 2; i + 1 < argc; i += 2) {
+    std::string a = argv[i], v = argv[i + 1];
+    if (a == "--d50") d50 = std::atof(v.c_str());
+    else if (a == "--count") count = std::atol(v.c_str());
+    else if (a == "--steps") steps = std::atol(v.c_str());
+    else if (a == "--threads") threads = parse_list(v);
+    else if (a == "--n") ns = parse_list(v);
+  }
+  std::printf("case,variant,grains,threads,contacts_per_grain,particle_steps_per_s,bytes_per_grain\n");
+  if (mode == "scene") {
+    dem::EarthPressureParams p;
+    p.d50 = d50;
+    p.count = count > 0 ? count : (d50 < 0.0015 ? 62600 : d50 < 0.003 ? 15600 : 2600);
+    dem::EarthPressureScene sc;
+    // a settled packing, cached in a CSV (x,y,r of the free grains) so that repeated runs skip
+    // the settling: the throughput is that of the dense body being pushed
+    char cache[256];
+    std::snprintf(cache, sizeof cache, "/tmp/demd_bench_packing_%g_%zu.csv", d50, p.count);
+    if (FILE* f = std::fopen(cache, "r")) {
+      double x, y, r;
+      while (std::fscanf(f, "%lf,%lf,%lf", &x, &y, &r) == 3) {
+        p.given_x.push_back(x); p.given_y.push_back(y); p.given_r.push_back(r);
+      }
+      std::fclose(f);
+    }
+    const std::string err = dem::build_earth_pressure(p, &sc);
+    if (!err.empty()) { std::fprintf(stderr, "%s\n", err.c_str()); return 1; }
+    if (p.given_r.empty()) {
+      std::fprintf(stderr, "settling %zu grains (cached in %s)...\n", sc.push.size(), cache);
+      dem::Model& settle = sc.settle;
+      settle.numerics.damping = 0.5;
+      dem::choose_time_step(settle, sc.state);
+      for (int k = 0; sc.state.time < 0.6; ++k) {
+        dem::step(settle, sc.state);
+        if (k % 2000 == 1999) {
+          dem::choose_time_step(settle, sc.state);
+          if (sc.state.time > 0.1 && dem::unbalanced_force(settle, sc.state) < 0.01) break;
+        }
+      }
+      if (FILE* f = std::fopen(cache, "w")) {
+        for (uint32_t i : sc.free_grains)
+          std::fprintf(f, "%.17g,%.17g,%.17g\n", sc.state.x[i], sc.state.y[i], sc.push.radius[i]);
+        std::fclose(f);
+      }
+    }
+    // settle briefly with the paper's law to form its contacts
+    dem::choose_time_step(sc.push, sc.state);
+    for (int k = 0; k < 2000; ++k) dem::step(sc.push, sc.state);
+    sc.state.wall_vx[sc.wall] = p.wall_velocity;
+    for (long t : threads) {
+      dem::Model m = sc.push;
+      m.numerics.threads = static_cast<int>(t);
+      dem::State s = sc.state;
+      const double pps = measure(m, s, steps);
+      std::printf("earth_pressure_d50_%gmm,%s,%zu,%ld,%.2f,%.4g,%zu\n", d50 * 1000, dem::step_variant(m).c_str(),
+                  m.size(), t, double(s.contacts) / m.size(), pps, memory_bytes(m, s) / m.size());
+      std::fflush(stdout);
+    }
+    // the same grains through the general 3D kernel, and without rolling resistance
+    dem::Model m = sc.push;
+    m.numerics.threads = 1;
+    dem::set_force_general_kernel(true);
+    std::printf("earth_pressure_d50_%gmm,%s(forced),%zu,1,%.2f,%.4g,%zu\n", d50 * 1000, dem::step_variant(m).c_str(),
+                m.size(), double(sc.state.contacts) / m.size(), measure(m, sc.state, steps),
+                memory_bytes(m, sc.state) / m.size());
+    dem::set_force_general_kernel(false);
+    m.numerics.rolling = false;
+    std::printf("earth_pressure_d50_%gmm,%s,%zu,1,%.2f,%.4g,%zu\n", d50 * 1000, dem::step_variant(m).c_str(),
+                m.size(), double(sc.state.contacts) / m.size(), measure(m, sc.state, steps),
+                memory_bytes(m, sc.state) / m.size());
+    return 0;
+  }
+  for (long n : ns) {
+    for (bool planar : {true, false}) {
+      dem::Model m;
+      dem::State s;
+      std::fprintf(stderr, "packing %ld grains (%s)...\n", n, planar ? "layer" : "3d");
+      dense_packing(static_cast<std::size_t>(n), planar, m, s);
+      for (bool rolling : {true, false}) {
+        m.numerics.rolling = rolling;
+        for (long t : threads) {
+          m.numerics.threads = static_cast<int>(t);
+          const long st = std::max<long>(20, steps * 2000 / std::max<long>(n, 2000));
+          const double pps = measure(m, s, st);
+          std::printf("%s,%s,%ld,%ld,%.2f,%.4g,%zu\n", planar ? "layer" : "box3d", dem::step_variant(m).c_str(), n,
+                      t, double(s.contacts) / n, pps, memory_bytes(m, s) / n);
+          std::fflush(stdout);
+        }
+      }
+    }
+  }
+  return 0;
+}
