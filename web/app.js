@@ -34,9 +34,17 @@ function upsert(rec) {
   const merged = old ? { ...old, ...rec } : { ...rec };
   // `overall` comes only with progress events: a record without it has a newer `progress`
   if (!('overall' in rec) && 'progress' in rec) delete merged.overall;
+  // A running job's bar never moves backwards (settling may restart, e.g. after trimming
+  // grains above the wall height); a new attempt or another state starts afresh.
+  const same = old && old.state === 'running' && merged.state === 'running' && old.attempts === merged.attempts;
+  merged.maxProgress = Math.max(same ? old.maxProgress || 0 : 0, overallProgress(merged));
   jobs.set(rec.id, merged);
   received.set(rec.id, performance.now());
   return merged;
+}
+
+function progressOf(j) {
+  return j.state === 'running' ? Math.max(j.maxProgress || 0, overallProgress(j)) : overallProgress(j);
 }
 
 function history(id) {
@@ -251,7 +259,7 @@ function renderList() {
       r.li.dataset.state = j.state;
     }
     setText(refs.state, last, 'state', j.state);
-    const pct = Math.round(overallProgress(j) * 1000) / 10;
+    const pct = Math.round(progressOf(j) * 1000) / 10;
     if (last.pct !== pct) {
       last.pct = pct;
       refs.fill.style.width = `${pct}%`;
@@ -540,14 +548,17 @@ class JobView {
       if (frame === 'latest' && n === this.shownFrame) return;
       this.setLatestFrame(n);
       const opt = (kind) => this.loader.load(id, kind, n).then((r) => r.data, () => null);
-      const [c, w, e] = await Promise.all([opt('contacts'), opt('rotation'), opt('void_ratio')]);
+      const known = frameEntries.get(id)?.get(n);
+      const hasVort = !known || !Array.isArray(known.fields) || known.fields.includes('vortices');
+      const [c, w, e, v] = await Promise.all([opt('contacts'), opt('rotation'), opt('void_ratio'),
+        hasVort ? opt('vortices') : Promise.resolve(null)]);
       if (seq !== this.loadingSeq || id !== this.id) return;
       this.shownFrame = n;
       const s = $('#frame-slider');
       if (Number(s.value) !== n && (this.follow || frame !== 'latest')) s.value = String(n);
       this.updateFrameLabel(n);
       const entry = frameEntries.get(id)?.get(n) || null;
-      this.grains.setData({ particles: p.data, contacts: c, grid: e, entry });
+      this.grains.setData({ particles: p.data, contacts: c, grid: e, entry, vortices: v });
       this.heatW.setGrid(w, 'no rotation grid in this frame');
       this.heatE.setGrid(e, 'no void-ratio grid in this frame');
       const nv = this.grains.vortices().length;
@@ -591,7 +602,7 @@ class JobView {
     const st = $('#view-state');
     st.textContent = j.state;
     st.className = `state state-${j.state}`;
-    const pct = Math.round(overallProgress(j) * 1000) / 10;
+    const pct = Math.round(progressOf(j) * 1000) / 10;
     $('#view-fill').style.width = `${pct}%`;
     $('#view-bar').setAttribute('aria-valuenow', String(pct));
     $('#view-pct').textContent = `${pct.toFixed(pct >= 100 ? 0 : 1)}%`;

@@ -20,6 +20,11 @@ function convert(kind, j) {
     const out = { m: (j.i || []).length, i: I32(j.i), j: I32(j.j), fn: F32(j.fn), mean: Number(j.mean_fn) || 0 };
     return [out, [out.i.buffer, out.j.buffer, out.fn.buffer]];
   }
+  if (kind === 'vortices') {
+    // [{x, y, diameter, sense: "clockwise"|"anticlockwise", circulation}]
+    const list = Array.isArray(j) ? j : Array.isArray(j.vortices) ? j.vortices : [];
+    return [list, []];
+  }
   // grids: rotation, void_ratio
   const v = Float32Array.from(j.values || [], (x) => (x == null ? NaN : x));
   const counts = Array.isArray(j.counts) ? Int32Array.from(j.counts) : null;

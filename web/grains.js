@@ -39,8 +39,9 @@ export class GrainView {
 
   // ---- data -------------------------------------------------------------------------------
 
-  setData({ particles, contacts, grid, entry }) {
+  setData({ particles, contacts, grid, entry, vortices }) {
     const first = !this.p;
+    this.vortexList = Array.isArray(vortices) ? vortices : null;
     this.p = particles || null;
     this.c = contacts || null;
     this.grid = grid || null;
@@ -171,6 +172,10 @@ export class GrainView {
       for (let b = 0; b < BINS; b += 3) sw(this.viridis.css[b], `${fmtNum(lo + ((hi - lo) * b) / BINS)}`);
       sw(this.viridis.css[BINS - 1], `≥ ${fmtNum(lo + ((hi - lo) * (BINS - 1)) / BINS)}`);
       if (this.mode === 'void') sw('#c8c8c8', 'no data');
+    }
+    if (this.overlays.vortices && this.vortices().length) {
+      sw('#b00020', 'vortex, clockwise');
+      sw('#0033cc', 'vortex, anticlockwise');
     }
     if (this.overlays.forces) {
       sw('#d62728', 'force > mean');
@@ -412,7 +417,7 @@ export class GrainView {
 
   vortices() {
     const e = this.entry, p = this.p;
-    const v = (e && (e.vortices || (e.analysis && e.analysis.vortices))) || (p && p.vortices) || null;
+    const v = this.vortexList || (e && Array.isArray(e.vortices) && e.vortices) || (p && p.vortices) || null;
     return Array.isArray(v) ? v : [];
   }
 
@@ -423,9 +428,10 @@ export class GrainView {
     for (const v of list) {
       const vx = v.x ?? (v.center && v.center[0]), vy = v.y ?? (v.center && v.center[1]);
       if (!isFinite(vx) || !isFinite(vy)) continue;
-      const rad = v.radius || v.r || 4 * this.meanR;
-      const sense = v.sense ?? v.sign ?? v.gamma1 ?? v.gamma ?? v.rotation ?? 0;
-      ctx.strokeStyle = sense < 0 ? '#1f4fd8' : '#d62728';
+      const rad = v.radius || v.r || (v.diameter ? v.diameter / 2 : 4 * this.meanR);
+      // clockwise (the paper's positive rotation) red, anticlockwise blue
+      const cw = typeof v.sense === 'string' ? v.sense === 'clockwise' : (v.sense ?? v.sign ?? v.circulation ?? 0) < 0;
+      ctx.strokeStyle = cw ? '#b00020' : '#0033cc';
       ctx.beginPath();
       ctx.moveTo(vx + rad, vy);
       ctx.arc(vx, vy, rad, 0, TAU);

@@ -182,9 +182,14 @@ await check('submit a small earth-pressure job through the form; its bar reaches
   const stats = await page.evaluate(() => window.demdConsole.stats);
   assert(stats.transport === 'sse' && stats.polls === 0, `updates came by ${stats.transport} (${stats.polls} polls)`);
   assert(stats.progressEvents > 0, 'no progress events arrived');
+  const nums = [...seen].filter((v) => v !== null).map(Number);
+  assert(nums.every((v, k) => k === 0 || v >= nums[k - 1]), `the bar went backwards: ${nums.join(' ')}`);
   const mid = [...seen].filter((v) => v !== null && Number(v) > 0 && Number(v) < 100);
   assert(mid.length > 0, `no intermediate progress seen (${[...seen].join(',')})`);
   console.log(`  progress values seen: ${[...seen].join(' ')}; ${stats.progressEvents} progress events`);
+  // the open job view drew K and contacts live from the same events
+  const live = await page.evaluate((id) => { const h = window.demdConsole.histories.get(id); return h ? h.n : 0; }, quickId);
+  assert(live > 0, 'no live K samples were recorded from progress events');
   const rowText = await page.textContent(`li.job[data-id="${quickId}"]`);
   assert(/K \d/.test(rowText), `the row shows K: ${rowText}`);
   assert(/\d+:\d\d/.test(rowText), `the row shows the elapsed time: ${rowText}`);
