@@ -434,6 +434,9 @@ class JobView {
     else if (type === 'frame') {
       this.setLatestFrame(data.frame);
       if (this.follow) this.loadFrame(data.frame);
+    } else if (type === 'state' && data.state === 'queued' && (data.attempts || 1) > 1) {
+      this.id = null;          // retried: the old attempt's outputs are gone, start the view afresh
+      this.open(id);
     } else if (type === 'state' && TERMINAL.has(data.state)) {
       this.loadSeries();
       this.loadFrame('latest');

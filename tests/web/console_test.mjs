@@ -327,7 +327,7 @@ await check('an invalid value (d50 = -1) shows the server\'s message beside that
   assert(!(await err.isVisible()), 'editing clears the message');
 });
 
-await check('cancel a running job from the list; its state changes to cancelled', async () => {
+await check('cancel a running job from the list; its state changes to cancelled; retry and cancel again', async () => {
   await fillForm({ '/numerics/threads': '1' });   // the default job: 2600 grains, runs for minutes
   await page.click('#submit-job');
   await page.waitForURL(/#\/job\/[0-9a-f]+/);
@@ -342,6 +342,13 @@ await check('cancel a running job from the list; its state changes to cancelled'
   await page.waitForSelector('#view-state.state-cancelled');
   const j = (await api('GET', `/jobs/${id}`)).data;
   assert(j.state === 'cancelled', `server says ${j.state}`);
+  // retry brings it back (a second attempt); the view's own cancel button stops it again
+  await page.click(`${row} button.retry`);
+  await page.waitForSelector(`${row}:is([data-state="queued"], [data-state="running"])`);
+  assert((await api('GET', `/jobs/${id}`)).data.attempts === 2, 'retry made a second attempt');
+  await page.waitForSelector(`${row}[data-state="running"]`, { timeout: 20_000 });
+  await page.click('#view-cancel');
+  await page.waitForSelector(`${row}[data-state="cancelled"]`, { timeout: 20_000 });
   await page.goto(`${base}/#/`);
   await page.waitForSelector(`${row}[data-state="cancelled"]`);
   await shot('jobs.png');
