@@ -254,10 +254,13 @@ std::vector<FieldError> validate_job(const json& job) {
   if (scene == "box_settle") {
     if (p["r_max"].get<double>() < p["r_min"].get<double>())
       errs.push_back({"/params/r_max", "must be >= /params/r_min"});
-    for (int k = 0; k < (p["planar"].get<bool>() ? 2 : 3); ++k)
-      if (p["box"][k].get<double>() < 2 * p["r_max"].get<double>())
-        errs.push_back({"/params/box/" + std::to_string(k), "must be at least 2 r_max (grains larger than the box)"});
-    if (p["box"].size() != 3) errs.push_back({"/params/box", "must have 3 elements"});
+    if (p["box"].size() != 3) {
+      errs.push_back({"/params/box", "must have 3 elements [x, y, z] m"});
+    } else {
+      for (int k = 0; k < (p["planar"].get<bool>() ? 2 : 3); ++k)
+        if (p["box"][k].get<double>() < 2 * p["r_max"].get<double>())
+          errs.push_back({"/params/box/" + std::to_string(k), "must be at least 2 r_max (grains larger than the box)"});
+    }
   } else {
     const double d50 = p["d50"].get<double>();
     if (p["height"].get<double>() < 10 * d50) errs.push_back({"/params/height", "must be at least 10 d50"});
