@@ -211,7 +211,10 @@ void check_value(const Field& f, const json& v, std::vector<FieldError>& errs) {
 void check_unknown(const json& obj, const std::string& prefix, const std::vector<Field>& fields,
                    std::vector<FieldError>& errs) {
   for (auto it = obj.begin(); it != obj.end(); ++it) {
-    const std::string p = prefix + "/" + it.key();
+    if (prefix.empty() && it.key() == "scene") continue;
+    std::string key;  // RFC 6901 escaping of the member name: ~ as ~0, / as ~1
+    for (char c : it.key()) key += c == '~' ? std::string("~0") : c == '/' ? std::string("~1") : std::string(1, c);
+    const std::string p = prefix + "/" + key;
     bool known = false, is_parent = false;
     for (auto& f : fields) {
       const std::string fp = f.pointer;
@@ -240,9 +243,8 @@ std::vector<FieldError> validate_job(const json& job) {
   for (auto& s : scene_names()) known |= s == scene;
   if (!known) return {{"/scene", "unknown scene \"" + scene + "\"; one of \"earth_pressure\" \"box_settle\""}};
   const auto fields = fields_of(scene);
-  json copy = job;
-  copy.erase("scene");
-  check_unknown(copy, "", fields, errs);
+  // (no copy of the job: copying is recursive, and a body may nest arrays 100000 deep)
+  check_unknown(job, "", fields, errs);
   for (auto& f : fields) {
     const json::json_pointer ptr(f.pointer);
     if (job.contains(ptr)) check_value(f, job.at(ptr), errs);

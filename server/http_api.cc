@@ -286,6 +286,30 @@ HttpResponse Api::submit(const HttpRequest& req) {
                        " bytes; this daemon accepts at most " + std::to_string(config_.max_body) +
                        " bytes (demd --max-body)");
   }
+  // Nesting depth, counted outside strings: nlohmann's copy and dump recurse, so a body of
+  // 100000 nested [ would overflow a thread's stack. No valid job nests deeper than 4.
+  {
+    int depth = 0, max_depth = 0;
+    bool in_str = false, esc = false;
+    for (char c : req.body) {
+      if (in_str) {
+        if (esc) esc = false;
+        else if (c == '\\') esc = true;
+        else if (c == '"') in_str = false;
+      } else if (c == '"') {
+        in_str = true;
+      } else if (c == '[' || c == '{') {
+        max_depth = std::max(max_depth, ++depth);
+      } else if (c == ']' || c == '}') {
+        --depth;
+      }
+    }
+    if (max_depth > 64) {
+      return problem(400, "malformed-json", "Bad Request",
+                     "the request body nests arrays or objects " + std::to_string(max_depth) +
+                         " deep; this daemon accepts at most 64 levels");
+    }
+  }
   json body = json::parse(req.body, nullptr, false);
   if (body.is_discarded()) {
     std::string detail;
