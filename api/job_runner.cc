@@ -379,6 +379,7 @@ std::string Runner::take_frame(const dem::Model& m) {
                 {"shear", a.shear}, {"body", {body.x0, body.y0, body.x1, body.y1}}};
   frame_index_.push_back(entry);
   write_atomic(opt_.out_dir + "/frames/index.json", frame_index_.dump());
+  write_atomic(opt_.out_dir + "/series.json", series_.to_json().dump());  // the series so far
   ++next_frame_;
   if (cb_.on_frame) cb_.on_frame(entry);
   return "";

@@ -153,7 +153,7 @@ std::string content_type_for(const fs::path& p) {
   return it == types.end() ? "application/octet-stream" : it->second;
 }
 
-const char* kFieldNames[] = {"rotation", "void_ratio", "particles", "contacts"};
+const char* kFieldNames[] = {"rotation", "void_ratio", "particles", "contacts", "vortices"};
 
 }  // namespace
 
@@ -271,7 +271,7 @@ HttpResponse Api::route_api(const HttpRequest& req, const std::vector<std::strin
       if (!get) return method_not_allowed("GET");
       return events(req, id);
     }
-    if (what == "series" || what == "fields" || what == "result") {
+    if (what == "series" || what == "fields" || what == "result" || what == "frames") {
       if (!get) return method_not_allowed("GET");
       return job_files(req, *rec, what, seg);
     }
@@ -440,11 +440,11 @@ HttpResponse Api::list_jobs(const HttpRequest& req) {
 HttpResponse Api::job_files(const HttpRequest& req, const JobRecord& r, const std::string& what,
                             const std::vector<std::string>& seg) {
   fs::path dir = queue_.job_dir(r.id);
-  if (what == "series") {
+  if (what == "series" || what == "frames") {
     if (seg.size() != 5) return not_found("no such route: " + req.path);
-    fs::path p = dir / "series.json";
+    fs::path p = what == "series" ? dir / "series.json" : dir / "frames" / "index.json";
     if (!fs::is_regular_file(p)) {
-      return not_found("job " + r.id + " has no series yet (state " + to_string(r.state) + ")");
+      return not_found("job " + r.id + " has no " + what + " yet (state " + to_string(r.state) + ")");
     }
     HttpResponse res;
     res.file_path = p.string();
@@ -474,7 +474,7 @@ HttpResponse Api::job_files(const HttpRequest& req, const JobRecord& r, const st
   const std::string& name = seg[5];
   if (std::find(std::begin(kFieldNames), std::end(kFieldNames), name) == std::end(kFieldNames)) {
     return not_found("unknown field \"" + name +
-                     "\"; fields are rotation, void_ratio, particles, contacts");
+                     "\"; fields are rotation, void_ratio, particles, contacts, vortices");
   }
   std::string frame_s = req.has_param("frame") ? req.param("frame") : "latest";
   long long frame = -1;

@@ -18,3 +18,7 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/server/CMakeLists.txt AND TARGET dem_server)
   add_subdirectory(server)
 endif()
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/web/CMakeLists.txt AND TARGET demd)
+  include(web/CMakeLists.txt)
+endif()

@@ -51,7 +51,6 @@ TEST(Energy, UndampedFrictionlessBoxConservesEnergy) {
   Model m;
   State s;
   gas_box(m, s, true, false);
-  m.numerics.threads = 2;
   const double e0 = kinetic_energy(m, s) + elastic_energy(m, s);
   double worst = 0;
   for (int k = 0; k < 100000; ++k) {
