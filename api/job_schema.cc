@@ -103,6 +103,8 @@ std::vector<Field> earth_pressure_fields() {
        {"rough_grains", "no_slip", "frictional"}},
       {"/params/wall_friction_deg", Type::kNumber, 18.0, 0, 90, false, true, "deg",
        "friction angle of wall and bottom planes (boundary = frictional)", {}},
+      {"/params/wall_grain_clearance", Type::kNumber, 0.1, 0, 10, false, false, "d50",
+       "rough_grains: gap between the bottom row and the lowest grain on the wall", {}},
       {"/params/gamma", Type::kNumber, 16750.0, 0, 1e6, true, false, "N/m^3",
        "unit weight used to normalise K = 2 E_h / (gamma h^2 d50)", {}},
       {"/params/settle_friction_deg", Type::kNumber, 0.0, 0, 90, false, true, "deg",
@@ -355,6 +357,22 @@ std::vector<FieldError> check_limits(const json& n, const JobLimits& lim) {
   const long long count = n["params"]["count"].get<long long>();
   if (count > lim.max_particles)
     errs.push_back({"/params/count", "exceeds this server's limit of " + std::to_string(lim.max_particles) + " grains"});
+  // steps: a lower bound (the P-wave estimate bounds the time step from above)
+  const json& p = n["params"];
+  const json& num = n["numerics"];
+  const bool box = n["scene"] == "box_settle";
+  const double rmin = box ? p["r_min"].get<double>() : 0.25 * p["d50"].get<double>();
+  const double est = rmin / std::sqrt(p["material"]["E_c"].get<double>() / p["material"]["density"].get<double>());
+  const double dt = num["dt"].get<double>() > 0 ? num["dt"].get<double>() : num["dt_safety"].get<double>() * est;
+  const double t = box ? p["duration"].get<double>()
+                       : p["u_over_h_end"].get<double>() * p["height"].get<double>() / p["wall_velocity"].get<double>();
+  const double steps = t / dt;
+  if (steps > static_cast<double>(lim.max_steps)) {
+    std::ostringstream os;
+    os << "needs at least " << steps << " time steps (" << (box ? "duration" : "push time") << " " << t
+       << " s / dt " << dt << " s); this server's limit is " << lim.max_steps << " steps";
+    errs.push_back({box ? "/params/duration" : "/params/u_over_h_end", os.str()});
+  }
   return errs;
 }
 

@@ -1,6 +1,7 @@
 // stability.cc: the guard's checks, each O(N) over flat arrays.
 #include "core/stability.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -10,8 +11,9 @@ namespace dem {
 
 std::string check_stability(const Model& m, const State& s, GuardState& g) {
   std::ostringstream os;
-  const double dt_est = stable_dt(m, s);
   auto advice = [&]() {
+    // the estimate allocates and walks the contacts: computed only for the message
+    const double dt_est = stable_dt(m, s);
     std::ostringstream a;
     a << "time step " << s.dt << " s";
     if (dt_est < 1e300) a << " (stable estimate " << dt_est << " s)";
@@ -26,6 +28,21 @@ std::string check_stability(const Model& m, const State& s, GuardState& g) {
          << "; " << advice();
       return os.str();
     }
+    if (!std::isfinite(s.fx[i] + s.fy[i] + s.fz[i] + s.tx[i] + s.ty[i] + s.tz[i])) {
+      os << "unstable at step " << s.step << ": non-finite force or torque on grain " << i
+         << "; " << advice();
+      return os.str();
+    }
+    // a grain crossing more than the smallest radius in one step tunnels through its
+    // neighbours: the contact law no longer sees the collision (too large a time step for the
+    // speed, or an energy blow-up already under way)
+    const double v2 = s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i];
+    if (m.inv_mass[i] > 0 && v2 * s.dt * s.dt > m.r_min * m.r_min) {
+      os << "unstable at step " << s.step << ": grain " << i << " moves " << std::sqrt(v2) * s.dt
+         << " m per step (speed " << std::sqrt(v2) << " m/s), more than the smallest radius "
+         << m.r_min << " m; " << advice();
+      return os.str();
+    }
     if (s.x[i] < m.domain_lo[0] || s.x[i] > m.domain_hi[0] || s.y[i] < m.domain_lo[1] ||
         s.y[i] > m.domain_hi[1] || s.z[i] < m.domain_lo[2] || s.z[i] > m.domain_hi[2]) {
       os << "unstable at step " << s.step << ": grain " << i << " left the domain at ("
@@ -33,7 +50,16 @@ std::string check_stability(const Model& m, const State& s, GuardState& g) {
       return os.str();
     }
   }
-  if (s.max_overlap_ratio > m.numerics.max_overlap_ratio) {
+  for (std::size_t w = 0; w < m.walls.size(); ++w) {
+    if (!std::isfinite(s.wall_fx[w] + s.wall_fy[w] + s.wall_fz[w] + s.wall_dx[w] + s.wall_dy[w] +
+                       s.wall_dz[w])) {
+      os << "unstable at step " << s.step << ": non-finite force on or position of wall " << w;
+      if (!m.walls[w].name.empty()) os << " (" << m.walls[w].name << ")";
+      os << "; " << advice();
+      return os.str();
+    }
+  }
+  if (!(s.max_overlap_ratio <= m.numerics.max_overlap_ratio)) {  // NaN counts as exceeded
     // find the worst pair for the message
     const PairList& P = s.pairs;
     double worst = 0;
