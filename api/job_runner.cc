@@ -465,6 +465,7 @@ std::string Runner::setup() {
   ep.wall_friction_deg = p["wall_friction_deg"];
   ep.settle_friction_deg = p["settle_friction_deg"];
   ep.settle_damping = p["settle_damping"];
+  ep.wall_grain_clearance = p["wall_grain_clearance"];
   ep.material = material_from(p["material"]);
   ep.numerics = numerics_from(n);
   gamma_ = p["gamma"];

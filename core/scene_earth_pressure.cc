@@ -47,10 +47,10 @@ std::string build_earth_pressure(const EarthPressureParams& p, EarthPressureScen
     // bottom row: touching grains of diameter d50 on y = 0, fixed (attached to the bottom)
     const int nb = static_cast<int>(std::floor(p.length / p.d50));
     for (int k = 0; k < nb; ++k) add_sphere(m, rb, kDofAll, 0);
-    // wall column: from just above the bottom row to the wall top, riding with the wall. The
-    // lowest wall grain clears the bottom row (its bottom at y = d50 + d50/10) so the moving wall
-    // never sweeps into the fixed bottom grains.
-    const double y0 = p.d50 + 0.1 * p.d50 + rb;
+    // wall column: from above the bottom row to the wall top, riding with the wall. The lowest
+    // wall grain clears the bottom row (its bottom at y = d50 (1 + clearance)) so the moving
+    // wall never sweeps into the fixed bottom grains; below it the wall is its plane.
+    const double y0 = p.d50 + p.wall_grain_clearance * p.d50 + rb;
     const int nw = static_cast<int>(std::floor((p.height - y0 + rb) / p.d50)) + 1;
     for (int k = 0; k < nw; ++k) add_sphere(m, rb, kDofAll, 1);
     S.x_inner = p.d50;
@@ -116,7 +116,7 @@ std::string build_earth_pressure(const EarthPressureParams& p, EarthPressureScen
   if (rough) {
     const int nb = static_cast<int>(std::floor(p.length / p.d50));
     for (int b = 0; b < nb; ++b, ++k) { s.x[k] = rb + b * p.d50; s.y[k] = rb; }
-    const double y0 = p.d50 + 0.1 * p.d50 + rb;
+    const double y0 = p.d50 + p.wall_grain_clearance * p.d50 + rb;
     for (; k < nboundary; ++k) { s.x[k] = rb; s.y[k] = y0 + (k - nb) * p.d50; }
   }
   for (std::size_t i = 0; i < gr.size(); ++i, ++k) { s.x[k] = gx[i]; s.y[k] = gy[i]; }

@@ -1,0 +1,163 @@
+#!/usr/bin/python3
+"""Writes docs/validation.md: demd runs of the seed scene against the paper's reported values.
+
+    /usr/bin/python3 scripts/validation.py RUN_DIR [RUN_DIR ...] [--out docs/validation.md]
+
+Each RUN_DIR is the output folder of `dem run` (or data/jobs/ID of the daemon). Everything in
+the table is read from the run's files (summary.json, series.json, frames/); nothing is typed in.
+"""
+import argparse
+import json
+import math
+import os
+import statistics
+import sys
+
+
+def load(path):
+    with open(path) as f:
+        return json.load(f)
+
+
+def metrics(run):
+    s = load(os.path.join(run, "summary.json"))
+    job = load(os.path.join(run, "job.json"))
+    ser = load(os.path.join(run, "series.json"))
+    cols = ser["columns"]
+    rows = ser["rows"]
+    col = {c: [r[k] for r in rows] for k, c in enumerate(cols)}
+    idx = load(os.path.join(run, "frames", "index.json"))
+    last = idx[-1]
+    d = os.path.join(run, "frames", "%06d" % last["frame"])
+    parts = load(os.path.join(d, "particles.json"))
+    m = {}
+    m["d50_mm"] = job["params"]["d50"] * 1000
+    m["grains"] = s["settle"].get("grains", s["particles"])
+    m["e0_3d"] = s["settle"]["e0_3d"]
+    m["e0_2d"] = s["settle"]["e0_2d"]
+    m["height_m"] = s["settle"]["height_m"]
+    m["u_peak"] = s["u_over_h_at_K_max"]
+    m["K_max"] = s["K_max"]
+    m["K_res"] = s["K_residual"]
+    m["drop_pct"] = 100 * (s["K_max"] - s["K_residual"]) / s["K_max"] if s["K_max"] > 0 else 0
+    # K smoothed over u/h windows of 0.005 (the spikes are single force-chain events)
+    u, K = col["u_over_h"], col["K"]
+    win = 0.005
+    smooth = []
+    for c in [i * win for i in range(int(max(u) / win) + 1)]:
+        sel = [k for uu, k in zip(u, K) if c - win / 2 <= uu < c + win / 2]
+        if sel:
+            smooth.append((c, statistics.mean(sel)))
+    if smooth:
+        c, k = max(smooth, key=lambda t: t[1])
+        m["u_peak_smooth"], m["K_max_smooth"] = c, k
+    sh = last.get("shear", {})
+    cz = sh.get("curved", {})
+    m["zone_found"] = cz.get("found", False)
+    m["zone_incl"] = cz.get("inclination_deg", 0)
+    m["zone_thick_d50"] = cz.get("thickness_d50", 0)
+    rz = sh.get("radial", {})
+    m["radial_found"] = rz.get("found", False)
+    m["radial_incl"] = rz.get("inclination_to_vertical_deg", 0)
+    om = parts["omega_deg"]
+    m["max_rot"] = max(abs(w) for w in om) if om else 0
+    m["in_shear"] = sum(1 for w in om if abs(w) > 5)
+    # void ratio inside (|omega^c| > 5 deg) and outside the shear zones, from the grids
+    try:
+        e = load(os.path.join(d, "void_ratio.json"))
+        w = load(os.path.join(d, "rotation.json"))
+        ins = [ev for ev, wv, c in zip(e["values"], w["values"], e["counts"]) if c > 0 and abs(wv) > 5]
+        out = [ev for ev, wv, c in zip(e["values"], w["values"], e["counts"]) if c > 0 and abs(wv) <= 5]
+        m["e_zone_max"] = max(ins) if ins else float("nan")
+        m["e_zone_mean"] = statistics.mean(ins) if ins else float("nan")
+        m["e_out"] = statistics.median(out) if out else float("nan")
+        m["omega_c_max"] = max(abs(v) for v, c in zip(w["values"], w["counts"]) if c > 0)
+    except (OSError, ValueError):
+        pass
+    c0, c1 = s["contacts_start"], s["contacts_end"]
+    m["contacts_start"], m["contacts_end"] = c0, c1
+    m["contacts_fall_pct"] = 100 * (c0 - c1) / c0 if c0 else 0
+    v = sh.get("vortices", {})
+    m["vortices"] = v.get("count", 0)
+    m["vortices_acw"] = v.get("anticlockwise", 0)
+    m["wall_s"] = s["wall_s"]
+    m["steps"] = s["steps"]
+    m["inertial"] = s.get("inertial_number", 0)
+    m["boundary"] = job["params"]["boundary"]
+    m["clearance"] = job["params"].get("wall_grain_clearance", "")
+    return m
+
+
+def fmt(v, p=3):
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "-"
+        return ("%." + str(p) + "g") % v
+    return str(v)
+
+
+ROWS = [
+    ("u/h at K_max (raw series)", "u_peak", "0.03"),
+    ("u/h at K_max (K averaged over 0.005 of u/h)", "u_peak_smooth", "0.03"),
+    ("K_max (raw)", "K_max", "higher for larger d50 (Fig. 2; value not in the text)"),
+    ("K_max (averaged over 0.005 of u/h)", "K_max_smooth", "-"),
+    ("residual K (mean over u/h 0.10-0.15)", "K_res", "-"),
+    ("post-peak drop of K [%]", "drop_pct", "softening to an asymptote"),
+    ("curved shear zone found", "zone_found", "yes"),
+    ("curved zone inclination to the horizontal [deg]", "zone_incl", "about 40"),
+    ("curved zone thickness [d50]", "zone_thick_d50", "about 10 (d50 = 5 mm)"),
+    ("radial zone found", "radial_found", "d50 = 1-2 mm only"),
+    ("radial zone inclination to the vertical [deg]", "radial_incl", "30 (2 mm), 50 (1 mm)"),
+    ("max grain rotation |omega| [deg]", "max_rot", "about 75"),
+    ("max resultant rotation |omega^c| [deg]", "omega_c_max", "45 (d50 = 5 mm)"),
+    ("max void ratio in the zone (3D def.)", "e_zone_max", "about 0.74"),
+    ("median void ratio outside the zones (3D def.)", "e_out", "0.63-0.65"),
+    ("initial void ratio e0 (3D def., layer depth d50)", "e0_3d", "0.625"),
+    ("initial void ratio e0 (2D def., areas)", "e0_2d", "0.625 (definition not given)"),
+    ("contacts at start", "contacts_start", "-"),
+    ("contacts at the end", "contacts_end", "-"),
+    ("fall of the contact number start -> end [%]", "contacts_fall_pct", "about 10 (d50 = 1 mm)"),
+    ("vortices along the zone (count / anticlockwise)", None, "3 at d50 = 5 mm, anticlockwise"),
+    ("grains", "grains", "2600 / 15600 / 62600"),
+    ("settled height [m]", "height_m", "0.2"),
+    ("inertial number of the push", "inertial", "quasi-static"),
+    ("steps", "steps", "-"),
+    ("wall time [s]", "wall_s", "14 and 30 days (2 and 1 mm)"),
+]
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("runs", nargs="+")
+    ap.add_argument("--out", default="docs/validation.md")
+    ap.add_argument("--notes", default="", help="a Markdown file appended after the table")
+    a = ap.parse_args()
+    ms = [metrics(r) for r in a.runs]
+    lines = ["# Validation: the seed scene against the paper", "",
+             "Generated by `/usr/bin/python3 scripts/validation.py " + " ".join(a.runs) + "`;",
+             "each column is one run (its folder and job are named below). Paper values are those",
+             "given in the text of the seed paper (its figures are not available to us).", ""]
+    head = "| quantity | paper | " + " | ".join("run %d" % (k + 1) for k in range(len(ms))) + " |"
+    lines += [head, "|" + " --- |" * (2 + len(ms))]
+    for name, key, paper in ROWS:
+        if key is None:
+            vals = ["%d / %d" % (m["vortices"], m["vortices_acw"]) for m in ms]
+        else:
+            vals = [fmt(m.get(key, float("nan"))) for m in ms]
+        lines.append("| %s | %s | %s |" % (name, paper, " | ".join(vals)))
+    lines += ["", "Runs:", ""]
+    for k, (r, m) in enumerate(zip(a.runs, ms)):
+        lines.append("- run %d: `%s` (d50 = %g mm, boundary %s, wall-grain clearance %s d50)"
+                     % (k + 1, r, m["d50_mm"], m["boundary"], m["clearance"]))
+    if a.notes and os.path.exists(a.notes):
+        lines += ["", open(a.notes).read().rstrip()]
+    os.makedirs(os.path.dirname(a.out) or ".", exist_ok=True)
+    with open(a.out, "w") as f:
+        f.write("\n".join(lines) + "\n")
+    print("validation.py: wrote", a.out, file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()

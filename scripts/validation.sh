@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Regenerates docs/validation.md: runs the seed scene (d50 = 5 mm, the default job, and the
+# variants below) with the dem CLI and tabulates them against the paper's values.
+#   scripts/validation.sh            (about 10 minutes per run on a free 2-core machine)
+set -euo pipefail
+here="$(cd "$(dirname "$0")/.." && pwd)"
+cd "$here"
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
+cmake --build build -j2 --target dem > /dev/null
+out=${DEMD_VALIDATION_OUT:-out/validation}
+mkdir -p "$out"
+run() {  # name, job JSON
+  echo "validation: running $1" >&2
+  echo "$2" > "$out/$1.json"
+  build/server/dem run "$out/$1.json" --out "$out/$1" --threads "${DEMD_THREADS:-1}" --quiet > "$out/$1.summary.json"
+  /usr/bin/python3 scripts/figures.py "$out/$1/result.h5" --out "$out/$1/fig" > /dev/null 2>&1 || true
+}
+run d5_default '{"scene": "earth_pressure"}'
+run d5_clearance1 '{"scene": "earth_pressure", "params": {"wall_grain_clearance": 1.0}}'
+/usr/bin/python3 scripts/validation.py "$out/d5_default" "$out/d5_clearance1" \
+  --notes docs/validation_notes.md --out docs/validation.md
