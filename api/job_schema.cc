@@ -28,7 +28,7 @@ const double kInf = std::numeric_limits<double>::infinity();
 std::vector<Field> common_fields() {
   return {
       {"/numerics/preset", Type::kEnum, "default", 0, 0, false, false, "-",
-       "accuracy preset: sets dt_safety, wall_velocity scaling and skin (docs/benchmarks.md)",
+       "accuracy preset: sets dt_safety and the wall velocity where not given (docs/benchmarks.md)",
        {"fast", "default", "reference"}},
       {"/numerics/dt", Type::kNumber, 0.0, 0, 1, false, false, "s",
        "time step; 0 = dt_safety x stable estimate", {}},
@@ -103,7 +103,7 @@ std::vector<Field> earth_pressure_fields() {
        {"rough_grains", "no_slip", "frictional"}},
       {"/params/wall_friction_deg", Type::kNumber, 18.0, 0, 90, false, true, "deg",
        "friction angle of wall and bottom planes (boundary = frictional)", {}},
-      {"/params/wall_grain_clearance", Type::kNumber, 0.1, 0, 10, false, false, "d50",
+      {"/params/wall_grain_clearance", Type::kNumber, 1.0, 0, 10, false, false, "d50",
        "rough_grains: gap between the bottom row and the lowest grain on the wall", {}},
       {"/params/gamma", Type::kNumber, 16750.0, 0, 1e6, true, false, "N/m^3",
        "unit weight used to normalise K = 2 E_h / (gamma h^2 d50)", {}},
@@ -301,10 +301,13 @@ json normalize_job(const json& job) {
     if (!job.contains(json::json_pointer("/params/d50"))) out["params"]["d50"] = d50;
     if (!job.contains(json::json_pointer("/params/count"))) out["params"]["count"] = count;
   }
-  // accuracy presets (measured in docs/benchmarks.md): the time-step safety factor
+  // accuracy presets (their error is measured in docs/benchmarks.md): the time-step safety
+  // factor and, for earth_pressure, the wall velocity, each only where the job does not set it
   const std::string acc = out["numerics"]["preset"].get<std::string>();
   if (out["numerics"]["dt_safety"].get<double>() == 0)
-    out["numerics"]["dt_safety"] = acc == "fast" ? 0.7 : acc == "reference" ? 0.25 : 0.5;
+    out["numerics"]["dt_safety"] = acc == "fast" ? 0.8 : acc == "reference" ? 0.25 : 0.5;
+  if (scene == "earth_pressure" && !job.contains(json::json_pointer("/params/wall_velocity")))
+    out["params"]["wall_velocity"] = acc == "fast" ? 0.1 : acc == "reference" ? 0.025 : 0.05;
   return out;
 }
 
@@ -344,9 +347,9 @@ json scenes_catalog() {
       sc["description"] = "N spheres generated at random in a box and settled under gravity";
     }
     sc["accuracy_presets"] = {
-        {"fast", {{"dt_safety", 0.7}, {"error", "see docs/benchmarks.md"}}},
-        {"default", {{"dt_safety", 0.5}, {"error", "see docs/benchmarks.md"}}},
-        {"reference", {{"dt_safety", 0.25}, {"error", "reference"}}}};
+        {"fast", {{"dt_safety", 0.8}, {"wall_velocity", 0.1}, {"error", "see docs/benchmarks.md"}}},
+        {"default", {{"dt_safety", 0.5}, {"wall_velocity", 0.05}, {"error", "see docs/benchmarks.md"}}},
+        {"reference", {{"dt_safety", 0.25}, {"wall_velocity", 0.025}, {"error", "reference"}}}};
     scenes.push_back(sc);
   }
   return {{"version", 1}, {"scenes", scenes}};

@@ -88,6 +88,8 @@ void step_impl(const Model& m, State& s) {
       const double d2 = dx * dx + dy * dy + dz * dz;
       const double rs = ra + rb;
       if (d2 >= rs * rs) {  // separated: no force, history lost (no tension, eq. 1)
+        // fn == 0 means the pair was already apart (its history is zero): nothing to reset
+        if (P.fn[k] == 0) continue;
         P.fs_x[k] = P.fs_y[k] = P.fs_z[k] = 0;
         P.m_x[k] = P.m_y[k] = P.m_z[k] = P.m_tw[k] = 0;
         P.n_x[k] = P.n_y[k] = P.n_z[k] = 0;
@@ -174,6 +176,7 @@ void step_impl(const Model& m, State& s) {
           inside = c >= wl.extent_lo && c <= wl.extent_hi;
         }
         if (!inside) {
+          if (WP.fn[k] == 0) continue;  // already apart: history is zero
           WP.fs_x[k] = WP.fs_y[k] = WP.fs_z[k] = 0;
           WP.m_x[k] = WP.m_y[k] = WP.m_z[k] = WP.m_tw[k] = 0;
           WP.n_x[k] = WP.n_y[k] = WP.n_z[k] = 0;
