@@ -126,6 +126,7 @@ void record(const std::string& section, const std::string& name, const Outcome& 
   if (!o.err.empty()) {
     r.outcome = "guard: " + kind_of(o.err);
     r.detail = o.err.substr(0, o.err.find(';'));
+    r.steps = o.steps;
   } else if (!o.audit.empty()) {
     r.outcome = "MISSED";
     r.detail = o.audit;
@@ -409,7 +410,14 @@ void random_scenes() {
     worst_wall = std::max(worst_wall, secs(t0));
     steps_total += o.steps;
     if (!o.err.empty()) ++tally["guard: " + kind_of(o.err)];
-    else if (!o.audit.empty()) { ++tally["MISSED"]; missed.push_back("seed " + std::to_string(seed) + ": " + o.audit); }
+    else if (!o.audit.empty()) {
+      ++tally["MISSED"];
+      missed.push_back("seed " + std::to_string(seed) + ": " + o.audit + " (n " + std::to_string(m.size()) +
+                       ", E_c " + fmt("%.3g", b.E) + ", damping " + fmt("%.2f", b.damping) + ", dt " +
+                       fmt("%.3g", f) + " x stable, v0 " + fmt("%.3g", v0) + " m/s, planar " +
+                       (b.planar ? "yes" : "no") + ", KE " + fmt("%.3g", dem::kinetic_energy(m, s)) +
+                       " J, elastic " + fmt("%.3g", dem::elastic_energy(m, s)) + " J)");
+    }
     else ++tally["ok"];
   }
   for (auto& [k, v] : tally) {

@@ -52,7 +52,9 @@ TEST(StabilityGuard, HealthyStatePasses) {
   GuardState g;
   for (int k = 0; k < 2000; ++k) {
     step(m, s);
-    if (k % 100 == 0) ASSERT_EQ(check_stability(m, s, g), "") << k;
+    if (k % 100 == 0) {
+      ASSERT_EQ(check_stability(m, s, g), "") << k;
+    }
   }
 }
 
@@ -140,7 +142,9 @@ TEST(StabilityGuard, FallingUnderGravityIsNotAnUnexplainedGrowth) {
   GuardState g;
   for (int k = 0; k < 5000; ++k) {
     step(m, s);
-    if (k % 100 == 0) ASSERT_EQ(check_stability(m, s, g), "") << k;
+    if (k % 100 == 0) {
+      ASSERT_EQ(check_stability(m, s, g), "") << k;
+    }
   }
   EXPECT_LT(s.y[0], -1e-6);  // it did fall
 }
@@ -184,8 +188,12 @@ TEST(StabilityStress, TimeStepSweepIsAlwaysCaught) {
     } else {
       expect_clear(err, "");
     }
-    if (f <= 0.5) EXPECT_EQ(err, "") << "f=" << f;
-    if (f >= 5) EXPECT_NE(err, "") << "f=" << f << " ran " << k << " steps";
+    if (f <= 0.5) {
+      EXPECT_EQ(err, "") << "f=" << f;
+    }
+    if (f >= 5) {
+      EXPECT_NE(err, "") << "f=" << f << " ran " << k << " steps";
+    }
   }
 }
 
@@ -206,9 +214,14 @@ TEST(StabilityStress, OverlappingStartIsResolvedOrReported) {
       step(m, s);
       if (k % 100 == 0) err = check_stability(m, s, g);
     }
-    if (ov > 0.5) expect_clear(err, "overlap");
-    else EXPECT_EQ(err, "") << "ov=" << ov;
-    for (int i = 0; i < 10; ++i) ASSERT_TRUE(std::isfinite(s.x[i] + s.vx[i]));
+    if (ov > 0.5) {
+      expect_clear(err, "overlap");
+    } else {
+      EXPECT_EQ(err, "") << "ov=" << ov;
+    }
+    for (int i = 0; i < 10; ++i) {
+      ASSERT_TRUE(std::isfinite(s.x[i] + s.vx[i]));
+    }
   }
 }
 
@@ -252,7 +265,9 @@ TEST(StabilityStress, RandomScenesCompleteOrFailClearly) {
     }
     if (err.empty()) err = check_stability(m, s, g);  // the steps after the last check
     if (err.empty()) {
-      for (std::size_t i = 0; i < n; ++i) ASSERT_TRUE(std::isfinite(s.x[i] + s.y[i] + s.vx[i] + s.vy[i]));
+      for (std::size_t i = 0; i < n; ++i) {
+        ASSERT_TRUE(std::isfinite(s.x[i] + s.y[i] + s.vx[i] + s.vy[i]));
+      }
       ++completed;
     } else {
       expect_clear(err, "");
