@@ -223,7 +223,7 @@ dem::Frame Runner::make_frame(const dem::Model& m) {
     f.vx.push_back(s.vx[i]); f.vy.push_back(s.vy[i]);
     // paper: positive = clockwise, i.e. negative rotation about +z (x right, y up)
     const double ref = rot_ref_.empty() ? 0.0 : rot_ref_[i];
-    f.omega_deg.push_back(-(s.rot_z[i] - ref) * 180.0 / kPi);
+    f.omega_deg.push_back(dem::paper_rotation_deg(s.rot_z[i] - ref));
     f.dx.push_back(fx_prev_.empty() ? 0.0 : s.x[i] - fx_prev_[i]);
     f.dy.push_back(fy_prev_.empty() ? 0.0 : s.y[i] - fy_prev_[i]);
   }

@@ -8,6 +8,12 @@
 
 namespace dem {
 
+// The paper's rotation convention: omega positive clockwise in the x-y plane viewed with x to the
+// right and y up (z towards the viewer), i.e. the negative of the rotation about +z.
+inline double paper_rotation_deg(double rot_z_rad) {
+  return -rot_z_rad * (180.0 / 3.14159265358979323846);
+}
+
 struct Frame {
   int index = 0;                 // frame number in the run, 0-based
   int64_t step = 0;              // engine step when taken

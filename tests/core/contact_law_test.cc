@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/contact_law.h"
+#include "core/frame.h"
 #include "tests/core/test_scenes.h"
 
 namespace dem {
@@ -211,6 +212,16 @@ TEST(Rolling, SphereOnSlopeHoldsBelowCapAngle) {
     EXPECT_LT(roll.wz, 0) << "rolls down the +x slope clockwise (negative z spin)";
     set_force_general_kernel(false);
   }
+}
+
+TEST(Rolling, PaperRotationSignIsPositiveClockwise) {
+  // a sphere rolling down an incline towards +x on a floor below it turns clockwise (seen with
+  // x right, y up): the paper counts that rotation as positive
+  SlopeRun r = run_slope(5, 60, false, false, 0, true);
+  ASSERT_GT(r.along, 0);
+  EXPECT_LT(r.wz, 0);
+  EXPECT_GT(paper_rotation_deg(r.wz), 0);
+  EXPECT_DOUBLE_EQ(paper_rotation_deg(-kPi / 2), 90.0);
 }
 
 TEST(Rolling, WithoutMomentsASphereRollsOnAnyIncline) {
