@@ -651,6 +651,7 @@ void Runner::checkpoint(bool force) {
                {"settle", settle_info_}, {"total_steps", total_steps_},
                {"wall_s", wall_s_ + std::chrono::duration<double>(now - t0_).count()},
                {"series", series_.cols}, {"guard_ke", guard_.ke_prev}, {"guard_n", guard_.growth_checks},
+               {"guard_budget", guard_.work_budget}, {"guard_eref", guard_.e_ref},
                {"trimmed", trimmed_}, {"settle_stage", settle_stage_}, {"removed", removed_}, {"trim_x", trim_x_}, {"trim_y", trim_y_},
                {"trim_r", trim_r_}};
   std::string blob = dem::serialize_state(S_.state);
@@ -702,6 +703,7 @@ bool Runner::restore() {
   settle_info_ = meta["settle"]; total_steps_ = meta["total_steps"]; wall_s_ = meta["wall_s"];
   series_.cols = meta["series"].get<std::vector<std::vector<double>>>();
   guard_.ke_prev = meta["guard_ke"]; guard_.growth_checks = meta["guard_n"];
+  guard_.work_budget = meta.value("guard_budget", 0.0); guard_.e_ref = meta.value("guard_eref", -1.0);
   return true;
 }
 

@@ -111,6 +111,7 @@ int main(int argc, char** argv) {
   std::string mode = argc > 1 ? argv[1] : "scene";
   double d50 = 0.005;
   long count = 0, steps = 2000;
+  double skin = 0;
   std::vector<long> threads = {1, 2}, ns = {1000, 10000, 100000};
   for (int i = 2; i + 1 < argc; i += 2) {
     std::string a = argv[i], v = argv[i + 1];
@@ -119,12 +120,14 @@ int main(int argc, char** argv) {
     else if (a == "--steps") steps = std::atol(v.c_str());
     else if (a == "--threads") threads = parse_list(v);
     else if (a == "--n") ns = parse_list(v);
+    else if (a == "--skin") skin = std::atof(v.c_str());
   }
   std::printf("case,variant,grains,threads,contacts_per_grain,particle_steps_per_s,bytes_per_grain\n");
   if (mode == "scene") {
     dem::EarthPressureParams p;
     p.d50 = d50;
     p.count = count > 0 ? count : (d50 < 0.0015 ? 62600 : d50 < 0.003 ? 15600 : 2600);
+    p.numerics.skin = skin;  // 0: 0.3 x mean radius
     dem::EarthPressureScene sc;
     // a settled packing, cached in a CSV (x,y,r of the free grains) so that repeated runs skip
     // the settling: the throughput is that of the dense body being pushed

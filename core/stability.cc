@@ -103,6 +103,17 @@ std::string check_stability(const Model& m, const State& s, GuardState& g) {
       return os.str();
     }
   }
+  // cumulative: with damping and no other source, kinetic energy can never exceed the energy
+  // present at the first check plus the work the sources may have done since (small bursts that
+  // never double between two checks are caught here)
+  if (g.e_ref < 0) g.e_ref = ke + elastic_energy(m, s);
+  g.work_budget += src;
+  const double bound = 2.0 * (g.e_ref + g.work_budget) + 1e-12;
+  if (ke > bound) {
+    os << "unstable at step " << s.step << ": kinetic energy " << ke << " J exceeds twice the energy "
+       << "available from the start and from gravity and the walls (" << 0.5 * bound << " J); " << advice();
+    return os.str();
+  }
   g.ke_prev = ke;
   return "";
 }

@@ -14,7 +14,9 @@ namespace dem {
 
 struct GuardState {
   double ke_prev = -1;      // kinetic energy at the previous check [J]
-  double work_budget = 0;   // energy the sources (gravity, walls) may have put in since [J]
+  double work_budget = 0;   // energy the sources (gravity, walls) may have put in since the
+                            // first check, summed over checks (an upper bound) [J]
+  double e_ref = -1;        // kinetic + elastic energy at the first check [J]
   int growth_checks = 0;    // consecutive checks with unexplained growth
 };
 

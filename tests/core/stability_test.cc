@@ -127,8 +127,10 @@ TEST(StabilityGuard, KineticEnergyGrowingWithoutASource) {
     ++checks;
     for (double* v : {&s.vx[0], &s.vx[1]}) *v *= 2;  // energy x4 between checks
   }
-  expect_clear(err, "kinetic energy grew");
-  EXPECT_EQ(checks, 4);  // the first check sets the reference, then 3 growing checks in a row
+  expect_clear(err, "kinetic energy");
+  // the first check sets the reference; energy x4 exceeds the cumulative bound (twice the energy
+  // present at the first check plus the sources' work) at the second
+  EXPECT_EQ(checks, 2);
 }
 
 TEST(StabilityGuard, FallingUnderGravityIsNotAnUnexplainedGrowth) {
