@@ -107,8 +107,9 @@ std::vector<Field> earth_pressure_fields() {
        "rough_grains: gap between the bottom row and the lowest grain on the wall", {}},
       {"/params/gamma", Type::kNumber, 16750.0, 0, 1e6, true, false, "N/m^3",
        "unit weight used to normalise K = 2 E_h / (gamma h^2 d50)", {}},
-      {"/params/settle_friction_deg", Type::kNumber, 0.0, 0, 90, false, true, "deg",
-       "friction while settling (lower: denser packing); rolling is off while settling", {}},
+      {"/params/settle_friction_deg", Type::kNumber, 9.0, 0, 90, false, true, "deg",
+       "friction while settling (lower: denser; 9 deg gives e0 ~ 0.6, the paper's medium-dense "
+       "0.625); rolling resistance is off while settling", {}},
       {"/params/settle_damping", Type::kNumber, 0.3, 0, 1, false, true, "-",
        "Cundall damping while settling (the push uses numerics.damping)", {}},
       {"/params/settle_gravity_factor", Type::kNumber, 10.0, 1, 100, false, false, "-",

@@ -31,7 +31,7 @@ struct EarthPressureParams {
   uint64_t seed = 1;
   Boundary boundary = Boundary::kRoughGrains;
   double wall_friction_deg = 18;  // planes' friction (kFrictional) [deg]
-  double settle_friction_deg = 0; // friction while settling [deg]
+  double settle_friction_deg = 9; // friction while settling [deg]
   double settle_damping = 0.3;    // Cundall damping while settling [-]
   double wall_grain_clearance = 1.0;  // gap between the bottom row and the wall's lowest grain [d50]
   Material material;
