@@ -466,6 +466,7 @@ std::string Runner::setup() {
   ep.settle_friction_deg = p["settle_friction_deg"];
   ep.settle_damping = p["settle_damping"];
   ep.wall_grain_clearance = p["wall_grain_clearance"];
+  ep.bottom_grain_diameter = p["bottom_grain_diameter"];
   ep.material = material_from(p["material"]);
   ep.numerics = numerics_from(n);
   gamma_ = p["gamma"];

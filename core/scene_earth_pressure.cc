@@ -11,6 +11,7 @@ namespace dem {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
+
 }
 
 std::string build_earth_pressure(const EarthPressureParams& p, EarthPressureScene* sc) {
@@ -44,17 +45,22 @@ std::string build_earth_pressure(const EarthPressureParams& p, EarthPressureScen
   S.x_inner = 0;
   S.y_inner = 0;
   if (rough) {
-    // bottom row: touching grains of diameter d50 on y = 0, fixed (attached to the bottom)
-    const int nb = static_cast<int>(std::floor(p.length / p.d50));
-    for (int k = 0; k < nb; ++k) add_sphere(m, rb, kDofAll, 0);
-    // wall column: from above the bottom row to the wall top, riding with the wall. The lowest
-    // wall grain clears the bottom row (its bottom at y = d50 (1 + clearance)) so the moving
-    // wall never sweeps into the fixed bottom grains; below it the wall is its plane.
-    const double y0 = p.d50 + p.wall_grain_clearance * p.d50 + rb;
+    // bottom row: touching fixed grains (attached to the bottom) of diameter db on y = 0. With
+    // db = d50, K showed sharp spikes once per d50 of wall travel: a free grain caught in the
+    // corner was dragged over each bump of the row and locked. Bumps of 0.5 d50 (the smallest
+    // free grain) are small against every free grain, and leave no room under the wall's
+    // lowest grain for a free grain to be trapped.
+    const double db = p.bottom_grain_diameter * p.d50;
+    const int nb = static_cast<int>(std::floor(p.length / db));
+    for (int k = 0; k < nb; ++k) add_sphere(m, 0.5 * db, kDofAll, 0);
+    // wall column: grains of diameter d50 from above the bottom row to the wall top, riding with
+    // the wall. The lowest wall grain clears the bottom row by clearance x d50, so the moving
+    // wall never sweeps into the fixed bottom grains.
+    const double y0 = db + p.wall_grain_clearance * p.d50 + rb;
     const int nw = static_cast<int>(std::floor((p.height - y0 + rb) / p.d50)) + 1;
     for (int k = 0; k < nw; ++k) add_sphere(m, rb, kDofAll, 1);
     S.x_inner = p.d50;
-    S.y_inner = p.d50;
+    S.y_inner = db;
   }
   const std::size_t nboundary = m.size();
 
@@ -114,9 +120,10 @@ std::string build_earth_pressure(const EarthPressureParams& p, EarthPressureScen
   init_state(m, s);
   std::size_t k = 0;
   if (rough) {
-    const int nb = static_cast<int>(std::floor(p.length / p.d50));
-    for (int b = 0; b < nb; ++b, ++k) { s.x[k] = rb + b * p.d50; s.y[k] = rb; }
-    const double y0 = p.d50 + p.wall_grain_clearance * p.d50 + rb;
+    const double db = p.bottom_grain_diameter * p.d50;
+    const int nb = static_cast<int>(std::floor(p.length / db));
+    for (int b = 0; b < nb; ++b, ++k) { s.x[k] = 0.5 * db + b * db; s.y[k] = 0.5 * db; }
+    const double y0 = db + p.wall_grain_clearance * p.d50 + rb;
     for (; k < nboundary; ++k) { s.x[k] = rb; s.y[k] = y0 + (k - nb) * p.d50; }
   }
   for (std::size_t i = 0; i < gr.size(); ++i, ++k) { s.x[k] = gx[i]; s.y[k] = gy[i]; }

@@ -33,7 +33,8 @@ struct EarthPressureParams {
   double wall_friction_deg = 18;  // planes' friction (kFrictional) [deg]
   double settle_friction_deg = 9; // friction while settling [deg]
   double settle_damping = 0.3;    // Cundall damping while settling [-]
-  double wall_grain_clearance = 1.0;  // gap between the bottom row and the wall's lowest grain [d50]
+  double wall_grain_clearance = 0.1;  // gap between the bottom row and the wall's lowest grain [d50]
+  double bottom_grain_diameter = 0.5; // diameter of the bottom row's fixed grains [d50]
   Material material;
   Numerics numerics;
   // optional given grains (centres x, y and radii) instead of generated ones [m]

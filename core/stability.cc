@@ -74,7 +74,12 @@ std::string check_stability(const Model& m, const State& s, GuardState& g) {
     os << "unstable at step " << s.step << ": overlap " << s.max_overlap_ratio << " R";
     if (worst > 0) os << " between grains " << P.i[wk] << " and " << P.j[wk];
     else os << " at a wall";
-    os << " exceeds numerics.max_overlap_ratio " << m.numerics.max_overlap_ratio << "; " << advice();
+    os << " exceeds numerics.max_overlap_ratio " << m.numerics.max_overlap_ratio << "; ";
+    const bool prescribed = worst > 0 && (m.attached_wall[P.i[wk]] >= 0 || m.attached_wall[P.j[wk]] >= 0);
+    if (prescribed || worst == 0)
+      os << "a grain is being squeezed by a boundary with prescribed motion (check the boundary "
+            "geometry and the wall velocity); ";
+    os << advice();
     return os.str();
   }
   // kinetic energy growing without a source: allow the work gravity and moving walls can do
