@@ -70,39 +70,33 @@ double measure(const dem::Model& m, const dem::State& s0, long steps) {
 }
 
 void dense_packing(std::size_t n, bool planar, dem::Model& m, dem::State& s) {
-  // grains on a jittered lattice, touching their neighbours after a short settle
-  const double r = 0.001;
+  // equal grains on a lattice (triangular in the layer, simple cubic in 3D) at a spacing just
+  // under the diameter: every neighbour touches (3 contacts per grain), nothing moves, no gravity
+  const double r = 0.001, a = 2 * r * 0.9995;
   m = dem::Model{};
   m.material.E_c = 0.3e9;
-  m.gravity[1] = -9.81;
-  const double side = planar ? std::sqrt(double(n)) : std::cbrt(double(n));
-  const double w = side * 2.05 * r;
-  dem::GenerateParams gp;
-  gp.count = n; gp.r_lo = 0.9 * r; gp.r_hi = 1.0 * r; gp.planar = planar; gp.seed = 5;
-  gp.lo[0] = 0; gp.hi[0] = w * 1.4; gp.lo[1] = 0; gp.hi[1] = w * 1.4;
-  gp.lo[2] = planar ? -r : 0; gp.hi[2] = planar ? r : w * 1.4;
-  dem::Generated g = dem::generate_grains(gp);
-  for (double ri : g.r) dem::add_sphere(m, ri, planar ? dem::kDofPlanar : 0);
-  auto wall = [&](double px, double py, double pz, double nx, double ny, double nz) {
-    dem::Wall wl;
-    wl.point[0] = px; wl.point[1] = py; wl.point[2] = pz;
-    wl.normal[0] = nx; wl.normal[1] = ny; wl.normal[2] = nz;
-    m.walls.push_back(wl);
-  };
-  wall(0, 0, 0, 0, 1, 0); wall(0, 0, 0, 1, 0, 0); wall(gp.hi[0], 0, 0, -1, 0, 0);
-  if (!planar) { wall(0, 0, 0, 0, 0, 1); wall(0, 0, gp.hi[2], 0, 0, -1); }
-  for (int k = 0; k < 3; ++k) { m.domain_lo[k] = -0.01; m.domain_hi[k] = 2 * w + 0.01; }
+  m.gravity[0] = m.gravity[1] = m.gravity[2] = 0;
+  const std::size_t side = static_cast<std::size_t>(planar ? std::ceil(std::sqrt(double(n)))
+                                                           : std::ceil(std::cbrt(double(n))));
+  std::vector<double> x, y, z;
+  for (std::size_t k = 0; x.size() < n; ++k) {
+    const std::size_t i = k % side, j = (k / side) % side, l = k / (side * side);
+    if (planar) {
+      x.push_back(i * a + (j % 2) * 0.5 * a);
+      y.push_back(j * a * std::sqrt(3.0) / 2);
+      z.push_back(0);
+    } else {
+      x.push_back(i * a); y.push_back(j * a); z.push_back(l * a);
+    }
+  }
+  for (std::size_t k = 0; k < n; ++k) dem::add_sphere(m, r, planar ? dem::kDofPlanar : 0);
+  for (int k = 0; k < 3; ++k) { m.domain_lo[k] = -0.01; m.domain_hi[k] = side * a + 0.01; }
   if (planar) { m.domain_lo[2] = -r; m.domain_hi[2] = r; }
   dem::finalize_model(m);
   dem::init_state(m, s);
-  s.x = g.x; s.y = g.y; s.z = g.z;
-  // a quick compaction: strong gravity and damping, then back to the paper's values
-  dem::Model c = m;
-  c.gravity[1] = -2000;
-  c.numerics.damping = 0.5;
-  dem::choose_time_step(c, s);
-  for (int k = 0; k < 3000; ++k) dem::step(c, s);
+  s.x = x; s.y = y; s.z = z;
   dem::choose_time_step(m, s);
+  for (int k = 0; k < 10; ++k) dem::step(m, s);
 }
 
 }  // namespace
