@@ -1,0 +1,37 @@
+#!/bin/sh
+# dem_cli_test.sh DEM_BIN: the local subcommands of the dem CLI, as a user calls them.
+# Prints one line per check and a closing "N passed, N failed" line; exits 1 on any failure.
+dem="$1"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+pass=0; fail=0
+check() {  # description, command...
+  d="$1"; shift
+  if "$@"; then echo "ok - $d"; pass=$((pass + 1)); else echo "not ok - $d"; fail=$((fail + 1)); fi
+}
+"$dem" scene earth_pressure > "$tmp/default.json"
+check "dem scene prints the complete default job" grep -q '"d50": 0.005' "$tmp/default.json"
+check "the default job validates" "$dem" validate "$tmp/default.json"
+echo '{"scene":"earth_pressure","params":{"d50":-1,"bogus":2}}' > "$tmp/bad.json"
+"$dem" run "$tmp/bad.json" --out "$tmp/o1" > /dev/null 2> "$tmp/bad.err"; rc=$?
+check "an invalid job exits 2" test "$rc" -eq 2
+check "... naming each field" grep -q "/params/d50: must be in" "$tmp/bad.err"
+check "... including unknown ones" grep -q "/params/bogus: unknown field" "$tmp/bad.err"
+printf '{"scene":' > "$tmp/trunc.json"
+"$dem" run "$tmp/trunc.json" --out "$tmp/o2" > /dev/null 2> "$tmp/trunc.err"; rc=$?
+check "truncated JSON exits 2" test "$rc" -eq 2
+check "... saying where it is not valid" grep -q "not valid JSON" "$tmp/trunc.err"
+"$dem" run "$tmp/missing.json" --out "$tmp/o3" > /dev/null 2>&1; rc=$?
+check "a missing file exits 2" test "$rc" -eq 2
+"$dem" scene nope > /dev/null 2>&1; rc=$?
+check "an unknown scene exits 2" test "$rc" -eq 2
+echo '{"scene":"box_settle","params":{"count":60,"box":[0.02,0.04,0.02],"duration":0.01}}' > "$tmp/box.json"
+"$dem" run "$tmp/box.json" --out "$tmp/box" --threads 1 > "$tmp/box.out" 2> "$tmp/box.err"; rc=$?
+check "a small job runs and exits 0" test "$rc" -eq 0
+for key in steps particles wall_s particle_steps_per_s; do
+  check "the stdout line has $key" grep -q "\"$key\"" "$tmp/box.out"
+done
+check "the progress bar went to stderr" grep -q "%" "$tmp/box.err"
+check "the result file was written" test -s "$tmp/box/result.h5"
+echo "$pass passed, $fail failed"
+test "$fail" -eq 0
