@@ -106,6 +106,7 @@ int main(int argc, char** argv) {
   double d50 = 0.005;
   long count = 0, steps = 2000;
   double skin = 0;
+  bool pwave = false;  // dt = 0.5 x P-wave estimate (YADE's rule in bench/yade/compare.sh)
   std::vector<long> threads = {1, 2}, ns = {1000, 10000, 100000};
   for (int i = 2; i + 1 < argc; i += 2) {
     std::string a = argv[i], v = argv[i + 1];
@@ -115,6 +116,7 @@ int main(int argc, char** argv) {
     else if (a == "--threads") threads = parse_list(v);
     else if (a == "--n") ns = parse_list(v);
     else if (a == "--skin") skin = std::atof(v.c_str());
+    else if (a == "--pwave") pwave = v == "1";
   }
   std::printf("case,variant,grains,threads,contacts_per_grain,particle_steps_per_s,bytes_per_grain\n");
   if (mode == "scene") {
@@ -126,10 +128,14 @@ int main(int argc, char** argv) {
     // a settled packing, cached in a CSV (x,y,r of the free grains) so that repeated runs skip
     // the settling: the throughput is that of the dense body being pushed
     char cache[256];
-    std::snprintf(cache, sizeof cache, "/tmp/demd_bench_packing_%g_%zu.csv", d50, p.count);
+    // lines "x,y,r,kind": kind 0 a free grain, 1 a bottom grain, 2 a wall grain (the boundary
+    // grains are rebuilt by the scene; they are in the file for bench/yade/compare.sh)
+    std::snprintf(cache, sizeof cache, "/tmp/demd_bench_packing_v2_%g_%zu.csv", d50, p.count);
     if (FILE* f = std::fopen(cache, "r")) {
       double x, y, r;
-      while (std::fscanf(f, "%lf,%lf,%lf", &x, &y, &r) == 3) {
+      int kind;
+      while (std::fscanf(f, "%lf,%lf,%lf,%d", &x, &y, &r, &kind) == 4) {
+        if (kind != 0) continue;
         p.given_x.push_back(x); p.given_y.push_back(y); p.given_r.push_back(r);
       }
       std::fclose(f);
@@ -149,8 +155,9 @@ int main(int argc, char** argv) {
         }
       }
       if (FILE* f = std::fopen(cache, "w")) {
-        for (uint32_t i : sc.free_grains)
-          std::fprintf(f, "%.17g,%.17g,%.17g\n", sc.state.x[i], sc.state.y[i], sc.push.radius[i]);
+        for (std::size_t i = 0; i < sc.push.size(); ++i)
+          std::fprintf(f, "%.17g,%.17g,%.17g,%d\n", sc.state.x[i], sc.state.y[i], sc.push.radius[i],
+                       sc.push.attached_wall[i] + 1);
         std::fclose(f);
       }
     }
@@ -158,6 +165,7 @@ int main(int argc, char** argv) {
     dem::choose_time_step(sc.push, sc.state);
     for (int k = 0; k < 2000; ++k) dem::step(sc.push, sc.state);
     sc.state.wall_vx[sc.wall] = p.wall_velocity;
+    if (pwave) sc.state.dt = 0.5 * dem::pwave_dt(sc.push);
     for (long t : threads) {
       dem::Model m = sc.push;
       m.numerics.threads = static_cast<int>(t);
