@@ -66,12 +66,15 @@ def metrics(run):
     try:
         e = load(os.path.join(d, "void_ratio.json"))
         w = load(os.path.join(d, "rotation.json"))
-        ins = [ev for ev, wv, c in zip(e["values"], w["values"], e["counts"]) if c > 0 and abs(wv) > 5]
-        out = [ev for ev, wv, c in zip(e["values"], w["values"], e["counts"]) if c > 0 and abs(wv) <= 5]
+        # windows with fewer than half the median number of grain centres reach out of the body
+        # (above the local free surface): they are left out
+        cmin = 0.5 * statistics.median([c for c in e["counts"] if c > 0])
+        ins = [ev for ev, wv, c in zip(e["values"], w["values"], e["counts"]) if c >= cmin and abs(wv) > 5]
+        out = [ev for ev, wv, c in zip(e["values"], w["values"], e["counts"]) if c >= cmin and abs(wv) <= 5]
         m["e_zone_max"] = max(ins) if ins else float("nan")
         m["e_zone_mean"] = statistics.mean(ins) if ins else float("nan")
         m["e_out"] = statistics.median(out) if out else float("nan")
-        m["omega_c_max"] = max(abs(v) for v, c in zip(w["values"], w["counts"]) if c > 0)
+        m["omega_c_max"] = max(abs(v) for v, c in zip(w["values"], w["counts"]) if c >= cmin)
     except (OSError, ValueError):
         pass
     c0, c1 = s["contacts_start"], s["contacts_end"]
