@@ -110,6 +110,11 @@ JobQueue::Result JobQueue::cancel(const std::string& id, std::chrono::millisecon
   std::unique_lock<std::mutex> lock(mu_);
   auto rec = store_.get(id);
   if (!rec) return {Status::kNotFound, {}};
+  // a job whose terminal state is recorded is over, even while its worker is still leaving the
+  // running set (terminal states never change except by retry)
+  if (rec->state == JobState::kSucceeded || rec->state == JobState::kFailed ||
+      rec->state == JobState::kCancelled)
+    return {Status::kConflict, *rec};
   auto rit = running_.find(id);
   if (rit != running_.end()) {
     std::shared_ptr<Running> run = rit->second;
