@@ -35,7 +35,6 @@ namespace {
 
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
-constexpr double kPi = 3.14159265358979323846;
 
 bool make_dirs(const std::string& path) {
   std::string cur;
@@ -173,7 +172,6 @@ class Runner {
   int64_t total_steps_ = 0;
   double wall_s_ = 0;                 // accumulated wall time over attempts [s]
   Clock::time_point t0_ = Clock::now(), last_progress_{}, last_ckpt_ = Clock::now();
-  int64_t region_c0_ = 0;
   double region_[4] = {0, 0, 0, 0};  // x0, x1, y0, y1 of the contact-count region [m]
 };
 
@@ -655,16 +653,15 @@ void Runner::checkpoint(bool force) {
                {"guard_budget", guard_.work_budget}, {"guard_eref", guard_.e_ref},
                {"trimmed", trimmed_}, {"settle_stage", settle_stage_}, {"removed", removed_}, {"trim_x", trim_x_}, {"trim_y", trim_y_},
                {"trim_r", trim_r_}};
-  std::string blob = dem::serialize_state(S_.state);
+  const std::string state = dem::serialize_state(S_.state);
   auto vec = [](const std::vector<double>& v) {
     return std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(double));
   };
-  json::binary_t bin;
-  const std::string all = blob;
-  std::string m = meta.dump();
-  uint64_t sizes[5] = {m.size(), all.size(), rot_ref_.size(), fx_prev_.size(), fy_prev_.size()};
+  const std::string m = meta.dump();
+  // layout: 5 sizes, the meta JSON, the engine state, then three arrays of doubles
+  uint64_t sizes[5] = {m.size(), state.size(), rot_ref_.size(), fx_prev_.size(), fy_prev_.size()};
   std::string out(reinterpret_cast<const char*>(sizes), sizeof sizes);
-  out += m + all + vec(rot_ref_) + vec(fx_prev_) + vec(fy_prev_);
+  out += m + state + vec(rot_ref_) + vec(fx_prev_) + vec(fy_prev_);
   write_atomic(opt_.out_dir + "/checkpoint.bin", out);
 }
 

@@ -57,6 +57,15 @@ HttpResponse problem(int status, const std::string& type, const std::string& tit
   return res;
 }
 
+// 503 for a full queue (submit and retry), stating the limit.
+static HttpResponse queue_full(std::size_t max_queue) {
+  HttpResponse r = problem(503, "queue-full", "Queue Full",
+                           "the queue already holds its limit of " + std::to_string(max_queue) +
+                               " waiting jobs (demd --max-queue); retry later");
+  r.headers.emplace_back("Retry-After", "5");
+  return r;
+}
+
 namespace {
 
 HttpResponse json_response(int status, const json& j) {
@@ -255,14 +264,8 @@ HttpResponse Api::route_api(const HttpRequest& req, const std::vector<std::strin
           return problem(409, "job-not-retryable", "Conflict",
                          "job " + id + " is " + to_string(res.record.state) +
                              "; only failed or cancelled jobs can be retried");
-        case JobQueue::Status::kFull: {
-          HttpResponse r = problem(503, "queue-full", "Queue Full",
-                                   "the queue already holds its limit of " +
-                                       std::to_string(queue_.config().max_queue) +
-                                       " waiting jobs (demd --max-queue); retry later");
-          r.headers.emplace_back("Retry-After", "5");
-          return r;
-        }
+        case JobQueue::Status::kFull:
+          return queue_full(queue_.config().max_queue);
         default:
           return problem(503, "shutting-down", "Service Unavailable", "the daemon is stopping");
       }
@@ -387,14 +390,8 @@ HttpResponse Api::submit(const HttpRequest& req) {
       return problem(409, "idempotency-key-reused", "Conflict",
                      "the Idempotency-Key was already used for job " + res.record.id +
                          " with a different body");
-    case JobQueue::Status::kFull: {
-      HttpResponse r = problem(503, "queue-full", "Queue Full",
-                               "the queue already holds its limit of " +
-                                   std::to_string(queue_.config().max_queue) +
-                                   " waiting jobs (demd --max-queue); retry later");
-      r.headers.emplace_back("Retry-After", "5");
-      return r;
-    }
+    case JobQueue::Status::kFull:
+      return queue_full(queue_.config().max_queue);
     default:
       return problem(503, "shutting-down", "Service Unavailable", "the daemon is stopping");
   }

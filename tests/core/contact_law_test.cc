@@ -80,7 +80,7 @@ TEST(NormalImpact, LocalDampingRestitution) {
   }
 }
 
-TEST(ContactLaw, NoTensionAndHistoryResetOnSeparation) {
+TEST(ContactLaw, SignsOfNormalAndTangentialForce) {
   LawParams p{1e7, 0.3, std::tan(0.5), 0.7, 0.4, false, false};
   double ft = 0, mz = 0, fx, fy, ta, tb;
   // loading tangentially builds a spring
