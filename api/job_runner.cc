@@ -79,6 +79,7 @@ dem::Numerics numerics_from(const json& n) {
   num.dt_safety = n["dt_safety"].get<double>();
   num.damping = n["damping"].get<double>();
   num.skin = n["skin"].get<double>();
+  num.mass_scaling = n["mass_scaling"].get<double>();
   num.rolling = n["rolling"].get<bool>();
   num.twisting = n["twisting"].get<bool>();
   num.rolling_limit_radius = n["rolling_limit_radius"] == "min" ? dem::RollingLimitRadius::kMin
@@ -770,11 +771,11 @@ RunResult Runner::run() {
     sum["settle"] = settle_info_;
     sum["e0"] = settle_info_.value("e0_3d", 0.0);
     sum["e0_definition"] = "e = (body area x layer depth d50 - grain volume) / grain volume";
-    // inertial number I = gamma_dot d50 sqrt(rho / p) with gamma_dot = v / h and p the mean
+    // inertial number I = gamma_dot d50 sqrt(rho / p) (rho the inertial density, x mass_scaling) with gamma_dot = v / h and p the mean
     // geostatic pressure gamma h / 2 (GDR MiDi 2004)
     const double v = job_["params"]["wall_velocity"];
     const double pr = gamma_ * S_.h / 2;
-    sum["inertial_number"] = fin(v / S_.h * S_.d50 * std::sqrt(S_.push.material.density / pr));
+    sum["inertial_number"] = fin(v / S_.h * S_.d50 * std::sqrt(S_.push.material.density * S_.push.numerics.mass_scaling / pr));
     if (!frame_index_.empty()) sum["shear_final"] = frame_index_.back()["shear"];
   }
   write_atomic(opt_.out_dir + "/summary.json", sum.dump(2));

@@ -38,6 +38,9 @@ std::vector<Field> common_fields() {
        "Cundall local damping alpha (paper eq. 7)", {}},
       {"/numerics/skin", Type::kNumber, 0.0, 0, 1, false, false, "m",
        "Verlet skin; 0 = 0.3 x mean radius", {}},
+      {"/numerics/mass_scaling", Type::kNumber, 1.0, 1, 1e6, false, false, "-",
+       "inertial density scaling: mass and inertia in Newton's law x this, weight unchanged; "
+       "dt grows by its square root (docs/physics.md)", {}},
       {"/numerics/threads", Type::kInteger, 0, 0, 256, false, false, "-",
        "engine threads; 0 = the runner's choice", {}},
       {"/numerics/rolling", Type::kBool, true, 0, 0, false, false, "-",
@@ -278,7 +281,8 @@ std::vector<FieldError> validate_job(const json& job) {
     // stable estimate for a fixed dt: P-wave time of the smallest grain (with a margin of 2:
     // the stiffness estimate of a dense packing is at most about this)
     const double rmin = scene == "box_settle" ? p["r_min"].get<double>() : 0.25 * p["d50"].get<double>();
-    const double c = std::sqrt(p["material"]["E_c"].get<double>() / p["material"]["density"].get<double>());
+    const double rho = p["material"]["density"].get<double>() * n["numerics"]["mass_scaling"].get<double>();
+    const double c = std::sqrt(p["material"]["E_c"].get<double>() / rho);  // inertial density
     const double est = rmin / c;
     if (dt > est) {
       std::ostringstream os;
@@ -368,7 +372,8 @@ std::vector<FieldError> check_limits(const json& n, const JobLimits& lim) {
   const json& num = n["numerics"];
   const bool box = n["scene"] == "box_settle";
   const double rmin = box ? p["r_min"].get<double>() : 0.25 * p["d50"].get<double>();
-  const double est = rmin / std::sqrt(p["material"]["E_c"].get<double>() / p["material"]["density"].get<double>());
+  const double rho = p["material"]["density"].get<double>() * num["mass_scaling"].get<double>();
+  const double est = rmin / std::sqrt(p["material"]["E_c"].get<double>() / rho);
   const double dt = num["dt"].get<double>() > 0 ? num["dt"].get<double>() : num["dt_safety"].get<double>() * est;
   const double t = box ? p["duration"].get<double>()
                        : p["u_over_h_end"].get<double>() * p["height"].get<double>() / p["wall_velocity"].get<double>();

@@ -38,6 +38,8 @@ std::string finalize_model(Model& m) {
   if (!(num.damping >= 0 && num.damping < 1)) err << "numerics.damping must be in [0, 1); ";
   if (!(num.dt >= 0) || !std::isfinite(num.dt)) err << "numerics.dt must be >= 0 s; ";
   if (!(num.dt_safety > 0 && num.dt_safety <= 1)) err << "numerics.dt_safety must be in (0, 1]; ";
+  if (!(num.mass_scaling >= 1) || !std::isfinite(num.mass_scaling))
+    err << "numerics.mass_scaling must be >= 1; ";
   if (num.threads < 1) err << "numerics.threads must be >= 1; ";
   for (int k = 0; k < 3; ++k)
     if (!(m.domain_hi[k] > m.domain_lo[k])) err << "domain must have positive extent on axis " << k << "; ";
@@ -80,8 +82,8 @@ std::string finalize_model(Model& m) {
     const bool attached = m.attached_wall[i] >= 0;
     if (attached) m.attached_grains.push_back(static_cast<uint32_t>(i));
     if (!attached) {
-      m.inv_mass[i] = 1.0 / m.mass[i];
-      m.inv_inertia[i] = 1.0 / m.inertia[i];
+      m.inv_mass[i] = 1.0 / (num.mass_scaling * m.mass[i]);
+      m.inv_inertia[i] = 1.0 / (num.mass_scaling * m.inertia[i]);
     }
     if (!attached && (m.blocked[i] & kDofPlanar) != kDofPlanar) planar = false;
   }

@@ -63,6 +63,11 @@ struct Numerics {
   double dt_safety = 0.5;        // safety factor on the stable estimate [-], (0, 1]
   double damping = 0.08;         // Cundall local damping alpha [-], [0, 1) (eq. 7)
   double skin = 0;               // Verlet skin [m]; 0 = 0.3 * mean radius
+  // Inertial density scaling [-], >= 1: the grains' mass and moment of inertia in Newton's law
+  // are multiplied by it while their weight is not, so the stable time step grows by its square
+  // root and quasi-static results are unchanged as long as the inertial number stays small
+  // (Thornton 2000, Geotechnique 50(1); O'Sullivan 2011, "Particulate DEM", sec. 3.9).
+  double mass_scaling = 1;
   int threads = 1;               // worker threads for this simulation (>= 1)
   RollingLimitRadius rolling_limit_radius = RollingLimitRadius::kMean;
   bool rolling = true;           // contact moments (eqs. 5-6); false = pure spheres
@@ -92,6 +97,7 @@ struct Model {
   double tan_mu = 0;                 // tan(friction) grains [-]
   std::vector<double> wall_tan_mu;   // tan(friction) per wall [-]; +inf for kNoSlip
   double r_min = 0, r_max = 0, r_mean = 0;  // [m]
+  // inverse inertial mass and moment of inertia, 1/(mass_scaling m) and 1/(mass_scaling I)
   std::vector<double> inv_mass, inv_inertia;  // [1/kg], [1/(kg m^2)]; 0 for attached grains
   std::vector<uint32_t> attached_grains;     // indices of grains riding on a wall
 

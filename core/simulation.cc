@@ -332,7 +332,8 @@ void set_force_general_kernel(bool on) { g_force_general = on; }
 
 double pwave_dt(const Model& m) {
   // P-wave estimate (YADE PWaveTimeStep): the time for an elastic wave to cross the smallest grain
-  return m.r_min / std::sqrt(m.material.E_c / m.material.density);
+  // with the inertial density rho x mass_scaling
+  return m.r_min / std::sqrt(m.material.E_c / (m.material.density * m.numerics.mass_scaling));
 }
 
 double stiffness_dt(const Model& m, const State& s) {
@@ -367,7 +368,7 @@ double stiffness_dt(const Model& m, const State& s) {
     if (kt[i] > 0) dt = std::min(dt, std::sqrt(m.mass[i] / kt[i]));
     if (kr[i] > 0) dt = std::min(dt, std::sqrt(m.inertia[i] / kr[i]));
   }
-  return dt;
+  return dt * std::sqrt(m.numerics.mass_scaling);  // inertial masses are mass_scaling x m
 }
 
 double stable_dt(const Model& m, const State& s) { return std::min(pwave_dt(m), stiffness_dt(m, s)); }
@@ -382,7 +383,7 @@ double kinetic_energy(const Model& m, const State& s) {
     const double v2 = s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i];
     const double w2 = s.wx[i] * s.wx[i] + s.wy[i] * s.wy[i] + s.wz[i] * s.wz[i];
     return 0.5 * m.mass[i] * v2 + 0.5 * m.inertia[i] * w2;
-  });
+  }) * m.numerics.mass_scaling;  // inertial masses: the energy the integrator conserves
 }
 
 double elastic_energy(const Model& m, const State& s) {

@@ -39,7 +39,8 @@ double stable_dt(const Model& m, const State& s);     // min of the two
 void choose_time_step(const Model& m, State& s);
 
 // Observers (deterministic: chunked sums in a fixed order). Energies in J, forces in N.
-double kinetic_energy(const Model& m, const State& s);  // translational + rotational, free grains
+double kinetic_energy(const Model& m, const State& s);  // translational + rotational, free grains,
+                                                        // of the inertial (scaled) masses
 double elastic_energy(const Model& m, const State& s);  // springs of all touching contacts
 double gravity_energy(const Model& m, const State& s);  // -sum m g.x over free grains
 // Unbalanced force ratio: mean |resultant force| over free grains / mean |contact normal force|.

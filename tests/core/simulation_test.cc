@@ -191,5 +191,54 @@ TEST(Model, RejectsBadMaterial) {
   EXPECT_NE(finalize_model(m2).find("radius"), std::string::npos);
 }
 
+// Density scaling (Model::numerics.mass_scaling): the weight is unchanged, so a sphere resting on
+// the floor keeps the static overlap m g / K_n, while the inertia grows, so the period of its
+// vibration on the contact spring and the stable time step grow by sqrt(scaling).
+TEST(MassScaling, KeepsStaticsAndStretchesTimeBySquareRoot) {
+  const double R = 0.01, g = 9.81;
+  auto run = [&](double scale, double* overlap, double* period, double* dt_est) {
+    Model m = empty_model(1e7);
+    m.numerics.mass_scaling = scale;
+    m.gravity[1] = -g;
+    add_sphere(m, R, kDofPlanar);
+    m.walls.push_back(plane(0, 0, 0, 0, 1, 0));
+    ASSERT_EQ(finalize_model(m), "");
+    State s;
+    init_state(m, s);
+    const double kn = m.material.E_c * R;
+    const double t0 = 2 * kPi * std::sqrt(m.mass[0] / kn);  // unscaled period [s]
+    s.y[0] = R;  // touching, no overlap: it oscillates about the static overlap m g / K_n
+    s.dt = t0 / 4000;
+    // time between the first two upward zero crossings of vy gives the period
+    double prev = 0, first = -1, second = -1, ymin = 1;
+    for (int k = 0; k < 200000 && second < 0; ++k) {
+      step(m, s);
+      ymin = std::min(ymin, s.y[0]);
+      if (prev < 0 && s.vy[0] >= 0) { if (first < 0) first = s.time; else second = s.time; }
+      prev = s.vy[0];
+    }
+    *period = second - first;
+    *overlap = R - ymin;  // oscillation from zero overlap reaches twice the static overlap
+    *dt_est = stable_dt(m, s);
+  };
+  double ov1, p1, dt1, ov100, p100, dt100;
+  run(1, &ov1, &p1, &dt1);
+  run(100, &ov100, &p100, &dt100);
+  Model m = empty_model(1e7);
+  add_sphere(m, R);
+  const double static_overlap = m.mass[0] * g / (m.material.E_c * R);
+  EXPECT_NEAR(ov1 / (2 * static_overlap), 1.0, 0.01);
+  EXPECT_NEAR(ov100 / (2 * static_overlap), 1.0, 0.01);  // weight not scaled
+  EXPECT_NEAR(p100 / p1, 10.0, 0.05);                     // period x sqrt(100)
+  EXPECT_NEAR(dt100 / dt1, 10.0, 1e-9);
+}
+
+TEST(MassScaling, BelowOneIsRejected) {
+  Model m = empty_model(1e7);
+  m.numerics.mass_scaling = 0.5;
+  add_sphere(m, 0.01);
+  EXPECT_NE(finalize_model(m).find("mass_scaling"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace dem
