@@ -1,11 +1,17 @@
-// analysis_shear_test.cc: shear-zone geometry recovered from synthetic omega^c fields.
+// analysis_shear_test.cc: shear-zone geometry recovered from synthetic omega^c fields, and (when
+// the data is there) the estimates on the real validation runs.
 #include "core/analysis_shear.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
 #include <functional>
 #include <random>
+#include <sstream>
+#include <string>
 
 namespace dem {
 namespace {
@@ -28,13 +34,170 @@ Grid synthetic(const std::function<double(double, double)>& f) {
   return g;
 }
 
+// The real runs' geometry: d50 = 5 mm, a 0.4 x 0.18 m body (wall at x = 0, bottom at y = 0),
+// windows 5 d50 moved by d50. Grain-scale noise (iid N(0, grain_sd) on a d50 lattice) is averaged
+// over each window like rotation_grid does, giving smooth noise of sd grain_sd / 5 in omega^c,
+// and added to f(x, y).
+constexpr double kD = 0.005, kL = 0.4, kH = 0.18;
+Grid synthetic5(const std::function<double(double, double)>& f, double grain_sd, unsigned seed) {
+  Grid g;
+  g.window_x = g.window_y = 5 * kD;
+  g.spacing_x = g.spacing_y = kD;
+  g.nx = static_cast<int>(std::lround((kL - 5 * kD) / kD)) + 1;
+  g.ny = static_cast<int>(std::lround((kH - 5 * kD) / kD)) + 1;
+  g.origin_x = g.origin_y = 2.5 * kD;
+  g.values.assign(g.nx * g.ny, 0.0);
+  g.counts.assign(g.nx * g.ny, 25);
+  const int cx = g.nx + 4, cy = g.ny + 4;
+  std::vector<double> cell(cx * cy);
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> nd(0, grain_sd);
+  for (double& c : cell) c = nd(rng);
+  for (int j = 0; j < g.ny; ++j)
+    for (int i = 0; i < g.nx; ++i) {
+      double s = 0;
+      for (int b = 0; b < 5; ++b)
+        for (int a = 0; a < 5; ++a) s += cell[(j + b) * cx + i + a];
+      g.at(i, j) = f(g.x(i), g.y(j)) + s / 25;
+    }
+  return g;
+}
+
 // signed distance of (x, y) from the line through (x0, y0) with direction angle a
 double dist(double x, double y, double x0, double y0, double a) {
   return -(x - x0) * std::sin(a) + (y - y0) * std::cos(a);
 }
 
-// Straight band from the wall bottom at beta = 40 deg, thickness 20 mm, plateau 30 deg:
-// inclination within 2 deg (three estimates), thickness within 10 %.
+// Parabolic band profile of peak A whose part above 5 deg is t wide (paper Fig. 6a's shape).
+double band(double d, double t, double A) {
+  const double T = t / std::sqrt(1 - 5.0 / A);
+  const double u = 2 * d / T;
+  return std::fabs(u) < 1 ? A * (1 - u * u) : 0.0;
+}
+
+// The decoys of the real fields: the thin layer sheared by the bottom row of fixed grains (in
+// the window rows touching it) and a radial band from the wall top at psi to the vertical,
+// 5 d50 thick, of sign `rsign`, ending at the main band's line (at beta) or the bottom.
+double decoys(double x, double y, double beta, double psi, double rsign) {
+  double v = y < 0.8 * 5 * kD ? 25.0 : 0.0;
+  const double a = -(90 * kRad - psi);  // direction angle of the radial line from (0, kH)
+  const double along = x * std::cos(a) + (y - kH) * std::sin(a);
+  // where the radial line meets the main band's centreline y = x tan(beta)
+  const double ux = std::cos(a), uy = std::sin(a), tb = std::tan(beta);
+  const double l_meet = beta > 0 ? kH / (tb * ux - uy) : 1e9;
+  if (along > 0 && along < l_meet && std::fabs(dist(x, y, 0, kH, a)) < 2.5 * kD) v += rsign * 12;
+  return v;
+}
+
+struct Case {
+  double beta_deg, t_d50;
+};
+
+// Straight bands of 30, 40 and 55 deg, 5 and 10 d50 thick (peak 15 deg), with grain-scale noise
+// giving omega^c noise of sd 3 deg (as the real 5 mm runs), the bottom-layer decoy and a radial
+// band of the opposite sign from the wall top: inclination within 2 deg, thickness within 15 %,
+// found, significant, positive sign.
+TEST(AnalysisShear, NoisyBandsWithDecoys) {
+  const Case cases[] = {{30, 5}, {30, 10}, {40, 5}, {40, 10}, {55, 5}, {55, 10}};
+  unsigned seed = 11;
+  for (const Case& c : cases) {
+    const double beta = c.beta_deg * kRad, t = c.t_d50 * kD;
+    const Grid g = synthetic5(
+        [&](double x, double y) {
+          return band(dist(x, y, 0, 0, beta), t, 15) + decoys(x, y, beta, 40 * kRad, -1);
+        },
+        15.0, seed++);
+    ShearZoneParams p;
+    p.wall_top_y = 0.2;
+    const ShearZones zs = find_shear_zones(g, p);
+    const CurvedZone& z = zs.curved;
+    SCOPED_TRACE("beta " + std::to_string(c.beta_deg) + " t/d50 " + std::to_string(c.t_d50));
+    ASSERT_TRUE(z.found);
+    EXPECT_EQ(z.sign, 1);
+    EXPECT_GT(z.significance, 6);
+    EXPECT_NEAR(z.fit_inclination_deg, c.beta_deg, 2);
+    EXPECT_NEAR(z.chord_inclination_deg, c.beta_deg, 2);
+    EXPECT_NEAR(z.ray_inclination_deg, c.beta_deg, 2);
+    EXPECT_NEAR(z.thickness, t, 0.15 * t);
+    EXPECT_TRUE(z.reaches_surface || c.beta_deg < 26);
+    EXPECT_FALSE(z.ridge_x.empty());
+    // the radial band ends at the main one: long enough (> 4 windows beyond the main band's
+    // half-thickness) to pass the significance bar only where beta <= 40 deg and t = 5 d50
+    if (c.beta_deg <= 40 && c.t_d50 <= 5) {
+      ASSERT_TRUE(zs.radial.found) << zs.radial.significance << " " << zs.radial.score << " "
+                                   << zs.radial.inclination_to_vertical_deg << " " << zs.radial.length;
+      EXPECT_EQ(zs.radial.sign, -1);
+      EXPECT_NEAR(zs.radial.inclination_to_vertical_deg, 40, 5);
+    }
+  }
+}
+
+// The radial band of the same sign as the main band (the harder case for the curved scan).
+TEST(AnalysisShear, SameSignRadialBandDoesNotCaptureCurvedZone) {
+  for (double bdeg : {30.0, 40.0, 55.0}) {
+    const double beta = bdeg * kRad, t = 10 * kD;
+    const Grid g = synthetic5(
+        [&](double x, double y) {
+          return band(dist(x, y, 0, 0, beta), t, 15) + decoys(x, y, beta, 35 * kRad, +1);
+        },
+        15.0, 5);
+    const ShearZones zs = find_shear_zones(g, ShearZoneParams{});
+    SCOPED_TRACE(bdeg);
+    ASSERT_TRUE(zs.curved.found) << zs.curved.significance << " " << zs.curved.fit_inclination_deg
+                                 << " " << zs.curved.score;
+    EXPECT_NEAR(zs.curved.fit_inclination_deg, bdeg, 2);
+    EXPECT_NEAR(zs.curved.thickness, t, 0.15 * t);
+    if (zs.radial.found) {
+      EXPECT_NEAR(zs.radial.inclination_to_vertical_deg, 35, 5);
+    }
+  }
+}
+
+// A curved band (circular arc from the wall foot, leaving it at 20 deg and steepening, kappa h =
+// 0.5, about 50 deg where it meets the surface): the mean inclination (chord foot - surface) and the least-squares line within 2 deg of the
+// band's own, thickness within 15 %.
+TEST(AnalysisShear, CurvedBand) {
+  const double theta0 = 20 * kRad, R = 2 * kH, t = 8 * kD;
+  const double cx = -R * std::sin(theta0), cy = R * std::cos(theta0);
+  const Grid g = synthetic5(
+      [&](double x, double y) {
+        return band(R - std::hypot(x - cx, y - cy), t, 15) + (y < 4 * kD ? 25.0 : 0.0);
+      },
+      15.0, 21);
+  // the band's centreline where it meets the top valid window row, and its least-squares line
+  const double ytop = g.y(g.ny - 1);
+  const double xe = cx + std::sqrt(R * R - (ytop - cy) * (ytop - cy));
+  const double chord = std::atan2(ytop, xe) / kRad;
+  const CurvedZone z = find_curved_zone(g, ShearZoneParams{});
+  ASSERT_TRUE(z.found);
+  EXPECT_GT(z.curvature * kH, 0.2);
+  EXPECT_NEAR(z.chord_inclination_deg, chord, 2);
+  EXPECT_NEAR(z.start_inclination_deg, 20, 4);
+  EXPECT_NEAR(z.thickness, t, 0.15 * t);
+  // the path is the arc: every centreline point within 1 d50 of it
+  for (std::size_t k = 0; k < z.x.size(); ++k)
+    if (!z.clipped[k]) { EXPECT_LT(std::fabs(std::hypot(z.x[k] - cx, z.y[k] - cy) - R), kD); }
+}
+
+// Noise alone (several seeds), and noise with only the decoys: no curved zone.
+TEST(AnalysisShear, NoBandIsNotFound) {
+  for (unsigned seed = 1; seed <= 8; ++seed) {
+    const Grid g = synthetic5([](double, double) { return 0.0; }, 15.0, seed);
+    const CurvedZone z = find_curved_zone(g, ShearZoneParams{});
+    EXPECT_FALSE(z.found) << "seed " << seed << " significance " << z.significance;
+    EXPECT_LT(z.significance, 4);
+    const Grid d = synthetic5([](double x, double y) { return decoys(x, y, 0, 40 * kRad, -1); },
+                              15.0, seed + 100);
+    const ShearZones zs = find_shear_zones(d, ShearZoneParams{});
+    EXPECT_FALSE(zs.curved.found) << "seed " << seed << " significance " << zs.curved.significance
+                                  << " at " << zs.curved.fit_inclination_deg;
+    EXPECT_TRUE(zs.radial.found);
+  }
+  const Grid c = synthetic5([](double, double) { return 1.0; }, 0.0, 1);
+  EXPECT_FALSE(find_curved_zone(c, ShearZoneParams{}).found);
+}
+
+// Straight band on the 1 mm grid, plateau profile: exact thickness, all estimates agree.
 TEST(AnalysisShear, StraightBandAngleAndThickness) {
   const double beta = 40 * kRad, t = 0.020;
   const Grid g = synthetic([&](double x, double y) {
@@ -49,64 +212,28 @@ TEST(AnalysisShear, StraightBandAngleAndThickness) {
   EXPECT_NEAR(z.mean_local_inclination_deg, 40, 2);
   EXPECT_NEAR(z.thickness, t, 0.1 * t);
   EXPECT_NEAR(z.thickness_median, t, 0.1 * t);
+  EXPECT_NEAR(z.thickness_fwhm, t, 0.1 * t);
   EXPECT_GT(z.thickness_samples, 50);
-  const RadialZone r = find_radial_zone(g, p);
-  EXPECT_FALSE(r.found);
+  EXPECT_GT(z.fraction_in_shear, 0.9);
 }
 
-// Parabolic profile across the band (as the paper's Fig. 6a), with noise; the |omega| > 5 deg
-// width of 60 (1 - (2d/t)^2) is t sqrt(1 - 5/60).
-TEST(AnalysisShear, ParabolicNoisyBand) {
-  const double beta = 35 * kRad, t = 0.030;
-  std::mt19937 rng(3);
-  std::normal_distribution<double> noise(0, 1.0);
-  const Grid g = synthetic([&](double x, double y) {
-    const double d = dist(x, y, 0, 0, beta) / (t / 2);
-    return (std::fabs(d) < 1 ? 60 * (1 - d * d) : 0.0) + noise(rng);
-  });
-  const CurvedZone z = find_curved_zone(g, ShearZoneParams{});
-  ASSERT_TRUE(z.found);
-  EXPECT_NEAR(z.chord_inclination_deg, 35, 2);
-  EXPECT_NEAR(z.fit_inclination_deg, 35, 2);
-  const double w = t * std::sqrt(1 - 5.0 / 60.0);
-  EXPECT_NEAR(z.thickness_median, w, 0.1 * w);
-  EXPECT_NEAR(z.thickness, w, 0.1 * w);
-}
-
-// Curved zone plus a radial zone from the wall top at 35 deg to the vertical (they cross):
-// both inclinations within 2 deg; the curved thickness median within 10 %.
-TEST(AnalysisShear, CurvedAndRadialZones) {
-  const double beta = 40 * kRad, psi = 35 * kRad, t = 0.016;
-  const double a_radial = -(90 * kRad - psi);  // direction angle of the radial line
-  const Grid g = synthetic([&](double x, double y) {
-    double v = 0;
-    if (std::fabs(dist(x, y, 0, 0, beta)) < t / 2) v = 40;
-    if (std::fabs(dist(x, y, 0, 0.2, a_radial)) < t / 2) v = -25;  // sign does not matter
-    return v;
-  });
-  ShearZoneParams p;
-  const ShearZones zs = find_shear_zones(g, p);
-  ASSERT_TRUE(zs.curved.found);
-  EXPECT_NEAR(zs.curved.chord_inclination_deg, 40, 2);
-  EXPECT_NEAR(zs.curved.thickness_median, t, 0.1 * t);
-  ASSERT_TRUE(zs.radial.found);
-  EXPECT_NEAR(zs.radial.inclination_to_vertical_deg, 35, 2);
-  EXPECT_NEAR(zs.radial.thickness, t, 0.15 * t);
-}
-
-// Wall on the right (body at x < wall_x): mirrored band is found the same way.
+// Wall on the right (body at x < wall_x): the mirrored band is found the same way (the signs
+// mirror too: sign fixed to the mirrored one).
 TEST(AnalysisShear, MirroredBody) {
   const double beta = 40 * kRad, t = 0.020;
   const Grid g = synthetic([&](double x, double y) {
-    return std::fabs(dist(0.4 - x, y, 0, 0, beta)) < t / 2 ? 20.0 : 0.0;
+    return std::fabs(dist(0.4 - x, y, 0, 0, beta)) < t / 2 ? -20.0 : 0.0;
   });
   ShearZoneParams p;
   p.wall_x = 0.4;
   p.side = -1;
   const CurvedZone z = find_curved_zone(g, p);
   ASSERT_TRUE(z.found);
+  EXPECT_EQ(z.sign, -1);
   EXPECT_NEAR(z.chord_inclination_deg, 40, 2);
   EXPECT_NEAR(z.thickness, t, 0.1 * t);
+  p.curved_sense = -1;  // the active sense requested: nothing
+  EXPECT_FALSE(find_curved_zone(g, p).found);
 }
 
 TEST(AnalysisShear, NoShearAnywhere) {
@@ -121,6 +248,110 @@ TEST(AnalysisShear, CountInShear) {
   f.omega_deg = {0, 4.9, 5.1, -6, 70, -3};
   EXPECT_EQ(count_in_shear(f), 3);
   EXPECT_EQ(count_in_shear(f, 50), 1);
+}
+
+// ---- real runs (out/validation/*), skipped when the data is missing ----
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// Numbers of the JSON value after the last (or first) "key": (a number or a flat array).
+std::vector<double> numbers(const std::string& s, const std::string& key, bool last) {
+  const std::string k = "\"" + key + "\":";
+  const std::size_t at = last ? s.rfind(k) : s.find(k);
+  std::vector<double> out;
+  if (at == std::string::npos) return out;
+  std::size_t i = at + k.size();
+  while (i < s.size() && s[i] == ' ') ++i;
+  const bool arr = s[i] == '[';
+  if (arr) ++i;
+  while (i < s.size()) {
+    char* end = nullptr;
+    const double v = std::strtod(s.c_str() + i, &end);
+    if (end == s.c_str() + i) break;
+    out.push_back(v);
+    i = end - s.c_str();
+    while (i < s.size() && (s[i] == ' ' || s[i] == ',')) ++i;
+    if (!arr || s[i] == ']') break;
+  }
+  return out;
+}
+
+// Prints the estimates on the last frame of each validation run. Set SHEAR_DUMP_DIR to also
+// write each run's path and ridge (for scripts/shear_overlay.py).
+TEST(AnalysisShear, RealValidationFrames) {
+  std::string root = __FILE__;
+  root = root.substr(0, root.rfind("tests/core/"));
+  const char* runs[] = {"d5_default", "d5_seed2", "d5_frictionless_settle", "d5_fast", "d2_fast"};
+  int done = 0;
+  for (const char* run : runs) {
+    const std::string dir = root + "out/validation/" + run + "/frames/";
+    const std::string index = slurp(dir + "index.json");
+    if (index.empty()) continue;
+    const std::vector<double> frame = numbers(index, "frame", true);
+    const std::vector<double> body = numbers(index, "body", true);
+    const std::vector<double> u = numbers(index, "u_over_h", true);
+    if (frame.empty() || body.size() != 4) continue;
+    char name[16];
+    std::snprintf(name, sizeof name, "%06d", static_cast<int>(frame[0]));
+    const std::string rot = slurp(dir + name + "/rotation.json");
+    if (rot.empty()) continue;
+    Grid g;
+    g.nx = static_cast<int>(numbers(rot, "nx", false).at(0));
+    g.ny = static_cast<int>(numbers(rot, "ny", false).at(0));
+    const std::vector<double> o = numbers(rot, "origin", false), sp = numbers(rot, "spacing", false);
+    g.origin_x = o.at(0);
+    g.origin_y = o.at(1);
+    g.spacing_x = sp.at(0);
+    g.spacing_y = sp.at(1);
+    g.window_x = g.window_y = numbers(rot, "window", false).at(0);
+    g.values = numbers(rot, "values", false);
+    for (double c : numbers(rot, "counts", false)) g.counts.push_back(static_cast<int>(c));
+    ASSERT_EQ(g.values.size(), static_cast<std::size_t>(g.nx) * g.ny);
+    ASSERT_EQ(g.counts.size(), g.values.size());
+    ShearZoneParams p;
+    p.wall_x = body[0];
+    p.bottom_y = body[1];
+    p.wall_top_y = 0.2;
+    const ShearZones zs = find_shear_zones(g, p);
+    const CurvedZone& c = zs.curved;
+    const double d50 = g.window_x / 5;
+    std::printf(
+        "%-24s u/h %.3f curved: found %d sign %+d incl fit %.1f chord %.1f ray %.1f start %.1f "
+        "kappa*h %.2f | score %.2f sig %.2f noise %.2f frac %.2f | t %.2f d50 fwhm %.2f d50 "
+        "peak %.1f surf %d\n%-24s radial: found %d sign %+d psi %.1f score %.2f sig %.2f len %.3f "
+        "t %.2f d50 fwhm %.2f d50\n",
+        run, u.empty() ? 0.0 : u[0], c.found, c.sign, c.fit_inclination_deg,
+        c.chord_inclination_deg, c.ray_inclination_deg, c.start_inclination_deg,
+        c.curvature * (body[3] - body[1]), c.score, c.significance, c.noise, c.fraction_in_shear,
+        c.thickness / d50, c.thickness_fwhm / d50, c.profile_peak, c.reaches_surface, "",
+        zs.radial.found, zs.radial.sign, zs.radial.inclination_to_vertical_deg, zs.radial.score,
+        zs.radial.significance, zs.radial.length, zs.radial.thickness / d50,
+        zs.radial.thickness_fwhm / d50);
+    EXPECT_TRUE(std::isfinite(c.fit_inclination_deg) && std::isfinite(c.thickness));
+    if (const char* dump = std::getenv("SHEAR_DUMP_DIR")) {
+      std::ofstream out(std::string(dump) + "/" + run + ".json");
+      auto arr = [&](const std::vector<double>& v) {
+        std::string s = "[";
+        for (std::size_t k = 0; k < v.size(); ++k) s += (k ? "," : "") + std::to_string(v[k]);
+        return s + "]";
+      };
+      out << "{\"frame_dir\":\"" << dir + name << "\",\"x\":" << arr(c.x) << ",\"y\":" << arr(c.y)
+          << ",\"ridge_x\":" << arr(c.ridge_x) << ",\"ridge_y\":" << arr(c.ridge_y)
+          << ",\"found\":" << c.found << ",\"incl\":" << c.fit_inclination_deg
+          << ",\"t\":" << c.thickness << ",\"fwhm\":" << c.thickness_fwhm
+          << ",\"wall_x\":" << p.wall_x << ",\"top_y\":" << std::min(0.2, body[3])
+          << ",\"psi\":" << zs.radial.inclination_to_vertical_deg
+          << ",\"radial_len\":" << zs.radial.length << ",\"radial_found\":" << zs.radial.found
+          << "}\n";
+    }
+    ++done;
+  }
+  if (done == 0) GTEST_SKIP() << "no out/validation data";
 }
 
 }  // namespace
