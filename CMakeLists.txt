@@ -32,6 +32,8 @@ add_library(dem_core STATIC ${CORE_SOURCES})
 target_include_directories(dem_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dem_core PUBLIC OpenMP::OpenMP_CXX)
 demd_warnings(dem_core)
+# std::sqrt without the errno branch (the engine never reads errno; results are unchanged)
+target_compile_options(dem_core PRIVATE -fno-math-errno)
 
 if(EXISTS ${PROJECT_SOURCE_DIR}/api/CMakeLists.txt)
   add_subdirectory(api)

@@ -143,6 +143,19 @@ class Runner {
   dem::Frame make_frame(const dem::Model& m);
   dem::Rect body_rect(const dem::Model& m) const;
   double K() const;
+  // Wall speed factor [-] at wall displacement u/h: the wall starts from rest and speeds up as at
+  // constant acceleration, v/v_wall = sqrt(u / u_ramp), over u/h = params.wall_ramp (started at
+  // 5% so that it moves at all); a sudden start sends a stress wave that shows as a spike of K.
+  // A function of the displacement, not of time, so a resumed run follows the same profile.
+  // sense of rotation in the main curved zone (analysis_shear.h): +1 passive, -1 active
+  int curved_sense() const {
+    return job_["params"].value("mode", std::string("passive")) == "active" ? -1 : +1;
+  }
+  double ramp(double u) const {
+    const double ur = job_["params"].value("wall_ramp", 0.0);
+    if (!(ur > 0) || u >= ur) return 1.0;
+    return std::max(0.05, std::sqrt(u / ur));
+  }
   double u_over_h() const {
     return std::abs(S_.state.wall_dx[S_.wall]) / S_.h;
   }
@@ -269,7 +282,7 @@ struct Analysis {
 };
 
 Analysis analyse_frame(const dem::Frame& f, const dem::Rect& body, double d50, double window,
-                       double stride, double wall_top) {
+                       double stride, double wall_top, int curved_sense) {
   Analysis a;
   dem::WindowSpec spec{body, window * d50, stride * d50};
   if (f.size() == 0 || !(body.x1 - body.x0 > spec.size) || !(body.y1 - body.y0 > spec.size)) return a;
@@ -282,6 +295,7 @@ Analysis analyse_frame(const dem::Frame& f, const dem::Rect& body, double d50, d
   sp.wall_x = body.x0;
   sp.bottom_y = body.y0;
   sp.wall_top_y = wall_top;
+  sp.curved_sense = curved_sense;  // passive: the wedge rises, its zone turns clockwise
   dem::ShearZones z = dem::find_shear_zones(a.w, sp);
   a.shear = {{"curved", {{"found", z.curved.found},
                          {"inclination_deg", fin(z.curved.fit_inclination_deg)},
@@ -355,7 +369,8 @@ std::string Runner::take_frame(const dem::Model& m) {
   const std::string dir = frame_dir(opt_.out_dir, f.index);
   make_dirs(dir);
   const dem::Rect body = body_rect(m);
-  Analysis a = analyse_frame(f, body, S_.d50, job_["output"]["window"], job_["output"]["stride"], S_.h);
+  Analysis a = analyse_frame(f, body, S_.d50, job_["output"]["window"], job_["output"]["stride"], S_.h,
+                             curved_sense());
   if (a.grids) {
     write_atomic(dir + "/void_ratio.json", grid_json(a.e, "-").dump());
     write_atomic(dir + "/rotation.json", grid_json(a.w, "deg").dump());
@@ -434,7 +449,9 @@ std::string Runner::setup() {
     wall(bx, 0, 0, -1, 0, 0, "right");
     if (!planar) { wall(0, 0, 0, 0, 0, 1, "back"); wall(0, 0, bz, 0, 0, -1, "front"); }
     m.domain_lo[0] = -0.1 * bx; m.domain_hi[0] = 1.1 * bx;
-    m.domain_lo[1] = -0.1 * by; m.domain_hi[1] = 1.1 * by;
+    // the box has no lid: grains falling from its top can bounce above it (seen: 0.11 by), so
+    // the domain leaves them room
+    m.domain_lo[1] = -0.1 * by; m.domain_hi[1] = 3.0 * by;
     m.domain_lo[2] = planar ? -gp.r_hi : -0.1 * bz; m.domain_hi[2] = planar ? gp.r_hi : 1.1 * bz;
     const std::string err = dem::finalize_model(m);
     if (!err.empty()) return err;
@@ -571,7 +588,7 @@ std::string Runner::push() {
     rot_ref_ = s.rot_z;
     fx_prev_ = s.x; fy_prev_ = s.y;
     dem::choose_time_step(m, s);
-    s.wall_vx[S_.wall] = v;
+    s.wall_vx[S_.wall] = v * ramp(0);
     for (double u = fevery; fevery > 0 && u < end + 1e-12; u += fevery) frame_marks_.push_back(u);
     std::sort(frame_marks_.begin(), frame_marks_.end());
     frame_marks_.erase(std::unique(frame_marks_.begin(), frame_marks_.end(),
@@ -588,7 +605,10 @@ std::string Runner::push() {
     const double du = (target - u_over_h()) * S_.h;
     int64_t n = static_cast<int64_t>(std::ceil(du / (std::abs(v) * s.dt) - 1e-9));
     n = std::max<int64_t>(1, std::min<int64_t>(n, gi));
-    for (int64_t k = 0; k < n; ++k) dem::step(m, s);
+    for (int64_t k = 0; k < n; ++k) {
+      s.wall_vx[S_.wall] = v * ramp(u_over_h());
+      dem::step(m, s);
+    }
     total_steps_ += n;
     if (s.step % gi < n) {
       std::string err = dem::check_stability(m, s, guard_);
@@ -797,7 +817,8 @@ RunResult Runner::run() {
       }
       const json& b = entry["body"];
       Analysis a = analyse_frame(f, dem::Rect{b[0], b[1], b[2], b[3]}, S_.d50,
-                                 job_["output"]["window"], job_["output"]["stride"], S_.h);
+                                 job_["output"]["window"], job_["output"]["stride"], S_.h,
+                                 curved_sense());
       w.write_frame(f, a.extras);
     }
     ResultSeries rs{series_.names, series_.units, series_.cols};

@@ -94,6 +94,9 @@ std::vector<Field> earth_pressure_fields() {
       {"/params/count", Type::kInteger, 2600, 10, 2000000, false, false, "-", "number of grains", {}},
       {"/params/wall_velocity", Type::kNumber, 0.05, 0, 10, true, false, "m/s",
        "wall translation speed (quasi-static: see the inertial number in the summary)", {}},
+      {"/params/wall_ramp", Type::kNumber, 0.002, 0, 0.1, false, false, "-",
+       "u/h over which the wall speeds up from rest to wall_velocity (v ~ sqrt(u), as at constant "
+       "acceleration); 0 = full speed at once", {}},
       {"/params/u_over_h_end", Type::kNumber, 0.15, 0, 1, true, false, "-",
        "normalised wall displacement u/h at which the push ends", {}},
       {"/params/seed", Type::kInteger, 1, 0, 2147483647, false, false, "-", "random seed", {}},

@@ -1,7 +1,8 @@
 // throughput.cc: particle-steps per second of the engine in the dense phase of a scene.
 //
-//   dem_bench_throughput scene  [--d50 0.005] [--count N] [--steps S] [--threads 1,2]
+//   dem_bench_throughput scene  [--d50 0.005] [--count N] [--steps S] [--threads 1,2] [--main-only 1]
 //       the seed scene: settle, then push the wall; times S push steps per thread count
+//       (--main-only 1: skip the forced-3D and no-rolling rows, for profiling)
 //   dem_bench_throughput scaling [--n 1000,10000,100000] [--steps S]
 //       dense random packings, one-grain layer and 3D box, rolling on and off
 // Output: one CSV row per measurement on stdout (with a header), progress on stderr. Each
@@ -48,7 +49,7 @@ std::size_t memory_bytes(const dem::Model& m, const dem::State& s) {
     b += bytes(*v);
   const dem::PairList& p = s.pairs;
   b += bytes(p.i) + bytes(p.j) + bytes(p.inc) + bytes(p.inc_off);
-  for (auto* v : {&p.fs_x, &p.fs_y, &p.fs_z, &p.m_x, &p.m_y, &p.m_z, &p.m_tw, &p.n_x, &p.n_y, &p.n_z,
+  for (auto* v : {&p.fs_x, &p.fs_y, &p.fs_z, &p.m_x, &p.m_y, &p.m_z, &p.m_tw, &p.n_x, &p.n_y, &p.n_z, &p.kn, &p.inv_rmin,
                   &p.f_x, &p.f_y, &p.f_z, &p.ti_x, &p.ti_y, &p.ti_z, &p.tj_x, &p.tj_y, &p.tj_z, &p.fn})
     b += bytes(*v);
   return b;
@@ -107,6 +108,7 @@ int main(int argc, char** argv) {
   long count = 0, steps = 2000;
   double skin = 0;
   bool pwave = false;  // dt = 0.5 x P-wave estimate (YADE's rule in bench/yade/compare.sh)
+  bool main_only = false;
   std::vector<long> threads = {1, 2}, ns = {1000, 10000, 100000};
   for (int i = 2; i + 1 < argc; i += 2) {
     std::string a = argv[i], v = argv[i + 1];
@@ -117,6 +119,7 @@ int main(int argc, char** argv) {
     else if (a == "--n") ns = parse_list(v);
     else if (a == "--skin") skin = std::atof(v.c_str());
     else if (a == "--pwave") pwave = v == "1";
+    else if (a == "--main-only") main_only = v == "1";
   }
   std::printf("case,variant,grains,threads,contacts_per_grain,particle_steps_per_s,bytes_per_grain\n");
   if (mode == "scene") {
@@ -175,6 +178,7 @@ int main(int argc, char** argv) {
                   m.size(), t, double(s.contacts) / m.size(), pps, memory_bytes(m, s) / m.size());
       std::fflush(stdout);
     }
+    if (main_only) return 0;
     // the same grains through the general 3D kernel, and without rolling resistance
     dem::Model m = sc.push;
     m.numerics.threads = 1;

@@ -16,6 +16,7 @@
 // middle of the overlap, branch lengths Ra - U/2 and Rb - U/2 (YADE's ScGeom contact point).
 // Stiffnesses (eqs. 3 and 5): K_n = E_c 2RaRb/(Ra+Rb), K_s = v_c K_n, K_r = beta K_s Ra Rb.
 #pragma once
+#include <algorithm>
 #include <cmath>
 
 namespace dem {
@@ -35,12 +36,13 @@ inline double rolling_radius(const LawParams& p, double ra, double rb) {
 // stored spring is one signed scalar `ft` (force on b along t): carried into the new tangent
 // plane exactly by construction. dv = vb - va (in-plane), wa/wb angular velocities about z.
 // Outputs the force on b (fx, fy) and the torques about z on a and b.
+// `kn` is the normal stiffness K_n = E_c 2RaRb/(Ra+Rb) of eq. 3, precomputed by the caller
+// (PairList::kn; E_c R for a wall).
 template <bool kRolling>
-inline double planar_contact(const LawParams& p, double tan_mu, double nx, double ny, double U,
-                             double ra, double rb, double dvx, double dvy, double wa, double wb,
-                             double dt, double& ft, double& mz, double& fx, double& fy,
-                             double& ta, double& tb) {
-  const double kn = p.E_c * 2.0 * ra * rb / (ra + rb);      // eq. 3
+inline double planar_contact_kn(const LawParams& p, double tan_mu, double kn, double nx, double ny,
+                                double U, double ra, double rb, double dvx, double dvy, double wa,
+                                double wb, double dt, double& ft, double& mz, double& fx,
+                                double& fy, double& ta, double& tb) {
   const double ks = p.nu_c * kn;                             // eq. 3
   const double fn = kn * U;                                  // eq. 1
   // tangential relative velocity of b's contact point w.r.t. a's: (vb + wb x (-rb n)) -
@@ -49,7 +51,7 @@ inline double planar_contact(const LawParams& p, double tan_mu, double nx, doubl
   const double vt = dvx * tx + dvy * ty - (ra * wa + rb * wb);
   ft -= ks * vt * dt;                                        // eq. 2
   const double cap = fn * tan_mu;                            // eq. 4
-  if (ft > cap) ft = cap; else if (ft < -cap) ft = -cap;
+  ft = std::min(std::max(ft, -cap), cap);                    // branch-free clamp
   fx = fn * nx + ft * tx;
   fy = fn * ny + ft * ty;
   // torque of the tangential force: branch (ra - U/2) n for a (force -ft t), -(rb - U/2) n for b
@@ -60,11 +62,22 @@ inline double planar_contact(const LawParams& p, double tan_mu, double nx, doubl
     const double kr = p.beta * ks * ra * rb;                 // eq. 5
     mz -= kr * (wb - wa) * dt;                               // bending = whole z rotation
     const double mcap = p.eta * rolling_radius(p, ra, rb) * fn;  // eq. 6
-    if (mz > mcap) mz = mcap; else if (mz < -mcap) mz = -mcap;
+    mz = std::min(std::max(mz, -mcap), mcap);
     tb += mz;
     ta -= mz;
   }
   return fn;
+}
+
+// The same with K_n computed here from the radii (eq. 3).
+template <bool kRolling>
+inline double planar_contact(const LawParams& p, double tan_mu, double nx, double ny, double U,
+                             double ra, double rb, double dvx, double dvy, double wa, double wb,
+                             double dt, double& ft, double& mz, double& fx, double& fy,
+                             double& ta, double& tb) {
+  const double kn = p.E_c * 2.0 * ra * rb / (ra + rb);      // eq. 3
+  return planar_contact_kn<kRolling>(p, tan_mu, kn, nx, ny, U, ra, rb, dvx, dvy, wa, wb, dt, ft,
+                                     mz, fx, fy, ta, tb);
 }
 
 // General 3D kernel. History: fs (tangential spring on b), m (bending moment on b), mtw (twisting

@@ -196,6 +196,7 @@ void build_wall_pairs(const Model& m, State& s) {
 void rebuild_neighbor_lists(const Model& m, State& s) {
   if (s.skin <= 0) s.skin = m.numerics.skin > 0 ? m.numerics.skin : 0.3 * m.r_mean;
   build_pairs(m, s);
+  fill_pair_constants(m, s);
   build_wall_pairs(m, s);
   s.x_ref = s.x;
   s.y_ref = s.y;
@@ -209,6 +210,18 @@ void rebuild_neighbor_lists(const Model& m, State& s) {
   }
   s.max_disp2 = 0;
   ++s.rebuilds;
+}
+
+void fill_pair_constants(const Model& m, State& s) {
+  PairList& P = s.pairs;
+  const std::size_t np = P.size();
+  P.kn.resize(np);
+  P.inv_rmin.resize(np);
+  for (std::size_t k = 0; k < np; ++k) {
+    const double ra = m.radius[P.i[k]], rb = m.radius[P.j[k]];
+    P.kn[k] = m.material.E_c * 2.0 * ra * rb / (ra + rb);  // eq. 3, as in contact_law.h
+    P.inv_rmin[k] = 1.0 / std::min(ra, rb);
+  }
 }
 
 bool neighbor_lists_stale(const Model& m, const State& s) {

@@ -53,6 +53,7 @@ inline void advance(double& v, double a, double dt, double alpha, bool blocked) 
 template <bool kPlanar, bool kRolling, bool kDamping, bool kSerial>
 void step_impl(const Model& m, State& s) {
   if (neighbor_lists_stale(m, s)) rebuild_neighbor_lists(m, s);
+  if (s.pairs.kn.size() != s.pairs.size()) fill_pair_constants(m, s);
   const LawParams lp = law_params(m);
   const double dt = s.dt;
   const double alpha = m.numerics.damping;
@@ -100,14 +101,14 @@ void step_impl(const Model& m, State& s) {
       const double d = std::sqrt(d2);
       const double inv = 1.0 / d;
       const double U = rs - d;
-      const double ov = U / std::min(ra, rb);
+      const double ov = U * P.inv_rmin[k];
       maxov = std::max(maxov, ov);
       ++ncont;
       if (kPlanar) {
         double fx, fy, ta, tb;
-        P.fn[k] = planar_contact<kRolling>(lp, lp.tan_mu, dx * inv, dy * inv, U, ra, rb,
-                                           s.vx[b] - s.vx[a], s.vy[b] - s.vy[a], s.wz[a], s.wz[b],
-                                           dt, P.fs_x[k], P.m_z[k], fx, fy, ta, tb);
+        P.fn[k] = planar_contact_kn<kRolling>(lp, lp.tan_mu, P.kn[k], dx * inv, dy * inv, U, ra,
+                                              rb, s.vx[b] - s.vx[a], s.vy[b] - s.vy[a], s.wz[a],
+                                              s.wz[b], dt, P.fs_x[k], P.m_z[k], fx, fy, ta, tb);
         P.f_x[k] = fx; P.f_y[k] = fy;
         if (kSerial) {
           s.fx[a] -= fx; s.fy[a] -= fy; s.tz[a] += ta;
@@ -188,7 +189,7 @@ void step_impl(const Model& m, State& s) {
         const double tmu = m.wall_tan_mu[w];
         if (kPlanar) {
           double bx, by, ta, tb;
-          WP.fn[k] = planar_contact<kRolling>(lp, tmu, -wl.normal[0], -wl.normal[1], U, ra, ra,
+          WP.fn[k] = planar_contact_kn<kRolling>(lp, tmu, lp.E_c * ra, -wl.normal[0], -wl.normal[1], U, ra, ra,
                                               s.wall_vx[w] - s.vx[i], s.wall_vy[w] - s.vy[i],
                                               s.wz[i], 0.0, dt, WP.fs_x[k], WP.m_z[k], bx, by, ta, tb);
           WP.f_x[k] = -bx; WP.f_y[k] = -by;
@@ -218,7 +219,8 @@ void step_impl(const Model& m, State& s) {
       } else {
         const double mass = m.mass[i];
         fx += mass * gx; fy += mass * gy; fz += mass * gz;
-        s.fx[i] = fx; s.fy[i] = fy; s.fz[i] = fz; s.tx[i] = tx; s.ty[i] = ty; s.tz[i] = tz;
+        s.fx[i] = fx; s.fy[i] = fy; s.tz[i] = tz;
+        if (!kPlanar) { s.fz[i] = fz; s.tx[i] = tx; s.ty[i] = ty; }  // planar: they stay 0
         const double im = m.inv_mass[i], ii = m.inv_inertia[i];
         const uint8_t bl = m.blocked[i];
         advance<kDamping>(s.vx[i], fx * im, dt, alpha, bl & kDofX);

@@ -23,6 +23,9 @@ struct PairList {
   // per-step outputs: force on j (i gets the opposite) [N], torques on i and j [N m]
   std::vector<double> f_x, f_y, f_z, ti_x, ti_y, ti_z, tj_x, tj_y, tj_z;
   std::vector<double> fn;              // normal force magnitude, 0 when not touching [N]
+  // constants of the pair, derived from the radii when the list is built (no division in the
+  // step): normal stiffness K_n = E_c 2RaRb/(Ra+Rb) (eq. 3) [N/m] and 1/min(Ra,Rb) [1/m]
+  std::vector<double> kn, inv_rmin;
   // incidence (CSR, built at rebuild): for grain g, entries inc[off[g]..off[g+1]) are
   // pair indices; the high bit marks that g is the pair's j.
   std::vector<uint32_t> inc_off, inc;

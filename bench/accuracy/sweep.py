@@ -121,6 +121,8 @@ SETTINGS = [
     ("fast", {"dt_safety": 0.8, "wall_velocity": 0.1}, "fast preset"),
     ("dt0.8_v0.2", {"dt_safety": 0.8, "wall_velocity": 0.2}, "combined"),
     ("dt0.8_v0.2_ms10", {"dt_safety": 0.8, "wall_velocity": 0.2, "mass_scaling": 10}, "combined"),
+    ("v0.1_ms10", {"dt_safety": 0.5, "wall_velocity": 0.1, "mass_scaling": 10}, "combined"),
+    ("dt0.8_v0.1_ms10", {"dt_safety": 0.8, "wall_velocity": 0.1, "mass_scaling": 10}, "combined"),
 ]
 REFERENCE = SETTINGS[0][0]
 DEFAULT_DT, DEFAULT_V = 0.5, 0.05

@@ -107,6 +107,32 @@ TEST(JobRunner, TinyEarthPressureRunCompletesWithResultFile) {
   fs::remove_all(out);
 }
 
+// params.wall_ramp: the wall starts from rest, v = V sqrt(u / u_ramp) (from 5% of V), so it
+// reaches u_ramp in about 2 u_ramp / V (1.95 with the 5% start) and then moves at V.
+TEST(JobRunner, WallRampDelaysThePushByTheRampTime) {
+  auto push_time = [](double ramp) {
+    json job = tiny_earth_pressure();
+    job["params"]["wall_ramp"] = ramp;
+    const std::string out = temp_dir("ramp" + std::to_string(static_cast<int>(ramp * 1000)));
+    RunOptions opt;
+    opt.out_dir = out;
+    RunResult r = run_job(job, opt);
+    EXPECT_EQ(r.status, RunResult::Status::kSucceeded) << r.error;
+    const json sj = read_json(out + "/series.json");
+    int it = -1;
+    for (std::size_t k = 0; k < sj["columns"].size(); ++k)
+      if (sj["columns"][k] == "time") it = static_cast<int>(k);
+    EXPECT_GE(it, 0);
+    const json& rows = sj["rows"];
+    const double t = rows.back()[it].get<double>() - rows.front()[it].get<double>();
+    fs::remove_all(out);
+    return t;
+  };
+  const double V = 0.2, h = 0.1, u_end = 0.03 * h, u_r = 0.01 * h;
+  EXPECT_NEAR(push_time(0.0) / (u_end / V), 1.0, 0.03);
+  EXPECT_NEAR(push_time(0.01) / ((1.95 * u_r + (u_end - u_r)) / V), 1.0, 0.03);
+}
+
 TEST(JobRunner, ResumedRunMatchesUninterruptedRun) {
   const std::string a = temp_dir("full"), b = temp_dir("resumed");
   RunOptions oa;

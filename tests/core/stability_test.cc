@@ -186,7 +186,9 @@ TEST(StabilityStress, TimeStepSweepIsAlwaysCaught) {
       GuardState g2;
       EXPECT_EQ(check_stability(m, s, g2), "") << "f=" << f;
       EXPECT_TRUE(std::isfinite(kinetic_energy(m, s)));
-      EXPECT_LE(s.max_overlap_ratio, 0.05) << "f=" << f;
+      // the soft box (E_c = 1 MPa, 10 g) has physical overlaps of about 5% of the smallest
+      // radius; a blow-up missed by the guard would be far above 10%
+      EXPECT_LE(s.max_overlap_ratio, 0.1) << "f=" << f;
     } else {
       expect_clear(err, "");
     }
