@@ -735,8 +735,15 @@ RunResult Runner::run() {
   write_atomic(opt_.out_dir + "/job.json", job_.dump(2));
   std::string err = setup();
   if (!err.empty()) { res.error = err; return res; }
-  const int threads = job_["numerics"]["threads"].get<int>() > 0 ? job_["numerics"]["threads"].get<int>()
-                                                                  : std::max(1, opt_.threads);
+  // the runner's choice (numerics.threads = 0): the threads it was given, but one thread below
+  // 2,000 grains, where a second thread gains nothing (docs/benchmarks.md: 1,000 grains 46-55 M
+  // particle-steps/s on two threads against 55 M on one; the 2,800 of the seed scene 52 M
+  // against 38 M). The result does not depend on it: the step is bitwise the same for any
+  // thread count.
+  constexpr std::size_t kParallelFrom = 2000;
+  const int threads = job_["numerics"]["threads"].get<int>() > 0
+                          ? job_["numerics"]["threads"].get<int>()
+                          : (S_.push.size() < kParallelFrom ? 1 : std::max(1, opt_.threads));
   S_.settle.numerics.threads = S_.push.numerics.threads = threads;
   threads_ = threads;
   bool resumed = false;

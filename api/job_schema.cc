@@ -28,7 +28,7 @@ const double kInf = std::numeric_limits<double>::infinity();
 std::vector<Field> common_fields() {
   return {
       {"/numerics/preset", Type::kEnum, "default", 0, 0, false, false, "-",
-       "accuracy preset: sets dt_safety and the wall velocity where not given (docs/benchmarks.md)",
+       "accuracy preset: sets dt_safety, the wall velocity and the mass scaling where not given; GET /scenes states its measured error (docs/benchmarks.md)",
        {"fast", "default", "reference"}},
       {"/numerics/dt", Type::kNumber, 0.0, 0, 1, false, false, "s",
        "time step; 0 = dt_safety x stable estimate", {}},
@@ -296,6 +296,41 @@ std::vector<FieldError> validate_job(const json& job) {
   return errs;
 }
 
+const std::vector<AccuracyPreset>& accuracy_presets() {
+  // Settings, and their error measured against the reference setting on the same packings by
+  // bench/accuracy/run_sweep.sh (the table in docs/benchmarks.md; d50 = 5 mm, 3 seeds, one
+  // engine thread). Errors: median over the seeds of |setting - reference| / reference for K_max
+  // (K averaged over 0.005 of u/h) and residual K (mean K over u/h 0.10-0.15), and of
+  // |difference| for u/h at K_max; push_s the median wall time of the push.
+  // Measured 2026-12-14 (bench/accuracy/out/table.md, rows fast, dt0.8 and reference). Almost
+  // all of the error is the wall velocity's: K grows with the inertial number, while the time
+  // step has no effect above the seed scatter up to dt_safety 1 (docs/benchmarks.md).
+  auto err = [](double kmax, double kmax_worst, double du, double kres, double kres_worst,
+                double contacts, double push_s) {
+    return json{{"K_max_pct", kmax}, {"K_max_pct_worst", kmax_worst}, {"u_at_K_max", du},
+                {"K_residual_pct", kres}, {"K_residual_pct_worst", kres_worst},
+                {"contacts_end_pct", contacts}, {"push_s_d50_5mm_1_thread", push_s},
+                {"against", "reference"}, {"seeds", 3},
+                {"measured_by", "bench/accuracy/run_sweep.sh (docs/benchmarks.md)"}};
+  };
+  static const std::vector<AccuracyPreset> kPresets = {
+      {"fast", 0.8, 0.1, 1.0, err(70.6, 93.6, 0.038, 52.5, 54.4, 20.1, 13.5)},
+      {"default", 0.8, 0.05, 1.0, err(35.6, 44.6, 0.013, 25.7, 26.3, 11.6, 29.1)},
+      {"reference", 0.8, 0.0125, 1.0,
+       {{"push_s_d50_5mm_1_thread", 170}, {"seeds", 3},
+        {"note", "the slowest wall of the sweep; halving the wall speed again from 0.025 m/s changed "
+                 "K_max by 11% and residual K by 9%, so it is not yet the quasi-static limit. The "
+                 "scatter between packings (std over 3 seeds) is 41% in K_max, 25% in residual K"},
+        {"measured_by", "bench/accuracy/run_sweep.sh (docs/benchmarks.md)"}}}};
+  return kPresets;
+}
+
+const AccuracyPreset& accuracy_preset(const std::string& name) {
+  for (const AccuracyPreset& a : accuracy_presets())
+    if (name == a.name) return a;
+  return accuracy_presets()[1];  // "default" (the schema only lets the names above through)
+}
+
 json normalize_job(const json& job) {
   const std::string scene = job.at("scene").get<std::string>();
   json out = {{"scene", scene}};
@@ -312,12 +347,16 @@ json normalize_job(const json& job) {
     if (!job.contains(json::json_pointer("/params/count"))) out["params"]["count"] = count;
   }
   // accuracy presets (their error is measured in docs/benchmarks.md): the time-step safety
-  // factor and, for earth_pressure, the wall velocity, each only where the job does not set it
-  const std::string acc = out["numerics"]["preset"].get<std::string>();
-  if (out["numerics"]["dt_safety"].get<double>() == 0)
-    out["numerics"]["dt_safety"] = acc == "fast" ? 0.8 : acc == "reference" ? 0.25 : 0.5;
-  if (scene == "earth_pressure" && !job.contains(json::json_pointer("/params/wall_velocity")))
-    out["params"]["wall_velocity"] = acc == "fast" ? 0.1 : acc == "reference" ? 0.025 : 0.05;
+  // factor and, for earth_pressure, the wall velocity and the mass scaling, each only where the
+  // job does not set it
+  const AccuracyPreset& acc = accuracy_preset(out["numerics"]["preset"].get<std::string>());
+  if (out["numerics"]["dt_safety"].get<double>() == 0) out["numerics"]["dt_safety"] = acc.dt_safety;
+  if (scene == "earth_pressure") {
+    if (!job.contains(json::json_pointer("/params/wall_velocity")))
+      out["params"]["wall_velocity"] = acc.wall_velocity;
+    if (!job.contains(json::json_pointer("/numerics/mass_scaling")))
+      out["numerics"]["mass_scaling"] = acc.mass_scaling;
+  }
   return out;
 }
 
@@ -356,10 +395,17 @@ json scenes_catalog() {
     } else {
       sc["description"] = "N spheres generated at random in a box and settled under gravity";
     }
-    sc["accuracy_presets"] = {
-        {"fast", {{"dt_safety", 0.8}, {"wall_velocity", 0.1}, {"error", "see docs/benchmarks.md"}}},
-        {"default", {{"dt_safety", 0.5}, {"wall_velocity", 0.05}, {"error", "see docs/benchmarks.md"}}},
-        {"reference", {{"dt_safety", 0.25}, {"wall_velocity", 0.025}, {"error", "reference"}}}};
+    json presets = json::object();
+    for (const AccuracyPreset& a : accuracy_presets()) {
+      json e = {{"dt_safety", a.dt_safety}};
+      if (name == "earth_pressure") {
+        e["wall_velocity"] = a.wall_velocity;
+        e["mass_scaling"] = a.mass_scaling;
+        e["error"] = a.error;
+      }
+      presets[a.name] = e;
+    }
+    sc["accuracy_presets"] = presets;
     scenes.push_back(sc);
   }
   return {{"version", 1}, {"scenes", scenes}};

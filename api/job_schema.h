@@ -19,6 +19,18 @@ struct FieldError {
 // Returns the list of problems (empty when the job is valid).
 std::vector<FieldError> validate_job(const nlohmann::json& job);
 
+// An accuracy preset (numerics.preset): the settings it fills where a job leaves them out, and
+// the error it was measured to have against the reference setting (docs/benchmarks.md).
+struct AccuracyPreset {
+  std::string name;
+  double dt_safety;      // safety factor on the stable time step [-]
+  double wall_velocity;  // earth_pressure wall speed [m/s]
+  double mass_scaling;   // earth_pressure inertial density scaling [-]
+  nlohmann::json error;  // measured error and push time, with the command that measured it
+};
+const std::vector<AccuracyPreset>& accuracy_presets();
+const AccuracyPreset& accuracy_preset(const std::string& name);  // "default" for an unknown name
+
 // The job with every default filled in. Precondition: validate_job(job) is empty.
 nlohmann::json normalize_job(const nlohmann::json& job);
 

@@ -32,6 +32,10 @@ def metrics(run):
     parts = load(os.path.join(d, "particles.json"))
     m = {}
     m["d50_mm"] = job["params"]["d50"] * 1000
+    m["wall_velocity"] = job["params"]["wall_velocity"]
+    m["dt_safety"] = job["numerics"]["dt_safety"]
+    m["mass_scaling"] = job["numerics"].get("mass_scaling", 1.0)
+    m["settle_g"] = job["params"]["settle_gravity_factor"]
     m["grains"] = s["settle"].get("grains", s["particles"])
     m["e0_3d"] = s["settle"]["e0_3d"]
     m["e0_2d"] = s["settle"]["e0_2d"]
@@ -109,8 +113,8 @@ ROWS = [
     ("residual K (mean over u/h 0.10-0.15)", "K_res", "-"),
     ("post-peak drop of K [%]", "drop_pct", "softening to an asymptote"),
     ("curved shear zone found", "zone_found", "yes"),
-    ("curved zone inclination to the horizontal [deg]", "zone_incl", "about 40"),
-    ("curved zone thickness [d50]", "zone_thick_d50", "about 10 (d50 = 5 mm)"),
+    ("curved zone inclination to the horizontal [deg] (best path, also when not found)", "zone_incl", "about 40"),
+    ("curved zone thickness [d50] (width above 5 deg across the best path)", "zone_thick_d50", "about 10 (d50 = 5 mm)"),
     ("radial zone found", "radial_found", "d50 = 1-2 mm only"),
     ("radial zone inclination to the vertical [deg]", "radial_incl", "30 (2 mm), 50 (1 mm)"),
     ("max grain rotation |omega| [deg]", "max_rot", "about 75"),
@@ -152,8 +156,10 @@ def main():
         lines.append("| %s | %s | %s |" % (name, paper, " | ".join(vals)))
     lines += ["", "Runs:", ""]
     for k, (r, m) in enumerate(zip(a.runs, ms)):
-        lines.append("- run %d: `%s` (d50 = %g mm, boundary %s, wall-grain clearance %s d50)"
-                     % (k + 1, r, m["d50_mm"], m["boundary"], m["clearance"]))
+        lines.append("- run %d: `%s` (d50 = %g mm, wall %g m/s, dt_safety %g, mass scaling %g, "
+                     "deposition at %g g, boundary %s, wall-grain clearance %s d50)"
+                     % (k + 1, r, m["d50_mm"], m["wall_velocity"], m["dt_safety"],
+                        m["mass_scaling"], m["settle_g"], m["boundary"], m["clearance"]))
     if a.notes and os.path.exists(a.notes):
         lines += ["", open(a.notes).read().rstrip()]
     os.makedirs(os.path.dirname(a.out) or ".", exist_ok=True)

@@ -117,6 +117,7 @@ export class JobForm {
       input = el('select', { id });
       for (const c of f.enum) input.append(el('option', { value: c, text: c, selected: c === value }));
       if (f.pointer === '/params/preset') input.addEventListener('change', () => this.applyPreset(input.value));
+      if (f.pointer === '/numerics/preset') input.addEventListener('change', () => this.applyAccuracy(input.value));
     } else {
       const numeric = f.type === 'number' || f.type === 'integer';
       input = el('input', {
@@ -138,7 +139,36 @@ export class JobForm {
       hint, error);
     input.addEventListener('input', () => this.clearError(f.pointer));
     this.inputs.set(f.pointer, { field: f, input, error, row });
+    if (f.pointer === '/numerics/preset') {
+      this.accuracyNote = el('small', { class: 'hint accuracy-note', id: `${id}-accuracy` });
+      row.append(this.accuracyNote);
+      this.showAccuracy(value);
+    }
     return row;
+  }
+
+  // The measured error of an accuracy preset (GET /scenes, from bench/accuracy/run_sweep.sh).
+  showAccuracy(name) {
+    const a = this.scene && this.scene.accuracy_presets && this.scene.accuracy_presets[name];
+    if (!this.accuracyNote) return;
+    const e = a && a.error;
+    if (!e) { this.accuracyNote.textContent = ''; return; }
+    this.accuracyNote.textContent = e.K_max_pct != null
+      ? `measured against the reference (${e.seeds} packings): K_max +${e.K_max_pct}%, residual K +${e.K_residual_pct}%, push ${e.push_s_d50_5mm_1_thread} s at d50 = 5 mm`
+      : (e.note ? `reference: ${e.note}` : '');
+  }
+
+  // Selecting an accuracy preset fills the settings it stands for (the form sends every field,
+  // so they must show the preset's values).
+  applyAccuracy(name) {
+    const a = this.scene && this.scene.accuracy_presets && this.scene.accuracy_presets[name];
+    this.showAccuracy(name);
+    if (!a) return;
+    const map = { dt_safety: '/numerics/dt_safety', wall_velocity: '/params/wall_velocity', mass_scaling: '/numerics/mass_scaling' };
+    for (const [k, ptr] of Object.entries(map)) {
+      const e = this.inputs.get(ptr);
+      if (e && a[k] != null) { e.input.value = String(a[k]); this.clearError(ptr); }
+    }
   }
 
   applyPreset(name) {

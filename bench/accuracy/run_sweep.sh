@@ -21,4 +21,9 @@ if [ ! -x "$DEM" ]; then
   cmake --build build -j2 --target dem
   DEM=build/server/dem
 fi
-exec /usr/bin/python3 bench/accuracy/sweep.py --dem "$DEM" "$@"
+/usr/bin/python3 bench/accuracy/sweep.py --dem "$DEM" "$@"
+# a full sweep (every seed and setting of the table) goes into the docs
+case " $* " in
+  *" --quick "*|*" --settings "*|*" --seeds "*) ;;
+  *) bench/accuracy/publish.sh ;;
+esac

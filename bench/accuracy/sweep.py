@@ -108,7 +108,8 @@ REPO = os.path.dirname(os.path.dirname(HERE))
 # (always written explicitly, so the accuracy presets never fill them in).
 # The first entry is the reference: the most refined setting, the one errors are measured from.
 SETTINGS = [
-    ("reference", {"dt_safety": 0.25, "wall_velocity": 0.025}, "reference preset"),
+    ("reference", {"dt_safety": 0.8, "wall_velocity": 0.0125}, "reference preset: the slowest wall"),
+    ("dt0.25_v0.025", {"dt_safety": 0.25, "wall_velocity": 0.025}, "time step and wall velocity"),
     ("default", {"dt_safety": 0.5, "wall_velocity": 0.05}, "default preset"),
     ("dt0.8", {"dt_safety": 0.8, "wall_velocity": 0.05}, "time step"),
     ("dt1.0", {"dt_safety": 1.0, "wall_velocity": 0.05}, "time step"),

@@ -41,6 +41,38 @@ TEST(JobSchema, PresetsFillD50AndCountUnlessGiven) {
   EXPECT_DOUBLE_EQ(j["params"]["d50"], 0.002);
 }
 
+TEST(JobSchema, AccuracyPresetsFillTheirSettingsUnlessGivenAndStateTheirError) {
+  for (const AccuracyPreset& a : accuracy_presets()) {
+    json j = normalize_job({{"scene", "earth_pressure"}, {"numerics", {{"preset", a.name}}}});
+    EXPECT_DOUBLE_EQ(j["numerics"]["dt_safety"], a.dt_safety) << a.name;
+    EXPECT_DOUBLE_EQ(j["params"]["wall_velocity"], a.wall_velocity) << a.name;
+    EXPECT_DOUBLE_EQ(j["numerics"]["mass_scaling"], a.mass_scaling) << a.name;
+    // what the job gives wins over the preset
+    j = normalize_job({{"scene", "earth_pressure"},
+                       {"numerics", {{"preset", a.name}, {"dt_safety", 0.3}, {"mass_scaling", 2.0}}},
+                       {"params", {{"wall_velocity", 0.07}}}});
+    EXPECT_DOUBLE_EQ(j["numerics"]["dt_safety"], 0.3);
+    EXPECT_DOUBLE_EQ(j["numerics"]["mass_scaling"], 2.0);
+    EXPECT_DOUBLE_EQ(j["params"]["wall_velocity"], 0.07);
+  }
+  // GET /scenes states each preset's settings and its measured error, with the command
+  const json cat = scenes_catalog();
+  bool seen = false;
+  for (const json& sc : cat["scenes"]) {
+    if (sc["name"] != "earth_pressure") continue;
+    seen = true;
+    for (const AccuracyPreset& a : accuracy_presets()) {
+      const json& e = sc["accuracy_presets"][a.name];
+      EXPECT_DOUBLE_EQ(e["dt_safety"], a.dt_safety);
+      EXPECT_TRUE(e["error"].contains("measured_by")) << e.dump();
+    }
+  }
+  EXPECT_TRUE(seen);
+  // box_settle takes only the time-step factor from a preset
+  json b = normalize_job({{"scene", "box_settle"}, {"numerics", {{"preset", "fast"}}}});
+  EXPECT_DOUBLE_EQ(b["numerics"]["mass_scaling"], 1.0);
+}
+
 TEST(JobSchema, ErrorsNameTheFieldAndTheRange) {
   auto errs = validate_job({{"scene", "earth_pressure"}, {"params", {{"d50", -1}}}});
   ASSERT_EQ(errs.size(), 1u);

@@ -160,6 +160,14 @@ await check('page loads, the form is generated from /api/v1/scenes and the event
   assert(await page.inputValue(inp('/params/d50')) === '0.002', 'preset sets d50');
   assert(await page.inputValue(inp('/params/count')) === '15600', 'preset sets count');
   assert(await page.inputValue(inp('/params/preset')) === 'd50_2mm', 'preset select follows');
+  // an accuracy preset fills its settings and shows its measured error (from GET /scenes)
+  await page.$$eval('#form-root details.group', (ds) => ds.forEach((d) => { d.open = true; }));
+  await page.selectOption(inp('/numerics/preset'), 'fast');
+  const fast = ep.accuracy_presets.fast;
+  assert(await page.inputValue(inp('/params/wall_velocity')) === String(fast.wall_velocity), 'fast sets the wall velocity');
+  assert(await page.inputValue(inp('/numerics/dt_safety')) === String(fast.dt_safety), 'fast sets dt_safety');
+  const note = await page.textContent('.field[data-pointer="/numerics/preset"] .accuracy-note');
+  assert(note.includes(`+${fast.error.K_max_pct}%`), `the preset's measured error is shown: ${note}`);
 });
 
 await check('submit a small earth-pressure job through the form; its bar reaches 100% from the event stream', async () => {
