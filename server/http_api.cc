@@ -554,6 +554,17 @@ void Api::run_stream(StreamSink& sink, std::string job_id, bool has_last_id, lon
         has_end = true;
       }
     }
+    // The store records a job's end before the bus publishes its last event: a stream opened
+    // in between waits a moment for that event rather than ending without its id.
+    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(300);
+    while (terminal && !has_end && std::chrono::steady_clock::now() < until) {
+      const long long after = replay.empty() ? cursor : replay.back().id;
+      for (const auto& e : bus_.wait_after(after, job_id, std::chrono::milliseconds(50))) {
+        replay.push_back(e);
+        if (e.type == "state" && is_terminal(parse_state(e.data.value("state", "")).value_or(JobState::kQueued)))
+          has_end = true;
+      }
+    }
     if (terminal && !has_end) {
       // The job ended before the replayed range: send its final state (without an id, so
       // the client's Last-Event-ID stays where it was) and end the stream.
