@@ -53,7 +53,8 @@ inline void advance(double& v, double a, double dt, double alpha, bool blocked) 
 template <bool kPlanar, bool kRolling, bool kDamping, bool kSerial>
 void step_impl(const Model& m, State& s) {
   if (neighbor_lists_stale(m, s)) rebuild_neighbor_lists(m, s);
-  if (s.pairs.kn.size() != s.pairs.size()) fill_pair_constants(m, s);
+  // missing (a restored state) or made for another material (a state stepped by another model)
+  if (s.pairs.kn.size() != s.pairs.size() || s.pairs.kn_E_c != m.material.E_c) fill_pair_constants(m, s);
   const LawParams lp = law_params(m);
   const double dt = s.dt;
   const double alpha = m.numerics.damping;

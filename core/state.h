@@ -26,6 +26,7 @@ struct PairList {
   // constants of the pair, derived from the radii when the list is built (no division in the
   // step): normal stiffness K_n = E_c 2RaRb/(Ra+Rb) (eq. 3) [N/m] and 1/min(Ra,Rb) [1/m]
   std::vector<double> kn, inv_rmin;
+  double kn_E_c = 0;                   // the E_c [Pa] that kn was computed with
   // incidence (CSR, built at rebuild): for grain g, entries inc[off[g]..off[g+1]) are
   // pair indices; the high bit marks that g is the pair's j.
   std::vector<uint32_t> inc_off, inc;

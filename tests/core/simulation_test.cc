@@ -240,5 +240,29 @@ TEST(MassScaling, BelowOneIsRejected) {
   EXPECT_NE(finalize_model(m).find("mass_scaling"), std::string::npos);
 }
 
+// The per-pair constants (PairList::kn) follow the model that steps the state: a state stepped
+// by a stiffer model at once gets that model's K_n = E_c R (equal radii), not the stale one.
+TEST(PairConstants, FollowTheSteppingModelsMaterial) {
+  const double R = 0.01, U = 1e-4;
+  auto model = [&](double E) {
+    Model m = empty_model(E);
+    add_sphere(m, R, kDofPlanar);
+    add_sphere(m, R, kDofPlanar);
+    finalize_or_fail(m);
+    return m;
+  };
+  Model soft = model(1e7), stiff = model(2e7);
+  State s;
+  init_state(soft, s);
+  s.x[1] = 2 * R - U;
+  s.dt = 1e-9;
+  step(soft, s);
+  ASSERT_EQ(s.pairs.size(), 1u);
+  EXPECT_NEAR(s.pairs.fn[0] / (1e7 * R * U), 1.0, 1e-3);
+  const double u_now = 2 * R - (s.x[1] - s.x[0]);
+  step(stiff, s);
+  EXPECT_NEAR(s.pairs.fn[0] / (2e7 * R * u_now), 1.0, 1e-3);
+}
+
 }  // namespace
 }  // namespace dem
