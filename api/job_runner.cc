@@ -147,14 +147,14 @@ class Runner {
   // constant acceleration, v/v_wall = sqrt(u / u_ramp), over u/h = params.wall_ramp (started at
   // 5% so that it moves at all); a sudden start sends a stress wave that shows as a spike of K.
   // A function of the displacement, not of time, so a resumed run follows the same profile.
-  // sense of rotation in the main curved zone (analysis_shear.h): +1 passive, -1 active
-  int curved_sense() const {
-    return job_["params"].value("mode", std::string("passive")) == "active" ? -1 : +1;
-  }
   double ramp(double u) const {
-    const double ur = job_["params"].value("wall_ramp", 0.0);
-    if (!(ur > 0) || u >= ur) return 1.0;
-    return std::max(0.05, std::sqrt(u / ur));
+    if (!(wall_ramp_ > 0) || u >= wall_ramp_) return 1.0;
+    return std::max(0.05, std::sqrt(u / wall_ramp_));
+  }
+  // +1 passive (the wall moves into the body; the curved zone turns clockwise, analysis_shear.h),
+  // -1 active
+  int mode_sign() const {
+    return job_["params"].value("mode", std::string("passive")) == "active" ? -1 : +1;
   }
   double u_over_h() const {
     return std::abs(S_.state.wall_dx[S_.wall]) / S_.h;
@@ -181,6 +181,7 @@ class Runner {
   int settle_stage_ = 0;              // 0 deposition under increased gravity, 1 at 1 g
   int64_t removed_ = 0;
   int threads_ = 1;
+  double wall_ramp_ = 0;  // params.wall_ramp [-], read at the start of push()
   std::vector<double> trim_x_, trim_y_, trim_r_;  // grains kept by the trim [m]
   dem::GuardState guard_;
   int64_t total_steps_ = 0;
@@ -370,7 +371,7 @@ std::string Runner::take_frame(const dem::Model& m) {
   make_dirs(dir);
   const dem::Rect body = body_rect(m);
   Analysis a = analyse_frame(f, body, S_.d50, job_["output"]["window"], job_["output"]["stride"], S_.h,
-                             curved_sense());
+                             mode_sign());
   if (a.grids) {
     write_atomic(dir + "/void_ratio.json", grid_json(a.e, "-").dump());
     write_atomic(dir + "/rotation.json", grid_json(a.w, "deg").dump());
@@ -580,7 +581,8 @@ std::string Runner::push() {
   dem::State& s = S_.state;
   const dem::Model& m = S_.push;
   const json& p = job_["params"];
-  const double v = p["wall_velocity"].get<double>() * (p["mode"] == "passive" ? 1 : -1);
+  const double v = p["wall_velocity"].get<double>() * mode_sign();
+  wall_ramp_ = p.value("wall_ramp", 0.0);  // absent in jobs checkpointed before it existed
   const double end = p["u_over_h_end"];
   const double every = job_["output"]["series_every"], fevery = job_["output"]["frame_every"];
   const int gi = m.numerics.guard_interval;
@@ -736,9 +738,9 @@ RunResult Runner::run() {
   std::string err = setup();
   if (!err.empty()) { res.error = err; return res; }
   // the runner's choice (numerics.threads = 0): the threads it was given, but one thread below
-  // 2,000 grains, where a second thread gains nothing (docs/benchmarks.md: 1,000 grains 46-55 M
-  // particle-steps/s on two threads against 55 M on one; the 2,800 of the seed scene 52 M
-  // against 38 M). The result does not depend on it: the step is bitwise the same for any
+  // 2,000 grains, where a second thread gains nothing (docs/benchmarks_throughput.csv: 1,000
+  // grains in a layer 54.5 M particle-steps/s on two threads against 55.0 M on one; the 2,800 of
+  // the seed scene 52 M against 38 M). The result does not depend on it: the step is bitwise the same for any
   // thread count.
   constexpr std::size_t kParallelFrom = 2000;
   const int threads = job_["numerics"]["threads"].get<int>() > 0
@@ -825,7 +827,7 @@ RunResult Runner::run() {
       const json& b = entry["body"];
       Analysis a = analyse_frame(f, dem::Rect{b[0], b[1], b[2], b[3]}, S_.d50,
                                  job_["output"]["window"], job_["output"]["stride"], S_.h,
-                                 curved_sense());
+                                 mode_sign());
       w.write_frame(f, a.extras);
     }
     ResultSeries rs{series_.names, series_.units, series_.cols};

@@ -244,6 +244,18 @@ void check_unknown(const json& obj, const std::string& prefix, const std::vector
 
 }  // namespace
 
+namespace {
+// P-wave time step estimate [s] of a normalised job, before any grain exists: the smallest
+// possible radius (box_settle r_min; earth_pressure 0.25 d50, diameters from 0.5 d50) over the
+// wave speed sqrt(E_c / rho) with the inertial density rho x mass_scaling (core pwave_dt)
+double pwave_estimate(const json& n) {
+  const json& p = n["params"];
+  const double rmin = n["scene"] == "box_settle" ? p["r_min"].get<double>() : 0.25 * p["d50"].get<double>();
+  const double rho = p["material"]["density"].get<double>() * n["numerics"]["mass_scaling"].get<double>();
+  return rmin / std::sqrt(p["material"]["E_c"].get<double>() / rho);
+}
+}  // namespace
+
 std::vector<FieldError> validate_job(const json& job) {
   std::vector<FieldError> errs;
   if (!job.is_object()) return {{"", "the job must be a JSON object"}};
@@ -283,10 +295,7 @@ std::vector<FieldError> validate_job(const json& job) {
   if (dt > 0) {
     // stable estimate for a fixed dt: P-wave time of the smallest grain (with a margin of 2:
     // the stiffness estimate of a dense packing is at most about this)
-    const double rmin = scene == "box_settle" ? p["r_min"].get<double>() : 0.25 * p["d50"].get<double>();
-    const double rho = p["material"]["density"].get<double>() * n["numerics"]["mass_scaling"].get<double>();
-    const double c = std::sqrt(p["material"]["E_c"].get<double>() / rho);  // inertial density
-    const double est = rmin / c;
+    const double est = pwave_estimate(n);
     if (dt > est) {
       std::ostringstream os;
       os << "must be at most the stable estimate " << est << " s (P-wave time of the smallest grain)";
@@ -328,7 +337,8 @@ const std::vector<AccuracyPreset>& accuracy_presets() {
 const AccuracyPreset& accuracy_preset(const std::string& name) {
   for (const AccuracyPreset& a : accuracy_presets())
     if (name == a.name) return a;
-  return accuracy_presets()[1];  // "default" (the schema only lets the names above through)
+  // the schema only lets the names above through
+  return name == "default" ? accuracy_presets()[1] : accuracy_preset("default");
 }
 
 json normalize_job(const json& job) {
@@ -420,9 +430,7 @@ std::vector<FieldError> check_limits(const json& n, const JobLimits& lim) {
   const json& p = n["params"];
   const json& num = n["numerics"];
   const bool box = n["scene"] == "box_settle";
-  const double rmin = box ? p["r_min"].get<double>() : 0.25 * p["d50"].get<double>();
-  const double rho = p["material"]["density"].get<double>() * num["mass_scaling"].get<double>();
-  const double est = rmin / std::sqrt(p["material"]["E_c"].get<double>() / rho);
+  const double est = pwave_estimate(n);
   const double dt = num["dt"].get<double>() > 0 ? num["dt"].get<double>() : num["dt_safety"].get<double>() * est;
   const double t = box ? p["duration"].get<double>()
                        : p["u_over_h_end"].get<double>() * p["height"].get<double>() / p["wall_velocity"].get<double>();

@@ -1,6 +1,7 @@
 // model.cc: building and checking the immutable model; sizing the state.
 #include "core/model.h"
 
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -92,6 +93,8 @@ std::string finalize_model(Model& m) {
   if (planar && m.gravity[2] != 0) planar = false;
   m.planar = planar;
   m.r_mean = n ? rsum / n : 0;
+  static std::atomic<uint64_t> next_id{1};
+  m.id = next_id++;
   return err.str();
 }
 

@@ -93,6 +93,7 @@ struct Model {
   double domain_lo[3] = {0, 0, 0}, domain_hi[3] = {0, 0, 0};
 
   // derived by finalize_model(); read-only afterwards
+  uint64_t id = 0;                   // unique per finalize_model() call (copies share it)
   bool planar = false;               // every free grain has kDofPlanar blocked and walls are in-plane
   double tan_mu = 0;                 // tan(friction) grains [-]
   std::vector<double> wall_tan_mu;   // tan(friction) per wall [-]; +inf for kNoSlip

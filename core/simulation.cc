@@ -53,8 +53,11 @@ inline void advance(double& v, double a, double dt, double alpha, bool blocked) 
 template <bool kPlanar, bool kRolling, bool kDamping, bool kSerial>
 void step_impl(const Model& m, State& s) {
   if (neighbor_lists_stale(m, s)) rebuild_neighbor_lists(m, s);
-  // missing (a restored state) or made for another material (a state stepped by another model)
-  if (s.pairs.kn.size() != s.pairs.size() || s.pairs.kn_E_c != m.material.E_c) fill_pair_constants(m, s);
+  // missing (a restored state), or made for another model (a state stepped by another model,
+  // or a material changed after finalize_model)
+  const PairList& pc = s.pairs;
+  if (pc.kn.size() != pc.size() || pc.kn_model != m.id || pc.kn_E_c != m.material.E_c)
+    fill_pair_constants(m, s);
   const LawParams lp = law_params(m);
   const double dt = s.dt;
   const double alpha = m.numerics.damping;

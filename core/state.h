@@ -27,6 +27,7 @@ struct PairList {
   // step): normal stiffness K_n = E_c 2RaRb/(Ra+Rb) (eq. 3) [N/m] and 1/min(Ra,Rb) [1/m]
   std::vector<double> kn, inv_rmin;
   double kn_E_c = 0;                   // the E_c [Pa] that kn was computed with
+  uint64_t kn_model = 0;               // and the Model::id whose radii it used
   // incidence (CSR, built at rebuild): for grain g, entries inc[off[g]..off[g+1]) are
   // pair indices; the high bit marks that g is the pair's j.
   std::vector<uint32_t> inc_off, inc;

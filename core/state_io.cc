@@ -77,6 +77,10 @@ bool deserialize_state(const std::string& bytes, State& s) {
   r(&magic);
   if (magic != kMagic) return false;
   visit(s, std::ref(r));
+  // the per-pair constants are derived from the model, not stored: the next step refills them
+  s.pairs.kn.clear();
+  s.pairs.inv_rmin.clear();
+  s.pairs.kn_model = 0;
   return r.ok && r.pos == bytes.size();
 }
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates docs/validation.md: runs the seed scene (d50 = 5 mm, the default job, and the
 # variants below) with the dem CLI and tabulates them against the paper's values.
-#   scripts/validation.sh   (5 runs: about 15 minutes on 2 cores; finished runs are reused
+#   scripts/validation.sh   (6 runs: about 45 minutes on 2 cores; finished runs are reused
 #                            unless DEMD_VALIDATION_FORCE=1)
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
@@ -30,9 +30,8 @@ run d5_slow '{"scene": "earth_pressure", "params": {"wall_velocity": 0.0125}, "n
 wait
 # d50 = 2 mm (15,600 grains) with the default preset, both threads
 run d2_default '{"scene": "earth_pressure", "params": {"preset": "d50_2mm"}}' 2
-# d50 = 1 mm (62,600 grains) is not run here: its settling alone took more than 10 minutes on
-# this machine (deposition at 100 g cut at 0.06 s of simulated time, both threads), see the
-# closing note of issue 6; run it by hand with
-#   dem run '{"scene": "earth_pressure", "params": {"preset": "d50_1mm"}}'
+# d50 = 1 mm (62,600 grains), default preset but the wall at 0.1 m/s (inertial number 0.0006,
+# that of the d50 = 2 mm default run), both threads (about half an hour)
+run d1_v01 '{"scene": "earth_pressure", "params": {"preset": "d50_1mm", "wall_velocity": 0.1}}' 2
 /usr/bin/python3 scripts/validation.py "$out/d5_default" "$out/d5_seed2" "$out/d5_fast" "$out/d5_slow" \
-  "$out/d2_default" --notes docs/validation_notes.md --out docs/validation.md
+  "$out/d2_default" "$out/d1_v01" --notes docs/validation_notes.md --out docs/validation.md

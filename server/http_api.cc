@@ -554,10 +554,12 @@ void Api::run_stream(StreamSink& sink, std::string job_id, bool has_last_id, lon
         has_end = true;
       }
     }
-    // The store records a job's end before the bus publishes its last event: a stream opened
-    // in between waits a moment for that event rather than ending without its id.
+    // The worker records a job's end in the store before it publishes the last event
+    // (job_queue.cc): a stream opened in between, for a job that ended under 2 s ago, waits a
+    // moment for that event rather than ending without its id. Older ends are not waited for.
+    const bool just_ended = terminal && now_unix() - rec->finished_at < 2.0;
     const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(300);
-    while (terminal && !has_end && std::chrono::steady_clock::now() < until) {
+    while (just_ended && !has_end && !bus_.closed() && std::chrono::steady_clock::now() < until) {
       const long long after = replay.empty() ? cursor : replay.back().id;
       for (const auto& e : bus_.wait_after(after, job_id, std::chrono::milliseconds(50))) {
         replay.push_back(e);

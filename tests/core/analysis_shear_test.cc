@@ -283,7 +283,9 @@ std::vector<double> numbers(const std::string& s, const std::string& key, bool l
 
 // Prints the estimates on the last frame of each validation run. Set SHEAR_DUMP_DIR to also
 // write each run's path and ridge (for scripts/shear_overlay.py).
-TEST(AnalysisShear, RealValidationFrames) {
+// Diagnostic, not a check (it asserts only finite values): prints the estimates on the real runs
+// in out/validation. Run it with --gtest_also_run_disabled_tests.
+TEST(AnalysisShear, DISABLED_RealValidationFrames) {
   std::string root = __FILE__;
   root = root.substr(0, root.rfind("tests/core/"));
   const char* runs[] = {"d5_default", "d5_seed2", "d5_frictionless_settle", "d5_fast", "d2_fast"};
