@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates docs/validation.md: runs the seed scene (d50 = 5 mm, the default job, and the
 # variants below) with the dem CLI and tabulates them against the paper's values.
-#   scripts/validation.sh   (6 runs: about 45 minutes on 2 cores; finished runs are reused
+#   scripts/validation.sh   (5 runs: about 15 minutes on 2 cores; finished runs are reused
 #                            unless DEMD_VALIDATION_FORCE=1)
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
@@ -31,7 +31,9 @@ wait
 # d50 = 2 mm (15,600 grains) with the default preset, both threads
 run d2_default '{"scene": "earth_pressure", "params": {"preset": "d50_2mm"}}' 2
 # d50 = 1 mm (62,600 grains), default preset but the wall at 0.1 m/s (inertial number 0.0006,
-# that of the d50 = 2 mm default run), both threads (about half an hour)
-run d1_v01 '{"scene": "earth_pressure", "params": {"preset": "d50_1mm", "wall_velocity": 0.1}}' 2
+# that of the d50 = 2 mm default run), both threads. Not in the default list: on this machine
+# its settling took 680 s and its push about 26 s per 0.001 of u/h (about 70 minutes to 0.15).
+# To run it, uncomment the line below and add "$out/d1_v01" to the validation.py call.
+# run d1_v01 '{"scene": "earth_pressure", "params": {"preset": "d50_1mm", "wall_velocity": 0.1}}' 2
 /usr/bin/python3 scripts/validation.py "$out/d5_default" "$out/d5_seed2" "$out/d5_fast" "$out/d5_slow" \
-  "$out/d2_default" "$out/d1_v01" --notes docs/validation_notes.md --out docs/validation.md
+  "$out/d2_default" --notes docs/validation_notes.md --out docs/validation.md
