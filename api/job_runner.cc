@@ -36,6 +36,16 @@ namespace {
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
+// Adds the wall time of its scope to `acc` [s] (the runner's accounting of analysis and output).
+struct ScopedTimer {
+  explicit ScopedTimer(double& acc) : acc_(acc) {}
+  ~ScopedTimer() { acc_ += std::chrono::duration<double>(Clock::now() - t0_).count(); }
+  ScopedTimer(const ScopedTimer&) = delete;
+  ScopedTimer& operator=(const ScopedTimer&) = delete;
+  double& acc_;
+  Clock::time_point t0_ = Clock::now();
+};
+
 bool make_dirs(const std::string& path) {
   std::string cur;
   std::stringstream ss(path);
@@ -156,6 +166,8 @@ class Runner {
   int mode_sign() const {
     return job_["params"].value("mode", std::string("passive")) == "active" ? -1 : +1;
   }
+  // wall time over all attempts of the job [s]
+  double elapsed() const { return wall_s_ + std::chrono::duration<double>(Clock::now() - t0_).count(); }
   double u_over_h() const {
     return std::abs(S_.state.wall_dx[S_.wall]) / S_.h;
   }
@@ -186,6 +198,10 @@ class Runner {
   dem::GuardState guard_;
   int64_t total_steps_ = 0;
   double wall_s_ = 0;                 // accumulated wall time over attempts [s]
+  // where the wall time went, over attempts [s]: the settling phase (all of it), and the
+  // analysis and output inside the run (series samples, frames with their analysis, checkpoints)
+  double settle_s_ = 0, output_s_ = 0;
+  double settle_from_ = 0;  // elapsed() when this attempt's settling began [s]
   Clock::time_point t0_ = Clock::now(), last_progress_{}, last_ckpt_ = Clock::now();
   double region_[4] = {0, 0, 0, 0};  // x0, x1, y0, y1 of the contact-count region [m]
 };
@@ -365,6 +381,7 @@ dem::Rect Runner::body_rect(const dem::Model& m) const {
 }
 
 std::string Runner::take_frame(const dem::Model& m) {
+  ScopedTimer timer(output_s_);
   dem::Frame f = make_frame(m);
   json fields = json::array({"particles", "contacts"});
   const std::string dir = frame_dir(opt_.out_dir, f.index);
@@ -401,6 +418,7 @@ std::string Runner::take_frame(const dem::Model& m) {
 }
 
 void Runner::record(const dem::Model& m) {
+  ScopedTimer timer(output_s_);
   const dem::State& s = S_.state;
   // contacts in the region: a fixed window in the middle of the body
   int64_t region = 0;
@@ -668,10 +686,13 @@ void Runner::checkpoint(bool force) {
   const auto now = Clock::now();
   if (!force && now - last_ckpt_ < std::chrono::duration<double>(opt_.checkpoint_interval_s)) return;
   last_ckpt_ = now;
+  ScopedTimer timer(output_s_);
   json meta = {{"phase", phase_}, {"next_frame", next_frame_}, {"frame_index", frame_index_},
                {"next_sample", next_sample_}, {"frame_marks", frame_marks_},
                {"settle", settle_info_}, {"total_steps", total_steps_},
                {"wall_s", wall_s_ + std::chrono::duration<double>(now - t0_).count()},
+               {"settle_s", settle_s_ + (phase_ == 0 ? elapsed() - settle_from_ : 0.0)},
+               {"output_s", output_s_},
                {"series", series_.cols}, {"guard_ke", guard_.ke_prev}, {"guard_n", guard_.growth_checks},
                {"guard_budget", guard_.work_budget}, {"guard_eref", guard_.e_ref},
                {"trimmed", trimmed_}, {"settle_stage", settle_stage_}, {"removed", removed_}, {"trim_x", trim_x_}, {"trim_y", trim_y_},
@@ -722,6 +743,7 @@ bool Runner::restore() {
   phase_ = meta["phase"]; next_frame_ = meta["next_frame"]; frame_index_ = meta["frame_index"];
   next_sample_ = meta["next_sample"]; frame_marks_ = meta["frame_marks"].get<std::vector<double>>();
   settle_info_ = meta["settle"]; total_steps_ = meta["total_steps"]; wall_s_ = meta["wall_s"];
+  settle_s_ = meta.value("settle_s", 0.0); output_s_ = meta.value("output_s", 0.0);
   series_.cols = meta["series"].get<std::vector<std::vector<double>>>();
   guard_.ke_prev = meta["guard_ke"]; guard_.growth_checks = meta["guard_n"];
   guard_.work_budget = meta.value("guard_budget", 0.0); guard_.e_ref = meta.value("guard_eref", -1.0);
@@ -752,7 +774,9 @@ RunResult Runner::run() {
   if (opt_.resume) resumed = restore();
   if (!box_) {
     if (phase_ == 0) {
+      settle_from_ = elapsed();
       err = settle();
+      settle_s_ += elapsed() - settle_from_;
       if (err.empty() && !cancelled()) phase_ = 1;
     }
     if (err.empty() && !cancelled() && phase_ == 1) {
@@ -807,23 +831,37 @@ RunResult Runner::run() {
     sum["inertial_number"] = fin(v / S_.h * S_.d50 * std::sqrt(S_.push.material.density * S_.push.numerics.mass_scaling / pr));
     if (!frame_index_.empty()) sum["shear_final"] = frame_index_.back()["shear"];
   }
-  write_atomic(opt_.out_dir + "/summary.json", sum.dump(2));
-  // the complete result file
+  // the complete result file (its writing re-analyses every frame: timed as output too)
+  const double result_from = elapsed();
+  auto timing = [&](double result_s) {
+    const double total = el + result_s;
+    json tm = {{"analysis_output", fin(output_s_)}, {"result_file", fin(result_s)},
+               {"total", fin(total)}};
+    if (box_) {
+      tm["run"] = fin(el);
+    } else {
+      tm["settle"] = fin(settle_s_);
+      tm["push"] = fin(el - settle_s_);
+    }
+    sum["timing_s"] = tm;
+    // the share of the run spent on analysis and output rather than on the time steps
+    sum["analysis_output_fraction"] = total > 0 ? fin((output_s_ + result_s) / total) : 0.0;
+  };
+  auto fail = [&](const std::string& e) {
+    timing(elapsed() - result_from);
+    write_atomic(opt_.out_dir + "/summary.json", sum.dump(2));
+    res.error = e;
+    return res;
+  };
   {
     ResultWriter w;
     std::string werr;
-    if (!w.open(opt_.out_dir + "/result.h5", &werr)) {
-      res.error = "result file: " + werr;
-      return res;
-    }
+    if (!w.open(opt_.out_dir + "/result.h5", &werr)) return fail("result file: " + werr);
     w.write_job(job_.dump());
     for (const json& entry : frame_index_) {
       dem::Frame f;
       const std::string dir = frame_dir(opt_.out_dir, entry["frame"]);
-      if (!load_frame(dir, entry, &f)) {
-        res.error = "result file: cannot read back frame " + dir;
-        return res;
-      }
+      if (!load_frame(dir, entry, &f)) return fail("result file: cannot read back frame " + dir);
       const json& b = entry["body"];
       Analysis a = analyse_frame(f, dem::Rect{b[0], b[1], b[2], b[3]}, S_.d50,
                                  job_["output"]["window"], job_["output"]["stride"], S_.h,
@@ -832,12 +870,11 @@ RunResult Runner::run() {
     }
     ResultSeries rs{series_.names, series_.units, series_.cols};
     w.write_series(rs);
+    timing(elapsed() - result_from);
     w.write_summary(sum.dump());
-    if (!w.close(&werr)) {
-      res.error = "result file: " + werr;
-      return res;
-    }
+    if (!w.close(&werr)) return fail("result file: " + werr);
   }
+  write_atomic(opt_.out_dir + "/summary.json", sum.dump(2));
   std::remove((opt_.out_dir + "/checkpoint.bin").c_str());
   progress(box_ ? "run" : "push", 1.0, true);
   res.status = RunResult::Status::kSucceeded;

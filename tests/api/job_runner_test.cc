@@ -71,6 +71,19 @@ TEST(JobRunner, TinyEarthPressureRunCompletesWithResultFile) {
   EXPECT_GT(s["contacts_start"].get<double>(), 100);
   EXPECT_GT(s["e0"].get<double>(), 0);
   EXPECT_TRUE(s["settle"]["reached_equilibrium"].get<bool>()) << s.dump();
+  // where the wall time went: both phases took time, frames and series were timed as output,
+  // and the parts fit in the total
+  const json& tm = s["timing_s"];
+  const double total = tm["total"];
+  EXPECT_GT(tm["settle"].get<double>(), 0);
+  EXPECT_GT(tm["push"].get<double>(), 0);
+  EXPECT_GT(tm["analysis_output"].get<double>(), 0);
+  EXPECT_GT(tm["result_file"].get<double>(), 0);
+  EXPECT_NEAR(tm["settle"].get<double>() + tm["push"].get<double>(), s["wall_s"].get<double>(), 1e-6);
+  EXPECT_LE(tm["analysis_output"].get<double>() + tm["result_file"].get<double>(), total);
+  EXPECT_NEAR(s["analysis_output_fraction"].get<double>(),
+              (tm["analysis_output"].get<double>() + tm["result_file"].get<double>()) / total, 1e-12);
+  EXPECT_EQ(read_json(out + "/summary.json")["timing_s"], tm);
   // the series: K is derived from the wall force, K = 2 E_h / (gamma h^2 d50)
   ResultSeries rs;
   std::string err;

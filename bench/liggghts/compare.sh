@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Throughput of demd against LIGGGHTS 3.8 (Debian package liggghts) on the same settled d50 = 5 mm
+# packing and the same time step (0.5 x P-wave estimate), in one run on this machine; prints both
+# and the ratios, demd on 1 and 2 threads against LIGGGHTS on 1 and 2 MPI ranks.
+#   bench/liggghts/compare.sh [STEPS]      (needs apt-get install liggghts; SKIP_BUILD=1: use the
+#                                           dem_bench_throughput already in build/)
+# LIGGGHTS runs a SIMPLIFIED law, not demd's (bench/liggghts/README.md):
+#   - constant stiffness (hooke/stiffness): k_n = E_c d50/2, k_t = 0.3 k_n for every pair, where
+#     demd has K_n = E_c 2RaRb/(Ra+Rb) per pair;
+#   - its own rolling model (epsd2: k_r = k_t reff^2, cap 0.8 reff |F_n|, reff = RaRb/(Ra+Rb)),
+#     where demd has K_r = 0.7 K_s RaRb, cap 0.4 (Ra+Rb)/2 |F_n|;
+#   - no Cundall local damping (LIGGGHTS has none); a viscous normal damping (0.1 of critical) instead;
+#   - nothing blocks the out-of-plane motion: every force lies in the x-y plane, so z, v_z and the
+#     x/y spins stay exactly 0 (the run prints their maxima);
+#   - the wall is its column of moving grains only, without the plane behind it.
+# LIGGGHTS is installed for this benchmark only; the tests never use it.
+set -euo pipefail
+here="$(cd "$(dirname "$0")/../.." && pwd)"
+cd "$here"
+steps=${1:-3000}
+command -v liggghts > /dev/null || { echo "compare: install LIGGGHTS (apt-get install liggghts)" >&2; exit 1; }
+command -v mpirun > /dev/null || { echo "compare: install Open MPI (apt-get install openmpi-bin)" >&2; exit 1; }
+[ "${SKIP_BUILD:-0}" = 1 ] || cmake --build build -j2 --target dem_bench_throughput > /dev/null
+# demd: settles and caches the packing if it is not cached yet, then times the push
+build/bench/dem_bench_throughput scene --d50 0.005 --steps "$steps" --threads 1,2 --pwave 1 --main-only 1 \
+  | tee /tmp/demd_liggghts_compare.csv
+packing=/tmp/demd_bench_packing_v2_0.005_2600.csv
+[ -f "$packing" ] || packing=$(ls -t /tmp/demd_bench_packing_v2_0.005_*.csv | head -1)
+# the same grains in LIGGGHTS, one run at a time
+for r in 1 2; do
+  /usr/bin/python3 bench/liggghts/push_throughput.py "$packing" "$steps" --ranks "$r" | grep LIGGGHTS_RESULT
+done | tee /tmp/liggghts_compare.txt
+/usr/bin/python3 - <<'PY'
+import csv, re
+d = {int(r["threads"]): (float(r["particle_steps_per_s"]), float(r["contacts_per_grain"]))
+     for r in csv.DictReader(open("/tmp/demd_liggghts_compare.csv")) if r["variant"] == "planar+rolling+damping"}
+for line in open("/tmp/liggghts_compare.txt"):
+    f = dict(kv.split("=", 1) for kv in line.split()[1:])
+    r, l = int(f["ranks"]), float(f["particle_steps_per_s"])
+    print("threads/ranks %d: demd %.3g, LIGGGHTS %.3g particle-steps/s, ratio %.1f "
+          "(contacts per grain: demd %.2f, LIGGGHTS %s)" % (r, d[r][0], l, d[r][0] / l, d[r][1], f["contacts_per_grain"]))
+PY
