@@ -5,8 +5,8 @@
 // wall has moved, together with a grain, more than the skin), so the expensive search runs every
 // few tens of steps. The grid spans the model's domain; in a one-grain layer it has a single cell
 // layer in z, so a planar scene pays for 9 neighbour cells, not 27. The pair list is sorted by
-// (i, j) so that history can be carried over by a merge, and so that forces can be gathered per
-// grain in a fixed order (bitwise the same for any thread count).
+// (i, j) so that history can be carried over by a merge, and so that each grain adds its
+// contributions in pair order whatever the number of threads (bitwise the same results).
 #pragma once
 #include "core/model.h"
 #include "core/state.h"
@@ -20,6 +20,11 @@ void rebuild_neighbor_lists(const Model& m, State& s);
 // Fills the pair constants (PairList::kn, inv_rmin) from the radii; rebuild_neighbor_lists calls
 // it, and the step calls it when they are missing (e.g. after a state was restored).
 void fill_pair_constants(const Model& m, State& s);
+
+// Divides the step among `threads` threads (PairList::part_*): grains in contiguous index ranges
+// holding about equal numbers of pairs, the crossing pairs listed per thread and per grain. The
+// step calls it when the list or the thread count changed.
+void partition_pairs(const Model& m, State& s, int threads);
 
 // True when the lists must be rebuilt before computing forces at the current positions.
 bool neighbor_lists_stale(const Model& m, const State& s);

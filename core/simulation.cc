@@ -5,6 +5,9 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <type_traits>
+
+#include <omp.h>
 
 #include "core/contact_law.h"
 #include "core/neighbor_list.h"
@@ -47,10 +50,18 @@ inline void advance(double& v, double a, double dt, double alpha, bool blocked) 
   v += dt * a;
 }
 
-// kSerial (one thread): the pair loop adds each pair's force straight into the grains'
-// accumulators instead of storing it for the per-grain gather. Both add the contributions of a
-// grain in increasing pair index, so the two paths give bitwise the same sums.
-template <bool kPlanar, bool kRolling, bool kDamping, bool kSerial>
+// One step for any number of threads T. The grains are divided into T contiguous ranges, each
+// with the pairs whose i it holds (PairList::part_*, made by partition_pairs), and thread t takes
+// range t at every step, so its grains stay in its core's cache (ranges handed out dynamically
+// ran slower on two threads than one thread alone here: the data moved between the cores). A
+// pair whose j lies in another range (a crossing pair: a few per cent, along the ranges' borders)
+// is computed first and stored; after one barrier each thread adds, for each of its grains, the
+// stored crossing contributions and then those of its own pairs, straight into the grain's
+// accumulators, and integrates its grains. No thread reads or writes another's grains after the
+// barrier. A grain's contributions are added in increasing pair index for any division (the crossing pairs
+// into a grain have smaller indices than its own), so the result is bitwise the same for any
+// thread count; one thread does exactly the same with no crossing pairs.
+template <bool kPlanar, bool kRolling, bool kDamping>
 void step_impl(const Model& m, State& s) {
   if (neighbor_lists_stale(m, s)) rebuild_neighbor_lists(m, s);
   // missing (a restored state), or made for another model (a state stepped by another model,
@@ -58,209 +69,245 @@ void step_impl(const Model& m, State& s) {
   const PairList& pc = s.pairs;
   if (pc.kn.size() != pc.size() || pc.kn_model != m.id || pc.kn_E_c != m.material.E_c)
     fill_pair_constants(m, s);
+  const int T = std::max(1, m.numerics.threads);
+  // a new division for a new list or thread count, and every kRebalanceSteps steps to follow
+  // the threads' speeds (partition_pairs)
+  constexpr int kRebalanceSteps = 200;
+  if (pc.part_threads != T || pc.part_pair.empty() || pc.part_pair.back() != pc.size() ||
+      pc.part_grain.back() != m.size() || (T > 1 && pc.part_age >= kRebalanceSteps))
+    partition_pairs(m, s, T);
+  ++s.pairs.part_age;
+  const int S = static_cast<int>(pc.part_grain.size()) - 1;  // ranges
   const LawParams lp = law_params(m);
   const double dt = s.dt;
   const double alpha = m.numerics.damping;
-  const int threads = m.numerics.threads;
-  const std::size_t n = m.size();
   PairList& P = s.pairs;
   WallPairList& WP = s.wall_pairs;
-  const std::size_t np = P.size();
   const double gx = m.gravity[0], gy = m.gravity[1], gz = m.gravity[2];
   double maxov = 0;
   int64_t ncont = 0;
   double maxd2 = 0;
-  if (kSerial) {
-    std::fill(s.fx.begin(), s.fx.end(), 0.0);
-    std::fill(s.fy.begin(), s.fy.end(), 0.0);
-    std::fill(s.tz.begin(), s.tz.end(), 0.0);
-    if (!kPlanar) {
-      std::fill(s.fz.begin(), s.fz.end(), 0.0);
-      std::fill(s.tx.begin(), s.tx.end(), 0.0);
-      std::fill(s.ty.begin(), s.ty.end(), 0.0);
-    }
-  }
 
-#pragma omp parallel num_threads(threads) if (!kSerial && threads > 1)
+  // stage 2 for pair k (a = i, b = j): the contact law (eqs. 1-6), history updated, the force on
+  // b stored on the pair; returns false when the grains are apart (no force, history lost: no
+  // tension, eq. 1). The force on b and the torques on a and b are left in f, ta, tb; a crossing
+  // pair (kStore) also stores its torques for the other thread.
+  auto pair_law = [&](auto store_tag, std::size_t k, uint32_t a, uint32_t b, double f[3], double ta[3],
+                      double tb[3], double& maxov_t, int64_t& nc_t) -> bool {
+    constexpr bool kStore = decltype(store_tag)::value;
+    const double ra = m.radius[a], rb = m.radius[b];
+    const double dx = s.x[b] - s.x[a], dy = s.y[b] - s.y[a];
+    const double dz = kPlanar ? 0.0 : s.z[b] - s.z[a];
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    const double rs = ra + rb;
+    if (d2 >= rs * rs) {
+      // fn == 0 means the pair was already apart (its history is zero): nothing to reset
+      if (P.fn[k] == 0) return false;
+      P.fs_x[k] = P.fs_y[k] = P.fs_z[k] = 0;
+      P.m_x[k] = P.m_y[k] = P.m_z[k] = P.m_tw[k] = 0;
+      P.n_x[k] = P.n_y[k] = P.n_z[k] = 0;
+      P.f_x[k] = P.f_y[k] = P.f_z[k] = P.fn[k] = 0;
+      if (kStore) P.ti_x[k] = P.ti_y[k] = P.ti_z[k] = P.tj_x[k] = P.tj_y[k] = P.tj_z[k] = 0;
+      return false;
+    }
+    const double d = std::sqrt(d2);
+    const double inv = 1.0 / d;
+    const double U = rs - d;
+    maxov_t = std::max(maxov_t, U * P.inv_rmin[k]);
+    ++nc_t;
+    if (kPlanar) {
+      double fx, fy, tza, tzb;
+      P.fn[k] = planar_contact_kn<kRolling>(lp, lp.tan_mu, P.kn[k], dx * inv, dy * inv, U, ra, rb,
+                                            s.vx[b] - s.vx[a], s.vy[b] - s.vy[a], s.wz[a], s.wz[b],
+                                            dt, P.fs_x[k], P.m_z[k], fx, fy, tza, tzb);
+      P.f_x[k] = fx; P.f_y[k] = fy;
+      f[0] = fx; f[1] = fy; ta[2] = tza; tb[2] = tzb;
+      if (kStore) { P.ti_z[k] = tza; P.tj_z[k] = tzb; }
+    } else {
+      const double nv[3] = {dx * inv, dy * inv, dz * inv};
+      const double dv[3] = {s.vx[b] - s.vx[a], s.vy[b] - s.vy[a], s.vz[b] - s.vz[a]};
+      const double wa[3] = {s.wx[a], s.wy[a], s.wz[a]}, wb[3] = {s.wx[b], s.wy[b], s.wz[b]};
+      double fs[3] = {P.fs_x[k], P.fs_y[k], P.fs_z[k]}, mb[3] = {P.m_x[k], P.m_y[k], P.m_z[k]};
+      double npv[3] = {P.n_x[k], P.n_y[k], P.n_z[k]};
+      P.fn[k] = spatial_contact<kRolling>(lp, lp.tan_mu, nv, U, ra, rb, dv, wa, wb, dt, fs, mb,
+                                          P.m_tw[k], npv, f, ta, tb);
+      P.fs_x[k] = fs[0]; P.fs_y[k] = fs[1]; P.fs_z[k] = fs[2];
+      P.m_x[k] = mb[0]; P.m_y[k] = mb[1]; P.m_z[k] = mb[2];
+      P.n_x[k] = npv[0]; P.n_y[k] = npv[1]; P.n_z[k] = npv[2];
+      P.f_x[k] = f[0]; P.f_y[k] = f[1]; P.f_z[k] = f[2];
+      if (kStore) {
+        P.ti_x[k] = ta[0]; P.ti_y[k] = ta[1]; P.ti_z[k] = ta[2];
+        P.tj_x[k] = tb[0]; P.tj_y[k] = tb[1]; P.tj_z[k] = tb[2];
+      }
+    }
+    return true;
+  };
+  // accumulate a pair's force on b (+f) and a (-f) and the torques
+  auto add_a = [&](uint32_t a, const double f[3], const double ta[3]) {
+    s.fx[a] -= f[0]; s.fy[a] -= f[1]; s.tz[a] += ta[2];
+    if (!kPlanar) { s.fz[a] -= f[2]; s.tx[a] += ta[0]; s.ty[a] += ta[1]; }
+  };
+  auto add_b = [&](uint32_t b, const double f[3], const double tb[3]) {
+    s.fx[b] += f[0]; s.fy[b] += f[1]; s.tz[b] += tb[2];
+    if (!kPlanar) { s.fz[b] += f[2]; s.tx[b] += tb[0]; s.ty[b] += tb[1]; }
+  };
+
+#pragma omp parallel num_threads(T) if (T > 1) reduction(max : maxov, maxd2) reduction(+ : ncont)
   {
-    // stage 2: grain-grain contact law, each pair computed once, result stored on the pair
-#pragma omp for schedule(static) reduction(max : maxov) reduction(+ : ncont)
-    for (std::size_t k = 0; k < np; ++k) {
-      const uint32_t a = P.i[k], b = P.j[k];
-      const double ra = m.radius[a], rb = m.radius[b];
-      const double dx = s.x[b] - s.x[a], dy = s.y[b] - s.y[a];
-      const double dz = kPlanar ? 0.0 : s.z[b] - s.z[a];
-      const double d2 = dx * dx + dy * dy + dz * dz;
-      const double rs = ra + rb;
-      if (d2 >= rs * rs) {  // separated: no force, history lost (no tension, eq. 1)
-        // fn == 0 means the pair was already apart (its history is zero): nothing to reset
-        if (P.fn[k] == 0) continue;
-        P.fs_x[k] = P.fs_y[k] = P.fs_z[k] = 0;
-        P.m_x[k] = P.m_y[k] = P.m_z[k] = P.m_tw[k] = 0;
-        P.n_x[k] = P.n_y[k] = P.n_z[k] = 0;
-        P.f_x[k] = P.f_y[k] = P.f_z[k] = P.fn[k] = 0;
-        if (!kSerial) P.ti_x[k] = P.ti_y[k] = P.ti_z[k] = P.tj_x[k] = P.tj_y[k] = P.tj_z[k] = 0;
-        continue;
-      }
-      const double d = std::sqrt(d2);
-      const double inv = 1.0 / d;
-      const double U = rs - d;
-      const double ov = U * P.inv_rmin[k];
-      maxov = std::max(maxov, ov);
-      ++ncont;
-      if (kPlanar) {
-        double fx, fy, ta, tb;
-        P.fn[k] = planar_contact_kn<kRolling>(lp, lp.tan_mu, P.kn[k], dx * inv, dy * inv, U, ra,
-                                              rb, s.vx[b] - s.vx[a], s.vy[b] - s.vy[a], s.wz[a],
-                                              s.wz[b], dt, P.fs_x[k], P.m_z[k], fx, fy, ta, tb);
-        P.f_x[k] = fx; P.f_y[k] = fy;
-        if (kSerial) {
-          s.fx[a] -= fx; s.fy[a] -= fy; s.tz[a] += ta;
-          s.fx[b] += fx; s.fy[b] += fy; s.tz[b] += tb;
-        } else {
-          P.ti_z[k] = ta; P.tj_z[k] = tb;
-        }
-      } else {
-        const double nv[3] = {dx * inv, dy * inv, dz * inv};
-        const double dv[3] = {s.vx[b] - s.vx[a], s.vy[b] - s.vy[a], s.vz[b] - s.vz[a]};
-        const double wa[3] = {s.wx[a], s.wy[a], s.wz[a]}, wb[3] = {s.wx[b], s.wy[b], s.wz[b]};
-        double fs[3] = {P.fs_x[k], P.fs_y[k], P.fs_z[k]}, mb[3] = {P.m_x[k], P.m_y[k], P.m_z[k]};
-        double npv[3] = {P.n_x[k], P.n_y[k], P.n_z[k]};
+    const int tid = omp_get_thread_num(), nth = omp_get_num_threads();
+    const double t_start = S > 1 ? omp_get_wtime() : 0.0;
+    // stage 2a: the crossing pairs of the thread's range, stored (then all threads wait)
+    for (int t = tid; t < S; t += nth) {
+      for (uint32_t c = P.cross_off[t]; c < P.cross_off[t + 1]; ++c) {
+        const uint32_t k = P.cross[c];
         double f[3], ta[3], tb[3];
-        P.fn[k] = spatial_contact<kRolling>(lp, lp.tan_mu, nv, U, ra, rb, dv, wa, wb, dt, fs, mb,
-                                            P.m_tw[k], npv, f, ta, tb);
-        P.fs_x[k] = fs[0]; P.fs_y[k] = fs[1]; P.fs_z[k] = fs[2];
-        P.m_x[k] = mb[0]; P.m_y[k] = mb[1]; P.m_z[k] = mb[2];
-        P.n_x[k] = npv[0]; P.n_y[k] = npv[1]; P.n_z[k] = npv[2];
-        P.f_x[k] = f[0]; P.f_y[k] = f[1]; P.f_z[k] = f[2];
-        if (kSerial) {
-          s.fx[a] -= f[0]; s.fy[a] -= f[1]; s.fz[a] -= f[2];
-          s.tx[a] += ta[0]; s.ty[a] += ta[1]; s.tz[a] += ta[2];
-          s.fx[b] += f[0]; s.fy[b] += f[1]; s.fz[b] += f[2];
-          s.tx[b] += tb[0]; s.ty[b] += tb[1]; s.tz[b] += tb[2];
-        } else {
-          P.ti_x[k] = ta[0]; P.ti_y[k] = ta[1]; P.ti_z[k] = ta[2];
-          P.tj_x[k] = tb[0]; P.tj_y[k] = tb[1]; P.tj_z[k] = tb[2];
-        }
+        pair_law(std::true_type{}, k, P.i[k], P.j[k], f, ta, tb, maxov, ncont);
       }
     }
-
-    // stages 3-4: per grain, wall contacts, gather in a fixed order, integrate
-#pragma omp for schedule(static) reduction(max : maxd2, maxov)
-    for (std::size_t i = 0; i < n; ++i) {
-      double fx = 0, fy = 0, fz = 0, tx = 0, ty = 0, tz = 0;
-      if (kSerial) {
-        fx = s.fx[i]; fy = s.fy[i]; tz = s.tz[i];
-        if (!kPlanar) { fz = s.fz[i]; tx = s.tx[i]; ty = s.ty[i]; }
+    const double t_wait = S > 1 ? omp_get_wtime() : 0.0;
+#pragma omp barrier
+    const double t_resume = S > 1 ? omp_get_wtime() : 0.0;
+    // stages 2b-4 for the thread's range
+    for (int t = tid; t < S; t += nth) {
+      const uint32_t g0 = P.part_grain[t], g1 = P.part_grain[t + 1];
+      // stage 2b: accumulators of the own grains from zero: first the crossing pairs into them
+      // (smaller pair indices), then the own pairs in order
+      std::fill(s.fx.begin() + g0, s.fx.begin() + g1, 0.0);
+      std::fill(s.fy.begin() + g0, s.fy.begin() + g1, 0.0);
+      std::fill(s.tz.begin() + g0, s.tz.begin() + g1, 0.0);
+      if (!kPlanar) {
+        std::fill(s.fz.begin() + g0, s.fz.begin() + g1, 0.0);
+        std::fill(s.tx.begin() + g0, s.tx.begin() + g1, 0.0);
+        std::fill(s.ty.begin() + g0, s.ty.begin() + g1, 0.0);
       }
-      for (uint32_t e = P.inc_off[i]; !kSerial && e < P.inc_off[i + 1]; ++e) {
-        const uint32_t code = P.inc[e];
-        const uint32_t k = code & ~kJBit;
-        if (code & kJBit) {
-          fx += P.f_x[k]; fy += P.f_y[k];
-          if (!kPlanar) { fz += P.f_z[k]; tx += P.tj_x[k]; ty += P.tj_y[k]; }
-          tz += P.tj_z[k];
-        } else {
-          fx -= P.f_x[k]; fy -= P.f_y[k];
-          if (!kPlanar) { fz -= P.f_z[k]; tx += P.ti_x[k]; ty += P.ti_y[k]; }
-          tz += P.ti_z[k];
-        }
+      if (S > 1) {
+        for (uint32_t i = g0; i < g1; ++i)
+          for (uint32_t e = P.cross_in_off[i]; e < P.cross_in_off[i + 1]; ++e) {
+            const uint32_t k = P.cross_in[e];
+            if (P.fn[k] == 0) continue;
+            const double f[3] = {P.f_x[k], P.f_y[k], kPlanar ? 0.0 : P.f_z[k]};
+            const double tb[3] = {kPlanar ? 0.0 : P.tj_x[k], kPlanar ? 0.0 : P.tj_y[k], P.tj_z[k]};
+            add_b(i, f, tb);
+          }
       }
-      // grain-wall contacts: the wall is grain "b" with the grain's radius, zero spin
-      for (uint32_t k = WP.off[i]; k < WP.off[i + 1]; ++k) {
-        const uint32_t w = WP.w[k];
-        const Wall& wl = m.walls[w];
-        const double ra = m.radius[i];
-        const double dist = (s.x[i] - wl.point[0] - s.wall_dx[w]) * wl.normal[0] +
-                            (s.y[i] - wl.point[1] - s.wall_dy[w]) * wl.normal[1] +
-                            (kPlanar ? 0.0 : (s.z[i] - wl.point[2] - s.wall_dz[w]) * wl.normal[2]);
-        bool inside = dist < ra;
-        if (inside && wl.extent_axis >= 0) {
-          const double c = wl.extent_axis == 0 ? s.x[i] - s.wall_dx[w]
-                         : wl.extent_axis == 1 ? s.y[i] - s.wall_dy[w] : s.z[i] - s.wall_dz[w];
-          inside = c >= wl.extent_lo && c <= wl.extent_hi;
-        }
-        if (!inside) {
-          if (WP.fn[k] == 0) continue;  // already apart: history is zero
-          WP.fs_x[k] = WP.fs_y[k] = WP.fs_z[k] = 0;
-          WP.m_x[k] = WP.m_y[k] = WP.m_z[k] = WP.m_tw[k] = 0;
-          WP.n_x[k] = WP.n_y[k] = WP.n_z[k] = 0;
-          WP.f_x[k] = WP.f_y[k] = WP.f_z[k] = WP.fn[k] = 0;
+      for (uint32_t k = P.part_pair[t]; k < P.part_pair[t + 1]; ++k) {
+        const uint32_t a = P.i[k], b = P.j[k];
+        if (b >= g1) {  // crossing: computed in stage 2a, a's share
+          if (P.fn[k] == 0) continue;
+          const double f[3] = {P.f_x[k], P.f_y[k], kPlanar ? 0.0 : P.f_z[k]};
+          const double ta[3] = {kPlanar ? 0.0 : P.ti_x[k], kPlanar ? 0.0 : P.ti_y[k], P.ti_z[k]};
+          add_a(a, f, ta);
           continue;
         }
-        const double U = ra - dist;
-        maxov = std::max(maxov, U / ra);
-        const double tmu = m.wall_tan_mu[w];
-        if (kPlanar) {
-          double bx, by, ta, tb;
-          WP.fn[k] = planar_contact_kn<kRolling>(lp, tmu, lp.E_c * ra, -wl.normal[0], -wl.normal[1], U, ra, ra,
-                                              s.wall_vx[w] - s.vx[i], s.wall_vy[w] - s.vy[i],
-                                              s.wz[i], 0.0, dt, WP.fs_x[k], WP.m_z[k], bx, by, ta, tb);
-          WP.f_x[k] = -bx; WP.f_y[k] = -by;
-          fx -= bx; fy -= by; tz += ta;
-        } else {
-          const double nv[3] = {-wl.normal[0], -wl.normal[1], -wl.normal[2]};
-          const double dv[3] = {s.wall_vx[w] - s.vx[i], s.wall_vy[w] - s.vy[i], s.wall_vz[w] - s.vz[i]};
-          const double wa[3] = {s.wx[i], s.wy[i], s.wz[i]}, wb[3] = {0, 0, 0};
-          double fs[3] = {WP.fs_x[k], WP.fs_y[k], WP.fs_z[k]}, mb[3] = {WP.m_x[k], WP.m_y[k], WP.m_z[k]};
-          double npv[3] = {WP.n_x[k], WP.n_y[k], WP.n_z[k]};
-          double f[3], ta[3], tb[3];
-          WP.fn[k] = spatial_contact<kRolling>(lp, tmu, nv, U, ra, ra, dv, wa, wb, dt, fs, mb,
-                                               WP.m_tw[k], npv, f, ta, tb);
-          WP.fs_x[k] = fs[0]; WP.fs_y[k] = fs[1]; WP.fs_z[k] = fs[2];
-          WP.m_x[k] = mb[0]; WP.m_y[k] = mb[1]; WP.m_z[k] = mb[2];
-          WP.n_x[k] = npv[0]; WP.n_y[k] = npv[1]; WP.n_z[k] = npv[2];
-          WP.f_x[k] = -f[0]; WP.f_y[k] = -f[1]; WP.f_z[k] = -f[2];
-          fx -= f[0]; fy -= f[1]; fz -= f[2];
-          tx += ta[0]; ty += ta[1]; tz += ta[2];
-        }
+        double f[3], ta[3], tb[3];
+        if (!pair_law(std::false_type{}, k, a, b, f, ta, tb, maxov, ncont)) continue;
+        add_a(a, f, ta);
+        add_b(b, f, tb);
       }
-      const int aw = m.attached_wall[i];
-      if (aw >= 0) {  // rides rigidly on its wall: contact force recorded, motion prescribed
-        s.fx[i] = fx; s.fy[i] = fy; s.fz[i] = fz; s.tx[i] = tx; s.ty[i] = ty; s.tz[i] = tz;
-        s.vx[i] = s.wall_vx[aw]; s.vy[i] = s.wall_vy[aw]; s.vz[i] = s.wall_vz[aw];
-        s.wx[i] = s.wy[i] = s.wz[i] = 0;
-      } else {
-        const double mass = m.mass[i];
-        fx += mass * gx; fy += mass * gy; fz += mass * gz;
-        s.fx[i] = fx; s.fy[i] = fy; s.tz[i] = tz;
-        if (!kPlanar) { s.fz[i] = fz; s.tx[i] = tx; s.ty[i] = ty; }  // planar: they stay 0
-        const double im = m.inv_mass[i], ii = m.inv_inertia[i];
-        const uint8_t bl = m.blocked[i];
-        advance<kDamping>(s.vx[i], fx * im, dt, alpha, bl & kDofX);
-        advance<kDamping>(s.vy[i], fy * im, dt, alpha, bl & kDofY);
-        advance<kDamping>(s.wz[i], tz * ii, dt, alpha, bl & kDofRZ);
-        if (!kPlanar) {
-          advance<kDamping>(s.vz[i], fz * im, dt, alpha, bl & kDofZ);
-          advance<kDamping>(s.wx[i], tx * ii, dt, alpha, bl & kDofRX);
-          advance<kDamping>(s.wy[i], ty * ii, dt, alpha, bl & kDofRY);
-        }
+
+      // stages 3-4: per own grain, wall contacts, integrate
+      for (uint32_t i = g0; i < g1; ++i) {
+        double fx = s.fx[i], fy = s.fy[i], tz = s.tz[i], fz = 0, tx = 0, ty = 0;
+        if (!kPlanar) { fz = s.fz[i]; tx = s.tx[i]; ty = s.ty[i]; }
+          // grain-wall contacts: the wall is grain "b" with the grain's radius, zero spin
+          for (uint32_t k = WP.off[i]; k < WP.off[i + 1]; ++k) {
+            const uint32_t w = WP.w[k];
+            const Wall& wl = m.walls[w];
+            const double ra = m.radius[i];
+            const double dist = (s.x[i] - wl.point[0] - s.wall_dx[w]) * wl.normal[0] +
+                                (s.y[i] - wl.point[1] - s.wall_dy[w]) * wl.normal[1] +
+                                (kPlanar ? 0.0 : (s.z[i] - wl.point[2] - s.wall_dz[w]) * wl.normal[2]);
+            bool inside = dist < ra;
+            if (inside && wl.extent_axis >= 0) {
+              const double c = wl.extent_axis == 0 ? s.x[i] - s.wall_dx[w]
+                             : wl.extent_axis == 1 ? s.y[i] - s.wall_dy[w] : s.z[i] - s.wall_dz[w];
+              inside = c >= wl.extent_lo && c <= wl.extent_hi;
+            }
+            if (!inside) {
+              if (WP.fn[k] == 0) continue;  // already apart: history is zero
+              WP.fs_x[k] = WP.fs_y[k] = WP.fs_z[k] = 0;
+              WP.m_x[k] = WP.m_y[k] = WP.m_z[k] = WP.m_tw[k] = 0;
+              WP.n_x[k] = WP.n_y[k] = WP.n_z[k] = 0;
+              WP.f_x[k] = WP.f_y[k] = WP.f_z[k] = WP.fn[k] = 0;
+              continue;
+            }
+            const double U = ra - dist;
+            maxov = std::max(maxov, U / ra);
+            const double tmu = m.wall_tan_mu[w];
+            if (kPlanar) {
+              double bx, by, ta, tb;
+              WP.fn[k] = planar_contact_kn<kRolling>(lp, tmu, lp.E_c * ra, -wl.normal[0], -wl.normal[1], U, ra, ra,
+                                                  s.wall_vx[w] - s.vx[i], s.wall_vy[w] - s.vy[i],
+                                                  s.wz[i], 0.0, dt, WP.fs_x[k], WP.m_z[k], bx, by, ta, tb);
+              WP.f_x[k] = -bx; WP.f_y[k] = -by;
+              fx -= bx; fy -= by; tz += ta;
+            } else {
+              const double nv[3] = {-wl.normal[0], -wl.normal[1], -wl.normal[2]};
+              const double dv[3] = {s.wall_vx[w] - s.vx[i], s.wall_vy[w] - s.vy[i], s.wall_vz[w] - s.vz[i]};
+              const double wa[3] = {s.wx[i], s.wy[i], s.wz[i]}, wb[3] = {0, 0, 0};
+              double fs[3] = {WP.fs_x[k], WP.fs_y[k], WP.fs_z[k]}, mb[3] = {WP.m_x[k], WP.m_y[k], WP.m_z[k]};
+              double npv[3] = {WP.n_x[k], WP.n_y[k], WP.n_z[k]};
+              double f[3], ta[3], tb[3];
+              WP.fn[k] = spatial_contact<kRolling>(lp, tmu, nv, U, ra, ra, dv, wa, wb, dt, fs, mb,
+                                                   WP.m_tw[k], npv, f, ta, tb);
+              WP.fs_x[k] = fs[0]; WP.fs_y[k] = fs[1]; WP.fs_z[k] = fs[2];
+              WP.m_x[k] = mb[0]; WP.m_y[k] = mb[1]; WP.m_z[k] = mb[2];
+              WP.n_x[k] = npv[0]; WP.n_y[k] = npv[1]; WP.n_z[k] = npv[2];
+              WP.f_x[k] = -f[0]; WP.f_y[k] = -f[1]; WP.f_z[k] = -f[2];
+              fx -= f[0]; fy -= f[1]; fz -= f[2];
+              tx += ta[0]; ty += ta[1]; tz += ta[2];
+            }
+          }
+          const int aw = m.attached_wall[i];
+          if (aw >= 0) {  // rides rigidly on its wall: contact force recorded, motion prescribed
+            s.fx[i] = fx; s.fy[i] = fy; s.fz[i] = fz; s.tx[i] = tx; s.ty[i] = ty; s.tz[i] = tz;
+            s.vx[i] = s.wall_vx[aw]; s.vy[i] = s.wall_vy[aw]; s.vz[i] = s.wall_vz[aw];
+            s.wx[i] = s.wy[i] = s.wz[i] = 0;
+          } else {
+            const double mass = m.mass[i];
+            fx += mass * gx; fy += mass * gy; fz += mass * gz;
+            s.fx[i] = fx; s.fy[i] = fy; s.tz[i] = tz;
+            if (!kPlanar) { s.fz[i] = fz; s.tx[i] = tx; s.ty[i] = ty; }  // planar: they stay 0
+            const double im = m.inv_mass[i], ii = m.inv_inertia[i];
+            const uint8_t bl = m.blocked[i];
+            advance<kDamping>(s.vx[i], fx * im, dt, alpha, bl & kDofX);
+            advance<kDamping>(s.vy[i], fy * im, dt, alpha, bl & kDofY);
+            advance<kDamping>(s.wz[i], tz * ii, dt, alpha, bl & kDofRZ);
+            if (!kPlanar) {
+              advance<kDamping>(s.vz[i], fz * im, dt, alpha, bl & kDofZ);
+              advance<kDamping>(s.wx[i], tx * ii, dt, alpha, bl & kDofRX);
+              advance<kDamping>(s.wy[i], ty * ii, dt, alpha, bl & kDofRY);
+            }
+          }
+          // positions to t + dt
+          s.x[i] += dt * s.vx[i];
+          s.y[i] += dt * s.vy[i];
+          if (!kPlanar) {
+            s.z[i] += dt * s.vz[i];
+            // orientation: q <- exp(w dt / 2) q (exact rotation by the angle |w| dt), renormalised
+            const double ox = s.wx[i] * dt, oy = s.wy[i] * dt, oz = s.wz[i] * dt;
+            const double ang = std::sqrt(ox * ox + oy * oy + oz * oz);
+            if (ang > 0) {
+              const double h = 0.5 * ang, sn = std::sin(h) / ang, cs = std::cos(h);
+              const double ex = ox * sn, ey = oy * sn, ez = oz * sn;
+              const double qw = s.qw[i], qx = s.qx[i], qy = s.qy[i], qz = s.qz[i];
+              double rw = cs * qw - ex * qx - ey * qy - ez * qz;
+              double rx = cs * qx + ex * qw + ey * qz - ez * qy;
+              double ry = cs * qy - ex * qz + ey * qw + ez * qx;
+              double rz = cs * qz + ex * qy - ey * qx + ez * qw;
+              const double nq = 1.0 / std::sqrt(rw * rw + rx * rx + ry * ry + rz * rz);
+              s.qw[i] = rw * nq; s.qx[i] = rx * nq; s.qy[i] = ry * nq; s.qz[i] = rz * nq;
+            }
+          }
+          s.rot_z[i] += dt * s.wz[i];  // accumulated in-plane rotation, not wrapped
+          const double ex = s.x[i] - s.x_ref[i], ey = s.y[i] - s.y_ref[i];
+          const double ez = kPlanar ? 0.0 : s.z[i] - s.z_ref[i];
+          maxd2 = std::max(maxd2, ex * ex + ey * ey + ez * ez);
       }
-      // positions to t + dt
-      s.x[i] += dt * s.vx[i];
-      s.y[i] += dt * s.vy[i];
-      if (!kPlanar) {
-        s.z[i] += dt * s.vz[i];
-        // orientation: q <- exp(w dt / 2) q (exact rotation by the angle |w| dt), renormalised
-        const double ox = s.wx[i] * dt, oy = s.wy[i] * dt, oz = s.wz[i] * dt;
-        const double ang = std::sqrt(ox * ox + oy * oy + oz * oz);
-        if (ang > 0) {
-          const double h = 0.5 * ang, sn = std::sin(h) / ang, cs = std::cos(h);
-          const double ex = ox * sn, ey = oy * sn, ez = oz * sn;
-          const double qw = s.qw[i], qx = s.qx[i], qy = s.qy[i], qz = s.qz[i];
-          double rw = cs * qw - ex * qx - ey * qy - ez * qz;
-          double rx = cs * qx + ex * qw + ey * qz - ez * qy;
-          double ry = cs * qy - ex * qz + ey * qw + ez * qx;
-          double rz = cs * qz + ex * qy - ey * qx + ez * qw;
-          const double nq = 1.0 / std::sqrt(rw * rw + rx * rx + ry * ry + rz * rz);
-          s.qw[i] = rw * nq; s.qx[i] = rx * nq; s.qy[i] = ry * nq; s.qz[i] = rz * nq;
-        }
-      }
-      s.rot_z[i] += dt * s.wz[i];  // accumulated in-plane rotation, not wrapped
-      const double ex = s.x[i] - s.x_ref[i], ey = s.y[i] - s.y_ref[i];
-      const double ez = kPlanar ? 0.0 : s.z[i] - s.z_ref[i];
-      maxd2 = std::max(maxd2, ex * ex + ey * ey + ez * ez);
     }
+    // the thread's busy time, for the next division (the wait at the barrier excluded)
+    if (S > 1 && tid < static_cast<int>(P.part_busy.size())) 
+      P.part_busy[tid] += (t_wait - t_start) + (omp_get_wtime() - t_resume);
   }
 
   // stage 5: wall resultants (serial, fixed order) and wall motion
@@ -292,11 +339,10 @@ StepFn select(const Model& m, const char** name) {
   const bool planar = m.planar && !g_force_general;
   const bool rolling = m.numerics.rolling;
   const bool damping = m.numerics.damping > 0;
-  const bool serial = m.numerics.threads <= 1;
-#define DEM_SEL(P, R, D, NAME)                                                  \
-  if (planar == P && rolling == R && damping == D) {                            \
-    if (name) *name = NAME;                                                     \
-    return serial ? &step_impl<P, R, D, true> : &step_impl<P, R, D, false>;     \
+#define DEM_SEL(P, R, D, NAME)                       \
+  if (planar == P && rolling == R && damping == D) { \
+    if (name) *name = NAME;                          \
+    return &step_impl<P, R, D>;                      \
   }
   DEM_SEL(true, true, true, "planar+rolling+damping")
   DEM_SEL(true, true, false, "planar+rolling")

@@ -20,7 +20,8 @@ struct PairList {
   std::vector<double> m_x, m_y, m_z;   // bending moment on j [N m] (planar: m_z only)
   std::vector<double> m_tw;            // twisting moment on j about n [N m] (twisting only)
   std::vector<double> n_x, n_y, n_z;   // contact normal at the previous step (3D only) [-]
-  // per-step outputs: force on j (i gets the opposite) [N], torques on i and j [N m]
+  // per-step outputs: force on j (i gets the opposite) [N]; torques on i and j [N m], stored
+  // for the crossing pairs of a threaded step only (sized when partitioned for several threads)
   std::vector<double> f_x, f_y, f_z, ti_x, ti_y, ti_z, tj_x, tj_y, tj_z;
   std::vector<double> fn;              // normal force magnitude, 0 when not touching [N]
   // constants of the pair, derived from the radii when the list is built (no division in the
@@ -28,9 +29,17 @@ struct PairList {
   std::vector<double> kn, inv_rmin;
   double kn_E_c = 0;                   // the E_c [Pa] that kn was computed with
   uint64_t kn_model = 0;               // and the Model::id whose radii it used
-  // incidence (CSR, built at rebuild): for grain g, entries inc[off[g]..off[g+1]) are
-  // pair indices; the high bit marks that g is the pair's j.
-  std::vector<uint32_t> inc_off, inc;
+  // The step's division into ranges for threads (partition_pairs, for part_threads threads; 0 =
+  // not made for this list). Range t holds grains [part_grain[t], part_grain[t+1]) and the pairs
+  // [part_pair[t], part_pair[t+1]) whose i it holds. A pair whose j lies in a later range is a
+  // crossing pair: listed in cross[cross_off[t]..cross_off[t+1]), computed first and stored, and
+  // collected by j's range from cross_in[cross_in_off[j]..cross_in_off[j+1]) (in pair order).
+  int part_threads = 0;
+  std::vector<uint32_t> part_grain, part_pair, cross_off, cross, cross_in_off, cross_in;
+  // each thread's share of the work [-] and its busy time since the division [s] (the next
+  // division follows the threads' speeds)
+  std::vector<double> part_share, part_busy;
+  int part_age = 0;  // steps since the division
   std::size_t size() const { return i.size(); }
 };
 

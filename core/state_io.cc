@@ -7,7 +7,7 @@
 namespace dem {
 namespace {
 
-constexpr uint64_t kMagic = 0x64656d6473743031ull;  // "demdst01"
+constexpr uint64_t kMagic = 0x64656d6473743032ull;  // "demdst02"
 
 template <class F>
 void visit(State& s, F f) {
@@ -19,9 +19,9 @@ void visit(State& s, F f) {
                   &s.x_ref, &s.y_ref, &s.z_ref, &s.wall_ref})
     f(v);
   PairList& p = s.pairs;
-  for (auto* v : {&p.i, &p.j, &p.inc_off, &p.inc}) f(v);
+  for (auto* v : {&p.i, &p.j}) f(v);
   for (auto* v : {&p.fs_x, &p.fs_y, &p.fs_z, &p.m_x, &p.m_y, &p.m_z, &p.m_tw, &p.n_x, &p.n_y, &p.n_z,
-                  &p.f_x, &p.f_y, &p.f_z, &p.ti_x, &p.ti_y, &p.ti_z, &p.tj_x, &p.tj_y, &p.tj_z, &p.fn})
+                  &p.f_x, &p.f_y, &p.f_z, &p.fn})
     f(v);
   WallPairList& w = s.wall_pairs;
   for (auto* v : {&w.g, &w.w, &w.off}) f(v);
@@ -81,6 +81,7 @@ bool deserialize_state(const std::string& bytes, State& s) {
   s.pairs.kn.clear();
   s.pairs.inv_rmin.clear();
   s.pairs.kn_model = 0;
+  s.pairs.part_threads = 0;  // and so is the threads' division
   return r.ok && r.pos == bytes.size();
 }
 

@@ -84,19 +84,28 @@ TEST(Momentum, ConservedToRoundingWithoutWalls) {
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(momentum(k), p0[k], 1e-12 * scale);
 }
 
-TEST(Determinism, SameHashForOneAndTwoThreads) {
+TEST(Determinism, SameHashForAnyThreadCount) {
+  // each grain adds its contributions in pair order whatever the threads' division: 2, 3 and 4
+  // threads (more than the cores, too), and a thread count changed in the middle of the run
+  // (a new division of the same list), give bitwise the state of one thread
   for (bool planar : {true, false}) {
-    uint64_t h[2];
-    for (int t = 1; t <= 2; ++t) {
+    uint64_t h1 = 0;
+    for (int t : {1, 2, 3, 4, -1}) {
       Model m;
       State s;
       dense_box(m, s, planar ? 800 : 500, planar);
-      m.numerics.threads = t;
+      m.numerics.threads = t > 0 ? t : 2;
       m.numerics.rolling = true;
-      for (int k = 0; k < 1000; ++k) step(m, s);
-      h[t - 1] = state_hash(s);
+      for (int k = 0; k < 1000; ++k) {
+        if (t < 0) m.numerics.threads = 1 + (k / 100) % 3;  // 1, 2, 3, 1, ...
+        step(m, s);
+        if (k == 0 && m.numerics.threads > 1) {  // the division has crossing pairs to exercise
+          EXPECT_GT(s.pairs.cross.size(), 0u) << "threads=" << t;
+        }
+      }
+      if (t == 1) h1 = state_hash(s);
+      else EXPECT_EQ(state_hash(s), h1) << "planar=" << planar << " threads=" << t;
     }
-    EXPECT_EQ(h[0], h[1]) << "planar=" << planar;
   }
 }
 
