@@ -88,72 +88,139 @@ void step_impl(const Model& m, State& s) {
   int64_t ncont = 0;
   double maxd2 = 0;
 
-  // stage 2 for pair k (a = i, b = j): the contact law (eqs. 1-6), history updated, the force on
-  // b stored on the pair; returns false when the grains are apart (no force, history lost: no
-  // tension, eq. 1). The force on b and the torques on a and b are left in f, ta, tb; a crossing
-  // pair (kStore) also stores its torques for the other thread.
-  auto pair_law = [&](auto store_tag, std::size_t k, uint32_t a, uint32_t b, double f[3], double ta[3],
-                      double tb[3], double& maxov_t, int64_t& nc_t) -> bool {
-    constexpr bool kStore = decltype(store_tag)::value;
-    const double ra = m.radius[a], rb = m.radius[b];
-    const double dx = s.x[b] - s.x[a], dy = s.y[b] - s.y[a];
-    const double dz = kPlanar ? 0.0 : s.z[b] - s.z[a];
-    const double d2 = dx * dx + dy * dy + dz * dz;
-    const double rs = ra + rb;
-    if (d2 >= rs * rs) {
-      // fn == 0 means the pair was already apart (its history is zero): nothing to reset
-      if (P.fn[k] == 0) return false;
-      P.fs_x[k] = P.fs_y[k] = P.fs_z[k] = 0;
-      P.m_x[k] = P.m_y[k] = P.m_z[k] = P.m_tw[k] = 0;
-      P.n_x[k] = P.n_y[k] = P.n_z[k] = 0;
-      P.f_x[k] = P.f_y[k] = P.f_z[k] = P.fn[k] = 0;
-      if (kStore) P.ti_x[k] = P.ti_y[k] = P.ti_z[k] = P.tj_x[k] = P.tj_y[k] = P.tj_z[k] = 0;
-      return false;
-    }
-    const double d = std::sqrt(d2);
-    const double inv = 1.0 / d;
-    const double U = rs - d;
-    maxov_t = std::max(maxov_t, U * P.inv_rmin[k]);
-    ++nc_t;
-    if (kPlanar) {
-      double fx, fy, tza, tzb;
-      P.fn[k] = planar_contact_kn<kRolling>(lp, lp.tan_mu, P.kn[k], dx * inv, dy * inv, U, ra, rb,
-                                            s.vx[b] - s.vx[a], s.vy[b] - s.vy[a], s.wz[a], s.wz[b],
-                                            dt, P.fs_x[k], P.m_z[k], fx, fy, tza, tzb);
-      P.f_x[k] = fx; P.f_y[k] = fy;
-      f[0] = fx; f[1] = fy; ta[2] = tza; tb[2] = tzb;
-      if (kStore) { P.ti_z[k] = tza; P.tj_z[k] = tzb; }
-    } else {
-      const double nv[3] = {dx * inv, dy * inv, dz * inv};
-      const double dv[3] = {s.vx[b] - s.vx[a], s.vy[b] - s.vy[a], s.vz[b] - s.vz[a]};
-      const double wa[3] = {s.wx[a], s.wy[a], s.wz[a]}, wb[3] = {s.wx[b], s.wy[b], s.wz[b]};
-      double fs[3] = {P.fs_x[k], P.fs_y[k], P.fs_z[k]}, mb[3] = {P.m_x[k], P.m_y[k], P.m_z[k]};
-      double npv[3] = {P.n_x[k], P.n_y[k], P.n_z[k]};
-      P.fn[k] = spatial_contact<kRolling>(lp, lp.tan_mu, nv, U, ra, rb, dv, wa, wb, dt, fs, mb,
-                                          P.m_tw[k], npv, f, ta, tb);
-      P.fs_x[k] = fs[0]; P.fs_y[k] = fs[1]; P.fs_z[k] = fs[2];
-      P.m_x[k] = mb[0]; P.m_y[k] = mb[1]; P.m_z[k] = mb[2];
-      P.n_x[k] = npv[0]; P.n_y[k] = npv[1]; P.n_z[k] = npv[2];
-      P.f_x[k] = f[0]; P.f_y[k] = f[1]; P.f_z[k] = f[2];
-      if (kStore) {
-        P.ti_x[k] = ta[0]; P.ti_y[k] = ta[1]; P.ti_z[k] = ta[2];
-        P.tj_x[k] = tb[0]; P.tj_y[k] = tb[1]; P.tj_z[k] = tb[2];
-      }
-    }
-    return true;
-  };
-  // accumulate a pair's force on b (+f) and a (-f) and the torques
-  auto add_a = [&](uint32_t a, const double f[3], const double ta[3]) {
-    s.fx[a] -= f[0]; s.fy[a] -= f[1]; s.tz[a] += ta[2];
-    if (!kPlanar) { s.fz[a] -= f[2]; s.tx[a] += ta[0]; s.ty[a] += ta[1]; }
-  };
-  auto add_b = [&](uint32_t b, const double f[3], const double tb[3]) {
-    s.fx[b] += f[0]; s.fy[b] += f[1]; s.tz[b] += tb[2];
-    if (!kPlanar) { s.fz[b] += f[2]; s.tx[b] += tb[0]; s.ty[b] += tb[1]; }
-  };
-
 #pragma omp parallel num_threads(T) if (T > 1) reduction(max : maxov, maxd2) reduction(+ : ncont)
   {
+    // raw pointers to the arrays, private to the thread (no reload through the containers)
+    double* __restrict s_x = s.x.data();
+    double* __restrict s_y = s.y.data();
+    double* __restrict s_z = s.z.data();
+    double* __restrict s_vx = s.vx.data();
+    double* __restrict s_vy = s.vy.data();
+    double* __restrict s_vz = s.vz.data();
+    double* __restrict s_wx = s.wx.data();
+    double* __restrict s_wy = s.wy.data();
+    double* __restrict s_wz = s.wz.data();
+    double* __restrict s_fx = s.fx.data();
+    double* __restrict s_fy = s.fy.data();
+    double* __restrict s_fz = s.fz.data();
+    double* __restrict s_tx = s.tx.data();
+    double* __restrict s_ty = s.ty.data();
+    double* __restrict s_tz = s.tz.data();
+    double* __restrict s_qw = s.qw.data();
+    double* __restrict s_qx = s.qx.data();
+    double* __restrict s_qy = s.qy.data();
+    double* __restrict s_qz = s.qz.data();
+    double* __restrict s_rot_z = s.rot_z.data();
+    double* __restrict s_x_ref = s.x_ref.data();
+    double* __restrict s_y_ref = s.y_ref.data();
+    double* __restrict s_z_ref = s.z_ref.data();
+    double* __restrict p_fn = P.fn.data();
+    double* __restrict p_f_x = P.f_x.data();
+    double* __restrict p_f_y = P.f_y.data();
+    double* __restrict p_f_z = P.f_z.data();
+    double* __restrict p_fs_x = P.fs_x.data();
+    double* __restrict p_fs_y = P.fs_y.data();
+    double* __restrict p_fs_z = P.fs_z.data();
+    double* __restrict p_m_x = P.m_x.data();
+    double* __restrict p_m_y = P.m_y.data();
+    double* __restrict p_m_z = P.m_z.data();
+    double* __restrict p_m_tw = P.m_tw.data();
+    double* __restrict p_n_x = P.n_x.data();
+    double* __restrict p_n_y = P.n_y.data();
+    double* __restrict p_n_z = P.n_z.data();
+    double* __restrict p_ti_x = P.ti_x.data();
+    double* __restrict p_ti_y = P.ti_y.data();
+    double* __restrict p_ti_z = P.ti_z.data();
+    double* __restrict p_tj_x = P.tj_x.data();
+    double* __restrict p_tj_y = P.tj_y.data();
+    double* __restrict p_tj_z = P.tj_z.data();
+    const double* __restrict p_kn = P.kn.data();
+    const double* __restrict p_inv_rmin = P.inv_rmin.data();
+    const uint32_t* __restrict p_i = P.i.data();
+    const uint32_t* __restrict p_j = P.j.data();
+    double* __restrict w_fn = WP.fn.data();
+    double* __restrict w_f_x = WP.f_x.data();
+    double* __restrict w_f_y = WP.f_y.data();
+    double* __restrict w_f_z = WP.f_z.data();
+    double* __restrict w_fs_x = WP.fs_x.data();
+    double* __restrict w_fs_y = WP.fs_y.data();
+    double* __restrict w_fs_z = WP.fs_z.data();
+    double* __restrict w_m_x = WP.m_x.data();
+    double* __restrict w_m_y = WP.m_y.data();
+    double* __restrict w_m_z = WP.m_z.data();
+    double* __restrict w_m_tw = WP.m_tw.data();
+    double* __restrict w_n_x = WP.n_x.data();
+    double* __restrict w_n_y = WP.n_y.data();
+    double* __restrict w_n_z = WP.n_z.data();
+    const double* __restrict m_radius = m.radius.data();
+    const double* __restrict m_mass = m.mass.data();
+    const double* __restrict m_inv_mass = m.inv_mass.data();
+    const double* __restrict m_inv_inertia = m.inv_inertia.data();
+    const uint8_t* __restrict m_blocked = m.blocked.data();
+    const int* __restrict m_attached_wall = m.attached_wall.data();
+    // stage 2 for pair k (a = i, b = j): the contact law (eqs. 1-6), history updated, the force on
+    // b stored on the pair; returns false when the grains are apart (no force, history lost: no
+    // tension, eq. 1). The force on b and the torques on a and b are left in f, ta, tb; a crossing
+    // pair (kStore) also stores its torques for the other thread.
+    auto pair_law = [&](auto store_tag, std::size_t k, uint32_t a, uint32_t b, double f[3], double ta[3],
+                        double tb[3], double& maxov_t, int64_t& nc_t) -> bool {
+      constexpr bool kStore = decltype(store_tag)::value;
+      const double ra = m_radius[a], rb = m_radius[b];
+      const double dx = s_x[b] - s_x[a], dy = s_y[b] - s_y[a];
+      const double dz = kPlanar ? 0.0 : s_z[b] - s_z[a];
+      const double d2 = dx * dx + dy * dy + dz * dz;
+      const double rs = ra + rb;
+      if (d2 >= rs * rs) {
+        // fn == 0 means the pair was already apart (its history is zero): nothing to reset
+        if (p_fn[k] == 0) return false;
+        p_fs_x[k] = p_fs_y[k] = p_fs_z[k] = 0;
+        p_m_x[k] = p_m_y[k] = p_m_z[k] = p_m_tw[k] = 0;
+        p_n_x[k] = p_n_y[k] = p_n_z[k] = 0;
+        p_f_x[k] = p_f_y[k] = p_f_z[k] = p_fn[k] = 0;
+        if (kStore) p_ti_x[k] = p_ti_y[k] = p_ti_z[k] = p_tj_x[k] = p_tj_y[k] = p_tj_z[k] = 0;
+        return false;
+      }
+      const double d = std::sqrt(d2);
+      const double inv = 1.0 / d;
+      const double U = rs - d;
+      maxov_t = std::max(maxov_t, U * p_inv_rmin[k]);
+      ++nc_t;
+      if (kPlanar) {
+        double fx, fy, tza, tzb;
+        p_fn[k] = planar_contact_kn<kRolling>(lp, lp.tan_mu, p_kn[k], dx * inv, dy * inv, U, ra, rb,
+                                              s_vx[b] - s_vx[a], s_vy[b] - s_vy[a], s_wz[a], s_wz[b],
+                                              dt, p_fs_x[k], p_m_z[k], fx, fy, tza, tzb);
+        p_f_x[k] = fx; p_f_y[k] = fy;
+        f[0] = fx; f[1] = fy; ta[2] = tza; tb[2] = tzb;
+        if (kStore) { p_ti_z[k] = tza; p_tj_z[k] = tzb; }
+      } else {
+        const double nv[3] = {dx * inv, dy * inv, dz * inv};
+        const double dv[3] = {s_vx[b] - s_vx[a], s_vy[b] - s_vy[a], s_vz[b] - s_vz[a]};
+        const double wa[3] = {s_wx[a], s_wy[a], s_wz[a]}, wb[3] = {s_wx[b], s_wy[b], s_wz[b]};
+        double fs[3] = {p_fs_x[k], p_fs_y[k], p_fs_z[k]}, mb[3] = {p_m_x[k], p_m_y[k], p_m_z[k]};
+        double npv[3] = {p_n_x[k], p_n_y[k], p_n_z[k]};
+        p_fn[k] = spatial_contact<kRolling>(lp, lp.tan_mu, nv, U, ra, rb, dv, wa, wb, dt, fs, mb,
+                                            p_m_tw[k], npv, f, ta, tb);
+        p_fs_x[k] = fs[0]; p_fs_y[k] = fs[1]; p_fs_z[k] = fs[2];
+        p_m_x[k] = mb[0]; p_m_y[k] = mb[1]; p_m_z[k] = mb[2];
+        p_n_x[k] = npv[0]; p_n_y[k] = npv[1]; p_n_z[k] = npv[2];
+        p_f_x[k] = f[0]; p_f_y[k] = f[1]; p_f_z[k] = f[2];
+        if (kStore) {
+          p_ti_x[k] = ta[0]; p_ti_y[k] = ta[1]; p_ti_z[k] = ta[2];
+          p_tj_x[k] = tb[0]; p_tj_y[k] = tb[1]; p_tj_z[k] = tb[2];
+        }
+      }
+      return true;
+    };
+    // accumulate a pair's force on b (+f) and a (-f) and the torques
+    auto add_a = [&](uint32_t a, const double f[3], const double ta[3]) {
+      s_fx[a] -= f[0]; s_fy[a] -= f[1]; s_tz[a] += ta[2];
+      if (!kPlanar) { s_fz[a] -= f[2]; s_tx[a] += ta[0]; s_ty[a] += ta[1]; }
+    };
+    auto add_b = [&](uint32_t b, const double f[3], const double tb[3]) {
+      s_fx[b] += f[0]; s_fy[b] += f[1]; s_tz[b] += tb[2];
+      if (!kPlanar) { s_fz[b] += f[2]; s_tx[b] += tb[0]; s_ty[b] += tb[1]; }
+    };
     const int tid = omp_get_thread_num(), nth = omp_get_num_threads();
     const double t_start = S > 1 ? omp_get_wtime() : 0.0;
     // stage 2a: the crossing pairs of the thread's range, stored (then all threads wait)
@@ -161,7 +228,7 @@ void step_impl(const Model& m, State& s) {
       for (uint32_t c = P.cross_off[t]; c < P.cross_off[t + 1]; ++c) {
         const uint32_t k = P.cross[c];
         double f[3], ta[3], tb[3];
-        pair_law(std::true_type{}, k, P.i[k], P.j[k], f, ta, tb, maxov, ncont);
+        pair_law(std::true_type{}, k, p_i[k], p_j[k], f, ta, tb, maxov, ncont);
       }
     }
     const double t_wait = S > 1 ? omp_get_wtime() : 0.0;
@@ -172,30 +239,30 @@ void step_impl(const Model& m, State& s) {
       const uint32_t g0 = P.part_grain[t], g1 = P.part_grain[t + 1];
       // stage 2b: accumulators of the own grains from zero: first the crossing pairs into them
       // (smaller pair indices), then the own pairs in order
-      std::fill(s.fx.begin() + g0, s.fx.begin() + g1, 0.0);
-      std::fill(s.fy.begin() + g0, s.fy.begin() + g1, 0.0);
-      std::fill(s.tz.begin() + g0, s.tz.begin() + g1, 0.0);
+      std::fill(s_fx + g0, s_fx + g1, 0.0);
+      std::fill(s_fy + g0, s_fy + g1, 0.0);
+      std::fill(s_tz + g0, s_tz + g1, 0.0);
       if (!kPlanar) {
-        std::fill(s.fz.begin() + g0, s.fz.begin() + g1, 0.0);
-        std::fill(s.tx.begin() + g0, s.tx.begin() + g1, 0.0);
-        std::fill(s.ty.begin() + g0, s.ty.begin() + g1, 0.0);
+        std::fill(s_fz + g0, s_fz + g1, 0.0);
+        std::fill(s_tx + g0, s_tx + g1, 0.0);
+        std::fill(s_ty + g0, s_ty + g1, 0.0);
       }
       if (S > 1) {
         for (uint32_t i = g0; i < g1; ++i)
           for (uint32_t e = P.cross_in_off[i]; e < P.cross_in_off[i + 1]; ++e) {
             const uint32_t k = P.cross_in[e];
-            if (P.fn[k] == 0) continue;
-            const double f[3] = {P.f_x[k], P.f_y[k], kPlanar ? 0.0 : P.f_z[k]};
-            const double tb[3] = {kPlanar ? 0.0 : P.tj_x[k], kPlanar ? 0.0 : P.tj_y[k], P.tj_z[k]};
+            if (p_fn[k] == 0) continue;
+            const double f[3] = {p_f_x[k], p_f_y[k], kPlanar ? 0.0 : p_f_z[k]};
+            const double tb[3] = {kPlanar ? 0.0 : p_tj_x[k], kPlanar ? 0.0 : p_tj_y[k], p_tj_z[k]};
             add_b(i, f, tb);
           }
       }
       for (uint32_t k = P.part_pair[t]; k < P.part_pair[t + 1]; ++k) {
-        const uint32_t a = P.i[k], b = P.j[k];
+        const uint32_t a = p_i[k], b = p_j[k];
         if (b >= g1) {  // crossing: computed in stage 2a, a's share
-          if (P.fn[k] == 0) continue;
-          const double f[3] = {P.f_x[k], P.f_y[k], kPlanar ? 0.0 : P.f_z[k]};
-          const double ta[3] = {kPlanar ? 0.0 : P.ti_x[k], kPlanar ? 0.0 : P.ti_y[k], P.ti_z[k]};
+          if (p_fn[k] == 0) continue;
+          const double f[3] = {p_f_x[k], p_f_y[k], kPlanar ? 0.0 : p_f_z[k]};
+          const double ta[3] = {kPlanar ? 0.0 : p_ti_x[k], kPlanar ? 0.0 : p_ti_y[k], p_ti_z[k]};
           add_a(a, f, ta);
           continue;
         }
@@ -207,28 +274,28 @@ void step_impl(const Model& m, State& s) {
 
       // stages 3-4: per own grain, wall contacts, integrate
       for (uint32_t i = g0; i < g1; ++i) {
-        double fx = s.fx[i], fy = s.fy[i], tz = s.tz[i], fz = 0, tx = 0, ty = 0;
-        if (!kPlanar) { fz = s.fz[i]; tx = s.tx[i]; ty = s.ty[i]; }
+        double fx = s_fx[i], fy = s_fy[i], tz = s_tz[i], fz = 0, tx = 0, ty = 0;
+        if (!kPlanar) { fz = s_fz[i]; tx = s_tx[i]; ty = s_ty[i]; }
           // grain-wall contacts: the wall is grain "b" with the grain's radius, zero spin
           for (uint32_t k = WP.off[i]; k < WP.off[i + 1]; ++k) {
             const uint32_t w = WP.w[k];
             const Wall& wl = m.walls[w];
-            const double ra = m.radius[i];
-            const double dist = (s.x[i] - wl.point[0] - s.wall_dx[w]) * wl.normal[0] +
-                                (s.y[i] - wl.point[1] - s.wall_dy[w]) * wl.normal[1] +
-                                (kPlanar ? 0.0 : (s.z[i] - wl.point[2] - s.wall_dz[w]) * wl.normal[2]);
+            const double ra = m_radius[i];
+            const double dist = (s_x[i] - wl.point[0] - s.wall_dx[w]) * wl.normal[0] +
+                                (s_y[i] - wl.point[1] - s.wall_dy[w]) * wl.normal[1] +
+                                (kPlanar ? 0.0 : (s_z[i] - wl.point[2] - s.wall_dz[w]) * wl.normal[2]);
             bool inside = dist < ra;
             if (inside && wl.extent_axis >= 0) {
-              const double c = wl.extent_axis == 0 ? s.x[i] - s.wall_dx[w]
-                             : wl.extent_axis == 1 ? s.y[i] - s.wall_dy[w] : s.z[i] - s.wall_dz[w];
+              const double c = wl.extent_axis == 0 ? s_x[i] - s.wall_dx[w]
+                             : wl.extent_axis == 1 ? s_y[i] - s.wall_dy[w] : s_z[i] - s.wall_dz[w];
               inside = c >= wl.extent_lo && c <= wl.extent_hi;
             }
             if (!inside) {
-              if (WP.fn[k] == 0) continue;  // already apart: history is zero
-              WP.fs_x[k] = WP.fs_y[k] = WP.fs_z[k] = 0;
-              WP.m_x[k] = WP.m_y[k] = WP.m_z[k] = WP.m_tw[k] = 0;
-              WP.n_x[k] = WP.n_y[k] = WP.n_z[k] = 0;
-              WP.f_x[k] = WP.f_y[k] = WP.f_z[k] = WP.fn[k] = 0;
+              if (w_fn[k] == 0) continue;  // already apart: history is zero
+              w_fs_x[k] = w_fs_y[k] = w_fs_z[k] = 0;
+              w_m_x[k] = w_m_y[k] = w_m_z[k] = w_m_tw[k] = 0;
+              w_n_x[k] = w_n_y[k] = w_n_z[k] = 0;
+              w_f_x[k] = w_f_y[k] = w_f_z[k] = w_fn[k] = 0;
               continue;
             }
             const double U = ra - dist;
@@ -236,72 +303,72 @@ void step_impl(const Model& m, State& s) {
             const double tmu = m.wall_tan_mu[w];
             if (kPlanar) {
               double bx, by, ta, tb;
-              WP.fn[k] = planar_contact_kn<kRolling>(lp, tmu, lp.E_c * ra, -wl.normal[0], -wl.normal[1], U, ra, ra,
-                                                  s.wall_vx[w] - s.vx[i], s.wall_vy[w] - s.vy[i],
-                                                  s.wz[i], 0.0, dt, WP.fs_x[k], WP.m_z[k], bx, by, ta, tb);
-              WP.f_x[k] = -bx; WP.f_y[k] = -by;
+              w_fn[k] = planar_contact_kn<kRolling>(lp, tmu, lp.E_c * ra, -wl.normal[0], -wl.normal[1], U, ra, ra,
+                                                  s.wall_vx[w] - s_vx[i], s.wall_vy[w] - s_vy[i],
+                                                  s_wz[i], 0.0, dt, w_fs_x[k], w_m_z[k], bx, by, ta, tb);
+              w_f_x[k] = -bx; w_f_y[k] = -by;
               fx -= bx; fy -= by; tz += ta;
             } else {
               const double nv[3] = {-wl.normal[0], -wl.normal[1], -wl.normal[2]};
-              const double dv[3] = {s.wall_vx[w] - s.vx[i], s.wall_vy[w] - s.vy[i], s.wall_vz[w] - s.vz[i]};
-              const double wa[3] = {s.wx[i], s.wy[i], s.wz[i]}, wb[3] = {0, 0, 0};
-              double fs[3] = {WP.fs_x[k], WP.fs_y[k], WP.fs_z[k]}, mb[3] = {WP.m_x[k], WP.m_y[k], WP.m_z[k]};
-              double npv[3] = {WP.n_x[k], WP.n_y[k], WP.n_z[k]};
+              const double dv[3] = {s.wall_vx[w] - s_vx[i], s.wall_vy[w] - s_vy[i], s.wall_vz[w] - s_vz[i]};
+              const double wa[3] = {s_wx[i], s_wy[i], s_wz[i]}, wb[3] = {0, 0, 0};
+              double fs[3] = {w_fs_x[k], w_fs_y[k], w_fs_z[k]}, mb[3] = {w_m_x[k], w_m_y[k], w_m_z[k]};
+              double npv[3] = {w_n_x[k], w_n_y[k], w_n_z[k]};
               double f[3], ta[3], tb[3];
-              WP.fn[k] = spatial_contact<kRolling>(lp, tmu, nv, U, ra, ra, dv, wa, wb, dt, fs, mb,
-                                                   WP.m_tw[k], npv, f, ta, tb);
-              WP.fs_x[k] = fs[0]; WP.fs_y[k] = fs[1]; WP.fs_z[k] = fs[2];
-              WP.m_x[k] = mb[0]; WP.m_y[k] = mb[1]; WP.m_z[k] = mb[2];
-              WP.n_x[k] = npv[0]; WP.n_y[k] = npv[1]; WP.n_z[k] = npv[2];
-              WP.f_x[k] = -f[0]; WP.f_y[k] = -f[1]; WP.f_z[k] = -f[2];
+              w_fn[k] = spatial_contact<kRolling>(lp, tmu, nv, U, ra, ra, dv, wa, wb, dt, fs, mb,
+                                                   w_m_tw[k], npv, f, ta, tb);
+              w_fs_x[k] = fs[0]; w_fs_y[k] = fs[1]; w_fs_z[k] = fs[2];
+              w_m_x[k] = mb[0]; w_m_y[k] = mb[1]; w_m_z[k] = mb[2];
+              w_n_x[k] = npv[0]; w_n_y[k] = npv[1]; w_n_z[k] = npv[2];
+              w_f_x[k] = -f[0]; w_f_y[k] = -f[1]; w_f_z[k] = -f[2];
               fx -= f[0]; fy -= f[1]; fz -= f[2];
               tx += ta[0]; ty += ta[1]; tz += ta[2];
             }
           }
-          const int aw = m.attached_wall[i];
+          const int aw = m_attached_wall[i];
           if (aw >= 0) {  // rides rigidly on its wall: contact force recorded, motion prescribed
-            s.fx[i] = fx; s.fy[i] = fy; s.fz[i] = fz; s.tx[i] = tx; s.ty[i] = ty; s.tz[i] = tz;
-            s.vx[i] = s.wall_vx[aw]; s.vy[i] = s.wall_vy[aw]; s.vz[i] = s.wall_vz[aw];
-            s.wx[i] = s.wy[i] = s.wz[i] = 0;
+            s_fx[i] = fx; s_fy[i] = fy; s_fz[i] = fz; s_tx[i] = tx; s_ty[i] = ty; s_tz[i] = tz;
+            s_vx[i] = s.wall_vx[aw]; s_vy[i] = s.wall_vy[aw]; s_vz[i] = s.wall_vz[aw];
+            s_wx[i] = s_wy[i] = s_wz[i] = 0;
           } else {
-            const double mass = m.mass[i];
+            const double mass = m_mass[i];
             fx += mass * gx; fy += mass * gy; fz += mass * gz;
-            s.fx[i] = fx; s.fy[i] = fy; s.tz[i] = tz;
-            if (!kPlanar) { s.fz[i] = fz; s.tx[i] = tx; s.ty[i] = ty; }  // planar: they stay 0
-            const double im = m.inv_mass[i], ii = m.inv_inertia[i];
-            const uint8_t bl = m.blocked[i];
-            advance<kDamping>(s.vx[i], fx * im, dt, alpha, bl & kDofX);
-            advance<kDamping>(s.vy[i], fy * im, dt, alpha, bl & kDofY);
-            advance<kDamping>(s.wz[i], tz * ii, dt, alpha, bl & kDofRZ);
+            s_fx[i] = fx; s_fy[i] = fy; s_tz[i] = tz;
+            if (!kPlanar) { s_fz[i] = fz; s_tx[i] = tx; s_ty[i] = ty; }  // planar: they stay 0
+            const double im = m_inv_mass[i], ii = m_inv_inertia[i];
+            const uint8_t bl = m_blocked[i];
+            advance<kDamping>(s_vx[i], fx * im, dt, alpha, bl & kDofX);
+            advance<kDamping>(s_vy[i], fy * im, dt, alpha, bl & kDofY);
+            advance<kDamping>(s_wz[i], tz * ii, dt, alpha, bl & kDofRZ);
             if (!kPlanar) {
-              advance<kDamping>(s.vz[i], fz * im, dt, alpha, bl & kDofZ);
-              advance<kDamping>(s.wx[i], tx * ii, dt, alpha, bl & kDofRX);
-              advance<kDamping>(s.wy[i], ty * ii, dt, alpha, bl & kDofRY);
+              advance<kDamping>(s_vz[i], fz * im, dt, alpha, bl & kDofZ);
+              advance<kDamping>(s_wx[i], tx * ii, dt, alpha, bl & kDofRX);
+              advance<kDamping>(s_wy[i], ty * ii, dt, alpha, bl & kDofRY);
             }
           }
           // positions to t + dt
-          s.x[i] += dt * s.vx[i];
-          s.y[i] += dt * s.vy[i];
+          s_x[i] += dt * s_vx[i];
+          s_y[i] += dt * s_vy[i];
           if (!kPlanar) {
-            s.z[i] += dt * s.vz[i];
+            s_z[i] += dt * s_vz[i];
             // orientation: q <- exp(w dt / 2) q (exact rotation by the angle |w| dt), renormalised
-            const double ox = s.wx[i] * dt, oy = s.wy[i] * dt, oz = s.wz[i] * dt;
+            const double ox = s_wx[i] * dt, oy = s_wy[i] * dt, oz = s_wz[i] * dt;
             const double ang = std::sqrt(ox * ox + oy * oy + oz * oz);
             if (ang > 0) {
               const double h = 0.5 * ang, sn = std::sin(h) / ang, cs = std::cos(h);
               const double ex = ox * sn, ey = oy * sn, ez = oz * sn;
-              const double qw = s.qw[i], qx = s.qx[i], qy = s.qy[i], qz = s.qz[i];
+              const double qw = s_qw[i], qx = s_qx[i], qy = s_qy[i], qz = s_qz[i];
               double rw = cs * qw - ex * qx - ey * qy - ez * qz;
               double rx = cs * qx + ex * qw + ey * qz - ez * qy;
               double ry = cs * qy - ex * qz + ey * qw + ez * qx;
               double rz = cs * qz + ex * qy - ey * qx + ez * qw;
               const double nq = 1.0 / std::sqrt(rw * rw + rx * rx + ry * ry + rz * rz);
-              s.qw[i] = rw * nq; s.qx[i] = rx * nq; s.qy[i] = ry * nq; s.qz[i] = rz * nq;
+              s_qw[i] = rw * nq; s_qx[i] = rx * nq; s_qy[i] = ry * nq; s_qz[i] = rz * nq;
             }
           }
-          s.rot_z[i] += dt * s.wz[i];  // accumulated in-plane rotation, not wrapped
-          const double ex = s.x[i] - s.x_ref[i], ey = s.y[i] - s.y_ref[i];
-          const double ez = kPlanar ? 0.0 : s.z[i] - s.z_ref[i];
+          s_rot_z[i] += dt * s_wz[i];  // accumulated in-plane rotation, not wrapped
+          const double ex = s_x[i] - s_x_ref[i], ey = s_y[i] - s_y_ref[i];
+          const double ez = kPlanar ? 0.0 : s_z[i] - s_z_ref[i];
           maxd2 = std::max(maxd2, ex * ex + ey * ey + ez * ez);
       }
     }
