@@ -70,15 +70,26 @@ def metrics(run):
     try:
         e = load(os.path.join(d, "void_ratio.json"))
         w = load(os.path.join(d, "rotation.json"))
-        # windows with fewer than half the median number of grain centres reach out of the body
-        # (above the local free surface): they are left out
+        # windows that reach above the local free surface count air as void: a window is kept
+        # only when it lies wholly below the top of the grains (max y + r) over its own width,
+        # and when it holds at least half the median number of grain centres
         cmin = 0.5 * statistics.median([c for c in e["counts"] if c > 0])
-        ins = [ev for ev, wv, c in zip(e["values"], w["values"], e["counts"]) if c >= cmin and abs(wv) > 5]
-        out = [ev for ev, wv, c in zip(e["values"], w["values"], e["counts"]) if c >= cmin and abs(wv) <= 5]
+        nx, ny, win = e["nx"], e["ny"], e["window"]
+        (ox, oy), (sx, sy) = e["origin"], e["spacing"]
+        px, py, pr = parts["x"], parts["y"], parts["r"]
+        keep = []
+        for iy in range(ny):
+            for ix in range(nx):
+                xc, yc = ox + ix * sx, oy + iy * sy
+                tops = [y + r for x, y, r in zip(px, py, pr) if abs(x - xc) <= win / 2]
+                keep.append(bool(tops) and yc + win / 2 <= max(tops))
+        ok = [k and c >= cmin for k, c in zip(keep, e["counts"])]
+        ins = [ev for ev, wv, k in zip(e["values"], w["values"], ok) if k and abs(wv) > 5]
+        out = [ev for ev, wv, k in zip(e["values"], w["values"], ok) if k and abs(wv) <= 5]
         m["e_zone_max"] = max(ins) if ins else float("nan")
         m["e_zone_mean"] = statistics.mean(ins) if ins else float("nan")
         m["e_out"] = statistics.median(out) if out else float("nan")
-        m["omega_c_max"] = max(abs(v) for v, c in zip(w["values"], w["counts"]) if c >= cmin)
+        m["omega_c_max"] = max(abs(v) for v, k in zip(w["values"], ok) if k)
     except (OSError, ValueError):
         pass
     c0, c1 = s["contacts_start"], s["contacts_end"]
@@ -120,6 +131,7 @@ ROWS = [
     ("max grain rotation |omega| [deg]", "max_rot", "about 75"),
     ("max resultant rotation |omega^c| [deg]", "omega_c_max", "45 (d50 = 5 mm)"),
     ("max void ratio in the zone (3D def.)", "e_zone_max", "about 0.74"),
+    ("mean void ratio in the zone (3D def.)", "e_zone_mean", "-"),
     ("median void ratio outside the zones (3D def.)", "e_out", "0.63-0.65"),
     ("initial void ratio e0 (3D def., layer depth d50)", "e0_3d", "0.625"),
     ("initial void ratio e0 (2D def., areas)", "e0_2d", "0.625 (definition not given)"),
