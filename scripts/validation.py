@@ -19,6 +19,24 @@ def load(path):
         return json.load(f)
 
 
+def inside_windows(e, parts):
+    """Flags of the grid windows that measure the body: windows that reach above the local free
+    surface count air as void, so a window is kept only when it lies wholly below the top of the
+    grains (max y + r) over its own width, and holds at least half the median number of grain
+    centres."""
+    cmin = 0.5 * statistics.median([c for c in e["counts"] if c > 0])
+    nx, ny, win = e["nx"], e["ny"], e["window"]
+    (ox, oy), (sx, sy) = e["origin"], e["spacing"]
+    px, py, pr = parts["x"], parts["y"], parts["r"]
+    keep = []
+    for iy in range(ny):
+        for ix in range(nx):
+            xc, yc = ox + ix * sx, oy + iy * sy
+            tops = [y + r for x, y, r in zip(px, py, pr) if abs(x - xc) <= win / 2]
+            keep.append(bool(tops) and yc + win / 2 <= max(tops))
+    return [k and c >= cmin for k, c in zip(keep, e["counts"])]
+
+
 def metrics(run):
     s = load(os.path.join(run, "summary.json"))
     job = load(os.path.join(run, "job.json"))
@@ -70,20 +88,7 @@ def metrics(run):
     try:
         e = load(os.path.join(d, "void_ratio.json"))
         w = load(os.path.join(d, "rotation.json"))
-        # windows that reach above the local free surface count air as void: a window is kept
-        # only when it lies wholly below the top of the grains (max y + r) over its own width,
-        # and when it holds at least half the median number of grain centres
-        cmin = 0.5 * statistics.median([c for c in e["counts"] if c > 0])
-        nx, ny, win = e["nx"], e["ny"], e["window"]
-        (ox, oy), (sx, sy) = e["origin"], e["spacing"]
-        px, py, pr = parts["x"], parts["y"], parts["r"]
-        keep = []
-        for iy in range(ny):
-            for ix in range(nx):
-                xc, yc = ox + ix * sx, oy + iy * sy
-                tops = [y + r for x, y, r in zip(px, py, pr) if abs(x - xc) <= win / 2]
-                keep.append(bool(tops) and yc + win / 2 <= max(tops))
-        ok = [k and c >= cmin for k, c in zip(keep, e["counts"])]
+        ok = inside_windows(e, parts)
         ins = [ev for ev, wv, k in zip(e["values"], w["values"], ok) if k and abs(wv) > 5]
         out = [ev for ev, wv, k in zip(e["values"], w["values"], ok) if k and abs(wv) <= 5]
         m["e_zone_max"] = max(ins) if ins else float("nan")
@@ -91,6 +96,14 @@ def metrics(run):
         m["e_out"] = statistics.median(out) if out else float("nan")
         m["omega_c_max"] = max(abs(v) for v, k in zip(w["values"], ok) if k)
     except (OSError, ValueError):
+        pass
+    # the same window measure on the settled packing (frame 0), against the whole-body e0
+    try:
+        d0 = os.path.join(run, "frames", "%06d" % idx[0]["frame"])
+        e = load(os.path.join(d0, "void_ratio.json"))
+        ok0 = inside_windows(e, load(os.path.join(d0, "particles.json")))
+        m["e_settled_windows"] = statistics.median([v for v, k in zip(e["values"], ok0) if k])
+    except (OSError, ValueError, IndexError):
         pass
     c0, c1 = s["contacts_start"], s["contacts_end"]
     m["contacts_start"], m["contacts_end"] = c0, c1
@@ -134,6 +147,7 @@ ROWS = [
     ("mean void ratio in the zone (3D def.)", "e_zone_mean", "-"),
     ("median void ratio outside the zones (3D def.)", "e_out", "0.63-0.65"),
     ("initial void ratio e0 (3D def., layer depth d50)", "e0_3d", "0.625"),
+    ("median window void ratio of the settled packing (3D def., frame 0)", "e_settled_windows", "-"),
     ("initial void ratio e0 (2D def., areas)", "e0_2d", "0.625 (definition not given)"),
     ("contacts at start", "contacts_start", "-"),
     ("contacts at the end", "contacts_end", "-"),
