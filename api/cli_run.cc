@@ -24,7 +24,7 @@ void on_signal(int) { g_cancel = true; }
 
 int usage() {
   std::fprintf(stderr,
-               "usage: dem run JOB.json --out DIR [--threads N] [--quiet]\n"
+               "usage: dem run JOB.json --out DIR [--threads N] [--quiet] [--resume]\n"
                "       dem scene NAME            (earth_pressure | box_settle)\n"
                "       dem validate JOB.json\n");
   return 2;
@@ -74,10 +74,11 @@ void draw_bar(const json& p) {
 int cmd_run(int argc, char** argv) {
   std::string job_path, out;
   int threads = 0;
-  bool quiet = false;
+  bool quiet = false, resume = false;
   for (int i = 2; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--out" && i + 1 < argc) out = argv[++i];
+    else if (a == "--resume") resume = true;
     else if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
     else if (a == "--quiet") quiet = true;
     else if (!a.empty() && a[0] != '-' && job_path.empty()) job_path = a;
@@ -90,6 +91,7 @@ int cmd_run(int argc, char** argv) {
   opt.out_dir = out;
   opt.threads = threads > 0 ? threads : std::max(1u, std::thread::hardware_concurrency());
   opt.cancel = &g_cancel;
+  opt.resume = resume;  // continue from DIR/checkpoint.bin when there is one
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   RunCallbacks cb;
@@ -101,7 +103,8 @@ int cmd_run(int argc, char** argv) {
     return 0;
   }
   if (r.status == RunResult::Status::kCancelled) {
-    std::fprintf(stderr, "dem: cancelled; checkpoint kept in %s\n", out.c_str());
+    std::fprintf(stderr, "dem: cancelled; checkpoint kept in %s (continue with: dem run %s --out %s --resume)\n",
+                 out.c_str(), job_path.c_str(), out.c_str());
     return 1;
   }
   std::fprintf(stderr, "dem: run failed: %s\n", r.error.c_str());

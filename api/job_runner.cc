@@ -756,6 +756,16 @@ RunResult Runner::run() {
     res.error = "cannot create the output folder " + opt_.out_dir;
     return res;
   }
+  if (opt_.resume) {  // a checkpoint continues only the job that wrote it
+    std::string prev;
+    if (read_file(opt_.out_dir + "/job.json", &prev)) {
+      const json pj = json::parse(prev, nullptr, false);
+      if (!pj.is_discarded() && pj != job_) {
+        res.error = "cannot resume: " + opt_.out_dir + " holds a different job (its job.json)";
+        return res;
+      }
+    }
+  }
   write_atomic(opt_.out_dir + "/job.json", job_.dump(2));
   std::string err = setup();
   if (!err.empty()) { res.error = err; return res; }

@@ -7,9 +7,12 @@
 namespace dem {
 namespace {
 
-constexpr uint64_t kMagic = 0x64656d6473743032ull;  // "demdst02"
+constexpr uint64_t kMagic = 0x64656d6473743032ull;   // "demdst02"
+constexpr uint64_t kLegacy1 = 0x64656d6473743031ull;  // "demdst01", still read
 
-template <class F>
+// kLegacy: the layout of "demdst01" (before 2026-12-15), which also held the pair incidence
+// lists and all per-pair torques; read into scratch and dropped (the step no longer uses them)
+template <bool kLegacy = false, class F>
 void visit(State& s, F f) {
   f(&s.time); f(&s.step); f(&s.dt); f(&s.skin); f(&s.rebuilds); f(&s.max_disp2);
   f(&s.max_overlap_ratio); f(&s.contacts);
@@ -20,9 +23,15 @@ void visit(State& s, F f) {
     f(v);
   PairList& p = s.pairs;
   for (auto* v : {&p.i, &p.j}) f(v);
+  std::vector<uint32_t> inc_off, inc;
+  std::vector<double> t[6];
+  if (kLegacy) { f(&inc_off); f(&inc); }
   for (auto* v : {&p.fs_x, &p.fs_y, &p.fs_z, &p.m_x, &p.m_y, &p.m_z, &p.m_tw, &p.n_x, &p.n_y, &p.n_z,
-                  &p.f_x, &p.f_y, &p.f_z, &p.fn})
+                  &p.f_x, &p.f_y, &p.f_z})
     f(v);
+  if (kLegacy)
+    for (auto& v : t) f(&v);
+  f(&p.fn);
   WallPairList& w = s.wall_pairs;
   for (auto* v : {&w.g, &w.w, &w.off}) f(v);
   for (auto* v : {&w.fs_x, &w.fs_y, &w.fs_z, &w.m_x, &w.m_y, &w.m_z, &w.m_tw, &w.n_x, &w.n_y, &w.n_z,
@@ -75,8 +84,9 @@ bool deserialize_state(const std::string& bytes, State& s) {
   Reader r{bytes};
   uint64_t magic = 0;
   r(&magic);
-  if (magic != kMagic) return false;
-  visit(s, std::ref(r));
+  if (magic == kMagic) visit(s, std::ref(r));
+  else if (magic == kLegacy1) visit<true>(s, std::ref(r));
+  else return false;
   // the per-pair constants are derived from the model, not stored: the next step refills them
   s.pairs.kn.clear();
   s.pairs.inv_rmin.clear();

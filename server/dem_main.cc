@@ -17,7 +17,8 @@ namespace {
 void usage() {
   std::fprintf(stderr,
                "usage:\n"
-               "  dem run JOB.json --out DIR     run a job here, without a daemon\n"
+               "  dem run JOB.json --out DIR [--resume]   run a job here, without a daemon (--resume: continue\n"
+               "                                 from DIR/checkpoint.bin, e.g. after Ctrl-C)\n"
                "  dem scene NAME                 print a scene's default job\n"
                "  dem validate JOB.json          check a job against the schema\n"
                "%s",

@@ -176,6 +176,14 @@ TEST(JobRunner, ResumedRunMatchesUninterruptedRun) {
   for (std::size_t r = 0; r < sa["rows"].size(); ++r)
     for (std::size_t c = 0; c < wall_col; ++c) ASSERT_EQ(sa["rows"][r][c], sb["rows"][r][c]) << r << "," << c;
   EXPECT_EQ(read_json(a + "/frames/000002/particles.json"), read_json(b + "/frames/000002/particles.json"));
+  // a checkpoint continues only its own job: another job refuses to resume from it
+  rb = run_job(tiny_earth_pressure(), ob, cb);
+  cancel = false;
+  json other = tiny_earth_pressure();
+  other["params"]["seed"] = 99;
+  RunResult rd = run_job(other, ob);
+  EXPECT_EQ(rd.status, RunResult::Status::kFailed);
+  EXPECT_NE(rd.error.find("holds a different job"), std::string::npos) << rd.error;
   fs::remove_all(a);
   fs::remove_all(b);
 }

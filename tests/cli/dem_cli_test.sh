@@ -33,5 +33,18 @@ for key in steps particles wall_s particle_steps_per_s; do
 done
 check "the progress bar went to stderr" grep -q "%" "$tmp/box.err"
 check "the result file was written" test -s "$tmp/box/result.h5"
+# Ctrl-C keeps a checkpoint; --resume continues from it to the end
+echo '{"scene":"box_settle","params":{"count":200,"box":[0.03,0.06,0.03],"duration":1.0}}' > "$tmp/long.json"
+"$dem" run "$tmp/long.json" --out "$tmp/long" --threads 1 --quiet > /dev/null 2> "$tmp/long.err" &
+pid=$!
+sleep 1
+kill -INT "$pid"
+wait "$pid"; rc=$?
+check "an interrupted run exits 1" test "$rc" -eq 1
+check "... keeps its checkpoint" test -s "$tmp/long/checkpoint.bin"
+check "... and says how to continue" grep -q -- "--resume" "$tmp/long.err"
+"$dem" run "$tmp/long.json" --out "$tmp/long" --threads 1 --quiet --resume > "$tmp/long.out" 2>&1; rc=$?
+check "--resume finishes the run" test "$rc" -eq 0
+check "... from the checkpoint" grep -q '"resumed":true' "$tmp/long.out"
 echo "$pass passed, $fail failed"
 test "$fail" -eq 0
