@@ -134,7 +134,7 @@ int main(int argc, char** argv) {
     char cache[256];
     // lines "x,y,r,kind": kind 0 a free grain, 1 a bottom grain, 2 a wall grain (the boundary
     // grains are rebuilt by the scene; they are in the file for bench/yade/compare.sh)
-    std::snprintf(cache, sizeof cache, "/tmp/demd_bench_packing_v2_%g_%zu.csv", d50, p.count);
+    std::snprintf(cache, sizeof cache, "/tmp/demd_bench_packing_v3_%g_%zu.csv", d50, p.count);
     if (FILE* f = std::fopen(cache, "r")) {
       double x, y, r;
       int kind;
@@ -148,16 +148,23 @@ int main(int argc, char** argv) {
     if (!err.empty()) { std::fprintf(stderr, "%s\n", err.c_str()); return 1; }
     if (p.given_r.empty()) {
       std::fprintf(stderr, "settling %zu grains (cached in %s)...\n", sc.push.size(), cache);
+      // the runner's equilibrium criterion (api/job_runner.cc): unbalanced force below 0.01 and a
+      // mean coordination of at least 3 (walls included), after 0.05 s; grains still falling have
+      // few contacts and can make the ratio small on their own
       dem::Model& settle = sc.settle;
       settle.numerics.damping = 0.5;
       dem::choose_time_step(settle, sc.state);
-      for (int k = 0; sc.state.time < 0.6; ++k) {
+      for (int k = 0; sc.state.time < 2.0; ++k) {
         dem::step(settle, sc.state);
         if (k % 2000 == 1999) {
           dem::choose_time_step(settle, sc.state);
-          if (sc.state.time > 0.1 && dem::unbalanced_force(settle, sc.state) < 0.01) break;
+          int64_t wc = 0;
+          for (double fw : sc.state.wall_pairs.fn) wc += fw > 0;
+          const double z = 2.0 * double(sc.state.contacts + wc) / double(sc.free_grains.size());
+          if (sc.state.time > 0.05 && dem::unbalanced_force(settle, sc.state) < 0.01 && z >= 3.0) break;
         }
       }
+      std::fprintf(stderr, "settled at t = %.3f s\n", sc.state.time);
       if (FILE* f = std::fopen(cache, "w")) {
         for (std::size_t i = 0; i < sc.push.size(); ++i)
           std::fprintf(f, "%.17g,%.17g,%.17g,%d\n", sc.state.x[i], sc.state.y[i], sc.push.radius[i],
@@ -165,7 +172,7 @@ int main(int argc, char** argv) {
         std::fclose(f);
       }
     }
-    // settle briefly with the paper's law to form its contacts
+    // settle briefly with the paper's law (the cached packing was settled with its own)
     dem::choose_time_step(sc.push, sc.state);
     for (int k = 0; k < 2000; ++k) dem::step(sc.push, sc.state);
     sc.state.wall_vx[sc.wall] = p.wall_velocity;

@@ -24,8 +24,8 @@ command -v mpirun > /dev/null || { echo "compare: install Open MPI (apt-get inst
 # demd: settles and caches the packing if it is not cached yet, then times the push
 build/bench/dem_bench_throughput scene --d50 0.005 --steps "$steps" --threads 1,2 --pwave 1 --main-only 1 \
   | tee /tmp/demd_liggghts_compare.csv
-packing=/tmp/demd_bench_packing_v2_0.005_2600.csv
-[ -f "$packing" ] || packing=$(ls -t /tmp/demd_bench_packing_v2_0.005_*.csv | head -1)
+packing=/tmp/demd_bench_packing_v3_0.005_2600.csv
+[ -f "$packing" ] || packing=$(ls -t /tmp/demd_bench_packing_v3_0.005_*.csv | head -1)
 # the same grains in LIGGGHTS, one run at a time
 for r in 1 2; do
   /usr/bin/python3 bench/liggghts/push_throughput.py "$packing" "$steps" --ranks "$r" | grep LIGGGHTS_RESULT

@@ -11,7 +11,7 @@ command -v yade > /dev/null || { echo "compare: install yade (apt-get install ya
 cmake --build build -j2 --target dem_bench_throughput > /dev/null
 # demd: settles and caches the packing, then times the push (dt = 0.5 x stable estimate)
 build/bench/dem_bench_throughput scene --d50 0.005 --steps "$steps" --threads 1,2 --pwave 1 | tee /tmp/demd_compare.csv
-packing=$(ls -t /tmp/demd_bench_packing_v2_0.005_*.csv | head -1)
+packing=$(ls -t /tmp/demd_bench_packing_v3_0.005_*.csv | head -1)
 # the same grains in YADE
 for t in 1 2; do
   yade -j "$t" -n -x bench/yade/push_throughput.py "$packing" "$steps" 2>/dev/null | grep YADE_RESULT | sed "s/^/threads=$t /"
