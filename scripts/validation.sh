@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Regenerates docs/validation.md: runs the seed scene (d50 = 5 mm, the default job, and the
 # variants below) with the dem CLI and tabulates them against the paper's values.
-#   scripts/validation.sh   (5 runs: about 15 minutes on 2 cores; finished runs are reused
+#   scripts/validation.sh   (5 runs: about 15 minutes on 2 cores, DEMD_VALIDATION_D1=1 adds the
+#                            1 mm run, about 45 minutes; finished runs are reused
 #                            unless DEMD_VALIDATION_FORCE=1)
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
@@ -31,9 +32,20 @@ wait
 # d50 = 2 mm (15,600 grains) with the default preset, both threads
 run d2_default '{"scene": "earth_pressure", "params": {"preset": "d50_2mm"}}' 2
 # d50 = 1 mm (62,600 grains), default preset but the wall at 0.1 m/s (inertial number 0.0006,
-# that of the d50 = 2 mm default run), both threads. Not in the default list: on this machine
-# its settling took 680 s and its push about 26 s per 0.001 of u/h (about 70 minutes to 0.15).
-# To run it, uncomment the line below and add "$out/d1_v01" to the validation.py call.
-# run d1_v01 '{"scene": "earth_pressure", "params": {"preset": "d50_1mm", "wall_velocity": 0.1}}' 2
-/usr/bin/python3 scripts/validation.py "$out/d5_default" "$out/d5_seed2" "$out/d5_fast" "$out/d5_slow" \
-  "$out/d2_default" --notes docs/validation_notes.md --out docs/validation.md
+# that of the d50 = 2 mm default run), both threads. Not in the default list: on this machine it
+# takes about 45 minutes (settling 680 s, push about 13 s per 0.001 of u/h). DEMD_VALIDATION_D1=1
+# runs it (an interrupted run continues from its checkpoint: dem run ... --resume); a finished
+# result in $out/d1_v01 joins the table either way.
+d1_job='{"scene": "earth_pressure", "params": {"preset": "d50_1mm", "wall_velocity": 0.1}}'
+if [ "${DEMD_VALIDATION_D1:-0}" = "1" ]; then
+  if [ -s "$out/d1_v01/checkpoint.bin" ] && [ ! -s "$out/d1_v01/summary.json" ]; then
+    "${DEM:-build/server/dem}" run "$out/d1_v01.json" --out "$out/d1_v01" --threads 2 --quiet --resume \
+      > "$out/d1_v01.summary.json"
+    /usr/bin/python3 scripts/figures.py "$out/d1_v01/result.h5" --out "$out/d1_v01/fig" > /dev/null 2>&1 || true
+  else
+    run d1_v01 "$d1_job" 2
+  fi
+fi
+runs=("$out/d5_default" "$out/d5_seed2" "$out/d5_fast" "$out/d5_slow" "$out/d2_default")
+[ -s "$out/d1_v01/summary.json" ] && runs+=("$out/d1_v01")
+/usr/bin/python3 scripts/validation.py "${runs[@]}" --notes docs/validation_notes.md --out docs/validation.md
