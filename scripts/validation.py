@@ -19,21 +19,40 @@ def load(path):
         return json.load(f)
 
 
-def inside_windows(e, parts):
+def touching(frame_dir, n):
+    """Flags of the grains with at least one contact in the frame (grains thrown off the free
+    surface, or rolling down it alone, have none)."""
+    c = load(os.path.join(frame_dir, "contacts.json"))
+    t = [False] * n
+    for i, j in zip(c["i"], c["j"]):
+        t[i] = t[j] = True
+    return t
+
+
+def inside_windows(e, parts, touch):
     """Flags of the grid windows that measure the body: windows that reach above the local free
     surface count air as void, so a window is kept only when it lies wholly below the top of the
-    grains (max y + r) over its own width, and holds at least half the median number of grain
-    centres."""
+    grains in contact (max y + r) over its own width, and holds at least half the median number
+    of grain centres."""
     cmin = 0.5 * statistics.median([c for c in e["counts"] if c > 0])
     nx, ny, win = e["nx"], e["ny"], e["window"]
     (ox, oy), (sx, sy) = e["origin"], e["spacing"]
-    px, py, pr = parts["x"], parts["y"], parts["r"]
-    keep = []
-    for iy in range(ny):
-        for ix in range(nx):
-            xc, yc = ox + ix * sx, oy + iy * sy
-            tops = [y + r for x, y, r in zip(px, py, pr) if abs(x - xc) <= win / 2]
-            keep.append(bool(tops) and yc + win / 2 <= max(tops))
+    # the top of the grains in bins of the grid's stride, then over each window column's width
+    x0 = ox - win / 2
+    nb = int(math.ceil((nx - 1) * sx / sx + win / sx)) + 1
+    top = [-math.inf] * nb
+    for x, y, r, tc in zip(parts["x"], parts["y"], parts["r"], touch):
+        if not tc:
+            continue
+        b = int(math.floor((x - x0) / sx))
+        if 0 <= b < nb:
+            top[b] = max(top[b], y + r)
+    span = max(1, int(round(win / sx)))
+    col_top = []
+    for ix in range(nx):
+        b0 = int(round((ox + ix * sx - win / 2 - x0) / sx))
+        col_top.append(max(top[max(0, b0):min(nb, b0 + span)], default=-math.inf))
+    keep = [oy + iy * sy + win / 2 <= col_top[ix] for iy in range(ny) for ix in range(nx)]
     return [k and c >= cmin for k, c in zip(keep, e["counts"])]
 
 
@@ -82,13 +101,14 @@ def metrics(run):
     m["radial_found"] = rz.get("found", False)
     m["radial_incl"] = rz.get("inclination_to_vertical_deg", 0)
     om = parts["omega_deg"]
-    m["max_rot"] = max(abs(w) for w in om) if om else 0
+    touch = touching(d, len(om))
+    m["max_rot"] = max((abs(w) for w, tc in zip(om, touch) if tc), default=0)
     m["in_shear"] = sum(1 for w in om if abs(w) > 5)
     # void ratio inside (|omega^c| > 5 deg) and outside the shear zones, from the grids
     try:
         e = load(os.path.join(d, "void_ratio.json"))
         w = load(os.path.join(d, "rotation.json"))
-        ok = inside_windows(e, parts)
+        ok = inside_windows(e, parts, touch)
         ins = [ev for ev, wv, k in zip(e["values"], w["values"], ok) if k and abs(wv) > 5]
         out = [ev for ev, wv, k in zip(e["values"], w["values"], ok) if k and abs(wv) <= 5]
         m["e_zone_max"] = max(ins) if ins else float("nan")
@@ -101,7 +121,8 @@ def metrics(run):
     try:
         d0 = os.path.join(run, "frames", "%06d" % idx[0]["frame"])
         e = load(os.path.join(d0, "void_ratio.json"))
-        ok0 = inside_windows(e, load(os.path.join(d0, "particles.json")))
+        p0 = load(os.path.join(d0, "particles.json"))
+        ok0 = inside_windows(e, p0, touching(d0, len(p0["x"])))
         m["e_settled_windows"] = statistics.median([v for v, k in zip(e["values"], ok0) if k])
     except (OSError, ValueError, IndexError):
         pass
@@ -141,7 +162,7 @@ ROWS = [
     ("curved zone thickness [d50] (width above 5 deg across the best path)", "zone_thick_d50", "about 10 (d50 = 5 mm)"),
     ("radial zone found", "radial_found", "d50 = 1-2 mm only"),
     ("radial zone inclination to the vertical [deg]", "radial_incl", "30 (2 mm), 50 (1 mm)"),
-    ("max grain rotation |omega| [deg]", "max_rot", "about 75"),
+    ("max grain rotation |omega| [deg] (grains in contact)", "max_rot", "about 75"),
     ("max resultant rotation |omega^c| [deg]", "omega_c_max", "45 (d50 = 5 mm)"),
     ("max void ratio in the zone (3D def.)", "e_zone_max", "about 0.74"),
     ("mean void ratio in the zone (3D def.)", "e_zone_mean", "-"),
