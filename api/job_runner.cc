@@ -318,7 +318,10 @@ Analysis analyse_frame(const dem::Frame& f, const dem::Rect& body, double d50, d
                          {"inclination_deg", fin(z.curved.fit_inclination_deg)},
                          {"chord_inclination_deg", fin(z.curved.chord_inclination_deg)},
                          {"thickness_m", fin(z.curved.thickness)},
-                         {"thickness_d50", fin(z.curved.thickness / d50)}}},
+                         {"thickness_d50", fin(z.curved.thickness / d50)},
+                         {"thickness_fwhm_d50", fin(z.curved.thickness_fwhm / d50)},
+                         {"profile_peak_deg", fin(z.curved.profile_peak)},
+                         {"score_deg", fin(z.curved.score)}}},
              {"radial", {{"found", z.radial.found},
                          {"inclination_to_vertical_deg", fin(z.radial.inclination_to_vertical_deg)}}},
              {"grains_in_shear", dem::count_in_shear(f, 5.0)}};
