@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <map>
 #include <algorithm>
 #include <fstream>
 #include <sstream>
@@ -185,6 +186,7 @@ class Runner {
   std::vector<double> frame_marks_;   // u/h (or time) of the frames still to take
   int next_frame_ = 0;
   json frame_index_ = json::array();
+  std::map<int, FrameExtras> extras_;  // analyses of the frames taken in this attempt
   double next_sample_ = 0;
   std::vector<double> rot_ref_, fx_prev_, fy_prev_;  // rotation at push start; positions at last frame
   json settle_info_ = json::object();
@@ -392,6 +394,7 @@ std::string Runner::take_frame(const dem::Model& m) {
   const dem::Rect body = body_rect(m);
   Analysis a = analyse_frame(f, body, S_.d50, job_["output"]["window"], job_["output"]["stride"], S_.h,
                              mode_sign());
+  extras_[f.index] = a.extras;  // for the result file, which would otherwise analyse it again
   if (a.grids) {
     write_atomic(dir + "/void_ratio.json", grid_json(a.e, "-").dump());
     write_atomic(dir + "/rotation.json", grid_json(a.w, "deg").dump());
@@ -875,6 +878,13 @@ RunResult Runner::run() {
       dem::Frame f;
       const std::string dir = frame_dir(opt_.out_dir, entry["frame"]);
       if (!load_frame(dir, entry, &f)) return fail("result file: cannot read back frame " + dir);
+      // the analysis made when the frame was taken; a frame of an earlier attempt (a resumed
+      // run) is analysed again from its files: the same input, so the same result
+      const auto cached = extras_.find(f.index);
+      if (cached != extras_.end()) {
+        w.write_frame(f, cached->second);
+        continue;
+      }
       const json& b = entry["body"];
       Analysis a = analyse_frame(f, dem::Rect{b[0], b[1], b[2], b[3]}, S_.d50,
                                  job_["output"]["window"], job_["output"]["stride"], S_.h,

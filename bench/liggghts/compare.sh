@@ -2,7 +2,7 @@
 # Throughput of demd against LIGGGHTS 3.8 (Debian package liggghts) on the same settled d50 = 5 mm
 # packing and the same time step (0.5 x P-wave estimate), in one run on this machine; prints both
 # and the ratios, demd on 1 and 2 threads against LIGGGHTS on 1 and 2 MPI ranks.
-#   bench/liggghts/compare.sh [STEPS]      (needs apt-get install liggghts; SKIP_BUILD=1: use the
+#   bench/liggghts/compare.sh [STEPS] [ROUNDS]   (needs apt-get install liggghts; SKIP_BUILD=1: use the
 #                                           dem_bench_throughput already in build/)
 # LIGGGHTS runs a SIMPLIFIED law, not demd's (bench/liggghts/README.md):
 #   - constant stiffness (hooke/stiffness): k_n = E_c d50/2, k_t = 0.3 k_n for every pair, where
@@ -22,21 +22,38 @@ command -v liggghts > /dev/null || { echo "compare: install LIGGGHTS (apt-get in
 command -v mpirun > /dev/null || { echo "compare: install Open MPI (apt-get install openmpi-bin)" >&2; exit 1; }
 [ "${SKIP_BUILD:-0}" = 1 ] || cmake --build build -j2 --target dem_bench_throughput > /dev/null
 # demd: settles and caches the packing if it is not cached yet, then times the push
-build/bench/dem_bench_throughput scene --d50 0.005 --steps "$steps" --threads 1,2 --pwave 1 --main-only 1 \
-  | tee /tmp/demd_liggghts_compare.csv
-packing=/tmp/demd_bench_packing_v3_0.005_2600.csv
-[ -f "$packing" ] || packing=$(ls -t /tmp/demd_bench_packing_v3_0.005_*.csv | head -1)
-# the same grains in LIGGGHTS, one run at a time
-for r in 1 2; do
-  /usr/bin/python3 bench/liggghts/push_throughput.py "$packing" "$steps" --ranks "$r" | grep LIGGGHTS_RESULT
-done | tee /tmp/liggghts_compare.txt
+# the cores of this machine change speed over minutes (bench/core_speeds.sh): demd and LIGGGHTS
+# run in turns, ROUNDS times (second argument, default 3), each round's ratio taken, medians printed
+rounds=${2:-3}
+: > /tmp/demd_liggghts_compare.csv
+: > /tmp/liggghts_compare.txt
+for round in $(seq "$rounds"); do
+  build/bench/dem_bench_throughput scene --d50 0.005 --steps "$steps" --threads 1,2 --pwave 1 --main-only 1 |
+    tail -n +2 | sed "s/^/$round,/" | tee -a /tmp/demd_liggghts_compare.csv
+  packing=/tmp/demd_bench_packing_v3_0.005_2600.csv
+  [ -f "$packing" ] || packing=$(ls -t /tmp/demd_bench_packing_v3_0.005_*.csv | head -1)
+  # the same grains in LIGGGHTS, one run at a time
+  for r in 1 2; do
+    /usr/bin/python3 bench/liggghts/push_throughput.py "$packing" "$steps" --ranks "$r" | grep LIGGGHTS_RESULT |
+      sed "s/^/round=$round /"
+  done | tee -a /tmp/liggghts_compare.txt
+done
 /usr/bin/python3 - <<'PY'
-import csv, re
-d = {int(r["threads"]): (float(r["particle_steps_per_s"]), float(r["contacts_per_grain"]))
-     for r in csv.DictReader(open("/tmp/demd_liggghts_compare.csv")) if r["variant"] == "planar+rolling+damping"}
+import re, statistics
+d = {}
+for line in open("/tmp/demd_liggghts_compare.csv"):
+    f = line.strip().split(",")
+    if f[2] == "planar+rolling+damping":
+        d[(int(f[0]), int(f[4]))] = (float(f[6]), float(f[5]))
+rows = {}
 for line in open("/tmp/liggghts_compare.txt"):
-    f = dict(kv.split("=", 1) for kv in line.split()[1:])
-    r, l = int(f["ranks"]), float(f["particle_steps_per_s"])
-    print("threads/ranks %d: demd %.3g, LIGGGHTS %.3g particle-steps/s, ratio %.1f "
-          "(contacts per grain: demd %.2f, LIGGGHTS %s)" % (r, d[r][0], l, d[r][0] / l, d[r][1], f["contacts_per_grain"]))
+    f = dict(kv.split("=", 1) for kv in line.split() if "=" in kv)
+    rd, r, l = int(f["round"]), int(f["ranks"]), float(f["particle_steps_per_s"])
+    rows.setdefault(r, []).append((d[(rd, r)][0], l, d[(rd, r)][0] / l, d[(rd, r)][1], float(f["contacts_per_grain"])))
+for r, v in sorted(rows.items()):
+    print("threads/ranks %d: demd %.3g, LIGGGHTS %.3g particle-steps/s (medians of %d rounds); ratio median %.1f, "
+          "range %.1f-%.1f (contacts per grain: demd %.2f, LIGGGHTS %.2f)"
+          % (r, statistics.median(x[0] for x in v), statistics.median(x[1] for x in v), len(v),
+             statistics.median(x[2] for x in v), min(x[2] for x in v), max(x[2] for x in v),
+             statistics.median(x[3] for x in v), statistics.median(x[4] for x in v)))
 PY

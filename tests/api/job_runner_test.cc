@@ -176,6 +176,20 @@ TEST(JobRunner, ResumedRunMatchesUninterruptedRun) {
   for (std::size_t r = 0; r < sa["rows"].size(); ++r)
     for (std::size_t c = 0; c < wall_col; ++c) ASSERT_EQ(sa["rows"][r][c], sb["rows"][r][c]) << r << "," << c;
   EXPECT_EQ(read_json(a + "/frames/000002/particles.json"), read_json(b + "/frames/000002/particles.json"));
+  // the result files hold the same analyses: the uninterrupted run wrote the ones made when each
+  // frame was taken, the resumed one analysed its first two frames again from their files
+  for (int fr = 0; fr < 3; ++fr) {
+    FrameExtras ea, eb;
+    std::string err;
+    ASSERT_TRUE(read_frame_extras(a + "/result.h5", fr, &ea, &err)) << err;
+    ASSERT_TRUE(read_frame_extras(b + "/result.h5", fr, &eb, &err)) << err;
+    EXPECT_EQ(ea.chain_id, eb.chain_id) << fr;
+    EXPECT_EQ(ea.contact_strong, eb.contact_strong) << fr;
+    EXPECT_EQ(ea.shear_json, eb.shear_json) << fr;
+    EXPECT_EQ(ea.vortices_json, eb.vortices_json) << fr;
+    ASSERT_EQ(ea.grids.size(), eb.grids.size()) << fr;
+    for (std::size_t g = 0; g < ea.grids.size(); ++g) EXPECT_EQ(ea.grids[g].values, eb.grids[g].values) << fr;
+  }
   // a checkpoint continues only its own job: another job refuses to resume from it
   rb = run_job(tiny_earth_pressure(), ob, cb);
   cancel = false;
