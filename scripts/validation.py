@@ -102,6 +102,11 @@ def metrics(run):
     m["radial_incl"] = rz.get("inclination_to_vertical_deg", 0)
     om = parts["omega_deg"]
     touch = touching(d, len(om))
+    # grains much faster than the wall in the last frame (thrown off or rolling down the surface)
+    sp = [math.hypot(vx, vy) for vx, vy in zip(parts["vx"], parts["vy"])]
+    vw = job["params"]["wall_velocity"]
+    m["n_fast"] = sum(1 for v in sp if v > 4 * vw)
+    m["max_speed_ratio"] = max(sp) / vw if sp and vw > 0 else 0
     m["max_rot"] = max((abs(w) for w, tc in zip(om, touch) if tc), default=0)
     m["in_shear"] = sum(1 for w in om if abs(w) > 5)
     # void ratio inside (|omega^c| > 5 deg) and outside the shear zones, from the grids
@@ -163,6 +168,7 @@ ROWS = [
     ("radial zone found", "radial_found", "d50 = 1-2 mm only"),
     ("radial zone inclination to the vertical [deg]", "radial_incl", "30 (2 mm), 50 (1 mm)"),
     ("max grain rotation |omega| [deg] (grains in contact)", "max_rot", "about 75"),
+    ("grains faster than 4 x the wall, last frame / fastest grain [x wall speed]", ("n_fast", "max_speed_ratio"), "-"),
     ("max resultant rotation |omega^c| [deg]", "omega_c_max", "45 (d50 = 5 mm)"),
     ("max void ratio in the zone (3D def.)", "e_zone_max", "about 0.74"),
     ("mean void ratio in the zone (3D def.)", "e_zone_mean", "-"),
@@ -198,6 +204,8 @@ def main():
     for name, key, paper in ROWS:
         if key is None:
             vals = ["%d / %d" % (m["vortices"], m["vortices_acw"]) for m in ms]
+        elif isinstance(key, tuple):
+            vals = [" / ".join(fmt(m.get(k, float("nan"))) for k in key) for m in ms]
         else:
             vals = [fmt(m.get(key, float("nan"))) for m in ms]
         lines.append("| %s | %s | %s |" % (name, paper, " | ".join(vals)))
