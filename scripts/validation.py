@@ -97,6 +97,8 @@ def metrics(run):
     m["zone_found"] = cz.get("found", False)
     m["zone_incl"] = cz.get("inclination_deg", 0)
     m["zone_thick_d50"] = cz.get("thickness_d50", 0)
+    m["zone_fwhm_d50"] = cz.get("thickness_fwhm_d50", float("nan"))
+    m["zone_peak_deg"] = cz.get("profile_peak_deg", float("nan"))
     rz = sh.get("radial", {})
     m["radial_found"] = rz.get("found", False)
     m["radial_incl"] = rz.get("inclination_to_vertical_deg", 0)
@@ -165,6 +167,8 @@ ROWS = [
     ("curved shear zone found", "zone_found", "yes"),
     ("curved zone inclination to the horizontal [deg] (best path, also when not found)", "zone_incl", "about 40"),
     ("curved zone thickness [d50] (width above 5 deg across the best path)", "zone_thick_d50", "about 10 (d50 = 5 mm)"),
+    ("curved zone thickness at half the profile's height (FWHM) [d50]", "zone_fwhm_d50", "-"),
+    ("curved zone profile peak, median across the path [deg]", "zone_peak_deg", "-"),
     ("radial zone found", "radial_found", "d50 = 1-2 mm only"),
     ("radial zone inclination to the vertical [deg]", "radial_incl", "30 (2 mm), 50 (1 mm)"),
     ("max grain rotation |omega| [deg] (grains in contact)", "max_rot", "about 75"),
