@@ -109,6 +109,28 @@ TEST(Determinism, SameHashForAnyThreadCount) {
   }
 }
 
+TEST(Determinism, MoreThreadsThanGrainsAndPairs) {
+  // 6 grains on 8 threads: most ranges are empty, one holds everything or nothing; a gas with
+  // walls, so that grains also meet walls and lists are rebuilt; same state as one thread
+  uint64_t h[2];
+  for (int t : {1, 8}) {
+    Model m = empty_model(1e6, 30, true);
+    for (int k = 0; k < 6; ++k) add_sphere(m, 0.001);
+    m.walls.push_back(plane(0, 0, 0, 0, 1, 0));
+    m.gravity[1] = -9.81;
+    m.numerics.threads = t;
+    finalize_or_fail(m);
+    State s;
+    init_state(m, s);
+    for (int k = 0; k < 6; ++k) { s.x[k] = 0.0019 * k; s.y[k] = 0.0012 + 0.0005 * (k % 2); s.vx[k] = 0.01 * (k - 2.5); }
+    choose_time_step(m, s);
+    for (int k = 0; k < 3000; ++k) step(m, s);
+    EXPECT_GT(s.rebuilds, 1);
+    h[t == 1 ? 0 : 1] = state_hash(s);
+  }
+  EXPECT_EQ(h[0], h[1]);
+}
+
 TEST(Specialisation, PlanarKernelMatchesGeneralKernel) {
   // the one-grain-layer kernel must give the general 3D kernel's result (rolling on and off,
   // damping on and off), to 1e-8 of the grain size after 1000 steps of a dense packing
