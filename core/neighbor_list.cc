@@ -226,7 +226,7 @@ void partition_pairs(const Model& m, State& s, int threads) {
   // each thread's share of the estimated cost: equal at first, then in proportion to the speed
   // its last share was done at (share / busy time since the last division), half-way from the
   // old shares to damp the noise. The cores of a virtual machine need not run at the same
-  // speed: on ours one of the two ran 50% faster than the other for minutes, and a fixed equal
+  // speed, and ours drift apart for minutes at a time (bench/core_speeds.sh); a fixed equal
   // share makes the faster wait for the slower at every step.
   std::vector<double> share(T, 1.0 / T);
   if (static_cast<int>(P.part_share.size()) == T && static_cast<int>(P.part_busy.size()) == T) {
