@@ -187,6 +187,8 @@ class Runner {
   int next_frame_ = 0;
   json frame_index_ = json::array();
   std::map<int, FrameExtras> extras_;  // analyses of the frames taken in this attempt
+  std::map<int, dem::Frame> frames_;   // and those frames, up to a size (take_frame)
+  std::size_t frame_cache_bytes_ = 0;
   double next_sample_ = 0;
   std::vector<double> rot_ref_, fx_prev_, fy_prev_;  // rotation at push start; positions at last frame
   json settle_info_ = json::object();
@@ -395,6 +397,14 @@ std::string Runner::take_frame(const dem::Model& m) {
   Analysis a = analyse_frame(f, body, S_.d50, job_["output"]["window"], job_["output"]["stride"], S_.h,
                              mode_sign());
   extras_[f.index] = a.extras;  // for the result file, which would otherwise analyse it again
+  // and the frame itself while the kept frames stay small (the result file then need not read
+  // its JSON files back); beyond kFrameCacheBytes the result file reads them
+  constexpr std::size_t kFrameCacheBytes = 64u << 20;
+  const std::size_t bytes = 8 * (10 * f.size() + 5 * f.fn.size());
+  if (frame_cache_bytes_ + bytes <= kFrameCacheBytes) {
+    frames_[f.index] = f;
+    frame_cache_bytes_ += bytes;
+  }
   if (a.grids) {
     write_atomic(dir + "/void_ratio.json", grid_json(a.e, "-").dump());
     write_atomic(dir + "/rotation.json", grid_json(a.w, "deg").dump());
@@ -877,7 +887,9 @@ RunResult Runner::run() {
     for (const json& entry : frame_index_) {
       dem::Frame f;
       const std::string dir = frame_dir(opt_.out_dir, entry["frame"]);
-      if (!load_frame(dir, entry, &f)) return fail("result file: cannot read back frame " + dir);
+      const auto kept = frames_.find(entry["frame"].get<int>());
+      if (kept != frames_.end()) f = std::move(kept->second);
+      else if (!load_frame(dir, entry, &f)) return fail("result file: cannot read back frame " + dir);
       // the analysis made when the frame was taken; a frame of an earlier attempt (a resumed
       // run) is analysed again from its files: the same input, so the same result
       const auto cached = extras_.find(f.index);

@@ -189,6 +189,16 @@ TEST(JobRunner, ResumedRunMatchesUninterruptedRun) {
     EXPECT_EQ(ea.vortices_json, eb.vortices_json) << fr;
     ASSERT_EQ(ea.grids.size(), eb.grids.size()) << fr;
     for (std::size_t g = 0; g < ea.grids.size(); ++g) EXPECT_EQ(ea.grids[g].values, eb.grids[g].values) << fr;
+    // and the same grains and contacts: kept in memory (a) or read back from the frame's files (b)
+    dem::Frame fa, fb;
+    ASSERT_TRUE(read_frame(a + "/result.h5", fr, &fa, &err)) << err;
+    ASSERT_TRUE(read_frame(b + "/result.h5", fr, &fb, &err)) << err;
+    EXPECT_EQ(fa.x, fb.x) << fr;
+    EXPECT_EQ(fa.omega_deg, fb.omega_deg) << fr;
+    EXPECT_EQ(fa.dx, fb.dx) << fr;
+    EXPECT_EQ(fa.fn, fb.fn) << fr;
+    EXPECT_EQ(fa.ci, fb.ci) << fr;
+    EXPECT_EQ(fa.u_over_h, fb.u_over_h) << fr;
   }
   // a checkpoint continues only its own job: another job refuses to resume from it
   rb = run_job(tiny_earth_pressure(), ob, cb);
