@@ -5,16 +5,17 @@
 // progress, checks for cancellation and writes checkpoints.
 #include "api/job_runner.h"
 
+#include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <map>
-#include <algorithm>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include "api/job_schema.h"
@@ -60,14 +61,16 @@ bool make_dirs(const std::string& path) {
   return true;
 }
 
-// Writes a file atomically: to NAME.tmp, flushed and synced, then renamed over NAME.
-bool write_atomic(const std::string& path, const std::string& data) {
+// Writes a file atomically: to NAME.tmp, flushed (and synced unless `sync` is false: the caller
+// then syncs the file system before it relies on the file, Runner::sync_outputs), then renamed
+// over NAME.
+bool write_atomic(const std::string& path, const std::string& data, bool sync = true) {
   const std::string tmp = path + ".tmp";
   FILE* f = std::fopen(tmp.c_str(), "wb");
   if (!f) return false;
   bool ok = std::fwrite(data.data(), 1, data.size(), f) == data.size();
   ok = std::fflush(f) == 0 && ok;
-  ok = fsync(fileno(f)) == 0 && ok;
+  if (sync) ok = fsync(fileno(f)) == 0 && ok;
   ok = std::fclose(f) == 0 && ok;
   return ok && std::rename(tmp.c_str(), path.c_str()) == 0;
 }
@@ -150,6 +153,19 @@ class Runner {
   void progress(const std::string& phase, double frac, bool force = false);
   bool cancelled() const { return opt_.cancel && opt_.cancel->load(); }
   void checkpoint(bool force = false);
+  // Makes the frame files written without their own fsync durable: one syncfs(2) of the output
+  // folder's file system instead of one fsync per file (7 per frame).
+  void sync_outputs() {
+    if (!unsynced_) return;
+    const int fd = ::open(opt_.out_dir.c_str(), O_RDONLY | O_DIRECTORY);
+    if (fd >= 0) {
+      if (::syncfs(fd) != 0) ::sync();
+      ::close(fd);
+    } else {
+      ::sync();
+    }
+    unsynced_ = false;
+  }
   bool restore();
   dem::Frame make_frame(const dem::Model& m);
   dem::Rect body_rect(const dem::Model& m) const;
@@ -189,6 +205,7 @@ class Runner {
   std::map<int, FrameExtras> extras_;  // analyses of the frames taken in this attempt
   std::map<int, dem::Frame> frames_;   // and those frames, up to a size (take_frame)
   std::size_t frame_cache_bytes_ = 0;
+  bool unsynced_ = false;  // frame files written since the last sync_outputs()
   double next_sample_ = 0;
   std::vector<double> rot_ref_, fx_prev_, fy_prev_;  // rotation at push start; positions at last frame
   json settle_info_ = json::object();
@@ -406,28 +423,29 @@ std::string Runner::take_frame(const dem::Model& m) {
     frame_cache_bytes_ += bytes;
   }
   if (a.grids) {
-    write_atomic(dir + "/void_ratio.json", grid_json(a.e, "-").dump());
-    write_atomic(dir + "/rotation.json", grid_json(a.w, "deg").dump());
+    write_atomic(dir + "/void_ratio.json", grid_json(a.e, "-").dump(), false);
+    write_atomic(dir + "/rotation.json", grid_json(a.w, "deg").dump(), false);
     fields.push_back("void_ratio");
     fields.push_back("rotation");
-    write_atomic(dir + "/vortices.json", a.vortices.dump());
+    write_atomic(dir + "/vortices.json", a.vortices.dump(), false);
     fields.push_back("vortices");
   }
   json pj = {{"id", f.id}, {"x", f.x}, {"y", f.y}, {"r", f.r}, {"vx", f.vx}, {"vy", f.vy},
              {"omega_deg", f.omega_deg}, {"dx", f.dx}, {"dy", f.dy}};
-  write_atomic(dir + "/particles.json", pj.dump());
+  write_atomic(dir + "/particles.json", pj.dump(), false);
   double mean = 0;
   for (double v : f.fn) mean += v;
   mean = f.fn.empty() ? 0 : mean / f.fn.size();
   json cj = {{"i", f.ci}, {"j", f.cj}, {"fn", f.fn}, {"fx", f.fx}, {"fy", f.fy}, {"mean_fn", mean},
              {"strong", a.extras.contact_strong}, {"chain_id", a.extras.chain_id}};
-  write_atomic(dir + "/contacts.json", cj.dump());
+  write_atomic(dir + "/contacts.json", cj.dump(), false);
   json entry = {{"frame", f.index}, {"u_over_h", fin(f.u_over_h)}, {"step", f.step},
                 {"time", fin(f.time)}, {"layer_depth", f.layer_depth}, {"fields", fields},
                 {"shear", a.shear}, {"body", {body.x0, body.y0, body.x1, body.y1}}};
   frame_index_.push_back(entry);
-  write_atomic(opt_.out_dir + "/frames/index.json", frame_index_.dump());
-  write_atomic(opt_.out_dir + "/series.json", series_.to_json().dump());  // the series so far
+  write_atomic(opt_.out_dir + "/frames/index.json", frame_index_.dump(), false);
+  write_atomic(opt_.out_dir + "/series.json", series_.to_json().dump(), false);  // the series so far
+  unsynced_ = true;  // synced in one go before a checkpoint or the summary relies on them
   ++next_frame_;
   if (cb_.on_frame) cb_.on_frame(entry);
   return "";
@@ -703,6 +721,7 @@ void Runner::checkpoint(bool force) {
   if (!force && now - last_ckpt_ < std::chrono::duration<double>(opt_.checkpoint_interval_s)) return;
   last_ckpt_ = now;
   ScopedTimer timer(output_s_);
+  sync_outputs();  // the frames the checkpoint lists must survive a crash with it
   json meta = {{"phase", phase_}, {"next_frame", next_frame_}, {"frame_index", frame_index_},
                {"next_sample", next_sample_}, {"frame_marks", frame_marks_},
                {"settle", settle_info_}, {"total_steps", total_steps_},
@@ -857,7 +876,8 @@ RunResult Runner::run() {
     sum["inertial_number"] = fin(v / S_.h * S_.d50 * std::sqrt(S_.push.material.density * S_.push.numerics.mass_scaling / pr));
     if (!frame_index_.empty()) sum["shear_final"] = frame_index_.back()["shear"];
   }
-  // the complete result file (its writing re-analyses every frame: timed as output too)
+  sync_outputs();
+  // the complete result file (timed as output too)
   const double result_from = elapsed();
   auto timing = [&](double result_s) {
     const double total = el + result_s;
