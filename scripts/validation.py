@@ -140,6 +140,12 @@ def metrics(run):
     m["vortices"] = v.get("count", 0)
     m["vortices_acw"] = v.get("anticlockwise", 0)
     m["wall_s"] = s["wall_s"]
+    # throughput of the push phase from the series (steps and wall time of its first and last
+    # rows; analysis and output included), over all grains of the model as the benchmarks count
+    st, wt = col["step"], col["wall_time"]
+    if len(st) > 1 and wt[-1] > wt[0]:
+        m["push_pps"] = (st[-1] - st[0]) * s["particles"] / (wt[-1] - wt[0])
+    m["threads"] = s.get("threads", 0)
     m["steps"] = s["steps"]
     m["inertial"] = s.get("inertial_number", 0)
     m["boundary"] = job["params"]["boundary"]
@@ -189,6 +195,7 @@ ROWS = [
     ("inertial number of the push", "inertial", "quasi-static"),
     ("steps", "steps", "-"),
     ("wall time [s]", "wall_s", "14 and 30 days (2 and 1 mm)"),
+    ("push throughput [particle-steps/s] (series, analysis included) / engine threads", ("push_pps", "threads"), "-"),
 ]
 
 
