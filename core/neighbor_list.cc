@@ -253,10 +253,8 @@ void partition_pairs(const Model& m, State& s, int threads) {
   if (T > 1) {
     // equal shares of an estimated cost, in units of a pair that is apart (a distance test): a
     // grain's integration and wall contacts 3, a pair in contact 2 in the layer and 6 in 3D (the
-    // contact law). In a trial on the seed scene with 2 threads and per-thread timers (not kept),
-    // splitting by
-    // pair count alone gave the thread with the lower, denser half of the body (1,760 of the
-    // 2,400 contacts) 30% more work; these weights balance the two within 7%.
+    // contact law). A split by pair count alone gives the thread holding the lower, denser part
+    // of a settled body (more pairs in contact) the larger share of the work.
     const double c_grain = 3.0, c_contact = m.planar ? 2.0 : 6.0;
     std::vector<double>& w = g_cost;
     w.assign(n + 1, 0.0);

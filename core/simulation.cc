@@ -58,9 +58,9 @@ inline void advance(double& v, double a, double dt, double alpha, bool blocked) 
 // is computed first and stored; after one barrier each thread adds, for each of its grains, the
 // stored crossing contributions and then those of its own pairs, straight into the grain's
 // accumulators, and integrates its grains. No thread reads or writes another's grains after the
-// barrier. A grain's contributions are added in increasing pair index for any division (the crossing pairs
-// into a grain have smaller indices than its own), so the result is bitwise the same for any
-// thread count; one thread does exactly the same with no crossing pairs.
+// barrier. A grain's contributions are added in increasing pair index for any division (the
+// crossing pairs into a grain have smaller indices than its own), so the result is bitwise the
+// same for any thread count; one thread does exactly the same with no crossing pairs.
 template <bool kPlanar, bool kRolling, bool kDamping>
 void step_impl(const Model& m, State& s) {
   if (neighbor_lists_stale(m, s)) rebuild_neighbor_lists(m, s);
@@ -221,6 +221,12 @@ void step_impl(const Model& m, State& s) {
       s_fx[b] += f[0]; s_fy[b] += f[1]; s_tz[b] += tb[2];
       if (!kPlanar) { s_fz[b] += f[2]; s_tx[b] += tb[0]; s_ty[b] += tb[1]; }
     };
+    // a crossing pair's force on b and torques, as stage 2a stored them
+    auto stored = [&](uint32_t k, double f[3], double ta[3], double tb[3]) {
+      f[0] = p_f_x[k]; f[1] = p_f_y[k]; f[2] = kPlanar ? 0.0 : p_f_z[k];
+      ta[0] = kPlanar ? 0.0 : p_ti_x[k]; ta[1] = kPlanar ? 0.0 : p_ti_y[k]; ta[2] = p_ti_z[k];
+      tb[0] = kPlanar ? 0.0 : p_tj_x[k]; tb[1] = kPlanar ? 0.0 : p_tj_y[k]; tb[2] = p_tj_z[k];
+    };
     const int tid = omp_get_thread_num(), nth = omp_get_num_threads();
     const double t_start = S > 1 ? omp_get_wtime() : 0.0;
     // stage 2a: the crossing pairs of the thread's range, stored (then all threads wait)
@@ -252,8 +258,8 @@ void step_impl(const Model& m, State& s) {
           for (uint32_t e = P.cross_in_off[i]; e < P.cross_in_off[i + 1]; ++e) {
             const uint32_t k = P.cross_in[e];
             if (p_fn[k] == 0) continue;
-            const double f[3] = {p_f_x[k], p_f_y[k], kPlanar ? 0.0 : p_f_z[k]};
-            const double tb[3] = {kPlanar ? 0.0 : p_tj_x[k], kPlanar ? 0.0 : p_tj_y[k], p_tj_z[k]};
+            double f[3], ta[3], tb[3];
+            stored(k, f, ta, tb);
             add_b(i, f, tb);
           }
       }
@@ -261,8 +267,8 @@ void step_impl(const Model& m, State& s) {
         const uint32_t a = p_i[k], b = p_j[k];
         if (b >= g1) {  // crossing: computed in stage 2a, a's share
           if (p_fn[k] == 0) continue;
-          const double f[3] = {p_f_x[k], p_f_y[k], kPlanar ? 0.0 : p_f_z[k]};
-          const double ta[3] = {kPlanar ? 0.0 : p_ti_x[k], kPlanar ? 0.0 : p_ti_y[k], p_ti_z[k]};
+          double f[3], ta[3], tb[3];
+          stored(k, f, ta, tb);
           add_a(a, f, ta);
           continue;
         }
@@ -276,104 +282,104 @@ void step_impl(const Model& m, State& s) {
       for (uint32_t i = g0; i < g1; ++i) {
         double fx = s_fx[i], fy = s_fy[i], tz = s_tz[i], fz = 0, tx = 0, ty = 0;
         if (!kPlanar) { fz = s_fz[i]; tx = s_tx[i]; ty = s_ty[i]; }
-          // grain-wall contacts: the wall is grain "b" with the grain's radius, zero spin
-          for (uint32_t k = WP.off[i]; k < WP.off[i + 1]; ++k) {
-            const uint32_t w = WP.w[k];
-            const Wall& wl = m.walls[w];
-            const double ra = m_radius[i];
-            const double dist = (s_x[i] - wl.point[0] - s.wall_dx[w]) * wl.normal[0] +
-                                (s_y[i] - wl.point[1] - s.wall_dy[w]) * wl.normal[1] +
-                                (kPlanar ? 0.0 : (s_z[i] - wl.point[2] - s.wall_dz[w]) * wl.normal[2]);
-            bool inside = dist < ra;
-            if (inside && wl.extent_axis >= 0) {
-              const double c = wl.extent_axis == 0 ? s_x[i] - s.wall_dx[w]
-                             : wl.extent_axis == 1 ? s_y[i] - s.wall_dy[w] : s_z[i] - s.wall_dz[w];
-              inside = c >= wl.extent_lo && c <= wl.extent_hi;
-            }
-            if (!inside) {
-              if (w_fn[k] == 0) continue;  // already apart: history is zero
-              w_fs_x[k] = w_fs_y[k] = w_fs_z[k] = 0;
-              w_m_x[k] = w_m_y[k] = w_m_z[k] = w_m_tw[k] = 0;
-              w_n_x[k] = w_n_y[k] = w_n_z[k] = 0;
-              w_f_x[k] = w_f_y[k] = w_f_z[k] = w_fn[k] = 0;
-              continue;
-            }
-            const double U = ra - dist;
-            maxov = std::max(maxov, U / ra);
-            const double tmu = m.wall_tan_mu[w];
-            if (kPlanar) {
-              double bx, by, ta, tb;
-              w_fn[k] = planar_contact_kn<kRolling>(lp, tmu, lp.E_c * ra, -wl.normal[0], -wl.normal[1], U, ra, ra,
-                                                  s.wall_vx[w] - s_vx[i], s.wall_vy[w] - s_vy[i],
-                                                  s_wz[i], 0.0, dt, w_fs_x[k], w_m_z[k], bx, by, ta, tb);
-              w_f_x[k] = -bx; w_f_y[k] = -by;
-              fx -= bx; fy -= by; tz += ta;
-            } else {
-              const double nv[3] = {-wl.normal[0], -wl.normal[1], -wl.normal[2]};
-              const double dv[3] = {s.wall_vx[w] - s_vx[i], s.wall_vy[w] - s_vy[i], s.wall_vz[w] - s_vz[i]};
-              const double wa[3] = {s_wx[i], s_wy[i], s_wz[i]}, wb[3] = {0, 0, 0};
-              double fs[3] = {w_fs_x[k], w_fs_y[k], w_fs_z[k]}, mb[3] = {w_m_x[k], w_m_y[k], w_m_z[k]};
-              double npv[3] = {w_n_x[k], w_n_y[k], w_n_z[k]};
-              double f[3], ta[3], tb[3];
-              w_fn[k] = spatial_contact<kRolling>(lp, tmu, nv, U, ra, ra, dv, wa, wb, dt, fs, mb,
-                                                   w_m_tw[k], npv, f, ta, tb);
-              w_fs_x[k] = fs[0]; w_fs_y[k] = fs[1]; w_fs_z[k] = fs[2];
-              w_m_x[k] = mb[0]; w_m_y[k] = mb[1]; w_m_z[k] = mb[2];
-              w_n_x[k] = npv[0]; w_n_y[k] = npv[1]; w_n_z[k] = npv[2];
-              w_f_x[k] = -f[0]; w_f_y[k] = -f[1]; w_f_z[k] = -f[2];
-              fx -= f[0]; fy -= f[1]; fz -= f[2];
-              tx += ta[0]; ty += ta[1]; tz += ta[2];
-            }
+        // grain-wall contacts: the wall is grain "b" with the grain's radius, zero spin
+        for (uint32_t k = WP.off[i]; k < WP.off[i + 1]; ++k) {
+          const uint32_t w = WP.w[k];
+          const Wall& wl = m.walls[w];
+          const double ra = m_radius[i];
+          const double dist = (s_x[i] - wl.point[0] - s.wall_dx[w]) * wl.normal[0] +
+                              (s_y[i] - wl.point[1] - s.wall_dy[w]) * wl.normal[1] +
+                              (kPlanar ? 0.0 : (s_z[i] - wl.point[2] - s.wall_dz[w]) * wl.normal[2]);
+          bool inside = dist < ra;
+          if (inside && wl.extent_axis >= 0) {
+            const double c = wl.extent_axis == 0 ? s_x[i] - s.wall_dx[w]
+                           : wl.extent_axis == 1 ? s_y[i] - s.wall_dy[w] : s_z[i] - s.wall_dz[w];
+            inside = c >= wl.extent_lo && c <= wl.extent_hi;
           }
-          const int aw = m_attached_wall[i];
-          if (aw >= 0) {  // rides rigidly on its wall: contact force recorded, motion prescribed
-            s_fx[i] = fx; s_fy[i] = fy; s_fz[i] = fz; s_tx[i] = tx; s_ty[i] = ty; s_tz[i] = tz;
-            s_vx[i] = s.wall_vx[aw]; s_vy[i] = s.wall_vy[aw]; s_vz[i] = s.wall_vz[aw];
-            s_wx[i] = s_wy[i] = s_wz[i] = 0;
+          if (!inside) {
+            if (w_fn[k] == 0) continue;  // already apart: history is zero
+            w_fs_x[k] = w_fs_y[k] = w_fs_z[k] = 0;
+            w_m_x[k] = w_m_y[k] = w_m_z[k] = w_m_tw[k] = 0;
+            w_n_x[k] = w_n_y[k] = w_n_z[k] = 0;
+            w_f_x[k] = w_f_y[k] = w_f_z[k] = w_fn[k] = 0;
+            continue;
+          }
+          const double U = ra - dist;
+          maxov = std::max(maxov, U / ra);
+          const double tmu = m.wall_tan_mu[w];
+          if (kPlanar) {
+            double bx, by, ta, tb;
+            w_fn[k] = planar_contact_kn<kRolling>(lp, tmu, lp.E_c * ra, -wl.normal[0], -wl.normal[1], U, ra, ra,
+                                                s.wall_vx[w] - s_vx[i], s.wall_vy[w] - s_vy[i],
+                                                s_wz[i], 0.0, dt, w_fs_x[k], w_m_z[k], bx, by, ta, tb);
+            w_f_x[k] = -bx; w_f_y[k] = -by;
+            fx -= bx; fy -= by; tz += ta;
           } else {
-            const double mass = m_mass[i];
-            fx += mass * gx; fy += mass * gy; fz += mass * gz;
-            s_fx[i] = fx; s_fy[i] = fy; s_tz[i] = tz;
-            if (!kPlanar) { s_fz[i] = fz; s_tx[i] = tx; s_ty[i] = ty; }  // planar: they stay 0
-            const double im = m_inv_mass[i], ii = m_inv_inertia[i];
-            const uint8_t bl = m_blocked[i];
-            advance<kDamping>(s_vx[i], fx * im, dt, alpha, bl & kDofX);
-            advance<kDamping>(s_vy[i], fy * im, dt, alpha, bl & kDofY);
-            advance<kDamping>(s_wz[i], tz * ii, dt, alpha, bl & kDofRZ);
-            if (!kPlanar) {
-              advance<kDamping>(s_vz[i], fz * im, dt, alpha, bl & kDofZ);
-              advance<kDamping>(s_wx[i], tx * ii, dt, alpha, bl & kDofRX);
-              advance<kDamping>(s_wy[i], ty * ii, dt, alpha, bl & kDofRY);
-            }
+            const double nv[3] = {-wl.normal[0], -wl.normal[1], -wl.normal[2]};
+            const double dv[3] = {s.wall_vx[w] - s_vx[i], s.wall_vy[w] - s_vy[i], s.wall_vz[w] - s_vz[i]};
+            const double wa[3] = {s_wx[i], s_wy[i], s_wz[i]}, wb[3] = {0, 0, 0};
+            double fs[3] = {w_fs_x[k], w_fs_y[k], w_fs_z[k]}, mb[3] = {w_m_x[k], w_m_y[k], w_m_z[k]};
+            double npv[3] = {w_n_x[k], w_n_y[k], w_n_z[k]};
+            double f[3], ta[3], tb[3];
+            w_fn[k] = spatial_contact<kRolling>(lp, tmu, nv, U, ra, ra, dv, wa, wb, dt, fs, mb,
+                                                 w_m_tw[k], npv, f, ta, tb);
+            w_fs_x[k] = fs[0]; w_fs_y[k] = fs[1]; w_fs_z[k] = fs[2];
+            w_m_x[k] = mb[0]; w_m_y[k] = mb[1]; w_m_z[k] = mb[2];
+            w_n_x[k] = npv[0]; w_n_y[k] = npv[1]; w_n_z[k] = npv[2];
+            w_f_x[k] = -f[0]; w_f_y[k] = -f[1]; w_f_z[k] = -f[2];
+            fx -= f[0]; fy -= f[1]; fz -= f[2];
+            tx += ta[0]; ty += ta[1]; tz += ta[2];
           }
-          // positions to t + dt
-          s_x[i] += dt * s_vx[i];
-          s_y[i] += dt * s_vy[i];
+        }
+        const int aw = m_attached_wall[i];
+        if (aw >= 0) {  // rides rigidly on its wall: contact force recorded, motion prescribed
+          s_fx[i] = fx; s_fy[i] = fy; s_fz[i] = fz; s_tx[i] = tx; s_ty[i] = ty; s_tz[i] = tz;
+          s_vx[i] = s.wall_vx[aw]; s_vy[i] = s.wall_vy[aw]; s_vz[i] = s.wall_vz[aw];
+          s_wx[i] = s_wy[i] = s_wz[i] = 0;
+        } else {
+          const double mass = m_mass[i];
+          fx += mass * gx; fy += mass * gy; fz += mass * gz;
+          s_fx[i] = fx; s_fy[i] = fy; s_tz[i] = tz;
+          if (!kPlanar) { s_fz[i] = fz; s_tx[i] = tx; s_ty[i] = ty; }  // planar: they stay 0
+          const double im = m_inv_mass[i], ii = m_inv_inertia[i];
+          const uint8_t bl = m_blocked[i];
+          advance<kDamping>(s_vx[i], fx * im, dt, alpha, bl & kDofX);
+          advance<kDamping>(s_vy[i], fy * im, dt, alpha, bl & kDofY);
+          advance<kDamping>(s_wz[i], tz * ii, dt, alpha, bl & kDofRZ);
           if (!kPlanar) {
-            s_z[i] += dt * s_vz[i];
-            // orientation: q <- exp(w dt / 2) q (exact rotation by the angle |w| dt), renormalised
-            const double ox = s_wx[i] * dt, oy = s_wy[i] * dt, oz = s_wz[i] * dt;
-            const double ang = std::sqrt(ox * ox + oy * oy + oz * oz);
-            if (ang > 0) {
-              const double h = 0.5 * ang, sn = std::sin(h) / ang, cs = std::cos(h);
-              const double ex = ox * sn, ey = oy * sn, ez = oz * sn;
-              const double qw = s_qw[i], qx = s_qx[i], qy = s_qy[i], qz = s_qz[i];
-              double rw = cs * qw - ex * qx - ey * qy - ez * qz;
-              double rx = cs * qx + ex * qw + ey * qz - ez * qy;
-              double ry = cs * qy - ex * qz + ey * qw + ez * qx;
-              double rz = cs * qz + ex * qy - ey * qx + ez * qw;
-              const double nq = 1.0 / std::sqrt(rw * rw + rx * rx + ry * ry + rz * rz);
-              s_qw[i] = rw * nq; s_qx[i] = rx * nq; s_qy[i] = ry * nq; s_qz[i] = rz * nq;
-            }
+            advance<kDamping>(s_vz[i], fz * im, dt, alpha, bl & kDofZ);
+            advance<kDamping>(s_wx[i], tx * ii, dt, alpha, bl & kDofRX);
+            advance<kDamping>(s_wy[i], ty * ii, dt, alpha, bl & kDofRY);
           }
-          s_rot_z[i] += dt * s_wz[i];  // accumulated in-plane rotation, not wrapped
-          const double ex = s_x[i] - s_x_ref[i], ey = s_y[i] - s_y_ref[i];
-          const double ez = kPlanar ? 0.0 : s_z[i] - s_z_ref[i];
-          maxd2 = std::max(maxd2, ex * ex + ey * ey + ez * ez);
+        }
+        // positions to t + dt
+        s_x[i] += dt * s_vx[i];
+        s_y[i] += dt * s_vy[i];
+        if (!kPlanar) {
+          s_z[i] += dt * s_vz[i];
+          // orientation: q <- exp(w dt / 2) q (exact rotation by the angle |w| dt), renormalised
+          const double ox = s_wx[i] * dt, oy = s_wy[i] * dt, oz = s_wz[i] * dt;
+          const double ang = std::sqrt(ox * ox + oy * oy + oz * oz);
+          if (ang > 0) {
+            const double h = 0.5 * ang, sn = std::sin(h) / ang, cs = std::cos(h);
+            const double ex = ox * sn, ey = oy * sn, ez = oz * sn;
+            const double qw = s_qw[i], qx = s_qx[i], qy = s_qy[i], qz = s_qz[i];
+            double rw = cs * qw - ex * qx - ey * qy - ez * qz;
+            double rx = cs * qx + ex * qw + ey * qz - ez * qy;
+            double ry = cs * qy - ex * qz + ey * qw + ez * qx;
+            double rz = cs * qz + ex * qy - ey * qx + ez * qw;
+            const double nq = 1.0 / std::sqrt(rw * rw + rx * rx + ry * ry + rz * rz);
+            s_qw[i] = rw * nq; s_qx[i] = rx * nq; s_qy[i] = ry * nq; s_qz[i] = rz * nq;
+          }
+        }
+        s_rot_z[i] += dt * s_wz[i];  // accumulated in-plane rotation, not wrapped
+        const double ex = s_x[i] - s_x_ref[i], ey = s_y[i] - s_y_ref[i];
+        const double ez = kPlanar ? 0.0 : s_z[i] - s_z_ref[i];
+        maxd2 = std::max(maxd2, ex * ex + ey * ey + ez * ez);
       }
     }
     // the thread's busy time, for the next division (the wait at the barrier excluded)
-    if (S > 1 && tid < static_cast<int>(P.part_busy.size())) 
+    if (S > 1 && tid < static_cast<int>(P.part_busy.size()))
       P.part_busy[tid] += (t_wait - t_start) + (omp_get_wtime() - t_resume);
   }
 

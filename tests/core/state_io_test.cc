@@ -59,29 +59,30 @@ void prepared(Model& m, State& s) {
   ASSERT_GT(s.contacts, 100);
 }
 
-TEST(StateIo, RestoredStateStepsBitwiseLikeTheOriginal) {
-  Model m;
-  State a;
-  prepared(m, a);
+// The state read back from `bytes` equals the original a, and both step on alike for 300 steps.
+void expect_restores_and_continues(const Model& m, State a, const std::string& bytes) {
   State b;
-  ASSERT_TRUE(deserialize_state(serialize_state(a), b));
+  ASSERT_TRUE(deserialize_state(bytes, b));
   EXPECT_EQ(state_hash(b), state_hash(a));
+  EXPECT_EQ(b.pairs.size(), a.pairs.size());
   for (int k = 0; k < 300; ++k) { step(m, a); step(m, b); }
   EXPECT_EQ(state_hash(b), state_hash(a));
   EXPECT_EQ(b.step, a.step);
 }
 
-TEST(StateIo, ReadsTheOlderLayoutAndContinuesTheRun) {
+TEST(StateIo, RestoredStateStepsBitwiseLikeTheOriginal) {
   Model m;
   State a;
   prepared(m, a);
-  State b;
-  ASSERT_TRUE(deserialize_state(legacy_v1(a), b));
-  EXPECT_EQ(state_hash(b), state_hash(a));
-  EXPECT_EQ(b.pairs.size(), a.pairs.size());
+  expect_restores_and_continues(m, a, serialize_state(a));
+}
+
+TEST(StateIo, ReadsTheOlderLayoutAndContinuesTheRun) {
   // the dropped torques (1.5 in the file) are not used: the runs stay bitwise equal
-  for (int k = 0; k < 300; ++k) { step(m, a); step(m, b); }
-  EXPECT_EQ(state_hash(b), state_hash(a));
+  Model m;
+  State a;
+  prepared(m, a);
+  expect_restores_and_continues(m, a, legacy_v1(a));
 }
 
 TEST(StateIo, RejectsForeignTruncatedAndPaddedBytes) {
