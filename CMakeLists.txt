@@ -10,7 +10,10 @@ endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -g -DNDEBUG")
 
 option(DEMD_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
-option(DEMD_NATIVE "Tune for the build machine (-march=native)" OFF)
+# On by default: the layer's pair and integration loops are vectorised where the build machine
+# has AVX2 or wider (core/simulation.cc, kVectorLoops); bench/isa_compare.sh measures the gain
+# against the portable build. OFF gives a binary that runs on any x86-64 CPU.
+option(DEMD_NATIVE "Tune for the build machine (-march=native)" ON)
 if(DEMD_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
@@ -32,8 +35,10 @@ add_library(dem_core STATIC ${CORE_SOURCES})
 target_include_directories(dem_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dem_core PUBLIC OpenMP::OpenMP_CXX)
 demd_warnings(dem_core)
-# std::sqrt without the errno branch (the engine never reads errno; results are unchanged)
-target_compile_options(dem_core PRIVATE -fno-math-errno)
+# std::sqrt without the errno branch (the engine never reads errno; results are unchanged), and
+# no fused multiply-add contraction: a vectorised loop and its scalar remainder must round alike,
+# or a pair's force would depend on where a thread's range starts (Determinism.* tests)
+target_compile_options(dem_core PRIVATE -fno-math-errno -ffp-contract=off)
 
 if(EXISTS ${PROJECT_SOURCE_DIR}/api/CMakeLists.txt)
   add_subdirectory(api)

@@ -29,7 +29,17 @@ LawParams law_params(const Model& m) {
   return p;
 }
 
-constexpr uint32_t kJBit = 0x80000000u;
+const double kNoWall = 0;  // a wall velocity to read when the model has no walls
+
+// The layer's step runs its pairs and its integration as branch-free loops, vectorised, where the
+// build has 4-wide or wider vectors (AVX2, AVX-512: DEMD_NATIVE on such a machine). With 2-wide
+// SSE2 (a portable x86-64 build) the per-pair loop with branches is faster, since it skips the
+// contact law of the pairs that are apart: bench/isa_compare.sh measures both builds.
+#if defined(__AVX2__)
+constexpr bool kVectorLoops = true;
+#else
+constexpr bool kVectorLoops = false;
+#endif
 
 // Cundall local non-viscous damping (eq. 7) applied to one acceleration component a, with the
 // velocity at the current time estimated as v(t) = v(t - dt/2) + a dt/2 (YADE NewtonIntegrator).
@@ -41,6 +51,15 @@ inline double damp(double a, double v_half, double dt, double alpha) {
   return a * (1.0 - alpha * sgn);
 }
 
+// The same written with selects, which the vectoriser accepts (the integer form above is the
+// faster one in scalar code); the result is the same to the bit.
+inline double damp_select(double a, double v_half, double dt, double alpha) {
+  const double v = v_half + 0.5 * dt * a;
+  const double fv = a * v;
+  const double sgn = (fv > 0 ? 1.0 : 0.0) - (fv < 0 ? 1.0 : 0.0);
+  return a * (1.0 - alpha * sgn);
+}
+
 // Leapfrog update of one translational or rotational component (blocked components keep their
 // prescribed velocity).
 template <bool kDamping>
@@ -48,6 +67,112 @@ inline void advance(double& v, double a, double dt, double alpha, bool blocked) 
   if (blocked) return;
   if (kDamping) a = damp(a, v, dt, alpha);
   v += dt * a;
+}
+
+// Stage 2 of the layer's step for the pairs [k0, k1): the planar contact law (eqs. 1-6) of every
+// pair, written without branches so that the compiler can vectorise the loop (the grains' data
+// gathered by index, the pair's data contiguous). A pair that is apart gets U = 0 and zero
+// history, hence zero force and torques: eq. 1's "no tension" and the loss of its history.
+// Outputs per pair: fn, the force on j (fx, fy) and the torques about z on i (ti) and j (tj);
+// they are added to the grains afterwards, in pair order, by the caller. For a pair in contact
+// the arithmetic is that of planar_contact_kn, operation for operation.
+template <bool kRolling, bool kMinRadius>
+void planar_pair_pass(const LawParams& lp_in, double dt, std::size_t k0, std::size_t k1,
+                      const uint32_t* __restrict pi, const uint32_t* __restrict pj,
+                      const double* __restrict x, const double* __restrict y,
+                      const double* __restrict vx, const double* __restrict vy,
+                      const double* __restrict wz, const double* __restrict radius,
+                      const double* __restrict kn, const double* __restrict inv_rmin,
+                      double* __restrict ft, double* __restrict mz, double* __restrict fn,
+                      double* __restrict fx, double* __restrict fy, double* __restrict ti,
+                      double* __restrict tj, double& maxov, int64_t& ncont) {
+  // the choice of eq. 6's radius as a constant, so that no flag is read inside the loop (a flag
+  // there keeps the compiler from vectorising it)
+  LawParams lp = lp_in;
+  lp.rolling_min_radius = kMinRadius;
+  double mo = maxov;
+  int64_t nc = 0;
+  // no pair writes what another reads; the max and the count are the only reductions
+#pragma omp simd reduction(max : mo) reduction(+ : nc)
+  for (std::size_t k = k0; k < k1; ++k) {
+    const uint32_t a = pi[k], b = pj[k];
+    const double ra = radius[a], rb = radius[b];
+    const double dx = x[b] - x[a], dy = y[b] - y[a];
+    const double d2 = dx * dx + dy * dy;
+    const double rs = ra + rb;
+    const bool c = d2 < rs * rs;
+    const double d = std::sqrt(d2);
+    const double inv = 1.0 / d;
+    const double U = c ? rs - d : 0.0;
+    const double ft0 = ft[k], mz0 = mz[k];
+    double t = c ? ft0 : 0.0, mm = c ? mz0 : 0.0;
+    double fxk, fyk, ta, tb;
+    fn[k] = planar_contact_kn<kRolling>(lp, lp.tan_mu, kn[k], dx * inv, dy * inv, U, ra, rb,
+                                        vx[b] - vx[a], vy[b] - vy[a], wz[a], wz[b], dt, t, mm,
+                                        fxk, fyk, ta, tb);
+    ft[k] = t;
+    mz[k] = mm;
+    fx[k] = fxk;
+    fy[k] = fyk;
+    ti[k] = ta;
+    tj[k] = tb;
+    mo = std::max(mo, U * inv_rmin[k]);
+    nc += c;
+  }
+  maxov = mo;
+  ncont += nc;
+}
+
+// Stage 4 of the layer's step for the grains [g0, g1): gravity, Cundall damping (eq. 7) and the
+// leapfrog update of the in-plane velocities and positions, without branches so that the
+// compiler can vectorise it (the same arithmetic as advance() for each grain). A grain attached to
+// a wall takes the wall's velocity and no spin, and keeps the contact force without gravity;
+// a blocked component keeps its velocity. Also the largest squared displacement since the last
+// list build.
+template <bool kDamping>
+void planar_integrate(std::size_t g0, std::size_t g1, double dt, double alpha, double gx, double gy,
+                      const double* __restrict mass, const double* __restrict inv_mass,
+                      const double* __restrict inv_inertia, const uint8_t* __restrict blocked,
+                      const int* __restrict attached_wall,
+                      const double* __restrict wall_vx,  // at least one entry
+                      const double* __restrict wall_vy, double* __restrict fx,
+                      double* __restrict fy, const double* __restrict tz, double* __restrict vx,
+                      double* __restrict vy, double* __restrict wz, double* __restrict x,
+                      double* __restrict y, double* __restrict rot_z,
+                      const double* __restrict x_ref, const double* __restrict y_ref,
+                      double& maxd2) {
+  double md = maxd2;
+  auto step_v = [&](double v, double a, bool fixed) {
+    if (kDamping) a = damp_select(a, v, dt, alpha);
+    const double nv = v + dt * a;
+    return fixed ? v : nv;
+  };
+#pragma omp simd reduction(max : md)
+  for (std::size_t i = g0; i < g1; ++i) {
+    const int aw = attached_wall[i];
+    const bool att = aw >= 0;
+    const int awc = att ? aw : 0;
+    const double m = mass[i];
+    const double fxi = fx[i], fyi = fy[i];
+    const double fxg = fxi + m * gx, fyg = fyi + m * gy;
+    fx[i] = att ? fxi : fxg;
+    fy[i] = att ? fyi : fyg;
+    const double im = inv_mass[i], ii = inv_inertia[i];
+    const int bl = blocked[i];
+    const double nvx = step_v(vx[i], fxg * im, bl & kDofX);
+    const double nvy = step_v(vy[i], fyg * im, bl & kDofY);
+    const double nwz = step_v(wz[i], tz[i] * ii, bl & kDofRZ);
+    const double wvx = wall_vx[awc], wvy = wall_vy[awc];  // read unconditionally: no branch
+    const double vxi = att ? wvx : nvx, vyi = att ? wvy : nvy;
+    const double wzi = att ? 0.0 : nwz;
+    vx[i] = vxi; vy[i] = vyi; wz[i] = wzi;
+    const double xi = x[i] + dt * vxi, yi = y[i] + dt * vyi;
+    x[i] = xi; y[i] = yi;
+    rot_z[i] += dt * wzi;  // accumulated in-plane rotation, not wrapped
+    const double ex = xi - x_ref[i], ey = yi - y_ref[i];
+    md = std::max(md, ex * ex + ey * ey);
+  }
+  maxd2 = md;
 }
 
 // One step for any number of threads T. The grains are divided into T contiguous ranges, each
@@ -227,10 +352,70 @@ void step_impl(const Model& m, State& s) {
       ta[0] = kPlanar ? 0.0 : p_ti_x[k]; ta[1] = kPlanar ? 0.0 : p_ti_y[k]; ta[2] = p_ti_z[k];
       tb[0] = kPlanar ? 0.0 : p_tj_x[k]; tb[1] = kPlanar ? 0.0 : p_tj_y[k]; tb[2] = p_tj_z[k];
     };
+    // grain-wall contact k of grain i, added to the grain's sums: the wall is grain "b" with the
+    // grain's radius and zero spin
+    auto wall_contact = [&](uint32_t k, uint32_t i, double& fx, double& fy, double& fz, double& tx,
+                            double& ty, double& tz) {
+      const uint32_t w = WP.w[k];
+      const Wall& wl = m.walls[w];
+      const double ra = m_radius[i];
+      const double dist = (s_x[i] - wl.point[0] - s.wall_dx[w]) * wl.normal[0] +
+                          (s_y[i] - wl.point[1] - s.wall_dy[w]) * wl.normal[1] +
+                          (kPlanar ? 0.0 : (s_z[i] - wl.point[2] - s.wall_dz[w]) * wl.normal[2]);
+      bool inside = dist < ra;
+      if (inside && wl.extent_axis >= 0) {
+        const double c = wl.extent_axis == 0 ? s_x[i] - s.wall_dx[w]
+                       : wl.extent_axis == 1 ? s_y[i] - s.wall_dy[w] : s_z[i] - s.wall_dz[w];
+        inside = c >= wl.extent_lo && c <= wl.extent_hi;
+      }
+      if (!inside) {
+        if (w_fn[k] == 0) return;  // already apart: history is zero
+        w_fs_x[k] = w_fs_y[k] = w_fs_z[k] = 0;
+        w_m_x[k] = w_m_y[k] = w_m_z[k] = w_m_tw[k] = 0;
+        w_n_x[k] = w_n_y[k] = w_n_z[k] = 0;
+        w_f_x[k] = w_f_y[k] = w_f_z[k] = w_fn[k] = 0;
+        return;
+      }
+      const double U = ra - dist;
+      maxov = std::max(maxov, U / ra);
+      const double tmu = m.wall_tan_mu[w];
+      if (kPlanar) {
+        double bx, by, ta, tb;
+        w_fn[k] = planar_contact_kn<kRolling>(lp, tmu, lp.E_c * ra, -wl.normal[0], -wl.normal[1], U, ra, ra,
+                                            s.wall_vx[w] - s_vx[i], s.wall_vy[w] - s_vy[i],
+                                            s_wz[i], 0.0, dt, w_fs_x[k], w_m_z[k], bx, by, ta, tb);
+        w_f_x[k] = -bx; w_f_y[k] = -by;
+        fx -= bx; fy -= by; tz += ta;
+      } else {
+        const double nv[3] = {-wl.normal[0], -wl.normal[1], -wl.normal[2]};
+        const double dv[3] = {s.wall_vx[w] - s_vx[i], s.wall_vy[w] - s_vy[i], s.wall_vz[w] - s_vz[i]};
+        const double wa[3] = {s_wx[i], s_wy[i], s_wz[i]}, wb[3] = {0, 0, 0};
+        double fs[3] = {w_fs_x[k], w_fs_y[k], w_fs_z[k]}, mb[3] = {w_m_x[k], w_m_y[k], w_m_z[k]};
+        double npv[3] = {w_n_x[k], w_n_y[k], w_n_z[k]};
+        double f[3], ta[3], tb[3];
+        w_fn[k] = spatial_contact<kRolling>(lp, tmu, nv, U, ra, ra, dv, wa, wb, dt, fs, mb,
+                                             w_m_tw[k], npv, f, ta, tb);
+        w_fs_x[k] = fs[0]; w_fs_y[k] = fs[1]; w_fs_z[k] = fs[2];
+        w_m_x[k] = mb[0]; w_m_y[k] = mb[1]; w_m_z[k] = mb[2];
+        w_n_x[k] = npv[0]; w_n_y[k] = npv[1]; w_n_z[k] = npv[2];
+        w_f_x[k] = -f[0]; w_f_y[k] = -f[1]; w_f_z[k] = -f[2];
+        fx -= f[0]; fy -= f[1]; fz -= f[2];
+        tx += ta[0]; ty += ta[1]; tz += ta[2];
+      }
+    };
     const int tid = omp_get_thread_num(), nth = omp_get_num_threads();
     const double t_start = S > 1 ? omp_get_wtime() : 0.0;
-    // stage 2a: the crossing pairs of the thread's range, stored (then all threads wait)
+    // stage 2a: the crossing pairs of the thread's range, stored (then all threads wait); in the
+    // layer, every pair of the range, by the vectorised pass
     for (int t = tid; t < S; t += nth) {
+      if constexpr (kPlanar && kVectorLoops) {
+        auto pass = lp.rolling_min_radius ? &planar_pair_pass<kRolling, true>
+                                          : &planar_pair_pass<kRolling, false>;
+        pass(lp, dt, P.part_pair[t], P.part_pair[t + 1], p_i, p_j, s_x, s_y, s_vx, s_vy, s_wz,
+             m_radius, p_kn, p_inv_rmin, p_fs_x, p_m_z, p_fn, p_f_x, p_f_y, p_ti_z, p_tj_z, maxov,
+             ncont);
+        continue;
+      }
       for (uint32_t c = P.cross_off[t]; c < P.cross_off[t + 1]; ++c) {
         const uint32_t k = P.cross[c];
         double f[3], ta[3], tb[3];
@@ -257,80 +442,68 @@ void step_impl(const Model& m, State& s) {
         for (uint32_t i = g0; i < g1; ++i)
           for (uint32_t e = P.cross_in_off[i]; e < P.cross_in_off[i + 1]; ++e) {
             const uint32_t k = P.cross_in[e];
+            if (kPlanar && kVectorLoops) {  // a pair apart adds zeros: no branch (as below)
+              s_fx[i] += p_f_x[k]; s_fy[i] += p_f_y[k]; s_tz[i] += p_tj_z[k];
+              continue;
+            }
             if (p_fn[k] == 0) continue;
             double f[3], ta[3], tb[3];
             stored(k, f, ta, tb);
             add_b(i, f, tb);
           }
       }
-      for (uint32_t k = P.part_pair[t]; k < P.part_pair[t + 1]; ++k) {
-        const uint32_t a = p_i[k], b = p_j[k];
-        if (b >= g1) {  // crossing: computed in stage 2a, a's share
-          if (p_fn[k] == 0) continue;
-          double f[3], ta[3], tb[3];
-          stored(k, f, ta, tb);
-          add_a(a, f, ta);
-          continue;
+      if constexpr (kPlanar && kVectorLoops) {
+        // the forces and torques of the pass above, added in pair order. The pairs of one i are
+        // consecutive, and every contribution to i as a j (from a smaller i) comes before them,
+        // so i's sum is carried in registers over its pairs: the same additions in the same
+        // order, without a store and reload per pair.
+        const uint32_t k1 = P.part_pair[t + 1];
+        for (uint32_t k = P.part_pair[t]; k < k1;) {
+          const uint32_t a = p_i[k];
+          double fx = s_fx[a], fy = s_fy[a], tz = s_tz[a];
+          for (; k < k1 && p_i[k] == a; ++k) {
+            const uint32_t b = p_j[k];  // b > a
+            fx -= p_f_x[k]; fy -= p_f_y[k]; tz += p_ti_z[k];
+            if (b < g1) { s_fx[b] += p_f_x[k]; s_fy[b] += p_f_y[k]; s_tz[b] += p_tj_z[k]; }
+          }
+          s_fx[a] = fx; s_fy[a] = fy; s_tz[a] = tz;
         }
-        double f[3], ta[3], tb[3];
-        if (!pair_law(std::false_type{}, k, a, b, f, ta, tb, maxov, ncont)) continue;
-        add_a(a, f, ta);
-        add_b(b, f, tb);
+      } else {
+        for (uint32_t k = P.part_pair[t]; k < P.part_pair[t + 1]; ++k) {
+          const uint32_t a = p_i[k], b = p_j[k];
+          if (b >= g1) {  // crossing: computed in stage 2a, a's share
+            if (p_fn[k] == 0) continue;
+            double f[3], ta[3], tb[3];
+            stored(k, f, ta, tb);
+            add_a(a, f, ta);
+            continue;
+          }
+          double f[3], ta[3], tb[3];
+          if (!pair_law(std::false_type{}, k, a, b, f, ta, tb, maxov, ncont)) continue;
+          add_a(a, f, ta);
+          add_b(b, f, tb);
+        }
       }
 
       // stages 3-4: per own grain, wall contacts, integrate
+      if constexpr (kPlanar && kVectorLoops) {
+        for (uint32_t k = WP.off[g0]; k < WP.off[g1]; ++k) {
+          const uint32_t i = WP.g[k];
+          double fz = 0, tx = 0, ty = 0;
+          wall_contact(k, i, s_fx[i], s_fy[i], fz, tx, ty, s_tz[i]);
+        }
+        planar_integrate<kDamping>(g0, g1, dt, alpha, gx, gy, m_mass, m_inv_mass, m_inv_inertia,
+                                   m_blocked, m_attached_wall,
+                                   s.wall_vx.empty() ? &kNoWall : s.wall_vx.data(),
+                                   s.wall_vy.empty() ? &kNoWall : s.wall_vy.data(),
+                                   s_fx, s_fy, s_tz, s_vx, s_vy, s_wz, s_x, s_y, s_rot_z, s_x_ref,
+                                   s_y_ref, maxd2);
+        continue;
+      }
       for (uint32_t i = g0; i < g1; ++i) {
         double fx = s_fx[i], fy = s_fy[i], tz = s_tz[i], fz = 0, tx = 0, ty = 0;
         if (!kPlanar) { fz = s_fz[i]; tx = s_tx[i]; ty = s_ty[i]; }
-        // grain-wall contacts: the wall is grain "b" with the grain's radius, zero spin
-        for (uint32_t k = WP.off[i]; k < WP.off[i + 1]; ++k) {
-          const uint32_t w = WP.w[k];
-          const Wall& wl = m.walls[w];
-          const double ra = m_radius[i];
-          const double dist = (s_x[i] - wl.point[0] - s.wall_dx[w]) * wl.normal[0] +
-                              (s_y[i] - wl.point[1] - s.wall_dy[w]) * wl.normal[1] +
-                              (kPlanar ? 0.0 : (s_z[i] - wl.point[2] - s.wall_dz[w]) * wl.normal[2]);
-          bool inside = dist < ra;
-          if (inside && wl.extent_axis >= 0) {
-            const double c = wl.extent_axis == 0 ? s_x[i] - s.wall_dx[w]
-                           : wl.extent_axis == 1 ? s_y[i] - s.wall_dy[w] : s_z[i] - s.wall_dz[w];
-            inside = c >= wl.extent_lo && c <= wl.extent_hi;
-          }
-          if (!inside) {
-            if (w_fn[k] == 0) continue;  // already apart: history is zero
-            w_fs_x[k] = w_fs_y[k] = w_fs_z[k] = 0;
-            w_m_x[k] = w_m_y[k] = w_m_z[k] = w_m_tw[k] = 0;
-            w_n_x[k] = w_n_y[k] = w_n_z[k] = 0;
-            w_f_x[k] = w_f_y[k] = w_f_z[k] = w_fn[k] = 0;
-            continue;
-          }
-          const double U = ra - dist;
-          maxov = std::max(maxov, U / ra);
-          const double tmu = m.wall_tan_mu[w];
-          if (kPlanar) {
-            double bx, by, ta, tb;
-            w_fn[k] = planar_contact_kn<kRolling>(lp, tmu, lp.E_c * ra, -wl.normal[0], -wl.normal[1], U, ra, ra,
-                                                s.wall_vx[w] - s_vx[i], s.wall_vy[w] - s_vy[i],
-                                                s_wz[i], 0.0, dt, w_fs_x[k], w_m_z[k], bx, by, ta, tb);
-            w_f_x[k] = -bx; w_f_y[k] = -by;
-            fx -= bx; fy -= by; tz += ta;
-          } else {
-            const double nv[3] = {-wl.normal[0], -wl.normal[1], -wl.normal[2]};
-            const double dv[3] = {s.wall_vx[w] - s_vx[i], s.wall_vy[w] - s_vy[i], s.wall_vz[w] - s_vz[i]};
-            const double wa[3] = {s_wx[i], s_wy[i], s_wz[i]}, wb[3] = {0, 0, 0};
-            double fs[3] = {w_fs_x[k], w_fs_y[k], w_fs_z[k]}, mb[3] = {w_m_x[k], w_m_y[k], w_m_z[k]};
-            double npv[3] = {w_n_x[k], w_n_y[k], w_n_z[k]};
-            double f[3], ta[3], tb[3];
-            w_fn[k] = spatial_contact<kRolling>(lp, tmu, nv, U, ra, ra, dv, wa, wb, dt, fs, mb,
-                                                 w_m_tw[k], npv, f, ta, tb);
-            w_fs_x[k] = fs[0]; w_fs_y[k] = fs[1]; w_fs_z[k] = fs[2];
-            w_m_x[k] = mb[0]; w_m_y[k] = mb[1]; w_m_z[k] = mb[2];
-            w_n_x[k] = npv[0]; w_n_y[k] = npv[1]; w_n_z[k] = npv[2];
-            w_f_x[k] = -f[0]; w_f_y[k] = -f[1]; w_f_z[k] = -f[2];
-            fx -= f[0]; fy -= f[1]; fz -= f[2];
-            tx += ta[0]; ty += ta[1]; tz += ta[2];
-          }
-        }
+        for (uint32_t k = WP.off[i]; k < WP.off[i + 1]; ++k) wall_contact(k, i, fx, fy, fz, tx, ty, tz);
         const int aw = m_attached_wall[i];
         if (aw >= 0) {  // rides rigidly on its wall: contact force recorded, motion prescribed
           s_fx[i] = fx; s_fy[i] = fy; s_fz[i] = fz; s_tx[i] = tx; s_ty[i] = ty; s_tz[i] = tz;
