@@ -209,12 +209,16 @@ void fill_pair_constants(const Model& m, State& s) {
   const std::size_t np = P.size();
   P.kn.resize(np);
   P.inv_rmin.resize(np);
+  P.ra.resize(np);
+  P.rb.resize(np);
   P.kn_E_c = m.material.E_c;
   P.kn_model = m.id;
   for (std::size_t k = 0; k < np; ++k) {
     const double ra = m.radius[P.i[k]], rb = m.radius[P.j[k]];
     P.kn[k] = m.material.E_c * 2.0 * ra * rb / (ra + rb);  // eq. 3, as in contact_law.h
     P.inv_rmin[k] = 1.0 / std::min(ra, rb);
+    P.ra[k] = ra;
+    P.rb[k] = rb;
   }
 }
 

@@ -17,7 +17,7 @@ namespace dem {
 // refreshes the reference positions. Allocates only when the lists outgrow their capacity.
 void rebuild_neighbor_lists(const Model& m, State& s);
 
-// Fills the pair constants (PairList::kn, inv_rmin) from the radii; rebuild_neighbor_lists calls
+// Fills the pair constants (PairList::kn, inv_rmin, ra, rb) from the radii; rebuild_neighbor_lists calls
 // it, and the step calls it when they are missing (e.g. after a state was restored).
 void fill_pair_constants(const Model& m, State& s);
 

@@ -81,8 +81,8 @@ void planar_pair_pass(const LawParams& lp_in, double dt, std::size_t k0, std::si
                       const uint32_t* __restrict pi, const uint32_t* __restrict pj,
                       const double* __restrict x, const double* __restrict y,
                       const double* __restrict vx, const double* __restrict vy,
-                      const double* __restrict wz, const double* __restrict radius,
-                      const double* __restrict kn, const double* __restrict inv_rmin,
+                      const double* __restrict wz, const double* __restrict pra,
+                      const double* __restrict prb, const double* __restrict kn, const double* __restrict inv_rmin,
                       double* __restrict ft, double* __restrict mz, double* __restrict fn,
                       double* __restrict fx, double* __restrict fy, double* __restrict ti,
                       double* __restrict tj, double& maxov, int64_t& ncont) {
@@ -95,8 +95,9 @@ void planar_pair_pass(const LawParams& lp_in, double dt, std::size_t k0, std::si
   // no pair writes what another reads; the max and the count are the only reductions
 #pragma omp simd reduction(max : mo) reduction(+ : nc)
   for (std::size_t k = k0; k < k1; ++k) {
-    const uint32_t a = pi[k], b = pj[k];
-    const double ra = radius[a], rb = radius[b];
+    // signed 32-bit indices: the gathers take them as they are (grain counts fit in int32)
+    const int32_t a = static_cast<int32_t>(pi[k]), b = static_cast<int32_t>(pj[k]);
+    const double ra = pra[k], rb = prb[k];
     const double dx = x[b] - x[a], dy = y[b] - y[a];
     const double d2 = dx * dx + dy * dy;
     const double rs = ra + rb;
@@ -412,7 +413,7 @@ void step_impl(const Model& m, State& s) {
         auto pass = lp.rolling_min_radius ? &planar_pair_pass<kRolling, true>
                                           : &planar_pair_pass<kRolling, false>;
         pass(lp, dt, P.part_pair[t], P.part_pair[t + 1], p_i, p_j, s_x, s_y, s_vx, s_vy, s_wz,
-             m_radius, p_kn, p_inv_rmin, p_fs_x, p_m_z, p_fn, p_f_x, p_f_y, p_ti_z, p_tj_z, maxov,
+             P.ra.data(), P.rb.data(), p_kn, p_inv_rmin, p_fs_x, p_m_z, p_fn, p_f_x, p_f_y, p_ti_z, p_tj_z, maxov,
              ncont);
         continue;
       }

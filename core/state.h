@@ -25,8 +25,9 @@ struct PairList {
   std::vector<double> f_x, f_y, f_z, ti_x, ti_y, ti_z, tj_x, tj_y, tj_z;
   std::vector<double> fn;              // normal force magnitude, 0 when not touching [N]
   // constants of the pair, derived from the radii when the list is built (no division in the
-  // step): normal stiffness K_n = E_c 2RaRb/(Ra+Rb) (eq. 3) [N/m] and 1/min(Ra,Rb) [1/m]
-  std::vector<double> kn, inv_rmin;
+  // step): normal stiffness K_n = E_c 2RaRb/(Ra+Rb) (eq. 3) [N/m], 1/min(Ra,Rb) [1/m], and the
+  // radii Ra of i and Rb of j [m] (read in order by the layer's vectorised pass, not gathered)
+  std::vector<double> kn, inv_rmin, ra, rb;
   double kn_E_c = 0;                   // the E_c [Pa] that kn was computed with
   uint64_t kn_model = 0;               // and the Model::id whose radii it used
   // The step's division into ranges for threads (partition_pairs, for part_threads threads; 0 =

@@ -90,6 +90,8 @@ bool deserialize_state(const std::string& bytes, State& s) {
   // the per-pair constants are derived from the model, not stored: the next step refills them
   s.pairs.kn.clear();
   s.pairs.inv_rmin.clear();
+  s.pairs.ra.clear();
+  s.pairs.rb.clear();
   s.pairs.kn_model = 0;
   s.pairs.part_threads = 0;  // and so is the threads' division
   return r.ok && r.pos == bytes.size();
