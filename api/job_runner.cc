@@ -19,6 +19,7 @@
 #include <sstream>
 
 #include "api/job_schema.h"
+#include "api/json_arrays.h"
 #include "api/packing_io.h"
 #include "api/result_file.h"
 #include "core/analysis_chains.h"
@@ -430,15 +431,19 @@ std::string Runner::take_frame(const dem::Model& m) {
     write_atomic(dir + "/vortices.json", a.vortices.dump(), false);
     fields.push_back("vortices");
   }
-  json pj = {{"id", f.id}, {"x", f.x}, {"y", f.y}, {"r", f.r}, {"vx", f.vx}, {"vy", f.vy},
-             {"omega_deg", f.omega_deg}, {"dx", f.dx}, {"dy", f.dy}};
-  write_atomic(dir + "/particles.json", pj.dump(), false);
+  // the two large files written straight as text (JsonArrays: the same JSON as an nlohmann dump,
+  // in a third of the time)
+  JsonArrays pj;
+  pj.add("id", f.id).add("x", f.x).add("y", f.y).add("r", f.r).add("vx", f.vx).add("vy", f.vy);
+  pj.add("omega_deg", f.omega_deg).add("dx", f.dx).add("dy", f.dy);
+  write_atomic(dir + "/particles.json", pj.str(), false);
   double mean = 0;
   for (double v : f.fn) mean += v;
   mean = f.fn.empty() ? 0 : mean / f.fn.size();
-  json cj = {{"i", f.ci}, {"j", f.cj}, {"fn", f.fn}, {"fx", f.fx}, {"fy", f.fy}, {"mean_fn", mean},
-             {"strong", a.extras.contact_strong}, {"chain_id", a.extras.chain_id}};
-  write_atomic(dir + "/contacts.json", cj.dump(), false);
+  JsonArrays cj;
+  cj.add("i", f.ci).add("j", f.cj).add("fn", f.fn).add("fx", f.fx).add("fy", f.fy).add("mean_fn", mean);
+  cj.add("strong", a.extras.contact_strong).add("chain_id", a.extras.chain_id);
+  write_atomic(dir + "/contacts.json", cj.str(), false);
   json entry = {{"frame", f.index}, {"u_over_h", fin(f.u_over_h)}, {"step", f.step},
                 {"time", fin(f.time)}, {"layer_depth", f.layer_depth}, {"fields", fields},
                 {"shear", a.shear}, {"body", {body.x0, body.y0, body.x1, body.y1}}};
@@ -457,10 +462,15 @@ void Runner::record(const dem::Model& m) {
   // contacts in the region: a fixed window in the middle of the body
   int64_t region = 0;
   const dem::PairList& P = s.pairs;
-  for (std::size_t k = 0; k < P.size(); ++k) {
-    if (P.fn[k] <= 0) continue;
-    const double x = s.x[P.i[k]], y = s.y[P.i[k]];
-    if (x >= region_[0] && x < region_[1] && y >= region_[2] && y < region_[3]) ++region;
+  const double x0 = region_[0], x1 = region_[1], y0 = region_[2], y1 = region_[3];
+  const double* sx = s.x.data();
+  const double* sy = s.y.data();
+  const double* fn = P.fn.data();
+  const uint32_t* pi = P.i.data();
+#pragma omp simd reduction(+ : region)
+  for (std::size_t k = 0; k < P.size(); ++k) {  // without branches: this runs at every sample
+    const double x = sx[pi[k]], y = sy[pi[k]];
+    region += (fn[k] > 0) & (x >= x0) & (x < x1) & (y >= y0) & (y < y1);
   }
   const double el = wall_s_ + std::chrono::duration<double>(Clock::now() - t0_).count();
   series_.add({box_ ? 0 : u_over_h(), box_ ? 0 : K(), s.wall_fx[S_.wall], s.wall_fy[S_.wall],

@@ -611,6 +611,8 @@ double chunked_sum(std::size_t n, F f) {
   for (std::size_t c = 0; c < n; c += kChunk) {
     double part = 0;
     const std::size_t e = std::min(n, c + kChunk);
+    // in the vector lanes' order: fixed for a build, whatever the threads
+#pragma omp simd reduction(+ : part)
     for (std::size_t i = c; i < e; ++i) part += f(i);
     total += part;
   }
@@ -720,25 +722,30 @@ double gravity_energy(const Model& m, const State& s) {
 
 double unbalanced_force(const Model& m, const State& s) {
   // YADE's unbalancedForce: mean resultant force on free grains over mean contact force
-  std::size_t nfree = 0;
+  // branch-free terms (selects), so that the sums vectorise: this runs at every series sample
+  const double* fx = s.fx.data(); const double* fy = s.fy.data(); const double* fz = s.fz.data();
+  const double* im = m.inv_mass.data();
   const double fsum = chunked_sum(m.size(), [&](std::size_t i) {
-    if (m.inv_mass[i] == 0) return 0.0;
-    ++nfree;
-    return std::sqrt(s.fx[i] * s.fx[i] + s.fy[i] * s.fy[i] + s.fz[i] * s.fz[i]);
+    const double f = std::sqrt(fx[i] * fx[i] + fy[i] * fy[i] + fz[i] * fz[i]);
+    return im[i] == 0 ? 0.0 : f;
   });
-  std::size_t nc = 0;
+  std::size_t nfree = 0;
+  for (double v : m.inv_mass) nfree += v != 0;
   const PairList& P = s.pairs;
+  const double* pfn = P.fn.data(); const double* px = P.f_x.data(); const double* py = P.f_y.data();
+  const double* pz = P.f_z.data();
   double csum = chunked_sum(P.size(), [&](std::size_t k) {
-    if (P.fn[k] <= 0) return 0.0;
-    ++nc;
-    return std::sqrt(P.f_x[k] * P.f_x[k] + P.f_y[k] * P.f_y[k] + P.f_z[k] * P.f_z[k]);
+    const double f = std::sqrt(px[k] * px[k] + py[k] * py[k] + pz[k] * pz[k]);
+    return pfn[k] > 0 ? f : 0.0;
   });
   const WallPairList& W = s.wall_pairs;
   csum += chunked_sum(W.size(), [&](std::size_t k) {
-    if (W.fn[k] <= 0) return 0.0;
-    ++nc;
-    return std::sqrt(W.f_x[k] * W.f_x[k] + W.f_y[k] * W.f_y[k] + W.f_z[k] * W.f_z[k]);
+    const double f = std::sqrt(W.f_x[k] * W.f_x[k] + W.f_y[k] * W.f_y[k] + W.f_z[k] * W.f_z[k]);
+    return W.fn[k] > 0 ? f : 0.0;
   });
+  std::size_t nc = 0;
+  for (double v : P.fn) nc += v > 0;
+  for (double v : W.fn) nc += v > 0;
   if (nfree == 0) return 0;
   if (nc == 0 || csum <= 0) return std::numeric_limits<double>::infinity();
   return (fsum / nfree) / (csum / nc);

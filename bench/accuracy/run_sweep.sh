@@ -4,7 +4,7 @@
 # packing, and writes runs.csv, settle.csv, summary.csv, pareto.png and table.md (the table for
 # docs/benchmarks.md) into bench/accuracy/out/ (bench/accuracy/out/quick/ with --quick).
 #
-#   bench/accuracy/run_sweep.sh                  # the full sweep: 3 seeds x 16 settings, d50 = 5 mm (about 25-30 minutes)
+#   bench/accuracy/run_sweep.sh                  # the full sweep: 3 seeds x 18 settings, d50 = 5 mm (about 40 minutes)
 #   bench/accuracy/run_sweep.sh --quick          # test: 1 seed, 3 settings, small body, ~15 s
 #   DEM=build-sweep/server/dem bench/accuracy/run_sweep.sh --seeds 1,2 --settings default,fast
 #

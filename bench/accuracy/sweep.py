@@ -124,6 +124,9 @@ SETTINGS = [
     ("dt0.8_v0.2_ms10", {"dt_safety": 0.8, "wall_velocity": 0.2, "mass_scaling": 10}, "combined"),
     ("v0.1_ms10", {"dt_safety": 0.5, "wall_velocity": 0.1, "mass_scaling": 10}, "combined"),
     ("dt0.8_v0.1_ms10", {"dt_safety": 0.8, "wall_velocity": 0.1, "mass_scaling": 10}, "combined"),
+    # slower than the reference: their "error" is the reference's own distance from a slower push
+    ("v0.00625", {"dt_safety": 0.8, "wall_velocity": 0.00625}, "slower than the reference (convergence check)"),
+    ("v0.003125", {"dt_safety": 0.8, "wall_velocity": 0.003125}, "slower than the reference (convergence check)"),
 ]
 REFERENCE = SETTINGS[0][0]
 DEFAULT_DT, DEFAULT_V = 0.5, 0.05

@@ -1,0 +1,28 @@
+// json_arrays.h: writes a JSON object of numeric arrays (a frame's particles and contacts) as
+// text, several times faster than building an nlohmann::json and dumping it: each double is
+// written by std::to_chars as the shortest text that reads back to the same value (round trip
+// exact, locale independent), a non-finite one as null, as nlohmann's dump does.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace api {
+
+class JsonArrays {
+ public:
+  JsonArrays() { text_ = "{"; }
+  JsonArrays& add(const char* name, const std::vector<double>& v);
+  JsonArrays& add(const char* name, const std::vector<uint32_t>& v);
+  JsonArrays& add(const char* name, const std::vector<int32_t>& v);
+  JsonArrays& add(const char* name, const std::vector<uint8_t>& v);  // as 0 / 1 integers
+  JsonArrays& add(const char* name, double v);
+  // the finished object
+  std::string str() const { return text_ + "}"; }
+
+ private:
+  void key(const char* name);
+  std::string text_;
+};
+
+}  // namespace api
