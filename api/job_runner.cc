@@ -321,21 +321,45 @@ struct Analysis {
 };
 
 Analysis analyse_frame(const dem::Frame& f, const dem::Rect& body, double d50, double window,
-                       double stride, double wall_top, int curved_sense) {
+                       double stride, double wall_top, int curved_sense, int threads) {
   Analysis a;
   dem::WindowSpec spec{body, window * d50, stride * d50};
   if (f.size() == 0 || !(body.x1 - body.x0 > spec.size) || !(body.y1 - body.y0 > spec.size)) return a;
-  a.e = dem::void_ratio_grid(f, spec);
-  a.w = dem::rotation_grid(f, spec);
-  a.grids = true;
-  a.extras.grids.push_back(grid_field(a.w, "rotation", "deg"));
-  a.extras.grids.push_back(grid_field(a.e, "void_ratio", "-"));
   dem::ShearZoneParams sp;
   sp.wall_x = body.x0;
   sp.bottom_y = body.y0;
   sp.wall_top_y = wall_top;
   sp.curved_sense = curved_sense;  // passive: the wedge rises, its zone turns clockwise
-  dem::ShearZones z = dem::find_shear_zones(a.w, sp);
+  dem::VortexParams vp;
+  vp.bounds = body;
+  vp.d50 = d50;
+  dem::ShearZones z;
+  dem::ForceChains chains;
+  dem::VortexField vf;
+  // the analyses are independent of each other: on the job's threads (the engine's, idle while
+  // a frame is taken) they run side by side, each as it would alone, so the result is the same
+#pragma omp parallel sections num_threads(std::max(1, threads)) if (threads > 1)
+  {
+#pragma omp section
+    a.e = dem::void_ratio_grid(f, spec);
+#pragma omp section
+    {
+      a.w = dem::rotation_grid(f, spec);
+      z = dem::find_shear_zones(a.w, sp);
+    }
+#pragma omp section
+    {
+      // force chains (Peters et al. 2005) and contacts above the mean normal force
+      chains = dem::find_force_chains(f);
+      a.extras.contact_strong = dem::strong_contacts(f).strong;
+      // vortices in the displacement fluctuations since the previous frame (Graftieaux et al.
+      // 2001)
+      if (f.index > 0) vf = dem::find_vortices(f, vp);
+    }
+  }
+  a.grids = true;
+  a.extras.grids.push_back(grid_field(a.w, "rotation", "deg"));
+  a.extras.grids.push_back(grid_field(a.e, "void_ratio", "-"));
   a.shear = {{"curved", {{"found", z.curved.found},
                          {"inclination_deg", fin(z.curved.fit_inclination_deg)},
                          {"chord_inclination_deg", fin(z.curved.chord_inclination_deg)},
@@ -348,24 +372,14 @@ Analysis analyse_frame(const dem::Frame& f, const dem::Rect& body, double d50, d
                          {"inclination_to_vertical_deg", fin(z.radial.inclination_to_vertical_deg)}}},
              {"grains_in_shear", dem::count_in_shear(f, 5.0)}};
   a.extras.shear_json = a.shear.dump();
-  // force chains (Peters et al. 2005) and contacts above the mean normal force
-  const dem::ForceChains chains = dem::find_force_chains(f);
   a.extras.chain_id.assign(chains.chain_of.begin(), chains.chain_of.end());
-  a.extras.contact_strong = dem::strong_contacts(f).strong;
-  // vortices in the displacement fluctuations since the previous frame (Graftieaux et al. 2001)
-  dem::VortexParams vp;
-  vp.bounds = body;
-  vp.d50 = d50;
   json vort = json::array();
   int anticlockwise = 0;
-  if (f.index > 0) {
-    const dem::VortexField vf = dem::find_vortices(f, vp);
-    for (const dem::Vortex& v : vf.vortices) {
-      vort.push_back({{"x", fin(v.x)}, {"y", fin(v.y)}, {"diameter", fin(v.diameter)},
-                      {"sense", v.sense > 0 ? "anticlockwise" : "clockwise"},
-                      {"circulation", fin(v.circulation)}});
-      anticlockwise += v.sense > 0;
-    }
+  for (const dem::Vortex& v : vf.vortices) {
+    vort.push_back({{"x", fin(v.x)}, {"y", fin(v.y)}, {"diameter", fin(v.diameter)},
+                    {"sense", v.sense > 0 ? "anticlockwise" : "clockwise"},
+                    {"circulation", fin(v.circulation)}});
+    anticlockwise += v.sense > 0;
   }
   a.extras.vortices_json = vort.dump();
   a.shear["force_chains"] = {{"count", chains.count}, {"mean_length", fin(chains.mean_length)},
@@ -413,7 +427,7 @@ std::string Runner::take_frame(const dem::Model& m) {
   make_dirs(dir);
   const dem::Rect body = body_rect(m);
   Analysis a = analyse_frame(f, body, S_.d50, job_["output"]["window"], job_["output"]["stride"], S_.h,
-                             mode_sign());
+                             mode_sign(), threads_);
   extras_[f.index] = a.extras;  // for the result file, which would otherwise analyse it again
   // and the frame itself while the kept frames stay small (the result file then need not read
   // its JSON files back); beyond kFrameCacheBytes the result file reads them
@@ -431,18 +445,26 @@ std::string Runner::take_frame(const dem::Model& m) {
     write_atomic(dir + "/vortices.json", a.vortices.dump(), false);
     fields.push_back("vortices");
   }
-  // the two large files written straight as text (JsonArrays: the same JSON as an nlohmann dump,
-  // in a third of the time)
-  JsonArrays pj;
-  pj.add("id", f.id).add("x", f.x).add("y", f.y).add("r", f.r).add("vx", f.vx).add("vy", f.vy);
-  pj.add("omega_deg", f.omega_deg).add("dx", f.dx).add("dy", f.dy);
-  write_atomic(dir + "/particles.json", pj.str(), false);
+  // the two large files written straight as text (JsonArrays: the same JSON as an nlohmann
+  // dump), side by side on the job's threads
   double mean = 0;
   for (double v : f.fn) mean += v;
   mean = f.fn.empty() ? 0 : mean / f.fn.size();
-  JsonArrays cj;
-  cj.add("i", f.ci).add("j", f.cj).add("fn", f.fn).add("fx", f.fx).add("fy", f.fy).add("mean_fn", mean);
-  cj.add("strong", a.extras.contact_strong).add("chain_id", a.extras.chain_id);
+  JsonArrays pj, cj;
+#pragma omp parallel sections num_threads(std::max(1, threads_)) if (threads_ > 1)
+  {
+#pragma omp section
+    {
+      pj.add("id", f.id).add("x", f.x).add("y", f.y).add("r", f.r).add("vx", f.vx).add("vy", f.vy);
+      pj.add("omega_deg", f.omega_deg).add("dx", f.dx).add("dy", f.dy);
+    }
+#pragma omp section
+    {
+      cj.add("i", f.ci).add("j", f.cj).add("fn", f.fn).add("fx", f.fx).add("fy", f.fy).add("mean_fn", mean);
+      cj.add("strong", a.extras.contact_strong).add("chain_id", a.extras.chain_id);
+    }
+  }
+  write_atomic(dir + "/particles.json", pj.str(), false);
   write_atomic(dir + "/contacts.json", cj.str(), false);
   json entry = {{"frame", f.index}, {"u_over_h", fin(f.u_over_h)}, {"step", f.step},
                 {"time", fin(f.time)}, {"layer_depth", f.layer_depth}, {"fields", fields},
@@ -930,7 +952,7 @@ RunResult Runner::run() {
       const json& b = entry["body"];
       Analysis a = analyse_frame(f, dem::Rect{b[0], b[1], b[2], b[3]}, S_.d50,
                                  job_["output"]["window"], job_["output"]["stride"], S_.h,
-                                 mode_sign());
+                                 mode_sign(), threads_);
       w.write_frame(f, a.extras);
     }
     ResultSeries rs{series_.names, series_.units, series_.cols};

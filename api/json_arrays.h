@@ -1,5 +1,5 @@
 // json_arrays.h: writes a JSON object of numeric arrays (a frame's particles and contacts) as
-// text, several times faster than building an nlohmann::json and dumping it: each double is
+// text, without building an nlohmann::json first (one allocation per number): each double is
 // written by std::to_chars as the shortest text that reads back to the same value (round trip
 // exact, locale independent), a non-finite one as null, as nlohmann's dump does.
 #pragma once
