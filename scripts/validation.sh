@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates docs/validation.md: runs the seed scene (d50 = 5 mm, the default job, and the
 # variants below) with the dem CLI and tabulates them against the paper's values.
-#   scripts/validation.sh   (5 runs: about 15 minutes on 2 cores, DEMD_VALIDATION_D1=1 adds the
+#   scripts/validation.sh   (6 runs: about 25 minutes on 2 cores, DEMD_VALIDATION_D1=1 adds the
 #                            1 mm run, about 45 minutes; finished runs are reused
 #                            unless DEMD_VALIDATION_FORCE=1)
 set -euo pipefail
@@ -29,6 +29,9 @@ wait
 run d5_fast '{"scene": "earth_pressure", "numerics": {"preset": "fast"}}' &
 run d5_slow '{"scene": "earth_pressure", "params": {"wall_velocity": 0.0125}, "numerics": {"dt_safety": 0.8}}' &
 wait
+# the slowest wall of the accuracy sweep (0.003125 m/s, inertial number 1e-4: the contact fall
+# of the paper), about 9 minutes on one thread
+run d5_v0003 '{"scene": "earth_pressure", "params": {"wall_velocity": 0.003125}, "numerics": {"dt_safety": 0.8}}'
 # d50 = 2 mm (15,600 grains) with the default preset, both threads
 run d2_default '{"scene": "earth_pressure", "params": {"preset": "d50_2mm"}}' 2
 # d50 = 1 mm (62,600 grains), default preset but the wall at 0.1 m/s (inertial number 0.0006,
@@ -46,6 +49,6 @@ if [ "${DEMD_VALIDATION_D1:-0}" = "1" ]; then
     run d1_v01 "$d1_job" 2
   fi
 fi
-runs=("$out/d5_default" "$out/d5_seed2" "$out/d5_fast" "$out/d5_slow" "$out/d2_default")
+runs=("$out/d5_default" "$out/d5_seed2" "$out/d5_fast" "$out/d5_slow" "$out/d5_v0003" "$out/d2_default")
 [ -s "$out/d1_v01/summary.json" ] && runs+=("$out/d1_v01")
 /usr/bin/python3 scripts/validation.py "${runs[@]}" --notes docs/validation_notes.md --out docs/validation.md
