@@ -82,7 +82,8 @@ void planar_pair_pass(const LawParams& lp_in, double dt, std::size_t k0, std::si
                       const double* __restrict x, const double* __restrict y,
                       const double* __restrict vx, const double* __restrict vy,
                       const double* __restrict wz, const double* __restrict pra,
-                      const double* __restrict prb, const double* __restrict kn, const double* __restrict inv_rmin,
+                      const double* __restrict prb, const double* __restrict kn,
+                      const double* __restrict inv_rmin,
                       double* __restrict ft, double* __restrict mz, double* __restrict fn,
                       double* __restrict fx, double* __restrict fy, double* __restrict ti,
                       double* __restrict tj, double& maxov, int64_t& ncont) {
@@ -262,6 +263,8 @@ void step_impl(const Model& m, State& s) {
     double* __restrict p_tj_z = P.tj_z.data();
     const double* __restrict p_kn = P.kn.data();
     const double* __restrict p_inv_rmin = P.inv_rmin.data();
+    const double* __restrict p_ra = P.ra.data();
+    const double* __restrict p_rb = P.rb.data();
     const uint32_t* __restrict p_i = P.i.data();
     const uint32_t* __restrict p_j = P.j.data();
     double* __restrict w_fn = WP.fn.data();
@@ -413,8 +416,8 @@ void step_impl(const Model& m, State& s) {
         auto pass = lp.rolling_min_radius ? &planar_pair_pass<kRolling, true>
                                           : &planar_pair_pass<kRolling, false>;
         pass(lp, dt, P.part_pair[t], P.part_pair[t + 1], p_i, p_j, s_x, s_y, s_vx, s_vy, s_wz,
-             P.ra.data(), P.rb.data(), p_kn, p_inv_rmin, p_fs_x, p_m_z, p_fn, p_f_x, p_f_y, p_ti_z, p_tj_z, maxov,
-             ncont);
+             p_ra, p_rb, p_kn, p_inv_rmin, p_fs_x, p_m_z, p_fn, p_f_x, p_f_y, p_ti_z, p_tj_z,
+             maxov, ncont);
         continue;
       }
       for (uint32_t c = P.cross_off[t]; c < P.cross_off[t + 1]; ++c) {
