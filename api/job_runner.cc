@@ -20,6 +20,7 @@
 
 #include "api/job_schema.h"
 #include "api/json_arrays.h"
+#include "api/side_by_side.h"
 #include "api/packing_io.h"
 #include "api/result_file.h"
 #include "core/analysis_chains.h"
@@ -338,25 +339,20 @@ Analysis analyse_frame(const dem::Frame& f, const dem::Rect& body, double d50, d
   dem::VortexField vf;
   // the analyses are independent of each other: on the job's threads (the engine's, idle while
   // a frame is taken) they run side by side, each as it would alone, so the result is the same
-#pragma omp parallel sections num_threads(std::max(1, threads)) if (threads > 1)
-  {
-#pragma omp section
-    a.e = dem::void_ratio_grid(f, spec);
-#pragma omp section
-    {
-      a.w = dem::rotation_grid(f, spec);
-      z = dem::find_shear_zones(a.w, sp);
-    }
-#pragma omp section
-    {
-      // force chains (Peters et al. 2005) and contacts above the mean normal force
-      chains = dem::find_force_chains(f);
-      a.extras.contact_strong = dem::strong_contacts(f).strong;
-      // vortices in the displacement fluctuations since the previous frame (Graftieaux et al.
-      // 2001)
-      if (f.index > 0) vf = dem::find_vortices(f, vp);
-    }
-  }
+  side_by_side(threads, {[&] { a.e = dem::void_ratio_grid(f, spec); },
+                         [&] {
+                           a.w = dem::rotation_grid(f, spec);
+                           z = dem::find_shear_zones(a.w, sp);
+                         },
+                         [&] {
+                           // force chains (Peters et al. 2005) and contacts above the mean
+                           // normal force
+                           chains = dem::find_force_chains(f);
+                           a.extras.contact_strong = dem::strong_contacts(f).strong;
+                           // vortices in the displacement fluctuations since the previous
+                           // frame (Graftieaux et al. 2001)
+                           if (f.index > 0) vf = dem::find_vortices(f, vp);
+                         }});
   a.grids = true;
   a.extras.grids.push_back(grid_field(a.w, "rotation", "deg"));
   a.extras.grids.push_back(grid_field(a.e, "void_ratio", "-"));
@@ -451,19 +447,17 @@ std::string Runner::take_frame(const dem::Model& m) {
   for (double v : f.fn) mean += v;
   mean = f.fn.empty() ? 0 : mean / f.fn.size();
   JsonArrays pj, cj;
-#pragma omp parallel sections num_threads(std::max(1, threads_)) if (threads_ > 1)
-  {
-#pragma omp section
-    {
-      pj.add("id", f.id).add("x", f.x).add("y", f.y).add("r", f.r).add("vx", f.vx).add("vy", f.vy);
-      pj.add("omega_deg", f.omega_deg).add("dx", f.dx).add("dy", f.dy);
-    }
-#pragma omp section
-    {
-      cj.add("i", f.ci).add("j", f.cj).add("fn", f.fn).add("fx", f.fx).add("fy", f.fy).add("mean_fn", mean);
-      cj.add("strong", a.extras.contact_strong).add("chain_id", a.extras.chain_id);
-    }
-  }
+  side_by_side(threads_, {[&] {
+                            pj.add("id", f.id).add("x", f.x).add("y", f.y).add("r", f.r);
+                            pj.add("vx", f.vx).add("vy", f.vy).add("omega_deg", f.omega_deg);
+                            pj.add("dx", f.dx).add("dy", f.dy);
+                          },
+                          [&] {
+                            cj.add("i", f.ci).add("j", f.cj).add("fn", f.fn).add("fx", f.fx);
+                            cj.add("fy", f.fy).add("mean_fn", mean);
+                            cj.add("strong", a.extras.contact_strong);
+                            cj.add("chain_id", a.extras.chain_id);
+                          }});
   write_atomic(dir + "/particles.json", pj.str(), false);
   write_atomic(dir + "/contacts.json", cj.str(), false);
   json entry = {{"frame", f.index}, {"u_over_h", fin(f.u_over_h)}, {"step", f.step},

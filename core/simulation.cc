@@ -112,12 +112,14 @@ void planar_pair_pass(const LawParams& lp_in, double dt, std::size_t k0, std::si
     fn[k] = planar_contact_kn<kRolling>(lp, lp.tan_mu, kn[k], dx * inv, dy * inv, U, ra, rb,
                                         vx[b] - vx[a], vy[b] - vy[a], wz[a], wz[b], dt, t, mm,
                                         fxk, fyk, ta, tb);
-    ft[k] = t;
-    mz[k] = mm;
-    fx[k] = fxk;
-    fy[k] = fyk;
-    ti[k] = ta;
-    tj[k] = tb;
+    // a pair apart stores exact zeros (the clamp to [-0, 0] may leave -0.0), so that its history
+    // is byte for byte that of the scalar path
+    ft[k] = c ? t : 0.0;
+    mz[k] = c ? mm : 0.0;
+    fx[k] = c ? fxk : 0.0;
+    fy[k] = c ? fyk : 0.0;
+    ti[k] = c ? ta : 0.0;
+    tj[k] = c ? tb : 0.0;
     mo = std::max(mo, U * inv_rmin[k]);
     nc += c;
   }
@@ -201,7 +203,8 @@ void step_impl(const Model& m, State& s) {
   // the threads' speeds (partition_pairs)
   constexpr int kRebalanceSteps = 200;
   if (pc.part_threads != T || pc.part_pair.empty() || pc.part_pair.back() != pc.size() ||
-      pc.part_grain.back() != m.size() || (T > 1 && pc.part_age >= kRebalanceSteps))
+      pc.part_grain.back() != m.size() || (T > 1 && pc.part_age >= kRebalanceSteps) ||
+      (kPlanar && kVectorLoops && pc.ti_z.size() != pc.size()))  // sized for another model
     partition_pairs(m, s, T);
   ++s.pairs.part_age;
   const int S = static_cast<int>(pc.part_grain.size()) - 1;  // ranges
@@ -614,8 +617,8 @@ double chunked_sum(std::size_t n, F f) {
   for (std::size_t c = 0; c < n; c += kChunk) {
     double part = 0;
     const std::size_t e = std::min(n, c + kChunk);
-    // in the vector lanes' order: fixed for a build, whatever the threads
-#pragma omp simd reduction(+ : part)
+    // in index order (no vector reduction): the same sum on every build, so a run resumed on a
+    // machine with another vector width takes the same decisions
     for (std::size_t i = c; i < e; ++i) part += f(i);
     total += part;
   }

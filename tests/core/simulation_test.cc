@@ -1,5 +1,6 @@
 // simulation_test.cc: conserved quantities, determinism, kernel specialisations, the guard.
 #include "core/simulation.h"
+#include "core/state_io.h"
 
 #include <gtest/gtest.h>
 
@@ -129,6 +130,31 @@ TEST(Determinism, MoreThreadsThanGrainsAndPairs) {
     h[t == 1 ? 0 : 1] = state_hash(s);
   }
   EXPECT_EQ(h[0], h[1]);
+}
+
+TEST(Determinism, LayerStateSteppedByAnotherModelFirst) {
+  // a restored layer state stepped once by a copy of its model that is not planar (the 3D
+  // kernel, whose division sizes the per-pair torques for crossing pairs only: none on one
+  // thread), then by the planar model on the same list: the layer's step must size them again
+  // (it used to write past them). The two kernels keep the shear history in different layouts
+  // (state.h), so such a state is only required to stay finite.
+  Model m;
+  State s0;
+  dense_box(m, s0, 800, true);
+  m.numerics.rolling = true;
+  State s;
+  ASSERT_TRUE(deserialize_state(serialize_state(s0), s));
+  Model other = m;
+  other.planar = false;
+  step(other, s);
+  const int64_t rebuilds = s.rebuilds;
+  step(m, s);
+  ASSERT_EQ(s.rebuilds, rebuilds);  // the same list: only the step can notice the sizes
+  ASSERT_EQ(s.pairs.ti_z.size(), s.pairs.size());
+  ASSERT_EQ(s.pairs.tj_z.size(), s.pairs.size());
+  for (int k = 0; k < 50; ++k) step(m, s);
+  for (std::size_t i = 0; i < m.size(); ++i)
+    ASSERT_TRUE(std::isfinite(s.x[i]) && std::isfinite(s.y[i]) && std::isfinite(s.wz[i])) << i;
 }
 
 TEST(Specialisation, PlanarKernelMatchesGeneralKernel) {
