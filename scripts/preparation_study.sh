@@ -4,7 +4,7 @@
 # packing we make), at the slow walls of the accuracy sweep, and prints for each run: e0, the
 # fall of the contact number, the largest K averaged over windows of 0.005 in u/h with its u/h,
 # the residual K (mean over u/h 0.10-0.15) and the drop from that peak to the residual.
-#   scripts/preparation_study.sh      (6 runs on one thread each, two at a time: about 12 minutes;
+#   scripts/preparation_study.sh      (8 runs on one thread each, two at a time: about 15 minutes;
 #                                      finished runs in out/prep/ are reused)
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
@@ -31,12 +31,16 @@ wait
 run dense_v0003 "$(job 0 0.003125 1)" &
 run default_v0125 "$(job 9 0.0125 1)" &
 wait
+run dense_s3_v0125 "$(job 0 0.0125 3)" &
+run dense_s4_v0125 "$(job 0 0.0125 4)" &
+wait
 /usr/bin/python3 - "$out" <<'PY'
 import json, os, sys
 out = sys.argv[1]
 print("| run | settle friction [deg] | wall [m/s] | seed | e0 | contacts fall [%] | peak K (0.005 windows) | at u/h | residual K | drop peak -> residual [%] |")
 print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-for name in ["default_v0125", "mid_v0125", "f2_v0125", "dense_v0125", "dense_s2_v0125", "dense_v0003"]:
+for name in ["default_v0125", "mid_v0125", "f2_v0125", "dense_v0125", "dense_s2_v0125", "dense_s3_v0125",
+             "dense_s4_v0125", "dense_v0003"]:
     d = os.path.join(out, name)
     job = json.load(open(os.path.join(out, name + ".json")))
     s = json.load(open(os.path.join(d, "summary.json")))
