@@ -796,7 +796,7 @@ bool Runner::restore() {
   pos += sizes[1];
   auto take = [&](std::vector<double>& v, uint64_t n) {
     v.resize(n);
-    std::memcpy(v.data(), in.data() + pos, n * 8);
+    if (n > 0) std::memcpy(v.data(), in.data() + pos, n * 8);  // an empty vector's data() may be null
     pos += n * 8;
   };
   take(rot_ref_, sizes[2]); take(fx_prev_, sizes[3]); take(fy_prev_, sizes[4]);

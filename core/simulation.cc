@@ -204,7 +204,7 @@ void step_impl(const Model& m, State& s) {
   constexpr int kRebalanceSteps = 200;
   if (pc.part_threads != T || pc.part_pair.empty() || pc.part_pair.back() != pc.size() ||
       pc.part_grain.back() != m.size() || (T > 1 && pc.part_age >= kRebalanceSteps) ||
-      (kPlanar && kVectorLoops && pc.ti_z.size() != pc.size()))  // sized for another model
+      (kPlanar && pc.ti_z.size() != pc.size()))  // sized for another model
     partition_pairs(m, s, T);
   ++s.pairs.part_age;
   const int S = static_cast<int>(pc.part_grain.size()) - 1;  // ranges

@@ -57,7 +57,7 @@ struct Reader {
   bool ok = true;
   bool take(void* dst, std::size_t n) {
     if (!ok || pos + n > in.size()) return ok = false;
-    std::memcpy(dst, in.data() + pos, n);
+    if (n > 0) std::memcpy(dst, in.data() + pos, n);  // an empty vector's data() may be null
     pos += n;
     return true;
   }
