@@ -99,10 +99,12 @@ JobQueue::Result JobQueue::submit(const json& normalized_job, int priority,
   r.attempts = 1;
   store_.insert(r);  // durable before anyone hears of the job
   pending_.insert(Key{-r.priority, r.seq, r.id});
+  // "queued" is published before a worker can take the job (it needs mu_), so that a job's
+  // events always start with it; publishing takes only the bus's own lock
+  publish_state(r);
   lock.unlock();
   cv_.notify_all();
   log_state(r);
-  publish_state(r);
   return {Status::kOk, r};
 }
 
@@ -164,10 +166,10 @@ JobQueue::Result JobQueue::retry(const std::string& id) {
     x.finished_at = 0;
   });
   pending_.insert(Key{-r->priority, r->seq, r->id});
+  publish_state(*r);  // before a worker can take it, as in submit
   lock.unlock();
   cv_.notify_all();
   log_state(*r, "retried");
-  publish_state(*r);
   return {Status::kOk, *r};
 }
 
