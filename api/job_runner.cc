@@ -29,6 +29,7 @@
 #include "core/analysis_vortex.h"
 #include "core/frame.h"
 #include "core/generate.h"
+#include "core/neighbor_list.h"
 #include "core/scene_earth_pressure.h"
 #include "core/simulation.h"
 #include "core/stability.h"
@@ -667,6 +668,7 @@ std::string Runner::push() {
   if (rot_ref_.empty()) {  // start of the push
     rot_ref_ = s.rot_z;
     fx_prev_ = s.x; fy_prev_ = s.y;
+    dem::set_skin(m, s, dem::push_skin(m));
     dem::choose_time_step(m, s);
     s.wall_vx[S_.wall] = v * ramp(0);
     for (double u = fevery; fevery > 0 && u < end + 1e-12; u += fevery) frame_marks_.push_back(u);

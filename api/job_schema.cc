@@ -37,7 +37,7 @@ std::vector<Field> common_fields() {
       {"/numerics/damping", Type::kNumber, 0.08, 0, 1, false, true, "-",
        "Cundall local damping alpha (paper eq. 7)", {}},
       {"/numerics/skin", Type::kNumber, 0.0, 0, 1, false, false, "m",
-       "Verlet skin; 0 = 0.3 x mean radius", {}},
+       "Verlet skin; 0 = 0.3 x mean radius while settling, 0.1 x in the push", {}},
       {"/numerics/mass_scaling", Type::kNumber, 1.0, 1, 1e6, false, false, "-",
        "inertial density scaling: mass and inertia in Newton's law x this, weight unchanged; "
        "dt grows by its square root (docs/physics.md)", {}},

@@ -185,6 +185,11 @@ void build_wall_pairs(const Model& m, State& s) {
 
 }  // namespace
 
+void set_skin(const Model& m, State& s, double skin) {
+  s.skin = skin;
+  rebuild_neighbor_lists(m, s);
+}
+
 void rebuild_neighbor_lists(const Model& m, State& s) {
   if (s.skin <= 0) s.skin = m.numerics.skin > 0 ? m.numerics.skin : 0.3 * m.r_mean;
   build_pairs(m, s);
@@ -222,34 +227,56 @@ void fill_pair_constants(const Model& m, State& s) {
   }
 }
 
+namespace {
+
+// Each thread's share of the work for the next division: equal at first, then in proportion to
+// the speed its last share was done at (share / busy time since the last division), half-way
+// from the old shares to damp the noise.
+std::vector<double> adapt_shares(const std::vector<double>& old_share, const std::vector<double>& busy, int T) {
+  std::vector<double> share(T, 1.0 / T);
+  if (static_cast<int>(old_share.size()) != T || static_cast<int>(busy.size()) != T) return share;
+  double sum = 0;
+  std::vector<double> speed(T, 0.0);
+  for (int t = 0; t < T; ++t) {
+    if (!(busy[t] > 0 && old_share[t] > 0)) return share;
+    speed[t] = old_share[t] / busy[t];
+    sum += speed[t];
+  }
+  if (!(sum > 0)) return share;
+  for (int t = 0; t < T; ++t)
+    share[t] = std::min(0.8, std::max(0.2 / T, 0.5 * old_share[t] + 0.5 * speed[t] / sum));
+  double tot = 0;
+  for (double v : share) tot += v;
+  for (double& v : share) v /= tot;
+  return share;
+}
+
+}  // namespace
+
 void partition_pairs(const Model& m, State& s, int threads) {
   PairList& P = s.pairs;
   const std::size_t n = m.size(), np = P.size();
   P.part_threads = std::max(1, threads);
   const int T = P.part_threads;
-  // each thread's share of the estimated cost: equal at first, then in proportion to the speed
-  // its last share was done at (share / busy time since the last division), half-way from the
-  // old shares to damp the noise. The cores of a virtual machine need not run at the same
-  // speed, and ours drift apart for minutes at a time (bench/core_speeds.sh); a fixed equal
-  // share makes the faster wait for the slower at every step.
-  std::vector<double> share(T, 1.0 / T);
-  if (static_cast<int>(P.part_share.size()) == T && static_cast<int>(P.part_busy.size()) == T) {
-    double sum = 0;
-    std::vector<double> speed(T, 0.0);
-    bool ok = true;
-    for (int t = 0; t < T; ++t) {
-      ok = ok && P.part_busy[t] > 0 && P.part_share[t] > 0;
-      if (ok) { speed[t] = P.part_share[t] / P.part_busy[t]; sum += speed[t]; }
-    }
-    if (ok && sum > 0)
-      for (int t = 0; t < T; ++t)
-        share[t] = std::min(0.8, std::max(0.2 / T, 0.5 * P.part_share[t] + 0.5 * speed[t] / sum));
-    double tot = 0;
-    for (double v : share) tot += v;
-    for (double& v : share) v /= tot;
-  }
+  // each thread's share of the estimated cost (adapt_shares). The cores of a virtual machine
+  // need not run at the same speed, and ours drift apart for minutes at a time
+  // (bench/core_speeds.sh); a fixed equal share makes the faster wait for the slower at every
+  // step.
+  std::vector<double> share = adapt_shares(P.part_share, P.part_busy, T);
   P.part_share = share;
   P.part_busy.assign(T, 0.0);
+  // the pass: shares of the pair count, following the threads' speeds in the pass alone
+  std::vector<double> share_pass = adapt_shares(P.part_share_pass, P.part_busy_pass, T);
+  P.part_share_pass = share_pass;
+  P.part_busy_pass.assign(T, 0.0);
+  P.part_pass.assign(T + 1, 0);
+  P.part_pass[T] = static_cast<uint32_t>(np);
+  double cum_pass = 0;
+  for (int t = 1; t < T; ++t) {
+    cum_pass += share_pass[t - 1];
+    P.part_pass[t] = std::max(P.part_pass[t - 1],
+                              std::min(static_cast<uint32_t>(np), static_cast<uint32_t>(np * cum_pass + 0.5)));
+  }
   P.part_grain.assign(T + 1, 0);
   P.part_pair.assign(T + 1, 0);
   P.part_grain[T] = static_cast<uint32_t>(n);

@@ -17,6 +17,11 @@ namespace dem {
 // refreshes the reference positions. Allocates only when the lists outgrow their capacity.
 void rebuild_neighbor_lists(const Model& m, State& s);
 
+// Sets the skin [m] (> 0) and rebuilds the lists. The history is carried over and every pair in
+// contact is listed at any skin, so forces and results are unchanged; only the pairs that are
+// apart and the rebuild interval change.
+void set_skin(const Model& m, State& s, double skin);
+
 // Fills the pair constants (PairList::kn, inv_rmin, ra, rb) from the radii; rebuild_neighbor_lists calls
 // it, and the step calls it when they are missing (e.g. after a state was restored).
 void fill_pair_constants(const Model& m, State& s);

@@ -2,9 +2,11 @@
 #include "core/simulation.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <thread>
 #include <type_traits>
 
 #include <omp.h>
@@ -30,6 +32,36 @@ LawParams law_params(const Model& m) {
 }
 
 const double kNoWall = 0;  // a wall velocity to read when the model has no walls
+
+// A barrier for the threads of one step, used once: each arriving thread counts itself in; the
+// last one opens the barrier by advancing the generation (release), which the others wait for
+// (acquire), so what every thread wrote before it is visible to all after it. The waiters spin,
+// and yield their core after a while (another job's threads may need it).
+class SpinBarrier {
+ public:
+  // n: the number of threads that meet (omp_get_num_threads(), which may be fewer than asked)
+  void wait(int n) {
+    const int gen = gen_.load(std::memory_order_relaxed);
+    if (count_.fetch_add(1, std::memory_order_acq_rel) + 1 == n) {
+      gen_.store(gen + 1, std::memory_order_release);
+      return;
+    }
+    for (int spins = 0; gen_.load(std::memory_order_acquire) == gen; ++spins) {
+      if (spins < kSpins) {
+#if defined(__x86_64__) || defined(__i386__)
+        __builtin_ia32_pause();
+#endif
+      } else {
+        std::this_thread::yield();
+      }
+    }
+  }
+
+ private:
+  static constexpr int kSpins = 1 << 14;
+  std::atomic<int> count_{0};
+  std::atomic<int> gen_{0};
+};
 
 // The layer's step runs its pairs and its integration as branch-free loops, vectorised, where the
 // build has 4-wide or wider vectors (AVX2, AVX-512: DEMD_NATIVE on such a machine). With 2-wide
@@ -214,12 +246,16 @@ void step_impl(const Model& m, State& s) {
   PairList& P = s.pairs;
   WallPairList& WP = s.wall_pairs;
   const double gx = m.gravity[0], gy = m.gravity[1], gz = m.gravity[2];
-  double maxov = 0;
-  int64_t ncont = 0;
-  double maxd2 = 0;
+  double ov_max = 0;      // over the threads: the largest overlap ratio,
+  int64_t n_contacts = 0;  // the contacts,
+  double d2_max = 0;      // the largest squared displacement since the list build [m^2]
 
-#pragma omp parallel num_threads(T) if (T > 1) reduction(max : maxov, maxd2) reduction(+ : ncont)
-  {
+  // the threads meet once inside the step (after stage 2a); a spinning barrier, since the
+  // OpenMP one makes a futex system call at every use, which cost a few per cent of a step here
+  SpinBarrier barrier;
+  // the step's body for one thread of T; one thread runs it without entering an OpenMP region
+  // (whose join also makes a system call)
+  auto body = [&](double& maxov, int64_t& ncont, double& maxd2) {
     // raw pointers to the arrays, private to the thread (no reload through the containers)
     double* __restrict s_x = s.x.data();
     double* __restrict s_y = s.y.data();
@@ -418,7 +454,7 @@ void step_impl(const Model& m, State& s) {
       if constexpr (kPlanar && kVectorLoops) {
         auto pass = lp.rolling_min_radius ? &planar_pair_pass<kRolling, true>
                                           : &planar_pair_pass<kRolling, false>;
-        pass(lp, dt, P.part_pair[t], P.part_pair[t + 1], p_i, p_j, s_x, s_y, s_vx, s_vy, s_wz,
+        pass(lp, dt, P.part_pass[t], P.part_pass[t + 1], p_i, p_j, s_x, s_y, s_vx, s_vy, s_wz,
              p_ra, p_rb, p_kn, p_inv_rmin, p_fs_x, p_m_z, p_fn, p_f_x, p_f_y, p_ti_z, p_tj_z,
              maxov, ncont);
         continue;
@@ -430,7 +466,7 @@ void step_impl(const Model& m, State& s) {
       }
     }
     const double t_wait = S > 1 ? omp_get_wtime() : 0.0;
-#pragma omp barrier
+    if (nth > 1) barrier.wait(nth);
     const double t_resume = S > 1 ? omp_get_wtime() : 0.0;
     // stages 2b-4 for the thread's range
     for (int t = tid; t < S; t += nth) {
@@ -558,9 +594,22 @@ void step_impl(const Model& m, State& s) {
         maxd2 = std::max(maxd2, ex * ex + ey * ey + ez * ez);
       }
     }
-    // the thread's busy time, for the next division (the wait at the barrier excluded)
-    if (S > 1 && tid < static_cast<int>(P.part_busy.size()))
-      P.part_busy[tid] += (t_wait - t_start) + (omp_get_wtime() - t_resume);
+    // the thread's busy time, for the next division (the wait at the barrier excluded); the
+    // layer's pass has its own division and its own times
+    if (S > 1 && tid < static_cast<int>(P.part_busy.size())) {
+      if (kPlanar && kVectorLoops) {
+        P.part_busy_pass[tid] += t_wait - t_start;
+        P.part_busy[tid] += omp_get_wtime() - t_resume;
+      } else {
+        P.part_busy[tid] += (t_wait - t_start) + (omp_get_wtime() - t_resume);
+      }
+    }
+  };
+  if (T == 1) {
+    body(ov_max, n_contacts, d2_max);
+  } else {
+#pragma omp parallel num_threads(T) reduction(max : ov_max, d2_max) reduction(+ : n_contacts)
+    body(ov_max, n_contacts, d2_max);
   }
 
   // stage 5: wall resultants (serial, fixed order) and wall motion
@@ -579,9 +628,9 @@ void step_impl(const Model& m, State& s) {
     s.wall_dy[w] += dt * s.wall_vy[w];
     s.wall_dz[w] += dt * s.wall_vz[w];
   }
-  s.max_disp2 = std::max(s.max_disp2, maxd2);
-  s.max_overlap_ratio = maxov;
-  s.contacts = ncont;
+  s.max_disp2 = std::max(s.max_disp2, d2_max);
+  s.max_overlap_ratio = ov_max;
+  s.contacts = n_contacts;
   s.time += dt;
   ++s.step;
 }

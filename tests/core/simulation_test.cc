@@ -210,6 +210,38 @@ TEST(NeighborList, FindsEveryTouchingPairAsBruteForce) {
   EXPECT_GT(brute, 500u);
 }
 
+TEST(NeighborList, SkinChangesNoResult) {
+  // every pair in contact is listed at any skin and the history is carried over a rebuild, so a
+  // thinner or thicker skin set in the middle of a run (as the push does: push_skin) gives the
+  // grains bitwise the same motion; only the pairs that are apart and the rebuilds differ
+  for (int t : {1, 2}) {
+    Model m;
+    State a;
+    dense_box(m, a, 800, true);
+    m.numerics.rolling = true;
+    m.numerics.threads = t;
+    for (int k = 0; k < 300; ++k) step(m, a);
+    State b = a, c = a;
+    set_skin(m, b, 0.1 * m.r_mean);
+    set_skin(m, c, 0.6 * m.r_mean);
+    EXPECT_LT(b.pairs.size(), a.pairs.size());
+    EXPECT_GT(c.pairs.size(), a.pairs.size());
+    const int64_t ra = a.rebuilds, rb = b.rebuilds;
+    for (int k = 0; k < 700; ++k) { step(m, a); step(m, b); step(m, c); }
+    EXPECT_GT(b.rebuilds - rb, a.rebuilds - ra);  // the thin skin is rebuilt more often
+    for (const State* o : {&b, &c}) {
+      EXPECT_EQ(o->contacts, a.contacts);
+      for (std::size_t i = 0; i < m.size(); ++i) {
+        ASSERT_EQ(o->x[i], a.x[i]) << "threads " << t << " grain " << i;
+        ASSERT_EQ(o->y[i], a.y[i]) << i;
+        ASSERT_EQ(o->vx[i], a.vx[i]) << i;
+        ASSERT_EQ(o->vy[i], a.vy[i]) << i;
+        ASSERT_EQ(o->wz[i], a.wz[i]) << i;
+      }
+    }
+  }
+}
+
 TEST(Stability, TooLargeTimeStepIsReportedNotNaN) {
   Model m;
   State s;
