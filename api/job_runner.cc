@@ -126,15 +126,11 @@ struct Series {
   void add(const std::vector<double>& row) {
     for (std::size_t k = 0; k < cols.size(); ++k) cols[k].push_back(fin(row[k]));
   }
-  json to_json() const {
-    json rows = json::array();
-    for (std::size_t r = 0; r < cols[0].size(); ++r) {
-      json row = json::array();
-      for (auto& c : cols) row.push_back(c[r]);
-      rows.push_back(row);
-    }
-    return {{"columns", names}, {"units", units}, {"rows", rows}};
-  }
+  // series.json, {"columns", "rows", "units"}: written at every frame, so each row is rendered
+  // once (api::JsonTable); a whole nlohmann dump per frame made the output of the fast preset
+  // cost more than 5% of its run
+  std::string to_text() { return table.text(cols); }
+  api::JsonTable table{names, units};
 };
 
 class Runner {
@@ -466,7 +462,7 @@ std::string Runner::take_frame(const dem::Model& m) {
                 {"shear", a.shear}, {"body", {body.x0, body.y0, body.x1, body.y1}}};
   frame_index_.push_back(entry);
   write_atomic(opt_.out_dir + "/frames/index.json", frame_index_.dump(), false);
-  write_atomic(opt_.out_dir + "/series.json", series_.to_json().dump(), false);  // the series so far
+  write_atomic(opt_.out_dir + "/series.json", series_.to_text(), false);  // the series so far
   unsynced_ = true;  // synced in one go before a checkpoint or the summary relies on them
   ++next_frame_;
   if (cb_.on_frame) cb_.on_frame(entry);
@@ -861,7 +857,7 @@ RunResult Runner::run() {
     if (err.empty() && !cancelled()) phase_ = 2;
   }
   const double el = wall_s_ + std::chrono::duration<double>(Clock::now() - t0_).count();
-  write_atomic(opt_.out_dir + "/series.json", series_.to_json().dump());
+  write_atomic(opt_.out_dir + "/series.json", series_.to_text());
   if (!err.empty()) {
     res.status = RunResult::Status::kFailed;
     res.error = err;

@@ -36,7 +36,38 @@ void append_array(std::string& out, const std::vector<C>& v) {
   out += ']';
 }
 
+std::string string_array(const std::vector<std::string>& v) {
+  std::string out = "[";
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    if (k) out += ',';
+    out += '"';
+    out += v[k];  // column names and units are fixed identifiers: nothing to escape
+    out += '"';
+  }
+  return out + "]";
+}
+
 }  // namespace
+
+void append_json_number(std::string& out, double v) { append_number(out, v); }
+
+JsonTable::JsonTable(std::vector<std::string> names, std::vector<std::string> units)
+    : head_("{\"columns\":" + string_array(names) + ",\"rows\":["),
+      tail_("],\"units\":" + string_array(units) + "}") {}
+
+std::string JsonTable::text(const std::vector<std::vector<double>>& cols) {
+  const std::size_t n = cols.empty() ? 0 : cols[0].size();
+  for (; rendered_ < n; ++rendered_) {
+    if (rendered_) rows_ += ',';
+    rows_ += '[';
+    for (std::size_t k = 0; k < cols.size(); ++k) {
+      if (k) rows_ += ',';
+      append_number(rows_, cols[k][rendered_]);
+    }
+    rows_ += ']';
+  }
+  return head_ + rows_ + tail_;
+}
 
 void JsonArrays::key(const char* name) {
   if (text_.size() > 1) text_ += ',';

@@ -25,4 +25,21 @@ class JsonArrays {
   std::string text_;
 };
 
+// Appends one number as JsonArrays writes it (shortest round-trip text; null when non-finite).
+void append_json_number(std::string& out, double v);
+
+// A table as the JSON object {"columns": [names], "rows": [[row], ...], "units": [units]} (the key
+// order of nlohmann's dump), for a table that grows by rows and is written again and again (a
+// run's series at every frame): each row is rendered once, when text() first sees it.
+class JsonTable {
+ public:
+  JsonTable(std::vector<std::string> names, std::vector<std::string> units);
+  // cols[k][r]: column k, row r; every column as long as the first
+  std::string text(const std::vector<std::vector<double>>& cols);
+
+ private:
+  std::string head_, tail_, rows_;
+  std::size_t rendered_ = 0;
+};
+
 }  // namespace api

@@ -206,7 +206,7 @@ void write_array(hid_t loc, const std::string& name, const T* data,
     chunk[0] = std::max<hsize_t>(1, std::min<hsize_t>(dims[0], 65536 / std::max<hsize_t>(1, row)));
     check(H5Pset_chunk(dcpl, static_cast<int>(chunk.size()), chunk.data()), "H5Pset_chunk");
     check(H5Pset_shuffle(dcpl), "H5Pset_shuffle");
-    check(H5Pset_deflate(dcpl, 4), "H5Pset_deflate");
+    check(H5Pset_deflate(dcpl, 1), "H5Pset_deflate");
   }
   Hid ds(H5Dcreate2(loc, name.c_str(), H5TypeOf<T>::file(), space, H5P_DEFAULT, dcpl,
                     H5P_DEFAULT),

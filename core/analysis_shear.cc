@@ -70,8 +70,9 @@ Setup make_setup(const Grid& g, const ShearZoneParams& p) {
 
 // A sampled path: points one `step` apart, with the unit tangent, and the field where valid.
 struct Path {
-  std::vector<double> x, y, tx, ty, v;
+  std::vector<double> x, y, tx, ty, v;  // empty when marched for its score alone
   std::vector<uint8_t> scored;
+  int n = 0;                            // valid points
   double sum = 0;
   int n_scored = 0;
   double l_end = 0;  // arc length of the last point
@@ -80,16 +81,16 @@ struct Path {
 
 // Marches from (x0, y0) along the direction angle a(l) = a0 + da l (world frame, radians) until
 // the path, having entered the valid part of the grid within `allowance`, leaves it again (or
-// `stop` returns true). `score_ok` decides which valid points count.
-template <class Stop, class ScoreOk>
+// `stop` returns true). `score_ok` decides which valid points count. With kPoints false only the
+// score is kept (sum, counts, l_end; the same values), for the scans over many trial paths: the
+// points and their tangents (two of the four sines and cosines per step) are not computed.
+template <bool kPoints = true, class Stop, class ScoreOk>
 Path march(const Grid& g, double x0, double y0, double a0, double da, double step,
            double allowance, double max_len, const Stop& stop, const ScoreOk& score_ok) {
   Path P;
   bool entered = false;
   double x = x0, y = y0;
   for (double l = 0; l <= max_len; l += step) {
-    const double a = a0 + da * l;
-    const double tx = std::cos(a), ty = std::sin(a);
     double v = 0;
     const bool ok = sample_valid(g, x, y, v);
     if (!ok) {
@@ -98,13 +99,17 @@ Path march(const Grid& g, double x0, double y0, double a0, double da, double ste
       if (stop(x, y)) break;
       entered = true;
       P.l_end = l;
-      P.x.push_back(x);
-      P.y.push_back(y);
-      P.tx.push_back(tx);
-      P.ty.push_back(ty);
-      P.v.push_back(v);
+      ++P.n;
+      if (kPoints) {
+        const double a = a0 + da * l;
+        P.x.push_back(x);
+        P.y.push_back(y);
+        P.tx.push_back(std::cos(a));
+        P.ty.push_back(std::sin(a));
+        P.v.push_back(v);
+      }
       const bool sc = score_ok(x, y);
-      P.scored.push_back(sc);
+      if (kPoints) P.scored.push_back(sc);
       if (sc) {
         P.sum += v;
         ++P.n_scored;
@@ -365,6 +370,10 @@ CurvedZone curved_scan(const Grid& g, const ShearZoneParams& p, const RadialZone
     return march(g, s.x0, s.y0, world(theta0), p.side > 0 ? kappa : -kappa, s.step, allowance,
                  max_len, no_stop, score_ok);
   };
+  const auto trace_score = [&](double theta0, double kappa) {
+    return march<false>(g, s.x0, s.y0, world(theta0), p.side > 0 ? kappa : -kappa, s.step,
+                        allowance, max_len, no_stop, score_ok);
+  };
   const double min_len = 3 * wx;
   const int nt = static_cast<int>(std::floor((p.theta_max_deg - p.theta_min_deg) / p.theta_step_deg + 1e-9)) + 1;
   const int nk = std::max(1, static_cast<int>(std::floor((p.kappa_max_h - p.kappa_min_h) / p.kappa_step_h + 1e-9)) + 1);
@@ -374,8 +383,8 @@ CurvedZone curved_scan(const Grid& g, const ShearZoneParams& p, const RadialZone
     const double kappa = (p.kappa_min_h + ik * p.kappa_step_h) / h;
     for (int it = 0; it < nt; ++it) {
       const double theta0 = (p.theta_min_deg + it * p.theta_step_deg) / kDeg;
-      const Path P = trace(theta0, kappa);
-      if (P.x.empty() || P.n_scored * s.step < min_len) continue;
+      const Path P = trace_score(theta0, kappa);
+      if (P.n == 0 || P.n_scored * s.step < min_len) continue;
       const double th_end = theta0 + kappa * P.l_end;
       if (std::min(theta0, th_end) < tmin - 1e-12 || std::max(theta0, th_end) > tmax + 1e-12) continue;
       score[ik][it] = P.mean();
@@ -396,8 +405,8 @@ CurvedZone curved_scan(const Grid& g, const ShearZoneParams& p, const RadialZone
           best[si].it = it;
         }
     if (best[si].ik < 0) continue;
-    const Path P = trace((p.theta_min_deg + best[si].it * p.theta_step_deg) / kDeg,
-                         (p.kappa_min_h + best[si].ik * p.kappa_step_h) / h);
+    const Path P = trace_score((p.theta_min_deg + best[si].it * p.theta_step_deg) / kDeg,
+                               (p.kappa_min_h + best[si].ik * p.kappa_step_h) / h);
     best[si].sig = significance(P, signs[si], s);
   }
   const int si = best[0].sig >= best[1].sig ? 0 : 1;
@@ -419,7 +428,7 @@ CurvedZone curved_scan(const Grid& g, const ShearZoneParams& p, const RadialZone
       if (!std::isnan(score[ik0][t]) && (bt < 0 || sgn * score[ik0][t] > sgn * score[ik0][bt])) bt = t;
     if (bt >= 0) {
       z.ray_inclination_deg = refine(ik0, bt);
-      const Path Pk = trace((p.theta_min_deg + it * p.theta_step_deg) / kDeg,
+      const Path Pk = trace_score((p.theta_min_deg + it * p.theta_step_deg) / kDeg,
                             (p.kappa_min_h + ik * p.kappa_step_h) / h);
       const double sd = std::max(s.noise, 1e-9) * std::sqrt(s.lc / std::max(Pk.n_scored * s.step, s.step));
       if (sgn * (score[ik][it] - score[ik0][bt]) < p.curved_gain * sd) {
@@ -539,10 +548,15 @@ RadialZone radial_scan(const Grid& g, const ShearZoneParams& p, const CurvedZone
     const double a = std::atan2(-std::cos(psi), p.side * std::sin(psi));
     return march(g, s.x0, s.top_y, a, 0.0, s.step, allowance, max_len, stop, score_ok);
   };
+  const auto trace_score = [&](double psi_deg) {
+    const double psi = psi_deg / kDeg;
+    const double a = std::atan2(-std::cos(psi), p.side * std::sin(psi));
+    return march<false>(g, s.x0, s.top_y, a, 0.0, s.step, allowance, max_len, stop, score_ok);
+  };
   const double dpsi = 0.5;
   std::vector<double> psis, scores;
   for (double psi = p.psi_min_deg; psi <= p.psi_max_deg + 1e-9; psi += dpsi) {
-    const Path P = trace(psi);
+    const Path P = trace_score(psi);
     psis.push_back(psi);
     scores.push_back(P.n_scored * s.step >= min_len ? P.mean()
                                                     : std::numeric_limits<double>::quiet_NaN());
@@ -556,7 +570,7 @@ RadialZone radial_scan(const Grid& g, const ShearZoneParams& p, const CurvedZone
     for (int k = 0; k < n; ++k)
       if (!std::isnan(scores[k]) && (bk[si] < 0 || signs[si] * scores[k] > signs[si] * scores[bk[si]]))
         bk[si] = k;
-    if (bk[si] >= 0) bsig[si] = significance(trace(psis[bk[si]]), signs[si], s);
+    if (bk[si] >= 0) bsig[si] = significance(trace_score(psis[bk[si]]), signs[si], s);
   }
   const int si = bsig[0] >= bsig[1] ? 0 : 1;
   const int k = bk[si];

@@ -54,3 +54,31 @@ TEST(JsonArrays, NonFiniteIsNullAndEmptyArraysAndObjectsAreValid) {
   // the same as nlohmann's dump of non-finite numbers
   EXPECT_EQ(back, json::parse(json({{"v", v}, {"empty", json::array()}, {"bad", std::nan("")}}).dump()));
 }
+
+TEST(JsonTable, GrowsByRowsAndReadsBackAsTheWholeTable) {
+  // a table written again after rows were added (a run's series at every frame) holds every
+  // row exactly once, in order, with values that read back exactly, like nlohmann's dump of the
+  // whole table
+  const std::vector<std::string> names = {"u_over_h", "K", "step"}, units = {"-", "-", "-"};
+  api::JsonTable t(names, units);
+  std::vector<std::vector<double>> cols(3);
+  auto expected = [&] {
+    json rows = json::array();
+    for (std::size_t r = 0; r < cols[0].size(); ++r) rows.push_back({cols[0][r], cols[1][r], cols[2][r]});
+    return json{{"columns", names}, {"units", units}, {"rows", rows}};
+  };
+  EXPECT_EQ(json::parse(t.text(cols)), expected());  // empty: "rows": []
+  for (int r = 0; r < 5; ++r) {
+    cols[0].push_back(0.1 * r);
+    cols[1].push_back(r == 3 ? std::nan("") : 1.0 / (r + 3.0));
+    cols[2].push_back(96300.0 + r);
+    if (r % 2 == 0) {
+      const std::string text = t.text(cols);
+      EXPECT_EQ(text.find("\"columns\""), 1u);  // nlohmann's key order: columns, rows, units
+      const json back = json::parse(text);
+      ASSERT_EQ(back["rows"].size(), cols[0].size());
+      EXPECT_EQ(back, json::parse(expected().dump()));
+      for (std::size_t q = 0; q < cols[0].size(); ++q) EXPECT_EQ(back["rows"][q][1].is_null(), q == 3) << q;
+    }
+  }
+}
