@@ -92,6 +92,14 @@ def metrics(run):
     if smooth:
         c, k = max(smooth, key=lambda t: t[1])
         m["u_peak_smooth"], m["K_max_smooth"] = c, k
+    # how fast K is mobilised: K at rest (the first sample, u = 0) and the u/h where the raw K
+    # first reaches 80% of its mean over u/h 0.02-0.15 (the paper's K hardens up to its peak at
+    # u/h = 0.03)
+    m["K_rest"] = K[0] if K else float("nan")
+    plateau = [k for uu, k in zip(u, K) if 0.02 <= uu <= 0.15 and k is not None]
+    if plateau:
+        target = 0.8 * statistics.mean(plateau)
+        m["u_mobilised"] = next((uu for uu, k in zip(u, K) if k is not None and k >= target), float("nan"))
     sh = last.get("shear", {})
     cz = sh.get("curved", {})
     m["zone_found"] = cz.get("found", False)
@@ -169,6 +177,8 @@ ROWS = [
     ("K_max (raw)", "K_max", "higher for larger d50 (Fig. 2; value not in the text)"),
     ("K_max (averaged over 0.005 of u/h)", "K_max_smooth", "-"),
     ("residual K (mean over u/h 0.10-0.15)", "K_res", "-"),
+    ("K at rest (u = 0)", "K_rest", "-"),
+    ("u/h where K first reaches 80% of its mean over u/h 0.02-0.15", "u_mobilised", "- (K hardens up to its peak at 0.03)"),
     ("post-peak drop of K [%]", "drop_pct", "softening to an asymptote"),
     ("curved shear zone found", "zone_found", "yes"),
     ("curved zone inclination to the horizontal [deg] (best path, also when not found)", "zone_incl", "about 40"),
