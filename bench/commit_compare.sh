@@ -3,7 +3,7 @@
 # repository, built side by side (git worktrees under /tmp) and run in turns, since the machine's
 # speed drifts by more than most changes gain.
 #   bench/commit_compare.sh OLD NEW [ROUNDS] [STEPS]     e.g. bench/commit_compare.sh HEAD~1 HEAD 4
-# Prints each round and the median ratio NEW / OLD for 1 and 2 threads. Each commit is built in
+# Prints each round and the median ratio NEW / OLD for 1 and 2 threads (bench/in_turns.py). Each commit is built in
 # Release with its own CMake defaults; its benchmark uses its own defaults too (a commit that
 # changes the push's skin is measured with it).
 set -euo pipefail
@@ -26,22 +26,7 @@ out=/tmp/demd_commit_compare.csv
 for r in $(seq "$rounds"); do
   for c in "$1" "$2"; do
     "${dir[$c]}"/build/bench/dem_bench_throughput scene --d50 0.005 --steps "$steps" --threads 1,2 --main-only 1 2>/dev/null |
-      tail -n +2 | sed "s|^|$r,$c,|" | tee -a "$out"
+      tail -n +2 | tee /dev/stderr | awk -F, -v r="$r" -v l="$c" '{print r "," l "," $4 "," $6 "," $5}' >> "$out"
   done
 done
-/usr/bin/python3 - "$out" "$1" "$2" <<'PY'
-import statistics, sys
-path, old, new = sys.argv[1:4]
-v = {}
-for line in open(path):
-    f = line.strip().split(",")
-    v[(int(f[0]), f[1], int(f[5]))] = float(f[7])
-for t in (1, 2):
-    rs = sorted({k[0] for k in v if k[2] == t})
-    a = [v[(r, old, t)] for r in rs]
-    b = [v[(r, new, t)] for r in rs]
-    ratio = [y / x for x, y in zip(a, b)]
-    print("threads %d: %s %.3g, %s %.3g particle-steps/s (medians of %d rounds); ratio %s / %s median %.2f, range %.2f-%.2f"
-          % (t, old, statistics.median(a), new, statistics.median(b), len(rs), new, old,
-             statistics.median(ratio), min(ratio), max(ratio)))
-PY
+/usr/bin/python3 bench/in_turns.py "$out" "$2" "$1"

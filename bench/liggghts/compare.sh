@@ -26,34 +26,18 @@ command -v mpirun > /dev/null || { echo "compare: install Open MPI (apt-get inst
 # run in turns, ROUNDS times (second argument, default 3), each round's ratio taken, medians printed
 rounds=${2:-3}
 : > /tmp/demd_liggghts_compare.csv
-: > /tmp/liggghts_compare.txt
 for round in $(seq "$rounds"); do
   build/bench/dem_bench_throughput scene --d50 0.005 --steps "$steps" --threads 1,2 --pwave 1 --main-only 1 |
-    tail -n +2 | sed "s/^/$round,/" | tee -a /tmp/demd_liggghts_compare.csv
+    tail -n +2 | tee /dev/stderr | awk -F, -v r="$round" '$2 == "planar+rolling+damping" {print r ",demd," $4 "," $6 "," $5}' \
+    >> /tmp/demd_liggghts_compare.csv
   packing=/tmp/demd_bench_packing_v3_0.005_2600.csv
   [ -f "$packing" ] || packing=$(ls -t /tmp/demd_bench_packing_v3_0.005_*.csv | head -1)
-  # the same grains in LIGGGHTS, one run at a time
+  # the same grains in LIGGGHTS, one run at a time (its ranks in the threads column)
   for r in 1 2; do
     /usr/bin/python3 bench/liggghts/push_throughput.py "$packing" "$steps" --ranks "$r" | grep LIGGGHTS_RESULT |
       sed "s/^/round=$round /"
-  done | tee -a /tmp/liggghts_compare.txt
+  done | tee /dev/stderr | awk '{for (i = 1; i <= NF; ++i) { split($i, kv, "="); m[kv[1]] = kv[2] }
+                                 print m["round"] ",LIGGGHTS," m["ranks"] "," m["particle_steps_per_s"] "," m["contacts_per_grain"]}' \
+    >> /tmp/demd_liggghts_compare.csv
 done
-/usr/bin/python3 - <<'PY'
-import re, statistics
-d = {}
-for line in open("/tmp/demd_liggghts_compare.csv"):
-    f = line.strip().split(",")
-    if f[2] == "planar+rolling+damping":
-        d[(int(f[0]), int(f[4]))] = (float(f[6]), float(f[5]))
-rows = {}
-for line in open("/tmp/liggghts_compare.txt"):
-    f = dict(kv.split("=", 1) for kv in line.split() if "=" in kv)
-    rd, r, l = int(f["round"]), int(f["ranks"]), float(f["particle_steps_per_s"])
-    rows.setdefault(r, []).append((d[(rd, r)][0], l, d[(rd, r)][0] / l, d[(rd, r)][1], float(f["contacts_per_grain"])))
-for r, v in sorted(rows.items()):
-    print("threads/ranks %d: demd %.3g, LIGGGHTS %.3g particle-steps/s (medians of %d rounds); ratio median %.1f, "
-          "range %.1f-%.1f (contacts per grain: demd %.2f, LIGGGHTS %.2f)"
-          % (r, statistics.median(x[0] for x in v), statistics.median(x[1] for x in v), len(v),
-             statistics.median(x[2] for x in v), min(x[2] for x in v), max(x[2] for x in v),
-             statistics.median(x[3] for x in v), statistics.median(x[4] for x in v)))
-PY
+/usr/bin/python3 bench/in_turns.py /tmp/demd_liggghts_compare.csv demd LIGGGHTS

@@ -13,34 +13,19 @@ cmake --build build -j2 --target dem_bench_throughput > /dev/null
 # the cores of this machine change speed over minutes (bench/core_speeds.sh): demd and YADE are
 # run in turns, ROUNDS times, and each round's ratio is taken; the medians are printed
 : > /tmp/demd_compare.csv
-: > /tmp/yade_compare.txt
 for r in $(seq "$rounds"); do
   # demd: settles and caches the packing (first round only), then times the push (dt = 0.5 x
   # the P-wave estimate)
   build/bench/dem_bench_throughput scene --d50 0.005 --steps "$steps" --threads 1,2 --pwave 1 --main-only 1 |
-    tail -n +2 | sed "s/^/$r,/" | tee -a /tmp/demd_compare.csv
+    tail -n +2 | tee /dev/stderr | awk -F, -v r="$r" '$2 == "planar+rolling+damping" {print r ",demd," $4 "," $6 "," $5}' \
+    >> /tmp/demd_compare.csv
   packing=$(ls -t /tmp/demd_bench_packing_v3_0.005_*.csv | head -1)
   # the same grains in YADE
   for t in 1 2; do
     yade -j "$t" -n -x bench/yade/push_throughput.py "$packing" "$steps" 2>/dev/null | grep YADE_RESULT |
       sed "s/^/round=$r threads=$t /"
-  done | tee -a /tmp/yade_compare.txt
+  done | tee /dev/stderr | awk '{for (i = 1; i <= NF; ++i) { split($i, kv, "="); m[kv[1]] = kv[2] }
+                                 print m["round"] ",YADE," m["threads"] "," m["particle_steps_per_s"] "," m["contacts"] / m["grains"]}' \
+    >> /tmp/demd_compare.csv
 done
-/usr/bin/python3 - <<'PY'
-import re, statistics
-d = {}
-for line in open("/tmp/demd_compare.csv"):
-    f = line.strip().split(",")
-    if f[2] == "planar+rolling+damping":
-        d[(int(f[0]), int(f[4]))] = float(f[6])
-rows = {}
-for line in open("/tmp/yade_compare.txt"):
-    r = int(re.search(r"round=(\d+)", line).group(1))
-    t = int(re.search(r"threads=(\d+)", line).group(1))
-    y = float(re.search(r"particle_steps_per_s=([0-9.e+]+)", line).group(1))
-    rows.setdefault(t, []).append((d[(r, t)], y, d[(r, t)] / y))
-for t, v in sorted(rows.items()):
-    print("threads %d: demd %.3g, YADE %.3g particle-steps/s (medians of %d rounds); ratio median %.1f, range %.1f-%.1f"
-          % (t, statistics.median(x[0] for x in v), statistics.median(x[1] for x in v), len(v),
-             statistics.median(x[2] for x in v), min(x[2] for x in v), max(x[2] for x in v)))
-PY
+/usr/bin/python3 bench/in_turns.py /tmp/demd_compare.csv demd YADE
