@@ -57,6 +57,10 @@ JsonTable::JsonTable(std::vector<std::string> names, std::vector<std::string> un
 
 std::string JsonTable::text(const std::vector<std::vector<double>>& cols) {
   const std::size_t n = cols.empty() ? 0 : cols[0].size();
+  if (n < rendered_) {  // the columns were replaced by shorter ones (not just grown): start again
+    rows_.clear();
+    rendered_ = 0;
+  }
   for (; rendered_ < n; ++rendered_) {
     if (rendered_) rows_ += ',';
     rows_ += '[';

@@ -34,7 +34,9 @@ void append_json_number(std::string& out, double v);
 class JsonTable {
  public:
   JsonTable(std::vector<std::string> names, std::vector<std::string> units);
-  // cols[k][r]: column k, row r; every column as long as the first
+  // cols[k][r]: column k, row r; every column as long as the first. The rows rendered before
+  // are reused, so cols must have grown by rows since the last call (columns that became
+  // shorter are rendered again from the start; rows changed in place are not seen)
   std::string text(const std::vector<std::vector<double>>& cols);
 
  private:

@@ -12,7 +12,10 @@ cd "$here"
 [ $# -ge 2 ] || { echo "usage: bench/commit_compare.sh OLD NEW [ROUNDS] [STEPS]" >&2; exit 2; }
 rounds=${3:-4}
 steps=${4:-10000}
-declare -A dir
+declare -A dir label
+label[$1]=old
+label[$2]=new
+[ "$(git rev-parse "$1")" != "$(git rev-parse "$2")" ] || { echo "commit_compare: OLD and NEW are the same commit" >&2; exit 2; }
 for c in "$1" "$2"; do
   sha=$(git rev-parse --short "$c")
   d=/tmp/demd_commit_$sha
@@ -26,7 +29,8 @@ out=/tmp/demd_commit_compare.csv
 for r in $(seq "$rounds"); do
   for c in "$1" "$2"; do
     "${dir[$c]}"/build/bench/dem_bench_throughput scene --d50 0.005 --steps "$steps" --threads 1,2 --main-only 1 2>/dev/null |
-      tail -n +2 | tee /dev/stderr | awk -F, -v r="$r" -v l="$c" '{print r "," l "," $4 "," $6 "," $5}' >> "$out"
+      tail -n +2 | tee >(cat >&2) | awk -F, -v r="$r" -v l="${label[$c]}" '{print r "," l "," $4 "," $6 "," $5}' >> "$out"
   done
 done
-/usr/bin/python3 bench/in_turns.py "$out" "$2" "$1"
+echo "old = $1 ($(git rev-parse --short "$1")), new = $2 ($(git rev-parse --short "$2"))"
+/usr/bin/python3 bench/in_turns.py "$out" new old

@@ -19,7 +19,7 @@ out=/tmp/demd_isa_compare.csv
 for r in $(seq "$rounds"); do
   for b in build build-portable; do
     "$b"/bench/dem_bench_throughput scene --d50 0.005 --steps "$steps" --threads 1,2 --main-only 1 2>/dev/null |
-      tail -n +2 | tee /dev/stderr | awk -F, -v r="$r" -v l="$b" '{print r "," l "," $4 "," $6 "," $5}' >> "$out"
+      tail -n +2 | tee >(cat >&2) | awk -F, -v r="$r" -v l="$b" '{print r "," l "," $4 "," $6 "," $5}' >> "$out"
   done
 done
 /usr/bin/python3 bench/in_turns.py "$out" build build-portable

@@ -2,8 +2,9 @@
 # Throughput benchmarks of the engine -> docs/benchmarks_throughput.csv and the table in
 # docs/benchmarks.md (between the BEGIN/END markers).
 #   bench/run_benchmarks.sh           seed scene d50 = 5 mm (1 and 2 threads) + scaling 1e3..1e6
-#                                     (1e6 grains over 300 steps; about 6 minutes in all)
-#   bench/run_benchmarks.sh --full    also d50 = 2 and 1 mm, and 1e6 grains over 2000 steps (long)
+#                                     (about 3 minutes; the scaling mode times 2000 steps x
+#                                     2000 / N, at least 20: 20 steps at 1e6 grains)
+#   bench/run_benchmarks.sh --full    also the seed scene at d50 = 2 and 1 mm (long: their settling)
 # Figures are medians of 3 repeats; the machine is printed with them. Compare variants within
 # one run only: the machine is shared and noisy.
 set -euo pipefail
@@ -18,11 +19,8 @@ csv=docs/benchmarks_throughput.csv
   if [ "${1:-}" = "--full" ]; then
     $b scene --d50 0.002 --steps 500 --threads 1,2 | tail -n +2
     $b scene --d50 0.001 --steps 200 --threads 1,2 | tail -n +2
-    $b scaling --n 1000,10000,100000,1000000 --steps 2000 --threads 1,2 | tail -n +2
-  else
-    $b scaling --n 1000,10000,100000 --steps 2000 --threads 1,2 | tail -n +2
-    $b scaling --n 1000000 --steps 300 --threads 1,2 | tail -n +2
   fi
+  $b scaling --n 1000,10000,100000,1000000 --steps 2000 --threads 1,2 | tail -n +2
 } > "$csv"
 machine="$(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), $(free -g | awk '/Mem/{print $2}') GiB"
 table=$(/usr/bin/python3 - "$csv" <<'PY'

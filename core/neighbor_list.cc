@@ -140,6 +140,8 @@ void build_pairs(const Model& m, State& s) {
   p.part_threads = 0;
   p.part_share = g_old.part_share;
   p.part_busy = g_old.part_busy;
+  p.part_share_pass = g_old.part_share_pass;
+  p.part_busy_pass = g_old.part_busy_pass;
   for (auto* v : {&p.ti_x, &p.ti_y, &p.ti_z, &p.tj_x, &p.tj_y, &p.tj_z}) v->clear();
 }
 

@@ -33,10 +33,12 @@ LawParams law_params(const Model& m) {
 
 const double kNoWall = 0;  // a wall velocity to read when the model has no walls
 
-// A barrier for the threads of one step, used once: each arriving thread counts itself in; the
-// last one opens the barrier by advancing the generation (release), which the others wait for
-// (acquire), so what every thread wrote before it is visible to all after it. The waiters spin,
-// and yield their core after a while (another job's threads may need it).
+// A barrier for the threads of one step, used once (count_ is never reset): each arriving thread
+// counts itself in; the last one opens the barrier by advancing the generation (release), which
+// the others wait for (acquire), so what every thread wrote before it is visible to all after it.
+// The waiters spin, and then yield their core: after a long while when each thread has a core of
+// its own, at once when there are more threads than cores (another job's threads, or the other
+// thread of this step, may need it).
 class SpinBarrier {
  public:
   // n: the number of threads that meet (omp_get_num_threads(), which may be fewer than asked)
@@ -46,8 +48,10 @@ class SpinBarrier {
       gen_.store(gen + 1, std::memory_order_release);
       return;
     }
-    for (int spins = 0; gen_.load(std::memory_order_acquire) == gen; ++spins) {
-      if (spins < kSpins) {
+    const int spin_limit = n > omp_get_num_procs() ? 64 : kSpins;
+    for (int spins = 0; gen_.load(std::memory_order_acquire) == gen;) {
+      if (spins < spin_limit) {
+        ++spins;
 #if defined(__x86_64__) || defined(__i386__)
         __builtin_ia32_pause();
 #endif
@@ -255,7 +259,9 @@ void step_impl(const Model& m, State& s) {
   SpinBarrier barrier;
   // the step's body for one thread of T; one thread runs it without entering an OpenMP region
   // (whose join also makes a system call)
-  auto body = [&](double& maxov, int64_t& ncont, double& maxd2) {
+  // (tid, nth passed in: called directly, omp_get_thread_num() would be that of an enclosing
+  // parallel region of the caller's, if any)
+  auto body = [&](int tid, int nth, double& maxov, int64_t& ncont, double& maxd2) {
     // raw pointers to the arrays, private to the thread (no reload through the containers)
     double* __restrict s_x = s.x.data();
     double* __restrict s_y = s.y.data();
@@ -446,7 +452,6 @@ void step_impl(const Model& m, State& s) {
         tx += ta[0]; ty += ta[1]; tz += ta[2];
       }
     };
-    const int tid = omp_get_thread_num(), nth = omp_get_num_threads();
     const double t_start = S > 1 ? omp_get_wtime() : 0.0;
     // stage 2a: the crossing pairs of the thread's range, stored (then all threads wait); in the
     // layer, every pair of the range, by the vectorised pass
@@ -606,10 +611,10 @@ void step_impl(const Model& m, State& s) {
     }
   };
   if (T == 1) {
-    body(ov_max, n_contacts, d2_max);
+    body(0, 1, ov_max, n_contacts, d2_max);
   } else {
 #pragma omp parallel num_threads(T) reduction(max : ov_max, d2_max) reduction(+ : n_contacts)
-    body(ov_max, n_contacts, d2_max);
+    body(omp_get_thread_num(), omp_get_num_threads(), ov_max, n_contacts, d2_max);
   }
 
   // stage 5: wall resultants (serial, fixed order) and wall motion

@@ -28,7 +28,7 @@ rounds=${2:-3}
 : > /tmp/demd_liggghts_compare.csv
 for round in $(seq "$rounds"); do
   build/bench/dem_bench_throughput scene --d50 0.005 --steps "$steps" --threads 1,2 --pwave 1 --main-only 1 |
-    tail -n +2 | tee /dev/stderr | awk -F, -v r="$round" '$2 == "planar+rolling+damping" {print r ",demd," $4 "," $6 "," $5}' \
+    tail -n +2 | tee >(cat >&2) | awk -F, -v r="$round" '$2 == "planar+rolling+damping" {print r ",demd," $4 "," $6 "," $5}' \
     >> /tmp/demd_liggghts_compare.csv
   packing=/tmp/demd_bench_packing_v3_0.005_2600.csv
   [ -f "$packing" ] || packing=$(ls -t /tmp/demd_bench_packing_v3_0.005_*.csv | head -1)
@@ -36,7 +36,7 @@ for round in $(seq "$rounds"); do
   for r in 1 2; do
     /usr/bin/python3 bench/liggghts/push_throughput.py "$packing" "$steps" --ranks "$r" | grep LIGGGHTS_RESULT |
       sed "s/^/round=$round /"
-  done | tee /dev/stderr | awk '{for (i = 1; i <= NF; ++i) { split($i, kv, "="); m[kv[1]] = kv[2] }
+  done | tee >(cat >&2) | awk '{for (i = 1; i <= NF; ++i) { split($i, kv, "="); m[kv[1]] = kv[2] }
                                  print m["round"] ",LIGGGHTS," m["ranks"] "," m["particle_steps_per_s"] "," m["contacts_per_grain"]}' \
     >> /tmp/demd_liggghts_compare.csv
 done

@@ -17,15 +17,17 @@ for r in $(seq "$rounds"); do
   # demd: settles and caches the packing (first round only), then times the push (dt = 0.5 x
   # the P-wave estimate)
   build/bench/dem_bench_throughput scene --d50 0.005 --steps "$steps" --threads 1,2 --pwave 1 --main-only 1 |
-    tail -n +2 | tee /dev/stderr | awk -F, -v r="$r" '$2 == "planar+rolling+damping" {print r ",demd," $4 "," $6 "," $5}' \
+    tail -n +2 | tee >(cat >&2) | awk -F, -v r="$r" '$2 == "planar+rolling+damping" {print r ",demd," $4 "," $6}' \
     >> /tmp/demd_compare.csv
   packing=$(ls -t /tmp/demd_bench_packing_v3_0.005_*.csv | head -1)
   # the same grains in YADE
   for t in 1 2; do
     yade -j "$t" -n -x bench/yade/push_throughput.py "$packing" "$steps" 2>/dev/null | grep YADE_RESULT |
       sed "s/^/round=$r threads=$t /"
-  done | tee /dev/stderr | awk '{for (i = 1; i <= NF; ++i) { split($i, kv, "="); m[kv[1]] = kv[2] }
-                                 print m["round"] ",YADE," m["threads"] "," m["particle_steps_per_s"] "," m["contacts"] / m["grains"]}' \
+  done | tee >(cat >&2) | awk '{for (i = 1; i <= NF; ++i) { split($i, kv, "="); m[kv[1]] = kv[2] }
+                                 print m["round"] ",YADE," m["threads"] "," m["particle_steps_per_s"]}' \
     >> /tmp/demd_compare.csv
 done
+# (no contacts per grain: YADE's count includes the sphere-box contacts and those between fixed
+# grains, which demd's leaves out)
 /usr/bin/python3 bench/in_turns.py /tmp/demd_compare.csv demd YADE

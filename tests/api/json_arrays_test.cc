@@ -82,3 +82,11 @@ TEST(JsonTable, GrowsByRowsAndReadsBackAsTheWholeTable) {
     }
   }
 }
+
+TEST(JsonTable, ColumnsReplacedByShorterOnesAreRenderedAgain) {
+  api::JsonTable t({"a"}, {"-"});
+  std::vector<std::vector<double>> cols = {{1.0, 2.0, 3.0}};
+  t.text(cols);
+  cols = {{5.0}};  // e.g. a series restored from an earlier checkpoint
+  EXPECT_EQ(json::parse(t.text(cols))["rows"], json::parse("[[5.0]]"));
+}

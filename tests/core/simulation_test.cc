@@ -190,6 +190,23 @@ TEST(Specialisation, PlanarKernelMatchesGeneralKernel) {
   }
 }
 
+TEST(Determinism, OneThreadStepsInsideTheCallersParallelRegion) {
+  // a caller may step several states at once on its own OpenMP threads, each state on one
+  // thread: the step must not take the caller's thread numbers for its own (it did: thread 1 of
+  // the caller skipped the work and waited for a second thread that never came)
+  Model m;
+  State s0;
+  dense_box(m, s0, 300, true);
+  m.numerics.threads = 1;
+  State serial = s0;
+  for (int k = 0; k < 200; ++k) step(m, serial);
+  std::vector<State> st(2, s0);
+#pragma omp parallel for num_threads(2)
+  for (int q = 0; q < 2; ++q)
+    for (int k = 0; k < 200; ++k) step(m, st[q]);
+  for (const State& s : st) EXPECT_EQ(state_hash(s), state_hash(serial));
+}
+
 TEST(NeighborList, FindsEveryTouchingPairAsBruteForce) {
   Model m;
   State s;
@@ -266,7 +283,9 @@ TEST(Stability, StableSettlingPassesTheGuard) {
   GuardState g;
   for (int k = 0; k < 20000; ++k) {
     step(m, s);
-    if (k % m.numerics.guard_interval == 0) ASSERT_EQ(check_stability(m, s, g), "") << k;
+    if (k % m.numerics.guard_interval == 0) {
+      ASSERT_EQ(check_stability(m, s, g), "") << k;
+    }
   }
 }
 
