@@ -62,7 +62,7 @@ class SpinBarrier {
   }
 
  private:
-  static constexpr int kSpins = 1 << 14;
+  static constexpr int kSpins = 1 << 10;
   std::atomic<int> count_{0};
   std::atomic<int> gen_{0};
 };
