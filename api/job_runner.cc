@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -114,6 +115,17 @@ dem::Material material_from(const json& m) {
   mat.eta = m["eta"].get<double>();
   mat.density = m["density"].get<double>();
   return mat;
+}
+
+// The OpenMP settings of the environment the run had (null where unset): they change the speed
+// of a multi-thread run on a busy machine (server/omp_env.h).
+json omp_env() {
+  json e = json::object();
+  for (const char* k : {"GOMP_SPINCOUNT", "OMP_WAIT_POLICY"}) {
+    const char* v = std::getenv(k);
+    e[k] = v ? json(v) : json(nullptr);
+  }
+  return e;
 }
 
 // The series recorded during a run, column-major.
@@ -874,6 +886,7 @@ RunResult Runner::run() {
   json sum = {{"steps", total_steps_}, {"particles", n}, {"wall_s", fin(el)},
               {"particle_steps_per_s", el > 0 ? fin(total_steps_ * double(n) / el) : 0.0},
               {"step_variant", dem::step_variant(S_.push)}, {"threads", threads},
+              {"omp_env", omp_env()},
               {"dt_s", fin(S_.state.dt)}, {"resumed", resumed}, {"frames", next_frame_}};
   if (!box_) {
     const auto& uh = series_.cols[0];
