@@ -14,12 +14,8 @@ cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
 cmake --build build -j2 --target dem > /dev/null
 out=${DEMD_PREP_OUT:-out/prep}
 mkdir -p "$out"
-run() {  # name, job JSON [threads]; reused when its summary exists for the same job
-  if [ -s "$out/$1.sum" ] && [ "$(cat "$out/$1.json" 2>/dev/null)" = "$2" ]; then return 0; fi
-  echo "$2" > "$out/$1.json"
-  rm -rf "${out:?}/$1"
-  build/server/dem run "$out/$1.json" --out "$out/$1" --threads "${3:-1}" --quiet > "$out/$1.sum"
-}
+. scripts/lib/study_run.sh
+run() { study_run "$out" "$@"; }  # name, job JSON [threads]
 job() {  # settle friction [deg], wall velocity [m/s], seed
   echo "{\"scene\": \"earth_pressure\", \"params\": {\"wall_velocity\": $2, \"settle_friction_deg\": $1, \"seed\": $3}, \"numerics\": {\"dt_safety\": 0.8}}"
 }

@@ -11,13 +11,11 @@ cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
 cmake --build build -j2 --target dem > /dev/null
 out=${DEMD_STIFFNESS_OUT:-out/stiffness}
 mkdir -p "$out"
-run() {  # name, E_c [Pa] [seed settle_friction_deg]; reused when its summary exists for the same job
+. scripts/lib/study_run.sh
+run() {  # name, E_c [Pa] [seed settle_friction_deg]
   local job="{\"scene\": \"earth_pressure\", \"params\": {\"material\": {\"E_c\": $2}}}"
   [ $# -lt 4 ] || job="{\"scene\": \"earth_pressure\", \"params\": {\"seed\": $3, \"settle_friction_deg\": $4, \"material\": {\"E_c\": $2}}}"
-  if [ -s "$out/$1/summary.json" ] && [ "$(cat "$out/$1.json" 2>/dev/null)" = "$job" ]; then return 0; fi
-  echo "$job" > "$out/$1.json"
-  rm -rf "${out:?}/$1"
-  build/server/dem run "$out/$1.json" --out "$out/$1" --threads 1 --quiet > /dev/null
+  study_run "$out" "$1" "$job"
 }
 run E_0.3GPa 0.3e9 &
 run E_0.03GPa 0.03e9 &
