@@ -17,7 +17,8 @@ inline constexpr const char* kGompSpinCount = "1000";
 // Called first in main(): unless GOMP_SPINCOUNT or OMP_WAIT_POLICY is set, sets GOMP_SPINCOUNT and
 // starts the same program again with the same arguments (libgomp reads its settings when it is
 // loaded, before main, so a variable set now would come too late). The process keeps its id. If
-// the new start fails, the program goes on with libgomp's defaults.
+// the new start fails, the program goes on with libgomp's defaults. To run without the new start
+// (under valgrind, whose tools do not follow it by default), set GOMP_SPINCOUNT yourself.
 void start_with_short_omp_spin(char** argv);
 
 }  // namespace server
