@@ -80,29 +80,17 @@ void JsonArrays::key(const char* name) {
   text_ += "\":";
 }
 
-JsonArrays& JsonArrays::add(const char* name, const std::vector<double>& v) {
+template <class T, class C>
+JsonArrays& JsonArrays::add_as(const char* name, const std::vector<C>& v) {
   key(name);
-  append_array<double>(text_, v);
+  append_array<T>(text_, v);
   return *this;
 }
 
-JsonArrays& JsonArrays::add(const char* name, const std::vector<uint32_t>& v) {
-  key(name);
-  append_array<uint32_t>(text_, v);
-  return *this;
-}
-
-JsonArrays& JsonArrays::add(const char* name, const std::vector<int32_t>& v) {
-  key(name);
-  append_array<int32_t>(text_, v);
-  return *this;
-}
-
-JsonArrays& JsonArrays::add(const char* name, const std::vector<uint8_t>& v) {
-  key(name);
-  append_array<int>(text_, v);
-  return *this;
-}
+JsonArrays& JsonArrays::add(const char* name, const std::vector<double>& v) { return add_as<double>(name, v); }
+JsonArrays& JsonArrays::add(const char* name, const std::vector<uint32_t>& v) { return add_as<uint32_t>(name, v); }
+JsonArrays& JsonArrays::add(const char* name, const std::vector<int32_t>& v) { return add_as<int32_t>(name, v); }
+JsonArrays& JsonArrays::add(const char* name, const std::vector<uint8_t>& v) { return add_as<int>(name, v); }
 
 JsonArrays& JsonArrays::add(const char* name, double v) {
   key(name);

@@ -22,6 +22,9 @@ class JsonArrays {
 
  private:
   void key(const char* name);
+  // the array v as numbers of type T (defined in json_arrays.cc, where the overloads use it)
+  template <class T, class C>
+  JsonArrays& add_as(const char* name, const std::vector<C>& v);
   std::string text_;
 };
 
