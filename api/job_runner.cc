@@ -118,7 +118,8 @@ dem::Material material_from(const json& m) {
 }
 
 // The OpenMP settings of the environment the run had (null where unset): they change the speed
-// of a multi-thread run on a busy machine (server/omp_env.h).
+// of a multi-thread run, on a busy machine above all (docs/benchmarks.md, "On a busy machine";
+// bench/spin_compare.sh).
 json omp_env() {
   json e = json::object();
   for (const char* k : {"GOMP_SPINCOUNT", "OMP_WAIT_POLICY"}) {

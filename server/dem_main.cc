@@ -5,7 +5,6 @@
 #include <vector>
 
 #include "server/client.h"
-#include "server/omp_env.h"
 
 #if __has_include("api/cli_run.h")
 #include "api/cli_run.h"
@@ -28,7 +27,6 @@ void usage() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  server::start_with_short_omp_spin(argv);  // a short OpenMP spin (server/omp_env.h)
   if (argc < 2) {
     usage();
     return 2;

@@ -7,7 +7,6 @@
 #include <cstdio>
 #include <thread>
 
-#include "server/omp_env.h"
 #include "server/daemon.h"
 
 namespace {
@@ -16,7 +15,6 @@ extern "C" void on_signal(int sig) { g_signal = sig; }
 }  // namespace
 
 int main(int argc, char** argv) {
-  server::start_with_short_omp_spin(argv);  // a short OpenMP spin (server/omp_env.h)
   server::DaemonOptions opt;
   std::string err = server::parse_daemon_args(argc, argv, &opt);
   if (err == "help") {

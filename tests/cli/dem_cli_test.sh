@@ -32,9 +32,9 @@ for key in steps particles wall_s particle_steps_per_s; do
   check "the stdout line has $key" grep -q "\"$key\"" "$tmp/box.out"
 done
 check "the progress bar went to stderr" grep -q "%" "$tmp/box.err"
-check "the run had a short OpenMP spin (server/omp_env.h)" grep -q '"GOMP_SPINCOUNT":"1000"' "$tmp/box.out"
 GOMP_SPINCOUNT=7 "$dem" run "$tmp/box.json" --out "$tmp/box7" --threads 1 --quiet > "$tmp/box7.out" 2>&1
-check "... unless the user set one" grep -q '"GOMP_SPINCOUNT":"7"' "$tmp/box7.out"
+check "the summary records the OpenMP wait settings it ran with" grep -q '"GOMP_SPINCOUNT":"7"' "$tmp/box7.out"
+check "... null where unset" grep -q '"OMP_WAIT_POLICY":null' "$tmp/box7.out"
 check "the result file was written" test -s "$tmp/box/result.h5"
 # Ctrl-C keeps a checkpoint; --resume continues from it to the end
 echo '{"scene":"box_settle","params":{"count":200,"box":[0.03,0.06,0.03],"duration":1.0}}' > "$tmp/long.json"
