@@ -255,12 +255,11 @@ void step_impl(const Model& m, State& s) {
   double d2_max = 0;      // the largest squared displacement since the list build [m^2]
 
   // the threads meet once inside the step (after stage 2a); a spinning barrier, since the
-  // OpenMP one makes a futex system call at every use, which cost a few per cent of a step here
+  // OpenMP one makes a futex system call at every use
   SpinBarrier barrier;
-  // the step's body for one thread of T; one thread runs it without entering an OpenMP region
-  // (whose join also makes a system call)
-  // (tid, nth passed in: called directly, omp_get_thread_num() would be that of an enclosing
-  // parallel region of the caller's, if any)
+  // the step's body for thread tid of nth; one thread runs it without entering an OpenMP region
+  // (whose join also makes a system call). tid and nth are passed in: called directly,
+  // omp_get_thread_num() would be that of an enclosing parallel region of the caller's, if any
   auto body = [&](int tid, int nth, double& maxov, int64_t& ncont, double& maxd2) {
     // raw pointers to the arrays, private to the thread (no reload through the containers)
     double* __restrict s_x = s.x.data();
@@ -454,7 +453,7 @@ void step_impl(const Model& m, State& s) {
     };
     const double t_start = S > 1 ? omp_get_wtime() : 0.0;
     // stage 2a: the crossing pairs of the thread's range, stored (then all threads wait); in the
-    // layer, every pair of the range, by the vectorised pass
+    // layer, the thread's share of all pairs (PairList::part_pass), by the vectorised pass
     for (int t = tid; t < S; t += nth) {
       if constexpr (kPlanar && kVectorLoops) {
         auto pass = lp.rolling_min_radius ? &planar_pair_pass<kRolling, true>
