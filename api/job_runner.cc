@@ -263,7 +263,7 @@ void Runner::progress(const std::string& phase, double frac, bool force) {
 }
 
 std::string Runner::chunk(const dem::Model& m, int64_t steps) {
-  for (int64_t k = 0; k < steps; ++k) dem::step(m, S_.state);
+  dem::steps(m, S_.state, steps);
   total_steps_ += steps;
   return dem::check_stability(m, S_.state, guard_);
 }
@@ -696,10 +696,7 @@ std::string Runner::push() {
     const double du = (target - u_over_h()) * S_.h;
     int64_t n = static_cast<int64_t>(std::ceil(du / (std::abs(v) * s.dt) - 1e-9));
     n = std::max<int64_t>(1, std::min<int64_t>(n, gi));
-    for (int64_t k = 0; k < n; ++k) {
-      s.wall_vx[S_.wall] = v * ramp(u_over_h());
-      dem::step(m, s);
-    }
+    dem::steps(m, s, n, [&](dem::State& st) { st.wall_vx[S_.wall] = v * ramp(u_over_h()); });
     total_steps_ += n;
     if (s.step % gi < n) {
       std::string err = dem::check_stability(m, s, guard_);

@@ -64,7 +64,7 @@ double measure(const dem::Model& m, const dem::State& s0, long steps) {
     dem::State s = s0;
     dem::step(m, s);  // warm the lists
     const auto t0 = Clock::now();
-    for (long k = 0; k < steps; ++k) dem::step(m, s);
+    dem::steps(m, s, steps);  // as the job runner steps (one team of threads for all)
     const double t = std::chrono::duration<double>(Clock::now() - t0).count();
     r.push_back(steps * double(m.size()) / t);
   }

@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstring>
+#include <exception>
 #include <limits>
 #include <thread>
 #include <type_traits>
@@ -31,11 +32,15 @@ LawParams law_params(const Model& m) {
   return p;
 }
 
-const double kNoWall = 0;  // a wall velocity to read when the model has no walls
+const double kNoWall = 0;
+// the most threads a step uses (the job schema allows 256)
+constexpr int kMaxThreads = 256;  // a wall velocity to read when the model has no walls
 
-// A barrier for the threads of one step, used once (count_ is never reset): each arriving thread
-// counts itself in; the last one opens the barrier by advancing the generation (release), which
-// the others wait for (acquire), so what every thread wrote before it is visible to all after it.
+// A barrier for the threads of a run of steps, used three times a step: each arriving thread
+// counts itself in; the last one resets the count and opens the barrier by advancing the
+// generation (release), which the others wait for (acquire), so what every thread wrote before
+// it is visible to all after it (and the reset count to the next use). A thread reads the
+// generation before it counts itself in: it cannot advance before this thread has arrived.
 // The waiters spin, and then yield their core: after a long while when each thread has a core of
 // its own, at once when there are more threads than cores (another job's threads, or the other
 // thread of this step, may need it).
@@ -43,8 +48,10 @@ class SpinBarrier {
  public:
   // n: the number of threads that meet (omp_get_num_threads(), which may be fewer than asked)
   void wait(int n) {
+    if (n <= 1) return;
     const int gen = gen_.load(std::memory_order_relaxed);
     if (count_.fetch_add(1, std::memory_order_acq_rel) + 1 == n) {
+      count_.store(0, std::memory_order_relaxed);
       gen_.store(gen + 1, std::memory_order_release);
       return;
     }
@@ -215,6 +222,14 @@ void planar_integrate(std::size_t g0, std::size_t g1, double dt, double alpha, d
   maxd2 = md;
 }
 
+// n steps for any number of threads T (each step as below), with before_step (if any) called
+// before each. One thread runs them without an OpenMP region. T threads form one team for the n
+// steps: at each step thread 0 alone calls before_step and does the serial stages (1 and 5)
+// while the others wait, and the threads meet three times a step at a spinning barrier (before
+// the step, inside it, after it). A region per step cost its fork and join, about 3 us on this
+// machine against 0.2 us for a barrier (docs/benchmarks.md), a tenth of the seed scene's step
+// on two threads.
+//
 // One step for any number of threads T. The grains are divided into T contiguous ranges, each
 // with the pairs whose i it holds (PairList::part_*, made by partition_pairs), and thread t takes
 // range t at every step, so its grains stay in its core's cache (ranges handed out dynamically
@@ -227,40 +242,47 @@ void planar_integrate(std::size_t g0, std::size_t g1, double dt, double alpha, d
 // crossing pairs into a grain have smaller indices than its own), so the result is bitwise the
 // same for any thread count; one thread does exactly the same with no crossing pairs.
 template <bool kPlanar, bool kRolling, bool kDamping>
-void step_impl(const Model& m, State& s) {
-  if (neighbor_lists_stale(m, s)) rebuild_neighbor_lists(m, s);
-  // missing (a restored state), or made for another model (a state stepped by another model,
-  // or a material changed after finalize_model)
-  const PairList& pc = s.pairs;
-  if (pc.kn.size() != pc.size() || pc.kn_model != m.id || pc.kn_E_c != m.material.E_c)
-    fill_pair_constants(m, s);
-  const int T = std::max(1, m.numerics.threads);
-  // a new division for a new list or thread count, and every kRebalanceSteps steps to follow
-  // the threads' speeds (partition_pairs)
-  constexpr int kRebalanceSteps = 200;
-  if (pc.part_threads != T || pc.part_pair.empty() || pc.part_pair.back() != pc.size() ||
-      pc.part_grain.back() != m.size() || (T > 1 && pc.part_age >= kRebalanceSteps) ||
-      (kPlanar && pc.ti_z.size() != pc.size()))  // sized for another model
-    partition_pairs(m, s, T);
-  ++s.pairs.part_age;
-  const int S = static_cast<int>(pc.part_grain.size()) - 1;  // ranges
+void steps_impl(const Model& m, State& s, int64_t n, const StepHook* before_step) {
+  const int T = std::min(std::max(1, m.numerics.threads), kMaxThreads);
   const LawParams lp = law_params(m);
-  const double dt = s.dt;
   const double alpha = m.numerics.damping;
   PairList& P = s.pairs;
   WallPairList& WP = s.wall_pairs;
+  const PairList& pc = s.pairs;
   const double gx = m.gravity[0], gy = m.gravity[1], gz = m.gravity[2];
-  double ov_max = 0;      // over the threads: the largest overlap ratio,
-  int64_t n_contacts = 0;  // the contacts,
-  double d2_max = 0;      // the largest squared displacement since the list build [m^2]
+  int step_S = 0;          // ranges of this step's division
+  double step_dt = s.dt;   // this step's time step [s]
 
-  // the threads meet once inside the step (after stage 2a); a spinning barrier, since the
-  // OpenMP one makes a futex system call at every use
+  // stage 1 (serial): lists, pair constants and the division, for the coming step
+  auto prologue = [&] {
+    if (neighbor_lists_stale(m, s)) rebuild_neighbor_lists(m, s);
+    // missing (a restored state), or made for another model (a state stepped by another model,
+    // or a material changed after finalize_model)
+    if (pc.kn.size() != pc.size() || pc.kn_model != m.id || pc.kn_E_c != m.material.E_c)
+      fill_pair_constants(m, s);
+    // a new division for a new list or thread count, and every kRebalanceSteps steps to follow
+    // the threads' speeds (partition_pairs)
+    constexpr int kRebalanceSteps = 200;
+    if (pc.part_threads != T || pc.part_pair.empty() || pc.part_pair.back() != pc.size() ||
+        pc.part_grain.back() != m.size() || (T > 1 && pc.part_age >= kRebalanceSteps) ||
+        (kPlanar && pc.ti_z.size() != pc.size()))  // sized for another model
+      partition_pairs(m, s, T);
+    ++s.pairs.part_age;
+    step_S = static_cast<int>(pc.part_grain.size()) - 1;
+    step_dt = s.dt;
+  };
+
+  // the threads' meeting point; a spinning barrier, since the OpenMP one makes a futex system
+  // call at every use
   SpinBarrier barrier;
   // the step's body for thread tid of nth; one thread runs it without entering an OpenMP region
   // (whose join also makes a system call). tid and nth are passed in: called directly,
-  // omp_get_thread_num() would be that of an enclosing parallel region of the caller's, if any
+  // omp_get_thread_num() would be that of an enclosing parallel region of the caller's, if any.
+  // Its outputs: the thread's largest overlap ratio, its contacts, and the largest squared
+  // displacement of its grains since the list build [m^2].
   auto body = [&](int tid, int nth, double& maxov, int64_t& ncont, double& maxd2) {
+    const int S = step_S;  // ranges
+    const double dt = step_dt;
     // raw pointers to the arrays, private to the thread (no reload through the containers)
     double* __restrict s_x = s.x.data();
     double* __restrict s_y = s.y.data();
@@ -609,37 +631,88 @@ void step_impl(const Model& m, State& s) {
       }
     }
   };
-  if (T == 1) {
-    body(0, 1, ov_max, n_contacts, d2_max);
-  } else {
-#pragma omp parallel num_threads(T) reduction(max : ov_max, d2_max) reduction(+ : n_contacts)
-    body(omp_get_thread_num(), omp_get_num_threads(), ov_max, n_contacts, d2_max);
-  }
 
-  // stage 5: wall resultants (serial, fixed order) and wall motion
-  const std::size_t nw = m.walls.size();
-  for (std::size_t w = 0; w < nw; ++w) s.wall_fx[w] = s.wall_fy[w] = s.wall_fz[w] = 0;
-  for (std::size_t k = 0; k < WP.size(); ++k) {
-    const uint32_t w = WP.w[k];
-    s.wall_fx[w] -= WP.f_x[k]; s.wall_fy[w] -= WP.f_y[k]; s.wall_fz[w] -= WP.f_z[k];
+  // stage 5 (serial): wall resultants (fixed order) and wall motion, and the step's sums over the
+  // threads (a max and an integer sum: the same for any order)
+  auto epilogue = [&](double ov_max, int64_t n_contacts, double d2_max) {
+    const double dt = step_dt;
+    const std::size_t nw = m.walls.size();
+    for (std::size_t w = 0; w < nw; ++w) s.wall_fx[w] = s.wall_fy[w] = s.wall_fz[w] = 0;
+    for (std::size_t k = 0; k < WP.size(); ++k) {
+      const uint32_t w = WP.w[k];
+      s.wall_fx[w] -= WP.f_x[k]; s.wall_fy[w] -= WP.f_y[k]; s.wall_fz[w] -= WP.f_z[k];
+    }
+    for (uint32_t i : m.attached_grains) {
+      const int w = m.attached_wall[i];
+      s.wall_fx[w] += s.fx[i]; s.wall_fy[w] += s.fy[i]; s.wall_fz[w] += s.fz[i];
+    }
+    for (std::size_t w = 0; w < nw; ++w) {
+      s.wall_dx[w] += dt * s.wall_vx[w];
+      s.wall_dy[w] += dt * s.wall_vy[w];
+      s.wall_dz[w] += dt * s.wall_vz[w];
+    }
+    s.max_disp2 = std::max(s.max_disp2, d2_max);
+    s.max_overlap_ratio = ov_max;
+    s.contacts = n_contacts;
+    s.time += dt;
+    ++s.step;
+  };
+
+  if (T == 1) {
+    for (int64_t q = 0; q < n; ++q) {
+      if (before_step) (*before_step)(s);
+      prologue();
+      double ov = 0, d2 = 0;
+      int64_t nc = 0;
+      body(0, 1, ov, nc, d2);
+      epilogue(ov, nc, d2);
+    }
+    return;
   }
-  for (uint32_t i : m.attached_grains) {
-    const int w = m.attached_wall[i];
-    s.wall_fx[w] += s.fx[i]; s.wall_fy[w] += s.fy[i]; s.wall_fz[w] += s.fz[i];
+  // per-thread sums of a step, a cache line each
+  struct alignas(64) Sums {
+    double ov = 0, d2 = 0;
+    int64_t nc = 0;
+  };
+  Sums sums[kMaxThreads];
+  // an exception of thread 0's serial part (a list that cannot grow) ends the run of steps for
+  // every thread, and is thrown again after the region (none may leave it)
+  std::exception_ptr error;
+  bool stop = false;
+#pragma omp parallel num_threads(T)
+  {
+    const int tid = omp_get_thread_num(), nth = omp_get_num_threads();
+    for (int64_t q = 0; q < n; ++q) {
+      if (tid == 0) {
+        try {
+          if (before_step) (*before_step)(s);
+          prologue();
+        } catch (...) {
+          error = std::current_exception();
+          stop = true;
+        }
+      }
+      barrier.wait(nth);
+      if (stop) break;
+      Sums& my = sums[tid];
+      my = Sums{};
+      body(tid, nth, my.ov, my.nc, my.d2);
+      barrier.wait(nth);
+      if (tid == 0) {
+        Sums all;
+        for (int t = 0; t < nth; ++t) {
+          all.ov = std::max(all.ov, sums[t].ov);
+          all.d2 = std::max(all.d2, sums[t].d2);
+          all.nc += sums[t].nc;
+        }
+        epilogue(all.ov, all.nc, all.d2);
+      }
+    }
   }
-  for (std::size_t w = 0; w < nw; ++w) {
-    s.wall_dx[w] += dt * s.wall_vx[w];
-    s.wall_dy[w] += dt * s.wall_vy[w];
-    s.wall_dz[w] += dt * s.wall_vz[w];
-  }
-  s.max_disp2 = std::max(s.max_disp2, d2_max);
-  s.max_overlap_ratio = ov_max;
-  s.contacts = n_contacts;
-  s.time += dt;
-  ++s.step;
+  if (error) std::rethrow_exception(error);
 }
 
-using StepFn = void (*)(const Model&, State&);
+using StepFn = void (*)(const Model&, State&, int64_t, const StepHook*);
 
 StepFn select(const Model& m, const char** name) {
   const bool planar = m.planar && !g_force_general;
@@ -648,7 +721,7 @@ StepFn select(const Model& m, const char** name) {
 #define DEM_SEL(P, R, D, NAME)                       \
   if (planar == P && rolling == R && damping == D) { \
     if (name) *name = NAME;                          \
-    return &step_impl<P, R, D>;                      \
+    return &steps_impl<P, R, D>;                      \
   }
   DEM_SEL(true, true, true, "planar+rolling+damping")
   DEM_SEL(true, true, false, "planar+rolling")
@@ -680,7 +753,12 @@ double chunked_sum(std::size_t n, F f) {
 
 }  // namespace
 
-void step(const Model& m, State& s) { select(m, nullptr)(m, s); }
+void step(const Model& m, State& s) { select(m, nullptr)(m, s, 1, nullptr); }
+
+void steps(const Model& m, State& s, int64_t n, const StepHook& before_step) {
+  if (n <= 0) return;
+  select(m, nullptr)(m, s, n, before_step ? &before_step : nullptr);
+}
 
 std::string step_variant(const Model& m) {
   const char* name = "";

@@ -12,6 +12,7 @@
 // without rolling resistance and damping, so an unused feature costs nothing.
 #pragma once
 #include <cstdint>
+#include <functional>
 #include <string>
 
 #include "core/model.h"
@@ -23,6 +24,16 @@ namespace dem {
 // outgrows its capacity. Thread count from m.numerics.threads; the result is bitwise the same
 // for any thread count.
 void step(const Model& m, State& s);
+
+// Called before each step of steps(), on one thread with no step work running (e.g. to set a
+// wall's velocity from the state).
+using StepHook = std::function<void(State&)>;
+
+// Advances n steps, bitwise as n calls of step() after each calling before_step (if given)
+// would. With several threads, one team of threads does all n steps (cheaper than a team per
+// step: simulation.cc). An exception of before_step or of the serial stages (a list that cannot
+// grow) ends the run of steps and is thrown on.
+void steps(const Model& m, State& s, int64_t n, const StepHook& before_step = nullptr);
 
 // Which compiled variant step() uses for this model (for benchmarks and tests).
 std::string step_variant(const Model& m);

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <stdexcept>
 
 #include "core/neighbor_list.h"
 #include "core/stability.h"
@@ -205,6 +206,61 @@ TEST(Determinism, OneThreadStepsInsideTheCallersParallelRegion) {
   for (int q = 0; q < 2; ++q)
     for (int k = 0; k < 200; ++k) step(m, st[q]);
   for (const State& s : st) EXPECT_EQ(state_hash(s), state_hash(serial));
+}
+
+TEST(Determinism, StepsAsRepeatedStepWithAHookOnAnyThreadCount) {
+  // steps(n, hook) must give bitwise the state of n times (hook, step()), on one thread and on
+  // one team of 2 and 3 threads: the hook moves a wall and, once, forces a list rebuild, which
+  // thread 0 then does inside the team; run in pieces of 1, 7 and the rest
+  for (bool planar : {true, false}) {
+    uint64_t ref = 0;
+    int64_t ref_rebuilds = 0;
+    for (int t : {0, 1, 2, 3}) {  // 0: step() one by one on one thread
+      Model m;
+      State s;
+      dense_box(m, s, planar ? 800 : 400, planar);
+      m.numerics.threads = std::max(t, 1);
+      m.numerics.rolling = true;
+      const int64_t rebuilds0 = s.rebuilds, step0 = s.step;
+      auto hook = [step0](State& st) {
+        const double k = double(st.step - step0);
+        st.wall_vx[1] = 0.02 * std::min(1.0, k / 200);  // the x = 0 wall, ramped
+        if (k == 300) st.max_disp2 = std::numeric_limits<double>::infinity();
+      };
+      if (t == 0) {
+        for (int k = 0; k < 600; ++k) { hook(s); step(m, s); }
+        ref = state_hash(s);
+        ref_rebuilds = s.rebuilds - rebuilds0;
+        EXPECT_GE(ref_rebuilds, 1);
+        continue;
+      }
+      steps(m, s, 1, hook);
+      steps(m, s, 7, hook);
+      steps(m, s, 592, hook);
+      steps(m, s, 0, hook);  // nothing
+      EXPECT_EQ(s.step, step0 + 600);
+      EXPECT_EQ(s.rebuilds - rebuilds0, ref_rebuilds) << "planar=" << planar << " threads=" << t;
+      EXPECT_EQ(state_hash(s), ref) << "planar=" << planar << " threads=" << t;
+    }
+  }
+}
+
+TEST(Steps, AnExceptionOfTheHookEndsTheRunOfSteps) {
+  // thrown on thread 0 of a team of two before the sixth step: five steps done, then thrown on
+  // to the caller (an exception may not leave an OpenMP region)
+  Model m;
+  State s;
+  dense_box(m, s, 300, true);
+  m.numerics.threads = 2;
+  const int64_t step0 = s.step;
+  EXPECT_THROW(steps(m, s, 100,
+                     [&](State& st) {
+                       if (st.step == step0 + 5) throw std::runtime_error("stop");
+                     }),
+               std::runtime_error);
+  EXPECT_EQ(s.step, step0 + 5);
+  steps(m, s, 10);  // the state steps on
+  EXPECT_EQ(s.step, step0 + 15);
 }
 
 TEST(NeighborList, FindsEveryTouchingPairAsBruteForce) {
