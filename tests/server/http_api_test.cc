@@ -473,6 +473,16 @@ TEST(HttpApi, GlobalEventStreamAndDisconnect) {
   TestDaemon t(fake.fn());
   std::string first = t.submit();
   t.wait_state(first, "succeeded");
+  {
+    // the store shows the final state just before its event is published: wait for the event
+    // (replayed from the start), or the live stream below may still get it
+    auto c = t.client();
+    Collected done = collect(*c, "/api/v1/events", "0", [&](const server::SseParser::Message& m) {
+      json d = json::parse(m.data);
+      return m.event == "state" && d["state"] == "succeeded" && d["job_id"] == first;
+    });
+    ASSERT_FALSE(done.msgs.empty());
+  }
   std::string first_last_id;
   {
     auto c = t.client();
