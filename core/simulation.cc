@@ -32,9 +32,8 @@ LawParams law_params(const Model& m) {
   return p;
 }
 
-const double kNoWall = 0;
 // the most threads a step uses (the job schema allows 256)
-constexpr int kMaxThreads = 256;  // a wall velocity to read when the model has no walls
+constexpr int kMaxThreads = 256;
 
 // A barrier for the threads of a run of steps, used three times a step: each arriving thread
 // counts itself in; the last one resets the count and opens the barrier by advancing the
@@ -173,16 +172,14 @@ void planar_pair_pass(const LawParams& lp_in, double dt, std::size_t k0, std::si
 // Stage 4 of the layer's step for the grains [g0, g1): gravity, Cundall damping (eq. 7) and the
 // leapfrog update of the in-plane velocities and positions, without branches so that the
 // compiler can vectorise it (the same arithmetic as advance() for each grain). A grain attached to
-// a wall takes the wall's velocity and no spin, and keeps the contact force without gravity;
-// a blocked component keeps its velocity. Also the largest squared displacement since the last
-// list build.
+// a wall keeps the velocity it has, which the caller has set to the wall's (and no spin), and
+// keeps the contact force without gravity; a blocked component keeps its velocity. Also the
+// largest squared displacement since the last list build.
 template <bool kDamping>
 void planar_integrate(std::size_t g0, std::size_t g1, double dt, double alpha, double gx, double gy,
                       const double* __restrict mass, const double* __restrict inv_mass,
                       const double* __restrict inv_inertia, const uint8_t* __restrict blocked,
-                      const int* __restrict attached_wall,
-                      const double* __restrict wall_vx,  // at least one entry
-                      const double* __restrict wall_vy, double* __restrict fx,
+                      const int* __restrict attached_wall, double* __restrict fx,
                       double* __restrict fy, const double* __restrict tz, double* __restrict vx,
                       double* __restrict vy, double* __restrict wz, double* __restrict x,
                       double* __restrict y, double* __restrict rot_z,
@@ -196,9 +193,7 @@ void planar_integrate(std::size_t g0, std::size_t g1, double dt, double alpha, d
   };
 #pragma omp simd reduction(max : md)
   for (std::size_t i = g0; i < g1; ++i) {
-    const int aw = attached_wall[i];
-    const bool att = aw >= 0;
-    const int awc = att ? aw : 0;
+    const bool att = attached_wall[i] >= 0;
     const double m = mass[i];
     const double fxi = fx[i], fyi = fy[i];
     const double fxg = fxi + m * gx, fyg = fyi + m * gy;
@@ -209,8 +204,9 @@ void planar_integrate(std::size_t g0, std::size_t g1, double dt, double alpha, d
     const double nvx = step_v(vx[i], fxg * im, bl & kDofX);
     const double nvy = step_v(vy[i], fyg * im, bl & kDofY);
     const double nwz = step_v(wz[i], tz[i] * ii, bl & kDofRZ);
-    const double wvx = wall_vx[awc], wvy = wall_vy[awc];  // read unconditionally: no branch
-    const double vxi = att ? wvx : nvx, vyi = att ? wvy : nvy;
+    // an attached grain's velocity is its wall's, set by the caller (a gather of the wall's
+    // velocity here made the loop slower for the few attached grains)
+    const double vxi = att ? vx[i] : nvx, vyi = att ? vy[i] : nvy;
     const double wzi = att ? 0.0 : nwz;
     vx[i] = vxi; vy[i] = vyi; wz[i] = wzi;
     const double xi = x[i] + dt * vxi, yi = y[i] + dt * vyi;
@@ -561,11 +557,14 @@ void steps_impl(const Model& m, State& s, int64_t n, const StepHook* before_step
           double fz = 0, tx = 0, ty = 0;
           wall_contact(k, i, s_fx[i], s_fy[i], fz, tx, ty, s_tz[i]);
         }
+        // the attached grains of the range (m.attached_grains is sorted) take their wall's velocity
+        for (auto it = std::lower_bound(m.attached_grains.begin(), m.attached_grains.end(), g0);
+             it != m.attached_grains.end() && *it < g1; ++it) {
+          const int w = m_attached_wall[*it];
+          s_vx[*it] = s.wall_vx[w]; s_vy[*it] = s.wall_vy[w]; s_wz[*it] = 0;
+        }
         planar_integrate<kDamping>(g0, g1, dt, alpha, gx, gy, m_mass, m_inv_mass, m_inv_inertia,
-                                   m_blocked, m_attached_wall,
-                                   s.wall_vx.empty() ? &kNoWall : s.wall_vx.data(),
-                                   s.wall_vy.empty() ? &kNoWall : s.wall_vy.data(),
-                                   s_fx, s_fy, s_tz, s_vx, s_vy, s_wz, s_x, s_y, s_rot_z, s_x_ref,
+                                   m_blocked, m_attached_wall, s_fx, s_fy, s_tz, s_vx, s_vy, s_wz, s_x, s_y, s_rot_z, s_x_ref,
                                    s_y_ref, maxd2);
         continue;
       }
