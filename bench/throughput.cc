@@ -50,7 +50,7 @@ std::size_t memory_bytes(const dem::Model& m, const dem::State& s) {
     b += bytes(*v);
   const dem::PairList& p = s.pairs;
   b += bytes(p.i) + bytes(p.j) + bytes(p.part_grain) + bytes(p.part_pair) + bytes(p.cross_off) + bytes(p.cross) +
-       bytes(p.cross_in_off) + bytes(p.cross_in);
+       bytes(p.cross_in_off) + bytes(p.cross_in) + bytes(p.in_off) + bytes(p.in_k);
   for (auto* v : {&p.fs_x, &p.fs_y, &p.fs_z, &p.m_x, &p.m_y, &p.m_z, &p.m_tw, &p.n_x, &p.n_y, &p.n_z, &p.kn, &p.inv_rmin, &p.ra, &p.rb,
                   &p.f_x, &p.f_y, &p.f_z, &p.ti_x, &p.ti_y, &p.ti_z, &p.tj_x, &p.tj_y, &p.tj_z, &p.fn})
     b += bytes(*v);

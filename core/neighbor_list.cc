@@ -227,6 +227,14 @@ void fill_pair_constants(const Model& m, State& s) {
     P.ra[k] = ra;
     P.rb[k] = rb;
   }
+  // the pairs into each grain as j, by a counting sort on j (stable: ascending k per grain)
+  const std::size_t n = m.size();
+  P.in_off.assign(n + 1, 0);
+  P.in_k.resize(np);
+  for (std::size_t k = 0; k < np; ++k) ++P.in_off[P.j[k] + 1];
+  for (std::size_t g = 0; g < n; ++g) P.in_off[g + 1] += P.in_off[g];
+  g_tmp.assign(P.in_off.begin(), P.in_off.end() - 1);
+  for (std::size_t k = 0; k < np; ++k) P.in_k[g_tmp[P.j[k]]++] = static_cast<uint32_t>(k);
 }
 
 namespace {

@@ -254,7 +254,8 @@ void steps_impl(const Model& m, State& s, int64_t n, const StepHook* before_step
     if (neighbor_lists_stale(m, s)) rebuild_neighbor_lists(m, s);
     // missing (a restored state), or made for another model (a state stepped by another model,
     // or a material changed after finalize_model)
-    if (pc.kn.size() != pc.size() || pc.kn_model != m.id || pc.kn_E_c != m.material.E_c)
+    if (pc.kn.size() != pc.size() || pc.kn_model != m.id || pc.kn_E_c != m.material.E_c ||
+        pc.in_k.size() != pc.size() || pc.in_off.size() != m.size() + 1)
       fill_pair_constants(m, s);
     // a new division for a new list or thread count, and every kRebalanceSteps steps to follow
     // the threads' speeds (partition_pairs)
@@ -493,47 +494,46 @@ void steps_impl(const Model& m, State& s, int64_t n, const StepHook* before_step
     // stages 2b-4 for the thread's range
     for (int t = tid; t < S; t += nth) {
       const uint32_t g0 = P.part_grain[t], g1 = P.part_grain[t + 1];
-      // stage 2b: accumulators of the own grains from zero: first the crossing pairs into them
-      // (smaller pair indices), then the own pairs in order
-      std::fill(s_fx + g0, s_fx + g1, 0.0);
-      std::fill(s_fy + g0, s_fy + g1, 0.0);
-      std::fill(s_tz + g0, s_tz + g1, 0.0);
-      if (!kPlanar) {
-        std::fill(s_fz + g0, s_fz + g1, 0.0);
-        std::fill(s_tx + g0, s_tx + g1, 0.0);
-        std::fill(s_ty + g0, s_ty + g1, 0.0);
-      }
-      if (S > 1) {
-        for (uint32_t i = g0; i < g1; ++i)
-          for (uint32_t e = P.cross_in_off[i]; e < P.cross_in_off[i + 1]; ++e) {
-            const uint32_t k = P.cross_in[e];
-            if (kPlanar && kVectorLoops) {  // a pair apart adds zeros: no branch (as below)
-              s_fx[i] += p_f_x[k]; s_fy[i] += p_f_y[k]; s_tz[i] += p_tj_z[k];
-              continue;
-            }
-            if (p_fn[k] == 0) continue;
-            double f[3], ta[3], tb[3];
-            stored(k, f, ta, tb);
-            add_b(i, f, tb);
-          }
-      }
       if constexpr (kPlanar && kVectorLoops) {
-        // the forces and torques of the pass above, added in pair order. The pairs of one i are
-        // consecutive, and every contribution to i as a j (from a smaller i) comes before them,
-        // so i's sum is carried in registers over its pairs: the same additions in the same
-        // order, without a store and reload per pair.
+        // stage 2b (layer): each own grain's sum of the pass's forces and torques, gathered in
+        // pair order: first the pairs into it as j (smaller pair indices, from smaller i, in
+        // this range or another), then its own pairs as i (consecutive). The additions and their
+        // order are those of the scattering loop below, so the result is the same to the bit,
+        // without a store to another grain per pair (whose reload waited on the store).
+        const uint32_t* __restrict in_off = P.in_off.data();
+        const uint32_t* __restrict in_k = P.in_k.data();
         const uint32_t k1 = P.part_pair[t + 1];
-        for (uint32_t k = P.part_pair[t]; k < k1;) {
-          const uint32_t a = p_i[k];
-          double fx = s_fx[a], fy = s_fy[a], tz = s_tz[a];
-          for (; k < k1 && p_i[k] == a; ++k) {
-            const uint32_t b = p_j[k];  // b > a
-            fx -= p_f_x[k]; fy -= p_f_y[k]; tz += p_ti_z[k];
-            if (b < g1) { s_fx[b] += p_f_x[k]; s_fy[b] += p_f_y[k]; s_tz[b] += p_tj_z[k]; }
+        uint32_t k = P.part_pair[t];
+        for (uint32_t g = g0; g < g1; ++g) {
+          double fx = 0, fy = 0, tz = 0;
+          for (uint32_t e = in_off[g]; e < in_off[g + 1]; ++e) {
+            const uint32_t q = in_k[e];
+            fx += p_f_x[q]; fy += p_f_y[q]; tz += p_tj_z[q];
           }
-          s_fx[a] = fx; s_fy[a] = fy; s_tz[a] = tz;
+          for (; k < k1 && p_i[k] == g; ++k) { fx -= p_f_x[k]; fy -= p_f_y[k]; tz += p_ti_z[k]; }
+          s_fx[g] = fx; s_fy[g] = fy; s_tz[g] = tz;
         }
       } else {
+        // stage 2b: accumulators of the own grains from zero: first the crossing pairs into them
+        // (smaller pair indices), then the own pairs in order
+        std::fill(s_fx + g0, s_fx + g1, 0.0);
+        std::fill(s_fy + g0, s_fy + g1, 0.0);
+        std::fill(s_tz + g0, s_tz + g1, 0.0);
+        if (!kPlanar) {
+          std::fill(s_fz + g0, s_fz + g1, 0.0);
+          std::fill(s_tx + g0, s_tx + g1, 0.0);
+          std::fill(s_ty + g0, s_ty + g1, 0.0);
+        }
+        if (S > 1) {
+          for (uint32_t i = g0; i < g1; ++i)
+            for (uint32_t e = P.cross_in_off[i]; e < P.cross_in_off[i + 1]; ++e) {
+              const uint32_t k = P.cross_in[e];
+              if (p_fn[k] == 0) continue;
+              double f[3], ta[3], tb[3];
+              stored(k, f, ta, tb);
+              add_b(i, f, tb);
+            }
+        }
         for (uint32_t k = P.part_pair[t]; k < P.part_pair[t + 1]; ++k) {
           const uint32_t a = p_i[k], b = p_j[k];
           if (b >= g1) {  // crossing: computed in stage 2a, a's share

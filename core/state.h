@@ -28,6 +28,9 @@ struct PairList {
   // step): normal stiffness K_n = E_c 2RaRb/(Ra+Rb) (eq. 3) [N/m], 1/min(Ra,Rb) [1/m], and the
   // radii Ra of i and Rb of j [m] (read in order by the layer's vectorised pass, not gathered)
   std::vector<double> kn, inv_rmin, ra, rb;
+  // the pairs into each grain as j, in increasing pair index: in_k[in_off[g]..in_off[g+1]) (built
+  // with the constants; the layer's step gathers each grain's sum through it)
+  std::vector<uint32_t> in_off, in_k;
   double kn_E_c = 0;                   // the E_c [Pa] that kn was computed with
   uint64_t kn_model = 0;               // and the Model::id whose radii it used
   // The step's division into ranges for threads (partition_pairs, for part_threads threads; 0 =

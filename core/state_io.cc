@@ -92,6 +92,8 @@ bool deserialize_state(const std::string& bytes, State& s) {
   s.pairs.inv_rmin.clear();
   s.pairs.ra.clear();
   s.pairs.rb.clear();
+  s.pairs.in_off.clear();
+  s.pairs.in_k.clear();
   s.pairs.kn_model = 0;
   s.pairs.part_threads = 0;  // and so is the threads' division
   return r.ok && r.pos == bytes.size();
