@@ -111,9 +111,32 @@ inline void advance(double& v, double a, double dt, double alpha, bool blocked) 
   v += dt * a;
 }
 
+// The grains' data of a block of consecutive pairs, copied into contiguous arrays by scalar loads
+// and stores for the vectorised pass to read in order. The vector gathers that the pass did
+// instead (ten per pair) took longer: the block is 1.06 times faster on one thread
+// (docs/benchmarks.md). A copy through AVX-512 permutations of windows of 16 grains, made
+// for the runs of nearby indices in consecutive pairs, was slower still: the j of eight
+// consecutive pairs lie in three or more such runs.
+struct PairBlock {
+  static constexpr std::size_t kSize = 128;  // pairs; the block's 10 arrays, 10 KiB, stay in L1
+  double xa[kSize], ya[kSize], vxa[kSize], vya[kSize], wa[kSize];  // of i
+  double xb[kSize], yb[kSize], vxb[kSize], vyb[kSize], wb[kSize];  // of j
+  // pairs [0, n) of the block, with indices pi, pj; not vectorised (that would gather again)
+  __attribute__((noinline, optimize("no-tree-vectorize"))) void fill(
+      std::size_t n, const uint32_t* __restrict pi, const uint32_t* __restrict pj,
+      const double* __restrict x, const double* __restrict y, const double* __restrict vx,
+      const double* __restrict vy, const double* __restrict wz) {
+    for (std::size_t q = 0; q < n; ++q) {
+      const uint32_t a = pi[q], b = pj[q];
+      xa[q] = x[a]; ya[q] = y[a]; vxa[q] = vx[a]; vya[q] = vy[a]; wa[q] = wz[a];
+      xb[q] = x[b]; yb[q] = y[b]; vxb[q] = vx[b]; vyb[q] = vy[b]; wb[q] = wz[b];
+    }
+  }
+};
+
 // Stage 2 of the layer's step for the pairs [k0, k1): the planar contact law (eqs. 1-6) of every
 // pair, written without branches so that the compiler can vectorise the loop (the grains' data
-// gathered by index, the pair's data contiguous). A pair that is apart gets U = 0 and zero
+// copied per block of pairs, PairBlock, the pair's data contiguous). A pair that is apart gets U = 0 and zero
 // history, hence zero force and torques: eq. 1's "no tension" and the loss of its history.
 // Outputs per pair: fn, the force on j (fx, fy) and the torques about z on i (ti) and j (tj);
 // they are added to the grains afterwards, in pair order, by the caller. For a pair in contact
@@ -135,35 +158,39 @@ void planar_pair_pass(const LawParams& lp_in, double dt, std::size_t k0, std::si
   lp.rolling_min_radius = kMinRadius;
   double mo = maxov;
   int64_t nc = 0;
-  // no pair writes what another reads; the max and the count are the only reductions
+  alignas(64) PairBlock blk;
+  for (std::size_t kb = k0; kb < k1; kb += PairBlock::kSize) {
+    const std::size_t nb = std::min(PairBlock::kSize, k1 - kb);
+    blk.fill(nb, pi + kb, pj + kb, x, y, vx, vy, wz);
+    // no pair writes what another reads; the max and the count are the only reductions
 #pragma omp simd reduction(max : mo) reduction(+ : nc)
-  for (std::size_t k = k0; k < k1; ++k) {
-    // signed 32-bit indices: the gathers take them as they are (grain counts fit in int32)
-    const int32_t a = static_cast<int32_t>(pi[k]), b = static_cast<int32_t>(pj[k]);
-    const double ra = pra[k], rb = prb[k];
-    const double dx = x[b] - x[a], dy = y[b] - y[a];
-    const double d2 = dx * dx + dy * dy;
-    const double rs = ra + rb;
-    const bool c = d2 < rs * rs;
-    const double d = std::sqrt(d2);
-    const double inv = 1.0 / d;
-    const double U = c ? rs - d : 0.0;
-    const double ft0 = ft[k], mz0 = mz[k];
-    double t = c ? ft0 : 0.0, mm = c ? mz0 : 0.0;
-    double fxk, fyk, ta, tb;
-    fn[k] = planar_contact_kn<kRolling>(lp, lp.tan_mu, kn[k], dx * inv, dy * inv, U, ra, rb,
-                                        vx[b] - vx[a], vy[b] - vy[a], wz[a], wz[b], dt, t, mm,
-                                        fxk, fyk, ta, tb);
-    // a pair apart stores exact zeros (the clamp to [-0, 0] may leave -0.0), so that its history
-    // is byte for byte that of the scalar path
-    ft[k] = c ? t : 0.0;
-    mz[k] = c ? mm : 0.0;
-    fx[k] = c ? fxk : 0.0;
-    fy[k] = c ? fyk : 0.0;
-    ti[k] = c ? ta : 0.0;
-    tj[k] = c ? tb : 0.0;
-    mo = std::max(mo, U * inv_rmin[k]);
-    nc += c;
+    for (std::size_t q = 0; q < nb; ++q) {
+      const std::size_t k = kb + q;
+      const double ra = pra[k], rb = prb[k];
+      const double dx = blk.xb[q] - blk.xa[q], dy = blk.yb[q] - blk.ya[q];
+      const double d2 = dx * dx + dy * dy;
+      const double rs = ra + rb;
+      const bool c = d2 < rs * rs;
+      const double d = std::sqrt(d2);
+      const double inv = 1.0 / d;
+      const double U = c ? rs - d : 0.0;
+      const double ft0 = ft[k], mz0 = mz[k];
+      double t = c ? ft0 : 0.0, mm = c ? mz0 : 0.0;
+      double fxk, fyk, ta, tb;
+      fn[k] = planar_contact_kn<kRolling>(lp, lp.tan_mu, kn[k], dx * inv, dy * inv, U, ra, rb,
+                                          blk.vxb[q] - blk.vxa[q], blk.vyb[q] - blk.vya[q],
+                                          blk.wa[q], blk.wb[q], dt, t, mm, fxk, fyk, ta, tb);
+      // a pair apart stores exact zeros (the clamp to [-0, 0] may leave -0.0), so that its history
+      // is byte for byte that of the scalar path
+      ft[k] = c ? t : 0.0;
+      mz[k] = c ? mm : 0.0;
+      fx[k] = c ? fxk : 0.0;
+      fy[k] = c ? fyk : 0.0;
+      ti[k] = c ? ta : 0.0;
+      tj[k] = c ? tb : 0.0;
+      mo = std::max(mo, U * inv_rmin[k]);
+      nc += c;
+    }
   }
   maxov = mo;
   ncont += nc;
