@@ -5,17 +5,71 @@
 // machine each of two threads is busy for half the one-thread time.
 //
 //   dem_bench_thread_cost [N=20000] [ITERATIONS=20000]
+//   dem_bench_thread_cost sync [ITERATIONS=200000]
+// sync: the cost of meeting on two threads, per use [us]: an empty OpenMP region (its fork and
+// join, as a step per region paid) and a spinning barrier inside one region (as core/simulation.cc
+// meets three times a step).
 // Prints, per thread count, the wall time per iteration and each thread's busy time [us], and
 // the ratio busy(2 threads) / (busy(1 thread) / 2). Run two copies pinned to different cores
 // (taskset) to see the same loop in separate processes.
 #include <omp.h>
 
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 #include <vector>
 
+namespace {
+
+// a reusable spinning barrier of the kind core/simulation.cc uses (without its yield)
+struct Barrier {
+  std::atomic<int> count{0}, gen{0};
+  void wait(int n) {
+    const int g = gen.load(std::memory_order_relaxed);
+    if (count.fetch_add(1, std::memory_order_acq_rel) + 1 == n) {
+      count.store(0, std::memory_order_relaxed);
+      gen.store(g + 1, std::memory_order_release);
+      return;
+    }
+    while (gen.load(std::memory_order_acquire) == g) {
+#if defined(__x86_64__) || defined(__i386__)
+      __builtin_ia32_pause();
+#endif
+    }
+  }
+};
+
+int sync_cost(int iters) {
+  for (int round = 0; round < 3; ++round) {
+    const double t0 = omp_get_wtime();
+    for (int i = 0; i < iters; ++i) {
+#pragma omp parallel num_threads(2)
+      { asm volatile(""); }
+    }
+    const double t1 = omp_get_wtime();
+    Barrier b;
+#pragma omp parallel num_threads(2)
+    for (int i = 0; i < iters; ++i) b.wait(omp_get_num_threads());
+    const double t2 = omp_get_wtime();
+    std::printf("round %d: empty OpenMP region (fork and join) %.3f us, spinning barrier %.3f us\n",
+                round + 1, 1e6 * (t1 - t0) / iters, 1e6 * (t2 - t1) / iters);
+  }
+  return 0;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  if (argc > 1 && std::string(argv[1]) == "sync") {
+    const int iters = argc > 2 ? std::atoi(argv[2]) : 200000;
+    if (iters <= 0) {
+      std::fprintf(stderr, "usage: dem_bench_thread_cost sync [ITERATIONS>0]\n");
+      return 2;
+    }
+    return sync_cost(iters);
+  }
   const int n = argc > 1 ? std::atoi(argv[1]) : 20000;
   const int iters = argc > 2 ? std::atoi(argv[2]) : 20000;
   if (n <= 0 || iters <= 0) {
