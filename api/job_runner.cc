@@ -22,6 +22,7 @@
 #include "api/job_schema.h"
 #include "api/json_arrays.h"
 #include "api/side_by_side.h"
+#include "api/thread_chooser.h"
 #include "api/packing_io.h"
 #include "api/result_file.h"
 #include "core/analysis_chains.h"
@@ -159,7 +160,10 @@ class Runner {
   std::string push();
   std::string rebuild_trimmed();
   std::string run_box();
-  std::string chunk(const dem::Model& m, int64_t steps);
+  std::string chunk(dem::Model& m, int64_t steps);
+  // n steps of m (a model of S_), with hook, on the thread count that the chooser picks when
+  // the runner chooses the threads itself (adapt_), else on threads_
+  void advance(dem::Model& m, int64_t n, const dem::StepHook& hook = nullptr);
   void record(const dem::Model& m);
   std::string take_frame(const dem::Model& m);
   void progress(const std::string& phase, double frac, bool force = false);
@@ -226,6 +230,8 @@ class Runner {
   int settle_stage_ = 0;              // 0 deposition under increased gravity, 1 at 1 g
   int64_t removed_ = 0;
   int threads_ = 1;
+  bool adapt_ = false;  // the runner chose threads_ (> 1) itself: chooser_ picks 1 or threads_
+  ThreadChooser chooser_{1};
   double wall_ramp_ = 0;  // params.wall_ramp [-], read at the start of push()
   std::vector<double> trim_x_, trim_y_, trim_r_;  // grains kept by the trim [m]
   dem::GuardState guard_;
@@ -262,8 +268,16 @@ void Runner::progress(const std::string& phase, double frac, bool force) {
   cb_.on_progress(p);
 }
 
-std::string Runner::chunk(const dem::Model& m, int64_t steps) {
-  dem::steps(m, S_.state, steps);
+void Runner::advance(dem::Model& m, int64_t n, const dem::StepHook& hook) {
+  const int t = adapt_ ? chooser_.next() : threads_;
+  m.numerics.threads = t;
+  const auto t0 = Clock::now();
+  dem::steps(m, S_.state, n, hook);
+  if (adapt_) chooser_.report(t, n, std::chrono::duration<double>(Clock::now() - t0).count());
+}
+
+std::string Runner::chunk(dem::Model& m, int64_t steps) {
+  advance(m, steps);
   total_steps_ += steps;
   return dem::check_stability(m, S_.state, guard_);
 }
@@ -606,7 +620,7 @@ std::string Runner::settle() {
   const int gi = S_.settle.numerics.guard_interval;
   if (s.step == 0) dem::choose_time_step(settle_stage_ == 0 ? heavy : S_.settle, s);
   while (true) {
-    const dem::Model& m = settle_stage_ == 0 ? heavy : S_.settle;
+    dem::Model& m = settle_stage_ == 0 ? heavy : S_.settle;
     std::string err = chunk(m, gi);
     if (!err.empty()) return "settling: " + err;
     if (cancelled()) return "";
@@ -667,7 +681,7 @@ std::string Runner::rebuild_trimmed() {
 
 std::string Runner::push() {
   dem::State& s = S_.state;
-  const dem::Model& m = S_.push;
+  dem::Model& m = S_.push;
   const json& p = job_["params"];
   const double v = p["wall_velocity"].get<double>() * mode_sign();
   wall_ramp_ = p.value("wall_ramp", 0.0);  // absent in jobs checkpointed before it existed
@@ -696,7 +710,7 @@ std::string Runner::push() {
     const double du = (target - u_over_h()) * S_.h;
     int64_t n = static_cast<int64_t>(std::ceil(du / (std::abs(v) * s.dt) - 1e-9));
     n = std::max<int64_t>(1, std::min<int64_t>(n, gi));
-    dem::steps(m, s, n, [&](dem::State& st) { st.wall_vx[S_.wall] = v * ramp(u_over_h()); });
+    advance(m, n, [&](dem::State& st) { st.wall_vx[S_.wall] = v * ramp(u_over_h()); });
     total_steps_ += n;
     if (s.step % gi < n) {
       std::string err = dem::check_stability(m, s, guard_);
@@ -721,7 +735,7 @@ std::string Runner::push() {
 
 std::string Runner::run_box() {
   dem::State& s = S_.state;
-  const dem::Model& m = S_.push;
+  dem::Model& m = S_.push;
   const double every = job_["output"]["series_every"];
   const int gi = m.numerics.guard_interval;
   if (s.step == 0) {
@@ -849,6 +863,10 @@ RunResult Runner::run() {
                           : (S_.push.size() < kParallelFrom ? 1 : std::max(1, opt_.threads));
   S_.settle.numerics.threads = S_.push.numerics.threads = threads;
   threads_ = threads;
+  // threads of the runner's choice: one or all of them, whichever runs faster now (the machine
+  // may be busy with other work: thread_chooser.h)
+  adapt_ = job_["numerics"]["threads"].get<int>() <= 0 && threads > 1;
+  chooser_ = ThreadChooser(threads);
   bool resumed = false;
   if (opt_.resume) resumed = restore();
   if (!box_) {
@@ -884,6 +902,10 @@ RunResult Runner::run() {
   json sum = {{"steps", total_steps_}, {"particles", n}, {"wall_s", fin(el)},
               {"particle_steps_per_s", el > 0 ? fin(total_steps_ * double(n) / el) : 0.0},
               {"step_variant", dem::step_variant(S_.push)}, {"threads", threads},
+              {"thread_choice", adapt_ ? json{{"steps_on_1", chooser_.steps_on_one()},
+                                              {"steps_on_max", chooser_.steps_on_max()},
+                                              {"switches", chooser_.switches()}}
+                                       : json(nullptr)},
               {"omp_env", omp_env()},
               {"dt_s", fin(S_.state.dt)}, {"resumed", resumed}, {"frames", next_frame_}};
   if (!box_) {
