@@ -10,15 +10,7 @@ cd "$here"
 rounds=${1:-3}
 short=${2:-1000}
 long=${3:-300000}
-cmake --build build -j2 --target dem > /dev/null
-tmp=$(mktemp -d)
-busy=""
-cleanup() { [ -z "$busy" ] || kill "$busy" 2> /dev/null || true; rm -rf "$tmp"; }
-trap cleanup EXIT
-if [ "${BUSY:-0}" = 1 ]; then
-  sh -c 'while :; do :; done' &
-  busy=$!
-fi
+source bench/lib/job_bench.sh  # builds dem; $tmp; BUSY=1: a busy loop beside the jobs
 echo '{"scene": "earth_pressure"}' > "$tmp/job.json"
 : > "$tmp/times.csv"
 for r in $(seq "$rounds"); do

@@ -9,15 +9,7 @@ set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$here"
 rounds=${1:-1}
-cmake --build build -j2 --target dem > /dev/null
-tmp=$(mktemp -d)
-busy=""
-cleanup() { [ -z "$busy" ] || kill "$busy" 2> /dev/null || true; rm -rf "$tmp"; }
-trap cleanup EXIT
-if [ "${BUSY:-0}" = 1 ]; then
-  sh -c 'while :; do :; done' &
-  busy=$!
-fi
+source bench/lib/job_bench.sh  # builds dem; $tmp; BUSY=1: a busy loop beside the jobs
 echo '{"scene": "earth_pressure", "numerics": {"threads": 2}}' > "$tmp/two.json"
 echo '{"scene": "earth_pressure"}' > "$tmp/choice.json"
 echo '{"scene": "earth_pressure", "numerics": {"threads": 1}}' > "$tmp/one.json"
