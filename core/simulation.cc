@@ -118,9 +118,10 @@ inline void advance(double& v, double a, double dt, double alpha, bool blocked) 
 // for the runs of nearby indices in consecutive pairs, was slower still: the j of eight
 // consecutive pairs lie in three or more such runs.
 struct PairBlock {
-  static constexpr std::size_t kSize = 128;  // pairs; the block's 10 arrays, 10 KiB, stay in L1
-  double xa[kSize], ya[kSize], vxa[kSize], vya[kSize], wa[kSize];  // of i
-  double xb[kSize], yb[kSize], vxb[kSize], vyb[kSize], wb[kSize];  // of j
+  static constexpr std::size_t kSize = 128;  // pairs; the block's 6 arrays, 6 KiB, stay in L1
+  // j's position and velocity relative to i's [m, m/s] (the differences the pass takes, computed
+  // here: fewer stores), and the two spins [1/s]
+  double dx[kSize], dy[kSize], dvx[kSize], dvy[kSize], wa[kSize], wb[kSize];
   // pairs [0, n) of the block, with indices pi, pj; not vectorised (that would gather again)
   __attribute__((noinline, optimize("no-tree-vectorize"))) void fill(
       std::size_t n, const uint32_t* __restrict pi, const uint32_t* __restrict pj,
@@ -128,8 +129,9 @@ struct PairBlock {
       const double* __restrict vy, const double* __restrict wz) {
     for (std::size_t q = 0; q < n; ++q) {
       const uint32_t a = pi[q], b = pj[q];
-      xa[q] = x[a]; ya[q] = y[a]; vxa[q] = vx[a]; vya[q] = vy[a]; wa[q] = wz[a];
-      xb[q] = x[b]; yb[q] = y[b]; vxb[q] = vx[b]; vyb[q] = vy[b]; wb[q] = wz[b];
+      dx[q] = x[b] - x[a]; dy[q] = y[b] - y[a];
+      dvx[q] = vx[b] - vx[a]; dvy[q] = vy[b] - vy[a];
+      wa[q] = wz[a]; wb[q] = wz[b];
     }
   }
 };
@@ -167,7 +169,7 @@ void planar_pair_pass(const LawParams& lp_in, double dt, std::size_t k0, std::si
     for (std::size_t q = 0; q < nb; ++q) {
       const std::size_t k = kb + q;
       const double ra = pra[k], rb = prb[k];
-      const double dx = blk.xb[q] - blk.xa[q], dy = blk.yb[q] - blk.ya[q];
+      const double dx = blk.dx[q], dy = blk.dy[q];
       const double d2 = dx * dx + dy * dy;
       const double rs = ra + rb;
       const bool c = d2 < rs * rs;
@@ -178,8 +180,8 @@ void planar_pair_pass(const LawParams& lp_in, double dt, std::size_t k0, std::si
       double t = c ? ft0 : 0.0, mm = c ? mz0 : 0.0;
       double fxk, fyk, ta, tb;
       fn[k] = planar_contact_kn<kRolling>(lp, lp.tan_mu, kn[k], dx * inv, dy * inv, U, ra, rb,
-                                          blk.vxb[q] - blk.vxa[q], blk.vyb[q] - blk.vya[q],
-                                          blk.wa[q], blk.wb[q], dt, t, mm, fxk, fyk, ta, tb);
+                                          blk.dvx[q], blk.dvy[q], blk.wa[q], blk.wb[q], dt, t,
+                                          mm, fxk, fyk, ta, tb);
       // a pair apart stores exact zeros (the clamp to [-0, 0] may leave -0.0), so that its history
       // is byte for byte that of the scalar path
       ft[k] = c ? t : 0.0;
