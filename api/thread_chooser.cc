@@ -30,8 +30,10 @@ void ThreadChooser::report(int threads, int64_t steps, double seconds) {
       return;
     }
   }
-  tried_ = 0;
-  if (timed) before_ = t;
+  if (timed) {
+    tried_ = 0;  // (a try waits over untimed short runs for a timed run after it)
+    before_ = t;
+  }
   if (++since_try_ >= kProbeEvery) trying_ = true;
 }
 

@@ -272,13 +272,19 @@ void partition_pairs(const Model& m, State& s, int threads) {
   // need not run at the same speed, and ours drift apart for minutes at a time
   // (bench/core_speeds.sh); a fixed equal share makes the faster wait for the slower at every
   // step.
-  std::vector<double> share = adapt_shares(P.part_share, P.part_busy, T);
-  P.part_share = share;
-  P.part_busy.assign(T, 0.0);
-  // the pass: shares of the pair count, following the threads' speeds in the pass alone
-  std::vector<double> share_pass = adapt_shares(P.part_share_pass, P.part_busy_pass, T);
-  P.part_share_pass = share_pass;
-  P.part_busy_pass.assign(T, 0.0);
+  // One thread keeps the shares and busy times of the last division for several threads, so
+  // that a return to them (the runner switches counts: api/thread_chooser.h) starts from what
+  // they had learnt rather than from equal shares.
+  std::vector<double> share, share_pass;
+  if (T > 1) {
+    share = adapt_shares(P.part_share, P.part_busy, T);
+    P.part_share = share;
+    P.part_busy.assign(T, 0.0);
+    // the pass: shares of the pair count, following the threads' speeds in the pass alone
+    share_pass = adapt_shares(P.part_share_pass, P.part_busy_pass, T);
+    P.part_share_pass = share_pass;
+    P.part_busy_pass.assign(T, 0.0);
+  }
   P.part_pass.assign(T + 1, 0);
   P.part_pass[T] = static_cast<uint32_t>(np);
   double cum_pass = 0;

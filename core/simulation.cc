@@ -45,6 +45,9 @@ constexpr int kMaxThreads = 256;
 // thread of this step, may need it).
 class SpinBarrier {
  public:
+  // spin_limit: pauses before a waiter yields (set once: omp_get_num_procs() makes a system
+  // call each time)
+  explicit SpinBarrier(int spin_limit) : spin_limit_(spin_limit) {}
   // n: the number of threads that meet (omp_get_num_threads(), which may be fewer than asked)
   void wait(int n) {
     if (n <= 1) return;
@@ -54,9 +57,8 @@ class SpinBarrier {
       gen_.store(gen + 1, std::memory_order_release);
       return;
     }
-    const int spin_limit = n > omp_get_num_procs() ? 64 : kSpins;
     for (int spins = 0; gen_.load(std::memory_order_acquire) == gen;) {
-      if (spins < spin_limit) {
+      if (spins < spin_limit_) {
         ++spins;
 #if defined(__x86_64__) || defined(__i386__)
         __builtin_ia32_pause();
@@ -67,8 +69,11 @@ class SpinBarrier {
     }
   }
 
+  static constexpr int kSpins = 1 << 10;  // the spin limit when each thread has a core
+  static constexpr int kSpinsShared = 64;  // when there are more threads than cores
+
  private:
-  static constexpr int kSpins = 1 << 10;
+  const int spin_limit_;
   std::atomic<int> count_{0};
   std::atomic<int> gen_{0};
 };
@@ -122,7 +127,8 @@ struct PairBlock {
   // j's position and velocity relative to i's [m, m/s] (the differences the pass takes, computed
   // here: fewer stores), and the two spins [1/s]
   double dx[kSize], dy[kSize], dvx[kSize], dvy[kSize], wa[kSize], wb[kSize];
-  // pairs [0, n) of the block, with indices pi, pj; not vectorised (that would gather again)
+  // pairs [0, n) of the block, with indices pi, pj; not vectorised (that would gather again:
+  // the attribute is GCC's, the compiler of this project's Debian toolchain)
   __attribute__((noinline, optimize("no-tree-vectorize"))) void fill(
       std::size_t n, const uint32_t* __restrict pi, const uint32_t* __restrict pj,
       const double* __restrict x, const double* __restrict y, const double* __restrict vx,
@@ -300,7 +306,8 @@ void steps_impl(const Model& m, State& s, int64_t n, const StepHook* before_step
 
   // the threads' meeting point; a spinning barrier, since the OpenMP one makes a futex system
   // call at every use
-  SpinBarrier barrier;
+  SpinBarrier barrier(T > 1 && T > omp_get_num_procs() ? SpinBarrier::kSpinsShared
+                                                       : SpinBarrier::kSpins);
   // the step's body for thread tid of nth; one thread runs it without entering an OpenMP region
   // (whose join also makes a system call). tid and nth are passed in: called directly,
   // omp_get_thread_num() would be that of an enclosing parallel region of the caller's, if any.
@@ -518,7 +525,7 @@ void steps_impl(const Model& m, State& s, int64_t n, const StepHook* before_step
       }
     }
     const double t_wait = S > 1 ? omp_get_wtime() : 0.0;
-    if (nth > 1) barrier.wait(nth);
+    barrier.wait(nth);
     const double t_resume = S > 1 ? omp_get_wtime() : 0.0;
     // stages 2b-4 for the thread's range
     for (int t = tid; t < S; t += nth) {

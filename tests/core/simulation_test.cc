@@ -210,8 +210,9 @@ TEST(Determinism, OneThreadStepsInsideTheCallersParallelRegion) {
 
 TEST(Determinism, StepsAsRepeatedStepWithAHookOnAnyThreadCount) {
   // steps(n, hook) must give bitwise the state of n times (hook, step()), on one thread and on
-  // one team of 2 and 3 threads: the hook moves a wall and, once, forces a list rebuild, which
-  // thread 0 then does inside the team; run in pieces of 1, 7 and the rest
+  // one team of 2 and 3 threads: the hook moves a wall that three grains ride on and, once,
+  // forces a list rebuild, which thread 0 then does inside the team; run in pieces of 1, 7 and
+  // the rest
   for (bool planar : {true, false}) {
     uint64_t ref = 0;
     int64_t ref_rebuilds = 0;
@@ -219,6 +220,10 @@ TEST(Determinism, StepsAsRepeatedStepWithAHookOnAnyThreadCount) {
       Model m;
       State s;
       dense_box(m, s, planar ? 800 : 400, planar);
+      // three grains ride on the moving wall (first, middle, last: in different threads' ranges)
+      for (std::size_t i : {std::size_t{0}, m.size() / 2, m.size() - 1}) m.attached_wall[i] = 1;
+      finalize_or_fail(m);
+      ASSERT_EQ(m.attached_grains.size(), 3u);
       m.numerics.threads = std::max(t, 1);
       m.numerics.rolling = true;
       const int64_t rebuilds0 = s.rebuilds, step0 = s.step;

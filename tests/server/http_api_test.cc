@@ -477,11 +477,13 @@ TEST(HttpApi, GlobalEventStreamAndDisconnect) {
     // the store shows the final state just before its event is published: wait for the event
     // (replayed from the start), or the live stream below may still get it
     auto c = t.client();
-    Collected done = collect(*c, "/api/v1/events", "0", [&](const server::SseParser::Message& m) {
+    bool seen = false;
+    collect(*c, "/api/v1/events", "0", [&](const server::SseParser::Message& m) {
       json d = json::parse(m.data);
-      return m.event == "state" && d["state"] == "succeeded" && d["job_id"] == first;
+      seen = m.event == "state" && d["state"] == "succeeded" && d["job_id"] == first;
+      return seen;
     });
-    ASSERT_FALSE(done.msgs.empty());
+    ASSERT_TRUE(seen);
   }
   std::string first_last_id;
   {
