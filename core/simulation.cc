@@ -257,9 +257,9 @@ void planar_integrate(std::size_t g0, std::size_t g1, double dt, double alpha, d
 // before each. One thread runs them without an OpenMP region. T threads form one team for the n
 // steps: at each step thread 0 alone calls before_step and does the serial stages (1 and 5)
 // while the others wait, and the threads meet three times a step at a spinning barrier (before
-// the step, inside it, after it). A region per step cost its fork and join, about 3 us on this
-// machine against 0.2 us for a barrier (docs/benchmarks.md), a tenth of the seed scene's step
-// on two threads.
+// the step, inside it, after it). A region per step cost its fork and join, 2.6-2.7 us on this
+// machine against 0.03-0.05 us for a barrier (dem_bench_thread_cost sync), about a tenth of the
+// seed scene's step on two threads.
 //
 // One step for any number of threads T. The grains are divided into T contiguous ranges, each
 // with the pairs whose i it holds (PairList::part_*, made by partition_pairs), and thread t takes
