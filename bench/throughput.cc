@@ -2,7 +2,9 @@
 //
 //   dem_bench_throughput scene  [--d50 0.005] [--count N] [--steps S] [--threads 1,2] [--main-only 1]
 //       the seed scene: settle, then push the wall; times S push steps per thread count
-//       (--main-only 1: skip the forced-3D and no-rolling rows, for profiling)
+//       (--main-only 1: skip the forced-3D and no-rolling rows, for profiling; --packing FILE:
+//       push the settled free grains of FILE, a result .h5's first frame or a CSV x,y,z,r,
+//       instead of settling, e.g. the d50 = 1 mm body of scripts/validation.sh's d1_v01 run)
 //   dem_bench_throughput scaling [--n 1000,10000,100000] [--steps S]
 //       dense random packings, one-grain layer and 3D box, rolling on and off
 // Output: one CSV row per measurement on stdout (with a header), progress on stderr. Each
@@ -15,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "api/packing_io.h"
 #include "core/generate.h"
 #include "core/model.h"
 #include "core/neighbor_list.h"
@@ -111,6 +114,7 @@ int main(int argc, char** argv) {
   double skin = 0;
   bool pwave = false;  // dt = 0.5 x P-wave estimate (YADE's rule in bench/yade/compare.sh)
   bool main_only = false;
+  std::string packing;  // --packing: a settled packing (api/packing_io.h) instead of the cache
   std::vector<long> threads = {1, 2}, ns = {1000, 10000, 100000};
   for (int i = 2; i + 1 < argc; i += 2) {
     std::string a = argv[i], v = argv[i + 1];
@@ -122,6 +126,7 @@ int main(int argc, char** argv) {
     else if (a == "--skin") skin = std::atof(v.c_str());
     else if (a == "--pwave") pwave = v == "1";
     else if (a == "--main-only") main_only = v == "1";
+    else if (a == "--packing") packing = v;
   }
   std::printf("case,variant,grains,threads,contacts_per_grain,particle_steps_per_s,bytes_per_grain\n");
   if (mode == "scene") {
@@ -136,7 +141,18 @@ int main(int argc, char** argv) {
     // lines "x,y,r,kind": kind 0 a free grain, 1 a bottom grain, 2 a wall grain (the boundary
     // grains are rebuilt by the scene; they are in the file for bench/yade/compare.sh)
     std::snprintf(cache, sizeof cache, "/tmp/demd_bench_packing_v3_%g_%zu.csv", d50, p.count);
-    if (FILE* f = std::fopen(cache, "r")) {
+    if (!packing.empty()) {
+      // the free grains of a packing file: a result file's first frame (the settled body at the
+      // start of the push) or a CSV x,y,z,r; the scene places its boundary grains around them
+      api::Packing pk;
+      std::string perr;
+      const bool h5 = packing.size() > 3 && packing.compare(packing.size() - 3, 3, ".h5") == 0;
+      if (!(h5 ? api::read_packing_h5(packing, &pk, &perr, -2) : api::read_packing_csv(packing, &pk, &perr))) {
+        std::fprintf(stderr, "--packing: %s\n", perr.c_str());
+        return 1;
+      }
+      p.given_x = pk.x; p.given_y = pk.y; p.given_r = pk.r;
+    } else if (FILE* f = std::fopen(cache, "r")) {
       double x, y, r;
       int kind;
       while (std::fscanf(f, "%lf,%lf,%lf,%d", &x, &y, &r, &kind) == 4) {
