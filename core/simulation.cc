@@ -677,9 +677,20 @@ void steps_impl(const Model& m, State& s, int64_t n, const StepHook* before_step
       const uint32_t w = WP.w[k];
       s.wall_fx[w] -= WP.f_x[k]; s.wall_fy[w] -= WP.f_y[k]; s.wall_fz[w] -= WP.f_z[k];
     }
-    for (uint32_t i : m.attached_grains) {
-      const int w = m.attached_wall[i];
-      s.wall_fx[w] += s.fx[i]; s.wall_fy[w] += s.fy[i]; s.wall_fz[w] += s.fz[i];
+    // the attached grains' forces, in order; a run of grains on the same wall (the scene's
+    // rows are runs) is summed in registers: the same additions in the same order as one at a
+    // time into the wall's sums in memory, whose store-to-load latency made this loop about 4
+    // times slower (0.8 us a step for the seed scene's 200 boundary grains)
+    const uint32_t* att = m.attached_grains.data();
+    const std::size_t na = m.attached_grains.size();
+    for (std::size_t q = 0; q < na;) {
+      const int w = m.attached_wall[att[q]];
+      double fx = s.wall_fx[w], fy = s.wall_fy[w], fz = s.wall_fz[w];
+      for (; q < na && m.attached_wall[att[q]] == w; ++q) {
+        const uint32_t i = att[q];
+        fx += s.fx[i]; fy += s.fy[i]; fz += s.fz[i];
+      }
+      s.wall_fx[w] = fx; s.wall_fy[w] = fy; s.wall_fz[w] = fz;
     }
     for (std::size_t w = 0; w < nw; ++w) {
       s.wall_dx[w] += dt * s.wall_vx[w];
