@@ -585,6 +585,8 @@ std::string Runner::setup() {
   ep.settle_friction_deg = p["settle_friction_deg"];
   ep.settle_damping = p["settle_damping"];
   ep.wall_grain_clearance = p["wall_grain_clearance"];
+  ep.side_walls_depth = p.value("layer", std::string("planar")) == "walls"
+                            ? p.value("layer_depth", 1.5) * ep.d50 : 0.0;
   ep.bottom_grain_diameter = p["bottom_grain_diameter"];
   ep.material = material_from(p["material"]);
   ep.numerics = numerics_from(n);

@@ -40,6 +40,22 @@ std::string build_earth_pressure(const EarthPressureParams& p, EarthPressureScen
   bottom.surface = wall.surface = surf;
   bottom.friction_deg = wall.friction_deg = p.wall_friction_deg;
   m.walls = {bottom, wall, far};
+  const double depth = p.side_walls_depth;
+  if (depth > 0) {
+    // the layer as a slab of 3D spheres between two smooth planes (the paper's "specimen depth
+    // equal to the sphere size" read as walls; the planar layer is the default)
+    if (depth < 1.5 * p.d50 * (1 - 1e-12)) return "side_walls_depth must be at least the largest diameter 1.5 d50";
+    Wall front, back;
+    front.name = "front";
+    front.point[2] = -0.5 * depth;
+    front.normal[0] = 0; front.normal[1] = 0; front.normal[2] = 1;
+    back.name = "back";
+    back.point[2] = 0.5 * depth;
+    back.normal[0] = 0; back.normal[1] = 0; back.normal[2] = -1;
+    front.friction_deg = back.friction_deg = 0;
+    m.walls.push_back(front);
+    m.walls.push_back(back);
+  }
 
   const double rb = 0.5 * p.d50;  // boundary grains: diameter d50
   S.x_inner = 0;
@@ -65,7 +81,7 @@ std::string build_earth_pressure(const EarthPressureParams& p, EarthPressureScen
   const std::size_t nboundary = m.size();
 
   // free grains: given, or generated at random in a tall box above the bottom
-  std::vector<double> gx, gy, gr;
+  std::vector<double> gx, gy, gz, gr;
   if (!p.given_r.empty()) {
     gx = p.given_x; gy = p.given_y; gr = p.given_r;
     for (std::size_t i = 0; i < gr.size(); ++i) {
@@ -87,21 +103,22 @@ std::string build_earth_pressure(const EarthPressureParams& p, EarthPressureScen
     gp.r_hi = 0.75 * p.d50;
     gp.lo[0] = S.x_inner; gp.hi[0] = p.length;
     gp.lo[1] = S.y_inner; gp.hi[1] = S.y_inner + gen_height;
-    gp.lo[2] = -p.d50; gp.hi[2] = p.d50;
-    gp.planar = true;
+    gp.lo[2] = depth > 0 ? -0.5 * depth : -p.d50;
+    gp.hi[2] = depth > 0 ? 0.5 * depth : p.d50;
+    gp.planar = !(depth > 0);
     gp.seed = p.seed;
     Generated g = generate_grains(gp);
     if (!g.error.empty()) return g.error;
-    gx = g.x; gy = g.y; gr = g.r;
+    gx = g.x; gy = g.y; gz = g.z; gr = g.r;
   }
-  for (std::size_t i = 0; i < gr.size(); ++i) add_sphere(m, gr[i], kDofPlanar);
+  for (std::size_t i = 0; i < gr.size(); ++i) add_sphere(m, gr[i], depth > 0 ? 0 : kDofPlanar);
 
   double ymax = 0;
   for (std::size_t i = 0; i < gy.size(); ++i) ymax = std::max(ymax, gy[i] + gr[i]);
   const double umax = p.u_over_h_end * p.height;
   m.domain_lo[0] = -umax - 0.1 * p.length; m.domain_hi[0] = p.length + 0.05;
   m.domain_lo[1] = -0.05;                  m.domain_hi[1] = std::max(ymax, p.height) * 2 + 0.1;
-  m.domain_lo[2] = -p.d50;                 m.domain_hi[2] = p.d50;
+  m.domain_lo[2] = -std::max(p.d50, depth); m.domain_hi[2] = std::max(p.d50, depth);
 
   // settling model: the same grains with settle friction and no contact moments
   Model settle = m;
@@ -126,7 +143,10 @@ std::string build_earth_pressure(const EarthPressureParams& p, EarthPressureScen
     const double y0 = db + p.wall_grain_clearance * p.d50 + rb;
     for (; k < nboundary; ++k) { s.x[k] = rb; s.y[k] = y0 + (k - nb) * p.d50; }
   }
-  for (std::size_t i = 0; i < gr.size(); ++i, ++k) { s.x[k] = gx[i]; s.y[k] = gy[i]; }
+  for (std::size_t i = 0; i < gr.size(); ++i, ++k) {
+    s.x[k] = gx[i]; s.y[k] = gy[i];
+    if (depth > 0 && p.given_r.empty()) s.z[k] = gz[i];
+  }
   for (std::size_t i = nboundary; i < m.size(); ++i) S.free_grains.push_back(static_cast<uint32_t>(i));
   return "";
 }

@@ -8,6 +8,10 @@
 //   wall 2 "far"     plane x = length, normal -x, frictionless, fixed
 // Boundary "rough_grains" (default) adds a row of fixed grains of diameter d50 on the bottom and
 // a column on the wall (riding with it); "no_slip" and "frictional" use the planes alone.
+// With side_walls_depth D > 0 the free grains are spheres free in 3D between two smooth planes
+//   wall 3 "front"   plane z = -D/2, normal +z, frictionless
+//   wall 4 "back"    plane z = +D/2, normal -z, frictionless
+// (the general 3D step); with D = 0 (default) their centres stay in the plane z = 0.
 #pragma once
 #include <cstdint>
 #include <string>
@@ -35,6 +39,7 @@ struct EarthPressureParams {
   double settle_damping = 0.3;    // Cundall damping while settling [-]
   double wall_grain_clearance = 0.1;  // gap between the bottom row and the wall's lowest grain [d50]
   double bottom_grain_diameter = 0.5; // diameter of the bottom row's fixed grains [d50]
+  double side_walls_depth = 0;    // 0: a planar layer; > 0: 3D grains between side walls this far apart [m]
   Material material;
   Numerics numerics;
   // optional given grains (centres x, y and radii) instead of generated ones [m]

@@ -8,7 +8,8 @@ SERIES: a demd series.json (columns u_over_h, K, contacts) or a CSV of bench/yad
 reaches 80% of its mean over u/h 0.02 to the end (how fast K is mobilised), the largest K
 averaged over windows of 0.005 in u/h and its u/h, the residual K (mean over u/h 0.10-0.15, or
 over the last third of the run when it ends earlier), the fall of the contact number; then the
-window means of K of all runs against u/h. Writes OUT_PREFIX.png (K against u/h, raw and the
+window means of K of all runs against u/h, and how far the second run's window means lie from
+the first's (up to u/h = 0.07 and over the whole run). Writes OUT_PREFIX.png (K against u/h, raw and the
 0.005 windows) and OUT_PREFIX.md (the tables).
 """
 import csv
@@ -82,6 +83,19 @@ def main():
     for a in keys:
         lines.append("| %.3f-%.3f | %s |" % (a, a + W, " | ".join(
             "%.2f" % w[a] if a in w else "" for w in wins.values())))
+    if len(wins) >= 2:
+        # how closely the second run follows the first: window means compared, up to u/h = 0.07
+        # (where the two runs' fluctuations still coincide) and over the whole run
+        (n0, w0), (n1, w1) = list(wins.items())[:2]
+        common = [a for a in keys if a in w0 and a in w1]
+        lines.append("")
+        for lim in (0.07, 1.0):
+            dd = [abs(w0[a] - w1[a]) for a in common if a + W <= lim + 1e-9]
+            if dd:
+                lines.append("K windows up to u/h = %.2f (%d): mean |%s - %s| %.2f, largest %.2f; mean K %.2f and %.2f"
+                             % (min(lim, common[-1] + W), len(dd), n0, n1, sum(dd) / len(dd), max(dd),
+                                sum(w0[a] for a in common if a + W <= lim + 1e-9) / len(dd),
+                                sum(w1[a] for a in common if a + W <= lim + 1e-9) / len(dd)))
     text = "\n".join(lines) + "\n"
     open(prefix + ".md", "w").write(text)
     print(text, end="")

@@ -142,3 +142,18 @@ TEST(JobSchema, LimitsAreEnforcedWithTheLimitStated) {
 
 }  // namespace
 }  // namespace api
+
+namespace api {
+namespace {
+
+TEST(JobSchema, LayerIsPlanarOrBetweenSideWallsAtLeastTheLargestGrainApart) {
+  EXPECT_TRUE(validate_job({{"scene", "earth_pressure"}, {"params", {{"layer", "walls"}}}}).empty());
+  EXPECT_EQ(normalize_job({{"scene", "earth_pressure"}})["params"]["layer"], "planar");
+  auto errs = validate_job({{"scene", "earth_pressure"}, {"params", {{"layer", "thick"}}}});
+  EXPECT_TRUE(has_error(errs, "/params/layer"));
+  errs = validate_job({{"scene", "earth_pressure"}, {"params", {{"layer", "walls"}, {"layer_depth", 1.2}}}});
+  EXPECT_TRUE(has_error(errs, "/params/layer_depth"));
+}
+
+}  // namespace
+}  // namespace api
