@@ -60,6 +60,12 @@ std::string build_earth_pressure(const EarthPressureParams& p, EarthPressureScen
   const double rb = 0.5 * p.d50;  // boundary grains: diameter d50
   S.x_inner = 0;
   S.y_inner = 0;
+  // boundary grains (position, radius, wall they ride on), placed in the state below
+  std::vector<double> bx, by, bz, br;
+  std::vector<int> bw;
+  auto boundary_grain = [&](double x, double y, double z, double r, int w) {
+    bx.push_back(x); by.push_back(y); bz.push_back(z); br.push_back(r); bw.push_back(w);
+  };
   if (rough) {
     // bottom row: touching fixed grains (attached to the bottom) of diameter db on y = 0. With
     // db = d50, K showed sharp spikes once per d50 of wall travel: a free grain caught in the
@@ -68,16 +74,31 @@ std::string build_earth_pressure(const EarthPressureParams& p, EarthPressureScen
     // lowest grain for a free grain to be trapped.
     const double db = p.bottom_grain_diameter * p.d50;
     const int nb = static_cast<int>(std::floor(p.length / db));
-    for (int k = 0; k < nb; ++k) add_sphere(m, 0.5 * db, kDofAll, 0);
+    // between side walls, rows of them across the depth (one at z = 0 in the planar layer)
+    const int nzb = depth > 0 ? std::max(1, static_cast<int>(std::floor(depth / db + 1e-9))) : 1;
+    for (int iz = 0; iz < nzb; ++iz) {
+      const double z = nzb == 1 ? 0.0 : -0.5 * (depth - db) + iz * (depth - db) / (nzb - 1);
+      for (int k = 0; k < nb; ++k) boundary_grain(0.5 * db + k * db, 0.5 * db, z, 0.5 * db, 0);
+    }
     // wall column: grains of diameter d50 from above the bottom row to the wall top, riding with
     // the wall. The lowest wall grain clears the bottom row by clearance x d50, so the moving
     // wall never sweeps into the fixed bottom grains.
     const double y0 = db + p.wall_grain_clearance * p.d50 + rb;
     const int nw = static_cast<int>(std::floor((p.height - y0 + rb) / p.d50)) + 1;
-    for (int k = 0; k < nw; ++k) add_sphere(m, rb, kDofAll, 1);
+    for (int k = 0; k < nw; ++k) boundary_grain(rb, y0 + k * p.d50, 0, rb, 1);
+    // between side walls wider than d50, columns of grains of diameter db beside it, against
+    // each side wall, so that no free grain slips between the column and a side wall
+    if (depth > p.d50 * (1 + 1e-12)) {
+      const double ys = db + p.wall_grain_clearance * p.d50 + 0.5 * db;
+      const int ns = static_cast<int>(std::floor((p.height - ys + 0.5 * db) / db)) + 1;
+      for (int side = -1; side <= 1; side += 2)
+        for (int k = 0; k < ns; ++k)
+          boundary_grain(0.5 * db, ys + k * db, side * 0.5 * (depth - db), 0.5 * db, 1);
+    }
     S.x_inner = p.d50;
     S.y_inner = db;
   }
+  for (std::size_t k = 0; k < br.size(); ++k) add_sphere(m, br[k], kDofAll, bw[k]);
   const std::size_t nboundary = m.size();
 
   // free grains: given, or generated at random in a tall box above the bottom
@@ -136,13 +157,7 @@ std::string build_earth_pressure(const EarthPressureParams& p, EarthPressureScen
   State& s = S.state;
   init_state(m, s);
   std::size_t k = 0;
-  if (rough) {
-    const double db = p.bottom_grain_diameter * p.d50;
-    const int nb = static_cast<int>(std::floor(p.length / db));
-    for (int b = 0; b < nb; ++b, ++k) { s.x[k] = 0.5 * db + b * db; s.y[k] = 0.5 * db; }
-    const double y0 = db + p.wall_grain_clearance * p.d50 + rb;
-    for (; k < nboundary; ++k) { s.x[k] = rb; s.y[k] = y0 + (k - nb) * p.d50; }
-  }
+  for (; k < br.size(); ++k) { s.x[k] = bx[k]; s.y[k] = by[k]; s.z[k] = bz[k]; }
   for (std::size_t i = 0; i < gr.size(); ++i, ++k) {
     s.x[k] = gx[i]; s.y[k] = gy[i];
     if (depth > 0 && p.given_r.empty()) s.z[k] = gz[i];

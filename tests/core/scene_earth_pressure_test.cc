@@ -1,5 +1,6 @@
 // scene_earth_pressure_test.cc: the seed scene's builder (core/scene_earth_pressure.h), here its
-// layer between side walls: 3D spheres confined by two smooth planes.
+// layer between side walls: 3D spheres confined by two smooth planes, rough rows across the
+// depth.
 #include "core/scene_earth_pressure.h"
 
 #include <gtest/gtest.h>
@@ -41,6 +42,16 @@ TEST(EarthPressureScene, SideWallsGiveA3dLayerThatKeepsItsGrainsBetweenThem) {
   EXPECT_EQ(sc.push.walls[4].normal[2], -1.0);
   EXPECT_EQ(sc.push.walls[3].friction_deg, 0.0);
   const double half = 0.5 * p.side_walls_depth;
+  // the rough bottom and wall reach across the depth: fixed grains against each side wall on
+  // both, so that no free grain slips between a row and a side wall
+  int bottom_side = 0, wall_side = 0;
+  for (uint32_t i : sc.push.attached_grains) {
+    const double r = sc.push.radius[i], z = sc.state.z[i];
+    ASSERT_LE(std::abs(z) + r, half * (1 + 1e-12));
+    if (std::abs(std::abs(z) + r - half) < 1e-12 * half) ++(sc.push.attached_wall[i] == 0 ? bottom_side : wall_side);
+  }
+  EXPECT_GT(bottom_side, 0);
+  EXPECT_GT(wall_side, 0);
   // generated inside the slab, at spread depths (not all in one plane)
   double zmin = 1, zmax = -1;
   for (uint32_t i : sc.free_grains) {
