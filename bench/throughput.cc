@@ -4,7 +4,8 @@
 //       the seed scene: settle, then push the wall; times S push steps per thread count
 //       (--main-only 1: skip the forced-3D and no-rolling rows, for profiling; --packing FILE:
 //       push the settled free grains of FILE, a result .h5's first frame or a CSV x,y,z,r,
-//       instead of settling, e.g. the d50 = 1 mm body of scripts/validation.sh's d1_v01 run)
+//       instead of settling, e.g. the d50 = 1 mm body of scripts/validation.sh's d1_v01 run;
+//       --write-packing OUT: write the scene's grains as "x,y,r,kind" lines and stop)
 //   dem_bench_throughput scaling [--n 1000,10000,100000] [--steps S]
 //       dense random packings, one-grain layer and 3D box, rolling on and off
 // Output: one CSV row per measurement on stdout (with a header), progress on stderr. Each
@@ -115,6 +116,7 @@ int main(int argc, char** argv) {
   bool pwave = false;  // dt = 0.5 x P-wave estimate (YADE's rule in bench/yade/compare.sh)
   bool main_only = false;
   std::string packing;  // --packing: a settled packing (api/packing_io.h) instead of the cache
+  std::string write_packing;  // --write-packing: write the scene's grains (x,y,r,kind) and stop
   std::vector<long> threads = {1, 2}, ns = {1000, 10000, 100000};
   for (int i = 2; i + 1 < argc; i += 2) {
     std::string a = argv[i], v = argv[i + 1];
@@ -127,6 +129,7 @@ int main(int argc, char** argv) {
     else if (a == "--pwave") pwave = v == "1";
     else if (a == "--main-only") main_only = v == "1";
     else if (a == "--packing") packing = v;
+    else if (a == "--write-packing") write_packing = v;
   }
   std::printf("case,variant,grains,threads,contacts_per_grain,particle_steps_per_s,bytes_per_grain\n");
   if (mode == "scene") {
@@ -163,6 +166,20 @@ int main(int argc, char** argv) {
     }
     const std::string err = dem::build_earth_pressure(p, &sc);
     if (!err.empty()) { std::fprintf(stderr, "%s\n", err.c_str()); return 1; }
+    // the grains as "x,y,r,kind" lines, the cache's format (kind 0 free, 1 bottom, 2 wall)
+    auto write_grains = [&](const char* path) {
+      FILE* f = std::fopen(path, "w");
+      if (!f) return false;
+      for (std::size_t i = 0; i < sc.push.size(); ++i)
+        std::fprintf(f, "%.17g,%.17g,%.17g,%d\n", sc.state.x[i], sc.state.y[i], sc.push.radius[i],
+                     sc.push.attached_wall[i] + 1);
+      return std::fclose(f) == 0;
+    };
+    if (!write_packing.empty()) {
+      // for bench/yade/k_compare.sh: the scene built around the given grains, for YADE
+      if (!write_grains(write_packing.c_str())) { std::fprintf(stderr, "cannot write %s\n", write_packing.c_str()); return 1; }
+      return 0;
+    }
     if (p.given_r.empty()) {
       std::fprintf(stderr, "settling %zu grains (cached in %s)...\n", sc.push.size(), cache);
       // the runner's equilibrium criterion (api/job_runner.cc): unbalanced force below 0.01 and a
@@ -182,12 +199,7 @@ int main(int argc, char** argv) {
         }
       }
       std::fprintf(stderr, "settled at t = %.3f s\n", sc.state.time);
-      if (FILE* f = std::fopen(cache, "w")) {
-        for (std::size_t i = 0; i < sc.push.size(); ++i)
-          std::fprintf(f, "%.17g,%.17g,%.17g,%d\n", sc.state.x[i], sc.state.y[i], sc.push.radius[i],
-                       sc.push.attached_wall[i] + 1);
-        std::fclose(f);
-      }
+      write_grains(cache);
     }
     // settle briefly with the paper's law (the cached packing was settled with its own)
     dem::choose_time_step(sc.push, sc.state);
