@@ -52,6 +52,8 @@ json.dump(job, open(out + "/demd_job.json", "w"), indent=1)
 PY
 rm -rf "$out/demd"
 build/server/dem run "$out/demd_job.json" --out "$out/demd" --quiet > "$out/demd_summary.json"
-(cd /tmp && yade -j 1 -n -x "$here/bench/yade/k_curve.py" "$(realpath "$packing")" "$u_end" "$v" "$(realpath "$out")/yade.csv" 0.002 2> /dev/null |
+packing_abs=$(realpath "$packing")
+out_abs=$(realpath "$out")
+(cd /tmp && yade -j 1 -n -x "$here/bench/yade/k_curve.py" "$packing_abs" "$u_end" "$v" "$out_abs/yade.csv" 0.002 2> /dev/null |
   grep YADE_KCURVE)
 /usr/bin/python3 bench/yade/k_compare.py "$out/k_compare" demd="$out/demd/series.json" YADE="$out/yade.csv"
