@@ -4,13 +4,8 @@
 # planes), both threads, one job at a time; prints a markdown table (docs/validation_notes.md).
 #   scripts/boundary_study.sh      (3 jobs: about 1-2 minutes; finished runs in out/boundary/ are reused)
 set -euo pipefail
-here="$(cd "$(dirname "$0")/.." && pwd)"
-cd "$here"
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
-cmake --build build -j2 --target dem > /dev/null
-out=${DEMD_BOUNDARY_OUT:-out/boundary}
-mkdir -p "$out"
-. scripts/lib/study_run.sh
+. "$(dirname "$0")/lib/study_run.sh"
+study_setup "${DEMD_BOUNDARY_OUT:-out/boundary}"
 for b in rough_grains no_slip frictional; do
   study_run "$out" "$b" "{\"scene\": \"earth_pressure\", \"params\": {\"boundary\": \"$b\"}}" 2
 done

@@ -6,13 +6,8 @@
 # (scripts/k_curve.py) for docs/validation_notes.md.
 #   scripts/layer_study.sh      (4 jobs: about 5 minutes; finished runs in out/layer/ are reused)
 set -euo pipefail
-here="$(cd "$(dirname "$0")/.." && pwd)"
-cd "$here"
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
-cmake --build build -j2 --target dem > /dev/null
-out=${DEMD_LAYER_OUT:-out/layer}
-mkdir -p "$out"
-. scripts/lib/study_run.sh
+. "$(dirname "$0")/lib/study_run.sh"
+study_setup "${DEMD_LAYER_OUT:-out/layer}"
 runs=()
 for layer in planar walls; do
   for sd in 1 2; do

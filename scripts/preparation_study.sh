@@ -8,13 +8,8 @@
 #                                      on both threads: about 20 minutes;
 #                                      finished runs in out/prep/ are reused)
 set -euo pipefail
-here="$(cd "$(dirname "$0")/.." && pwd)"
-cd "$here"
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
-cmake --build build -j2 --target dem > /dev/null
-out=${DEMD_PREP_OUT:-out/prep}
-mkdir -p "$out"
-. scripts/lib/study_run.sh
+. "$(dirname "$0")/lib/study_run.sh"
+study_setup "${DEMD_PREP_OUT:-out/prep}"
 run() { study_run "$out" "$@"; }  # name, job JSON [threads]
 job() {  # settle friction [deg], wall velocity [m/s], seed
   echo "{\"scene\": \"earth_pressure\", \"params\": {\"wall_velocity\": $2, \"settle_friction_deg\": $1, \"seed\": $3}, \"numerics\": {\"dt_safety\": 0.8}}"

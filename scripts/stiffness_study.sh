@@ -5,13 +5,8 @@
 # thread each; prints the shape of each K curve (scripts/k_curve.py).
 #   scripts/stiffness_study.sh      (11 jobs: about 1.5 minutes; finished runs in out/stiffness/ are reused)
 set -euo pipefail
-here="$(cd "$(dirname "$0")/.." && pwd)"
-cd "$here"
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
-cmake --build build -j2 --target dem > /dev/null
-out=${DEMD_STIFFNESS_OUT:-out/stiffness}
-mkdir -p "$out"
-. scripts/lib/study_run.sh
+. "$(dirname "$0")/lib/study_run.sh"
+study_setup "${DEMD_STIFFNESS_OUT:-out/stiffness}"
 run() {  # name, E_c [Pa] [seed settle_friction_deg]
   local job="{\"scene\": \"earth_pressure\", \"params\": {\"material\": {\"E_c\": $2}}}"
   [ $# -lt 4 ] || job="{\"scene\": \"earth_pressure\", \"params\": {\"seed\": $3, \"settle_friction_deg\": $4, \"material\": {\"E_c\": $2}}}"

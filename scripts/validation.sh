@@ -5,12 +5,8 @@
 #                            1 mm run, about 45 minutes; finished runs are reused
 #                            unless DEMD_VALIDATION_FORCE=1)
 set -euo pipefail
-here="$(cd "$(dirname "$0")/.." && pwd)"
-cd "$here"
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
-cmake --build build -j2 --target dem > /dev/null
-out=${DEMD_VALIDATION_OUT:-out/validation}
-mkdir -p "$out"
+. "$(dirname "$0")/lib/study_run.sh"
+study_setup "${DEMD_VALIDATION_OUT:-out/validation}"
 run() {  # name, job JSON [threads]; a run whose result exists is reused unless DEMD_VALIDATION_FORCE=1
   if [ -s "$out/$1/summary.json" ] && [ "${DEMD_VALIDATION_FORCE:-0}" != "1" ] && [ "$(cat "$out/$1.json" 2>/dev/null)" = "$2" ]; then
     echo "validation: reusing $out/$1" >&2

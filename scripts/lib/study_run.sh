@@ -1,4 +1,14 @@
-# scripts/lib/study_run.sh: sourced by the study scripts (preparation, boundary, stiffness).
+# scripts/lib/study_run.sh: sourced by the study scripts (preparation, boundary, stiffness,
+# layer) and by scripts/validation.sh, as `. "$(dirname "$0")/lib/study_run.sh"`.
+# study_setup OUT: goes to the repository root, builds the dem CLI (Release) and makes the
+# folder OUT for the runs; sets $out to it.
+study_setup() {
+  cd "$(dirname "${BASH_SOURCE[0]}")/../.."
+  cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
+  cmake --build build -j2 --target dem > /dev/null
+  out=$1
+  mkdir -p "$out"
+}
 # study_run OUT NAME JOB [THREADS]: runs the job JOB (JSON text) with the dem CLI into OUT/NAME,
 # on THREADS engine threads (default 1), unless OUT/NAME already holds the result of the same job
 # (OUT/NAME.json holds the job text). A job the stability guard stops is not an error of the
