@@ -233,7 +233,7 @@ class Runner {
   bool adapt_ = false;  // the runner chose threads_ (> 1) itself: chooser_ picks 1 or threads_
   ThreadChooser chooser_{1};
   double wall_ramp_ = 0;  // params.wall_ramp [-], read at the start of push()
-  std::vector<double> trim_x_, trim_y_, trim_r_;  // grains kept by the trim [m]
+  std::vector<double> trim_x_, trim_y_, trim_z_, trim_r_;  // grains kept by the trim [m]
   dem::GuardState guard_;
   int64_t total_steps_ = 0;
   double wall_s_ = 0;                 // accumulated wall time over attempts [s]
@@ -598,7 +598,10 @@ std::string Runner::setup() {
     const bool h5 = packing.size() > 3 && packing.substr(packing.size() - 3) == ".h5";
     if (!(h5 ? read_packing_h5(packing, &pk, &err) : read_packing_csv(packing, &pk, &err)))
       return "params.packing: " + err;
-    ep.given_x = pk.x; ep.given_y = pk.y; ep.given_r = pk.r;
+    if (h5 && ep.side_walls_depth > 0)
+      return "params.packing: a result file holds the grains' x and y only; a layer between side "
+             "walls needs their z too: give a CSV x,y,z,r";
+    ep.given_x = pk.x; ep.given_y = pk.y; ep.given_z = pk.z; ep.given_r = pk.r;
   }
   ep_ = ep;
   const std::string err = dem::build_earth_pressure(ep, &S_);
@@ -648,10 +651,11 @@ std::string Runner::settle() {
       if (!trimmed_ && p["trim_to_height"].get<bool>() && b.top > S_.h + 0.25 * S_.d50) {
         // the body must not stand higher than the wall: remove the grains whose centres lie
         // above h, and settle the rest again (they are nearly at rest already)
-        trim_x_.clear(); trim_y_.clear(); trim_r_.clear();
+        trim_x_.clear(); trim_y_.clear(); trim_z_.clear(); trim_r_.clear();
         for (uint32_t i : S_.free_grains)
           if (s.y[i] <= S_.h) {
-            trim_x_.push_back(s.x[i]); trim_y_.push_back(s.y[i]); trim_r_.push_back(S_.push.radius[i]);
+            trim_x_.push_back(s.x[i]); trim_y_.push_back(s.y[i]); trim_z_.push_back(s.z[i]);
+            trim_r_.push_back(S_.push.radius[i]);
           }
         trimmed_ = true;
         removed_ = static_cast<int64_t>(S_.free_grains.size() - trim_r_.size());
@@ -673,7 +677,7 @@ std::string Runner::settle() {
 }
 
 std::string Runner::rebuild_trimmed() {
-  ep_.given_x = trim_x_; ep_.given_y = trim_y_; ep_.given_r = trim_r_;
+  ep_.given_x = trim_x_; ep_.given_y = trim_y_; ep_.given_z = trim_z_; ep_.given_r = trim_r_;
   const std::string err = dem::build_earth_pressure(ep_, &S_);
   if (!err.empty()) return "trimming: " + err;
   const int threads = S_.push.numerics.threads;
@@ -781,7 +785,7 @@ void Runner::checkpoint(bool force) {
                {"series", series_.cols}, {"guard_ke", guard_.ke_prev}, {"guard_n", guard_.growth_checks},
                {"guard_budget", guard_.work_budget}, {"guard_eref", guard_.e_ref},
                {"trimmed", trimmed_}, {"settle_stage", settle_stage_}, {"removed", removed_}, {"trim_x", trim_x_}, {"trim_y", trim_y_},
-               {"trim_r", trim_r_}};
+               {"trim_r", trim_r_}, {"trim_z", trim_z_}};
   const std::string state = dem::serialize_state(S_.state);
   auto vec = [](const std::vector<double>& v) {
     return std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(double));
@@ -812,6 +816,8 @@ bool Runner::restore() {
     trim_x_ = meta["trim_x"].get<std::vector<double>>();
     trim_y_ = meta["trim_y"].get<std::vector<double>>();
     trim_r_ = meta["trim_r"].get<std::vector<double>>();
+    // absent in checkpoints written before the layer between side walls (planar: z = 0)
+    trim_z_ = meta.value("trim_z", std::vector<double>(trim_r_.size(), 0.0));
     if (!rebuild_trimmed().empty()) return false;
   }
   dem::State st = S_.state;
@@ -845,7 +851,8 @@ RunResult Runner::run() {
     std::string prev;
     if (read_file(opt_.out_dir + "/job.json", &prev)) {
       const json pj = json::parse(prev, nullptr, false);
-      if (!pj.is_discarded() && pj != job_) {
+      // normalised again, so that a job written before a field existed matches with its default
+      if (!pj.is_discarded() && normalize_job(pj) != job_) {
         res.error = "cannot resume: " + opt_.out_dir + " holds a different job (its job.json)";
         return res;
       }

@@ -116,11 +116,13 @@ std::vector<Field> earth_pressure_fields() {
        "rough_grains: diameter of the fixed grains of the bottom row", {}},
       {"/params/layer", Type::kEnum, "planar", 0, 0, false, false, "-",
        "planar: grain centres in one plane, in-plane motion (the layer step); walls: spheres free "
-       "in 3D between two smooth side walls layer_depth apart (the general 3D step, about 10 "
-       "times slower). K and the void ratios keep the layer depth d50 either way",
+       "in 3D between two frictionless side walls layer_depth apart, which keep the contact "
+       "moments as the far end does (the general 3D step, about 12 times slower). K and the void "
+       "ratios keep the layer depth d50 either way",
        {"planar", "walls"}},
-      {"/params/layer_depth", Type::kNumber, 1.5, 1.5, 10, false, false, "d50",
-       "layer = walls: distance between the side walls (at least the largest diameter, 1.5 d50)", {}},
+      {"/params/layer_depth", Type::kNumber, 1.5, 1.5, 2, false, false, "d50",
+       "layer = walls: distance between the side walls (at least the largest diameter, 1.5 d50; "
+       "the rough grains cover at most 2 d50)", {}},
       {"/params/gamma", Type::kNumber, 16750.0, 0, 1e6, true, false, "N/m^3",
        "unit weight used to normalise K = 2 E_h / (gamma h^2 d50)", {}},
       {"/params/settle_friction_deg", Type::kNumber, 9.0, 0, 90, false, true, "deg",

@@ -45,6 +45,11 @@ std::string build_earth_pressure(const EarthPressureParams& p, EarthPressureScen
     // the layer as a slab of 3D spheres between two smooth planes (the paper's "specimen depth
     // equal to the sphere size" read as walls; the planar layer is the default)
     if (depth < 1.5 * p.d50 * (1 - 1e-12)) return "side_walls_depth must be at least the largest diameter 1.5 d50";
+    // the wall's grains (a column of d50 at z = 0 and columns of at most d50 / 2 against the side
+    // walls) leave no gap across at most 2 d50
+    if (depth > 2 * p.d50 * (1 + 1e-12)) return "side_walls_depth must be at most 2 d50";
+    if (p.boundary == Boundary::kRoughGrains && p.bottom_grain_diameter * p.d50 > depth * (1 + 1e-12))
+      return "bottom_grain_diameter must be at most the depth between the side walls";
     Wall front, back;
     front.name = "front";
     front.point[2] = -0.5 * depth;
@@ -86,14 +91,16 @@ std::string build_earth_pressure(const EarthPressureParams& p, EarthPressureScen
     const double y0 = db + p.wall_grain_clearance * p.d50 + rb;
     const int nw = static_cast<int>(std::floor((p.height - y0 + rb) / p.d50)) + 1;
     for (int k = 0; k < nw; ++k) boundary_grain(rb, y0 + k * p.d50, 0, rb, 1);
-    // between side walls wider than d50, columns of grains of diameter db beside it, against
-    // each side wall, so that no free grain slips between the column and a side wall
-    if (depth > p.d50 * (1 + 1e-12)) {
-      const double ys = db + p.wall_grain_clearance * p.d50 + 0.5 * db;
-      const int ns = static_cast<int>(std::floor((p.height - ys + 0.5 * db) / db)) + 1;
+    // between side walls (1.5-2 d50 apart), columns of grains of diameter ds = min(db, d50 / 2)
+    // beside it, against each side wall, so that no free grain slips between the column and a
+    // side wall; they stay within x < d50, where no free grain starts
+    if (depth > 0) {
+      const double ds = std::min(db, 0.5 * p.d50);
+      const double ys = db + p.wall_grain_clearance * p.d50 + 0.5 * ds;
+      const int ns = static_cast<int>(std::floor((p.height - ys + 0.5 * ds) / ds)) + 1;
       for (int side = -1; side <= 1; side += 2)
         for (int k = 0; k < ns; ++k)
-          boundary_grain(0.5 * db, ys + k * db, side * 0.5 * (depth - db), 0.5 * db, 1);
+          boundary_grain(0.5 * ds, ys + k * ds, side * 0.5 * (depth - ds), 0.5 * ds, 1);
     }
     S.x_inner = p.d50;
     S.y_inner = db;
@@ -105,12 +112,22 @@ std::string build_earth_pressure(const EarthPressureParams& p, EarthPressureScen
   std::vector<double> gx, gy, gz, gr;
   if (!p.given_r.empty()) {
     gx = p.given_x; gy = p.given_y; gr = p.given_r;
+    if (depth > 0) gz = p.given_z;  // empty: z = 0
     for (std::size_t i = 0; i < gr.size(); ++i) {
       // centres inside the body (settled grains may nestle between the boundary grains)
       if (!(gx[i] > 0 && gx[i] < p.length && gy[i] > 0 && gr[i] > 0)) {
         std::ostringstream os;
         os << "packing: grain " << i << " at (" << gx[i] << ", " << gy[i] << ") m, r " << gr[i]
            << " m: its centre must lie inside the body (0, " << p.length << ") x (0, inf) m";
+        return os.str();
+      }
+      // between the side walls, overlapping them by at most a tenth of the radius (a settled
+      // grain presses on them)
+      if (depth > 0 && i < gz.size() && !(std::abs(gz[i]) + 0.9 * gr[i] <= 0.5 * depth)) {
+        std::ostringstream os;
+        os << "packing: grain " << i << " at z = " << gz[i] << " m, r " << gr[i]
+           << " m: it must lie between the side walls at z = +-" << 0.5 * depth
+           << " m (overlapping them by at most 10% of its radius)";
         return os.str();
       }
     }
@@ -160,7 +177,7 @@ std::string build_earth_pressure(const EarthPressureParams& p, EarthPressureScen
   for (; k < br.size(); ++k) { s.x[k] = bx[k]; s.y[k] = by[k]; s.z[k] = bz[k]; }
   for (std::size_t i = 0; i < gr.size(); ++i, ++k) {
     s.x[k] = gx[i]; s.y[k] = gy[i];
-    if (depth > 0 && p.given_r.empty()) s.z[k] = gz[i];
+    if (depth > 0 && i < gz.size()) s.z[k] = gz[i];
   }
   for (std::size_t i = nboundary; i < m.size(); ++i) S.free_grains.push_back(static_cast<uint32_t>(i));
   return "";

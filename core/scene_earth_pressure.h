@@ -39,11 +39,13 @@ struct EarthPressureParams {
   double settle_damping = 0.3;    // Cundall damping while settling [-]
   double wall_grain_clearance = 0.1;  // gap between the bottom row and the wall's lowest grain [d50]
   double bottom_grain_diameter = 0.5; // diameter of the bottom row's fixed grains [d50]
-  double side_walls_depth = 0;    // 0: a planar layer; > 0: 3D grains between side walls this far apart [m]
+  double side_walls_depth = 0;    // 0: a planar layer; > 0: 3D grains between side walls this far
+                                  // apart [m], 1.5-2 d50 (the rough grains cover that depth)
   Material material;
   Numerics numerics;
-  // optional given grains (centres x, y and radii) instead of generated ones [m]
-  std::vector<double> given_x, given_y, given_r;
+  // optional given grains (centres x, y and radii) instead of generated ones [m]; given_z (same
+  // length, or empty: z = 0) is used only between side walls
+  std::vector<double> given_x, given_y, given_z, given_r;
 };
 
 struct EarthPressureScene {

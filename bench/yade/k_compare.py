@@ -6,8 +6,9 @@
 SERIES: a demd series.json (columns u_over_h, K, contacts) or a CSV of bench/yade/k_curve.py
 (u_over_h, K, contacts). Prints a markdown table: per run, K at rest, the u/h where K first
 reaches 80% of its mean over u/h 0.02 to the end (how fast K is mobilised), the largest K
-averaged over windows of 0.005 in u/h and its u/h, the residual K (mean over u/h 0.10-0.15, or
-over the last third of the run when it ends earlier), the fall of the contact number; then the
+averaged over windows of 0.005 in u/h and its u/h, the residual K (mean over u/h 0.10 to the
+end, or over the last third of the run when it ends before 0.15), the fall of the contact
+number; then the
 window means of K of all runs against u/h, and how far the second run's window means lie from
 the first's (up to u/h = 0.07 and over the whole run). Writes OUT_PREFIX.png (K against u/h, raw and the
 0.005 windows) and OUT_PREFIX.md (the tables).
@@ -47,6 +48,8 @@ def windows(u, k):
 
 def shape(u, k, n):
     win = windows(u, k)
+    if not win or not n[0]:
+        sys.exit("k_compare: a run shorter than one window of %g in u/h, or without contacts" % W)
     end = u[-1]
     lo = 0.02 if end > 0.03 else end / 3
     plateau = [b for a, b in zip(u, k) if a >= lo]

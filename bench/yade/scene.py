@@ -15,8 +15,9 @@ from math import radians
 
 
 def build(g, packing, damping=0.08):
-    """Adds the grains and the boxes to g["O"]; returns (wall_ids, wall_box_id), the bodies
-    that move with the wall."""
+    """Adds the grains and the boxes to g["O"]; returns (rows, wall_grains, wall): the packing's
+    rows (x, y, r, kind), the ids of the grains fixed to the wall and the wall box's id (the
+    bodies that move with the wall)."""
     O, utils = g["O"], g["utils"]
     rows = [tuple(map(float, l.split(","))) for l in open(packing) if l.strip()]
     def material(friction_deg):

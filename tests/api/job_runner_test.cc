@@ -120,6 +120,28 @@ TEST(JobRunner, TinyEarthPressureRunCompletesWithResultFile) {
   fs::remove_all(out);
 }
 
+// A layer between side walls whose settled body stands above the wall and is trimmed: the
+// grains kept are rebuilt at their own depth (rebuilt at z = 0, neighbours overlapped by more
+// than their radius and the stability guard stopped the job).
+TEST(JobRunner, TrimmedLayerBetweenSideWallsKeepsTheGrainsDepths) {
+  const std::string out = temp_dir("walls_trim");
+  json job = tiny_earth_pressure();
+  job["params"]["layer"] = "walls";
+  job["params"]["d50"] = 0.005;
+  job["params"]["count"] = 400;
+  job["params"]["length"] = 0.1;
+  job["params"]["height"] = 0.05;  // the 400 grains stand higher than this
+  job["params"]["u_over_h_end"] = 0.01;
+  job["output"]["frames_at"] = {0.01};
+  RunOptions opt;
+  opt.out_dir = out;
+  RunResult r = run_job(job, opt);
+  ASSERT_EQ(r.status, RunResult::Status::kSucceeded) << r.error;
+  EXPECT_GT(r.summary["settle"]["grains_removed_above_h"].get<int64_t>(), 0) << r.summary.dump();
+  EXPECT_EQ(r.summary["step_variant"].get<std::string>().rfind("3d", 0), 0u);
+  fs::remove_all(out);
+}
+
 // params.wall_ramp: the wall starts from rest, v = V sqrt(u / u_ramp) (from 5% of V), so it
 // reaches u_ramp in about 2 u_ramp / V (1.95 with the 5% start) and then moves at V.
 TEST(JobRunner, WallRampDelaysThePushByTheRampTime) {

@@ -23,11 +23,72 @@ EarthPressureParams small_body() {
 }
 
 TEST(EarthPressureScene, PlanarLayerByDefault) {
+  const EarthPressureParams p = small_body();
   EarthPressureScene sc;
-  ASSERT_EQ(build_earth_pressure(small_body(), &sc), "");
+  ASSERT_EQ(build_earth_pressure(p, &sc), "");
   EXPECT_TRUE(sc.push.planar);
   EXPECT_EQ(sc.push.walls.size(), 3u);
   for (uint32_t i : sc.free_grains) EXPECT_EQ(sc.state.z[i], 0.0);
+  // the rough rows: first the bottom row of touching grains of diameter db on y = 0, then the
+  // wall's column of d50 grains from clearance x d50 above the row up to h, all at z = 0
+  const double db = p.bottom_grain_diameter * p.d50, rb = 0.5 * p.d50;
+  const int nb = static_cast<int>(std::floor(p.length / db));
+  const double y0 = db + p.wall_grain_clearance * p.d50 + rb;
+  const int nw = static_cast<int>(std::floor((p.height - y0 + rb) / p.d50)) + 1;
+  ASSERT_EQ(sc.push.attached_grains.size(), static_cast<std::size_t>(nb + nw));
+  for (int k = 0; k < nb + nw; ++k) {
+    const bool bottom = k < nb;
+    EXPECT_EQ(sc.push.attached_wall[k], bottom ? 0 : 1) << k;
+    EXPECT_DOUBLE_EQ(sc.push.radius[k], bottom ? 0.5 * db : rb) << k;
+    EXPECT_DOUBLE_EQ(sc.state.x[k], bottom ? 0.5 * db + k * db : rb) << k;
+    EXPECT_DOUBLE_EQ(sc.state.y[k], bottom ? 0.5 * db : y0 + (k - nb) * p.d50) << k;
+    EXPECT_EQ(sc.state.z[k], 0.0) << k;
+  }
+}
+
+// No generated grain starts overlapping a boundary grain, whatever the bottom grains' size.
+TEST(EarthPressureScene, BoundaryGrainsLeaveTheFreeGrainsRoomBetweenSideWalls) {
+  for (double dbf : {0.5, 1.0, 1.5}) {
+    EarthPressureParams p = small_body();
+    p.side_walls_depth = 1.5 * p.d50;
+    p.bottom_grain_diameter = dbf;
+    EarthPressureScene sc;
+    ASSERT_EQ(build_earth_pressure(p, &sc), "") << dbf;
+    const State& s = sc.state;
+    for (uint32_t a : sc.push.attached_grains) {
+      ASSERT_LE(std::abs(s.z[a]) + sc.push.radius[a], 0.5 * p.side_walls_depth * (1 + 1e-12)) << dbf;
+      for (uint32_t i : sc.free_grains) {
+        const double dx = s.x[i] - s.x[a], dy = s.y[i] - s.y[a], dz = s.z[i] - s.z[a];
+        const double rs = sc.push.radius[i] + sc.push.radius[a];
+        ASSERT_GE(dx * dx + dy * dy + dz * dz, rs * rs * (1 - 1e-12)) << "db " << dbf << ", grains " << a << ", " << i;
+      }
+    }
+  }
+  EarthPressureParams p = small_body();
+  p.side_walls_depth = 1.5 * p.d50;
+  p.bottom_grain_diameter = 1.8;
+  EarthPressureScene sc;
+  EXPECT_NE(build_earth_pressure(p, &sc).find("bottom_grain_diameter"), std::string::npos);
+}
+
+// Given grains keep their z between side walls; one outside the slab is refused, named.
+TEST(EarthPressureScene, GivenGrainsKeepTheirDepthBetweenSideWalls) {
+  EarthPressureParams p = small_body();
+  p.side_walls_depth = 1.5 * p.d50;
+  p.given_x = {0.03, 0.06};
+  p.given_y = {0.02, 0.02};
+  p.given_z = {-0.002, 0.0015};
+  p.given_r = {0.004, 0.005};
+  EarthPressureScene sc;
+  ASSERT_EQ(build_earth_pressure(p, &sc), "");
+  ASSERT_EQ(sc.free_grains.size(), 2u);
+  EXPECT_EQ(sc.state.z[sc.free_grains[0]], -0.002);
+  EXPECT_EQ(sc.state.z[sc.free_grains[1]], 0.0015);
+  p.given_z[1] = 0.0029;  // overlaps a side wall by a little less than a tenth of its radius
+  EXPECT_EQ(build_earth_pressure(p, &sc), "");
+  p.given_z[1] = 0.004;  // by 0.3 of its radius
+  const std::string err = build_earth_pressure(p, &sc);
+  EXPECT_NE(err.find("grain 1"), std::string::npos) << err;
 }
 
 TEST(EarthPressureScene, SideWallsGiveA3dLayerThatKeepsItsGrainsBetweenThem) {
@@ -77,12 +138,15 @@ TEST(EarthPressureScene, SideWallsGiveA3dLayerThatKeepsItsGrainsBetweenThem) {
   EXPECT_GT(kinetic_energy(m, s), 0.0);
 }
 
-TEST(EarthPressureScene, SideWallsCloserThanTheLargestGrainAreRejected) {
+TEST(EarthPressureScene, SideWallsCloserThanTheLargestGrainOrWiderThanTheRoughGrainsAreRejected) {
   EarthPressureParams p = small_body();
   p.side_walls_depth = 1.2 * p.d50;
   EarthPressureScene sc;
-  const std::string err = build_earth_pressure(p, &sc);
+  std::string err = build_earth_pressure(p, &sc);
   EXPECT_NE(err.find("1.5 d50"), std::string::npos) << err;
+  p.side_walls_depth = 2.5 * p.d50;
+  err = build_earth_pressure(p, &sc);
+  EXPECT_NE(err.find("2 d50"), std::string::npos) << err;
 }
 
 }  // namespace
