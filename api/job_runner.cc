@@ -595,10 +595,9 @@ std::string Runner::setup() {
   if (!packing.empty()) {
     Packing pk;
     std::string err;
-    const bool h5 = packing.size() > 3 && packing.substr(packing.size() - 3) == ".h5";
-    if (!(h5 ? read_packing_h5(packing, &pk, &err) : read_packing_csv(packing, &pk, &err)))
-      return "params.packing: " + err;
-    if (h5 && ep.side_walls_depth > 0)
+    // a result file gives its last frame: the body where that run ended
+    if (!read_packing(packing, &pk, &err, -1)) return "params.packing: " + err;
+    if (is_result_file(packing) && ep.side_walls_depth > 0)
       return "params.packing: a result file holds the grains' x and y only; a layer between side "
              "walls needs their z too: give a CSV x,y,z,r";
     ep.given_x = pk.x; ep.given_y = pk.y; ep.given_z = pk.z; ep.given_r = pk.r;

@@ -139,7 +139,8 @@ std::vector<Field> earth_pressure_fields() {
       {"/params/settle_max_time", Type::kNumber, 2.0, 0, 100, true, false, "s",
        "simulated time limit of settling", {}},
       {"/params/packing", Type::kString, "", 0, 0, false, false, "-",
-       "start from grains in a CSV (x,y,z,r) or a demd HDF5 result instead of generating", {}},
+       "start from grains in a CSV (x,y,z,r) or a demd HDF5 result (its last frame) instead of "
+       "generating", {}},
   };
   for (auto& m : material_fields()) f.push_back(m);
   return f;

@@ -234,6 +234,15 @@ bool read_packing_h5(const std::string& path, Packing* packing, std::string* err
   }
 }
 
+bool is_result_file(const std::string& path) {
+  return path.size() > 3 && path.compare(path.size() - 3, 3, ".h5") == 0;
+}
+
+bool read_packing(const std::string& path, Packing* packing, std::string* err, int h5_frame_index) {
+  return is_result_file(path) ? read_packing_h5(path, packing, err, h5_frame_index)
+                              : read_packing_csv(path, packing, err);
+}
+
 bool write_packing_csv(const std::string& path, const Packing& p, std::string* err) {
   const std::size_t n = p.x.size();
   if (p.y.size() != n || p.z.size() != n || p.r.size() != n) {

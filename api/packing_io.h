@@ -26,6 +26,11 @@ bool read_packing_csv(const std::string& path, Packing* packing, std::string* er
 bool read_packing_h5(const std::string& path, Packing* packing, std::string* err,
                      int frame_index = -1);
 
+// Whichever of the two the path names: a demd result file (ending in .h5; its frame
+// h5_frame_index, as read_packing_h5) or else a CSV (read_packing_csv).
+bool is_result_file(const std::string& path);
+bool read_packing(const std::string& path, Packing* packing, std::string* err, int h5_frame_index);
+
 // Writes "x,y,z,r" and one line per grain (shortest round-trip form, so reading it back gives the
 // same doubles), atomically (path.tmp, fsync, rename). Fails on unequal lengths or bad values.
 bool write_packing_csv(const std::string& path, const Packing& packing, std::string* err);

@@ -149,8 +149,7 @@ int main(int argc, char** argv) {
       // start of the push) or a CSV x,y,z,r; the scene places its boundary grains around them
       api::Packing pk;
       std::string perr;
-      const bool h5 = packing.size() > 3 && packing.compare(packing.size() - 3, 3, ".h5") == 0;
-      if (!(h5 ? api::read_packing_h5(packing, &pk, &perr, -2) : api::read_packing_csv(packing, &pk, &perr))) {
+      if (!api::read_packing(packing, &pk, &perr, -2)) {
         std::fprintf(stderr, "--packing: %s\n", perr.c_str());
         return 1;
       }

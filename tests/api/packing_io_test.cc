@@ -186,4 +186,13 @@ TEST_F(PackingIoTest, ReadsFirstAndLastFrameOfAResultFile) {
   EXPECT_FALSE(api::read_packing_h5(path, &p, &err, 9));
   EXPECT_FALSE(api::read_packing_h5(dir_ + "/none.h5", &p, &err));
   EXPECT_NE(err.find("none.h5"), std::string::npos) << err;
+  // read_packing takes the path's kind from its name: the result file's given frame, or a CSV
+  EXPECT_TRUE(api::is_result_file(path));
+  EXPECT_FALSE(api::is_result_file(dir_ + "/p.csv"));
+  ASSERT_TRUE(api::read_packing(path, &p, &err, -2)) << err;
+  EXPECT_EQ(p.size(), 4u);
+  const std::string csv = file("p.csv", "x,y,z,r\n1,2,3,0.5\n");
+  ASSERT_TRUE(api::read_packing(csv, &p, &err, -2)) << err;
+  ASSERT_EQ(p.size(), 1u);
+  EXPECT_EQ(p.z[0], 3.0);
 }
