@@ -122,17 +122,29 @@ inline void advance(double& v, double a, double dt, double alpha, bool blocked) 
 // (docs/benchmarks.md). A copy through AVX-512 permutations of windows of 16 grains, made
 // for the runs of nearby indices in consecutive pairs, was slower still: the j of eight
 // consecutive pairs lie in three or more such runs.
+#if defined(__clang__)
+#define DEMD_NO_VECTORIZE_FN __attribute__((noinline))
+#define DEMD_NO_VECTORIZE_LOOP _Pragma("clang loop vectorize(disable)")
+#elif defined(__GNUC__)
+#define DEMD_NO_VECTORIZE_FN __attribute__((noinline, optimize("no-tree-vectorize")))
+#define DEMD_NO_VECTORIZE_LOOP
+#else
+#define DEMD_NO_VECTORIZE_FN
+#define DEMD_NO_VECTORIZE_LOOP
+#endif
 struct PairBlock {
   static constexpr std::size_t kSize = 128;  // pairs; the block's 6 arrays, 6 KiB, stay in L1
   // j's position and velocity relative to i's [m, m/s] (the differences the pass takes, computed
   // here: fewer stores), and the two spins [1/s]
   double dx[kSize], dy[kSize], dvx[kSize], dvy[kSize], wa[kSize], wb[kSize];
-  // pairs [0, n) of the block, with indices pi, pj; not vectorised (that would gather again:
-  // the attribute is GCC's, the compiler of this project's Debian toolchain)
-  __attribute__((noinline, optimize("no-tree-vectorize"))) void fill(
+  // pairs [0, n) of the block, with indices pi, pj; not vectorised (that would gather again):
+  // GCC's optimize attribute (the compiler of this project's Debian toolchain), Clang's loop
+  // pragma
+  DEMD_NO_VECTORIZE_FN void fill(
       std::size_t n, const uint32_t* __restrict pi, const uint32_t* __restrict pj,
       const double* __restrict x, const double* __restrict y, const double* __restrict vx,
       const double* __restrict vy, const double* __restrict wz) {
+    DEMD_NO_VECTORIZE_LOOP
     for (std::size_t q = 0; q < n; ++q) {
       const uint32_t a = pi[q], b = pj[q];
       dx[q] = x[b] - x[a]; dy[q] = y[b] - y[a];
