@@ -113,6 +113,8 @@ std::string build_earth_pressure(const EarthPressureParams& p, EarthPressureScen
   if (!p.given_r.empty()) {
     gx = p.given_x; gy = p.given_y; gr = p.given_r;
     if (depth > 0) gz = p.given_z;  // empty: z = 0
+    if (!gz.empty() && gz.size() != gr.size())
+      return "packing: " + std::to_string(gz.size()) + " depths z for " + std::to_string(gr.size()) + " grains";
     for (std::size_t i = 0; i < gr.size(); ++i) {
       // centres inside the body (settled grains may nestle between the boundary grains)
       if (!(gx[i] > 0 && gx[i] < p.length && gy[i] > 0 && gr[i] > 0)) {

@@ -691,8 +691,8 @@ void steps_impl(const Model& m, State& s, int64_t n, const StepHook* before_step
     }
     // the attached grains' forces, in order; a run of grains on the same wall (the scene's
     // rows are runs) is summed in registers: the same additions in the same order as one at a
-    // time into the wall's sums in memory, whose store-to-load latency made this loop about 4
-    // times slower (0.8 us a step for the seed scene's 200 boundary grains)
+    // time into the wall's sums in memory, which waited on each store (1.05 times on two
+    // threads, docs/benchmarks.md)
     const uint32_t* att = m.attached_grains.data();
     const std::size_t na = m.attached_grains.size();
     for (std::size_t q = 0; q < na;) {

@@ -87,8 +87,11 @@ TEST(EarthPressureScene, GivenGrainsKeepTheirDepthBetweenSideWalls) {
   p.given_z[1] = 0.0029;  // overlaps a side wall by a little less than a tenth of its radius
   EXPECT_EQ(build_earth_pressure(p, &sc), "");
   p.given_z[1] = 0.004;  // by 0.3 of its radius
-  const std::string err = build_earth_pressure(p, &sc);
+  std::string err = build_earth_pressure(p, &sc);
   EXPECT_NE(err.find("grain 1"), std::string::npos) << err;
+  p.given_z.pop_back();  // one depth for two grains
+  err = build_earth_pressure(p, &sc);
+  EXPECT_NE(err.find("1 depths z for 2 grains"), std::string::npos) << err;
 }
 
 TEST(EarthPressureScene, SideWallsGiveA3dLayerThatKeepsItsGrainsBetweenThem) {
