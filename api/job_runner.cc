@@ -17,10 +17,13 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <memory>
+#include <mutex>
 #include <sstream>
 
 #include "api/job_schema.h"
 #include "api/json_arrays.h"
+#include "api/output_thread.h"
 #include "api/side_by_side.h"
 #include "api/thread_chooser.h"
 #include "api/packing_io.h"
@@ -165,7 +168,16 @@ class Runner {
   // the runner chooses the threads itself (adapt_), else on threads_
   void advance(dem::Model& m, int64_t n, const dem::StepHook& hook = nullptr);
   void record(const dem::Model& m);
+  // Takes a frame (a copy of the state) and posts its analyses and files to output_.
   std::string take_frame(const dem::Model& m);
+  // On output_: a frame's analyses and files, frames/index.json and series.json (`series`, the
+  // series text when the frame was taken), and the frame's extras for the result file.
+  void write_frame(dem::Frame& f, const dem::Rect& body, const std::string& series);
+  // On the run's thread: the frame events of the frames written since the last call.
+  void deliver_frames();
+  // Waits for the frames posted so far and sends their events (before the run relies on their
+  // files, or on frame_index_, extras_, frames_: output_ alone touches those while it is busy).
+  void finish_output();
   void progress(const std::string& phase, double frac, bool force = false);
   bool cancelled() const { return opt_.cancel && opt_.cancel->load(); }
   void checkpoint(bool force = false);
@@ -243,6 +255,10 @@ class Runner {
   double settle_from_ = 0;  // elapsed() when this attempt's settling began [s]
   Clock::time_point t0_ = Clock::now(), last_progress_{}, last_ckpt_ = Clock::now();
   double region_[4] = {0, 0, 0, 0};  // x0, x1, y0, y1 of the contact-count region [m]
+  std::mutex written_mu_;
+  std::vector<json> written_;  // index entries of the frames written, their events not yet sent
+  // last: destroyed first, so that a task still queued finds the members above
+  OutputThread output_{2};
 };
 
 double Runner::K() const {
@@ -269,11 +285,16 @@ void Runner::progress(const std::string& phase, double frac, bool force) {
 }
 
 void Runner::advance(dem::Model& m, int64_t n, const dem::StepHook& hook) {
-  const int t = adapt_ ? chooser_.next() : threads_;
+  int t = adapt_ ? chooser_.next() : threads_;
+  // while a frame's output runs, the runner's own choice of threads leaves it a core (a team
+  // that shares its cores with another thread waits at every step: thread_chooser.h); the
+  // chooser is not told of these runs. The step is bitwise the same on any count.
+  const bool yield_core = adapt_ && t > 1 && output_.busy();
+  if (yield_core) --t;
   m.numerics.threads = t;
   const auto t0 = Clock::now();
   dem::steps(m, S_.state, n, hook);
-  if (adapt_) chooser_.report(t, n, std::chrono::duration<double>(Clock::now() - t0).count());
+  if (adapt_ && !yield_core) chooser_.report(t, n, std::chrono::duration<double>(Clock::now() - t0).count());
 }
 
 std::string Runner::chunk(dem::Model& m, int64_t steps) {
@@ -440,23 +461,25 @@ dem::Rect Runner::body_rect(const dem::Model& m) const {
 }
 
 std::string Runner::take_frame(const dem::Model& m) {
-  ScopedTimer timer(output_s_);
-  dem::Frame f = make_frame(m);
+  ScopedTimer timer(output_s_);  // the run's wait for its output: the copy, and a full queue
+  auto f = std::make_shared<dem::Frame>(make_frame(m));
+  const dem::Rect body = body_rect(m);
+  ++next_frame_;
+  // the series so far, rendered here (JsonTable renders each row once, on this thread)
+  auto series = std::make_shared<std::string>(series_.to_text());
+  // the analyses and files on the output thread, in the order the frames were taken; the run
+  // steps on meanwhile (output_thread.h)
+  output_.post([this, f, body, series] { write_frame(*f, body, *series); });
+  return "";
+}
+
+void Runner::write_frame(dem::Frame& f, const dem::Rect& body, const std::string& series) {
   json fields = json::array({"particles", "contacts"});
   const std::string dir = frame_dir(opt_.out_dir, f.index);
   make_dirs(dir);
-  const dem::Rect body = body_rect(m);
+  // one thread: the steps have the others (their analyses give the same result on any count)
   Analysis a = analyse_frame(f, body, S_.d50, job_["output"]["window"], job_["output"]["stride"], S_.h,
-                             mode_sign(), threads_);
-  extras_[f.index] = a.extras;  // for the result file, which would otherwise analyse it again
-  // and the frame itself while the kept frames stay small (the result file then need not read
-  // its JSON files back); beyond kFrameCacheBytes the result file reads them
-  constexpr std::size_t kFrameCacheBytes = 64u << 20;
-  const std::size_t bytes = 8 * (10 * f.size() + 5 * f.fn.size());
-  if (frame_cache_bytes_ + bytes <= kFrameCacheBytes) {
-    frames_[f.index] = f;
-    frame_cache_bytes_ += bytes;
-  }
+                             mode_sign(), 1);
   if (a.grids) {
     write_atomic(dir + "/void_ratio.json", grid_json(a.e, "-").dump(), false);
     write_atomic(dir + "/rotation.json", grid_json(a.w, "deg").dump(), false);
@@ -466,34 +489,55 @@ std::string Runner::take_frame(const dem::Model& m) {
     fields.push_back("vortices");
   }
   // the two large files written straight as text (JsonArrays: the same JSON as an nlohmann
-  // dump), side by side on the job's threads
+  // dump)
   double mean = 0;
   for (double v : f.fn) mean += v;
   mean = f.fn.empty() ? 0 : mean / f.fn.size();
   JsonArrays pj, cj;
-  side_by_side(threads_, {[&] {
-                            pj.add("id", f.id).add("x", f.x).add("y", f.y).add("r", f.r);
-                            pj.add("vx", f.vx).add("vy", f.vy).add("omega_deg", f.omega_deg);
-                            pj.add("dx", f.dx).add("dy", f.dy);
-                          },
-                          [&] {
-                            cj.add("i", f.ci).add("j", f.cj).add("fn", f.fn).add("fx", f.fx);
-                            cj.add("fy", f.fy).add("mean_fn", mean);
-                            cj.add("strong", a.extras.contact_strong);
-                            cj.add("chain_id", a.extras.chain_id);
-                          }});
+  pj.add("id", f.id).add("x", f.x).add("y", f.y).add("r", f.r);
+  pj.add("vx", f.vx).add("vy", f.vy).add("omega_deg", f.omega_deg);
+  pj.add("dx", f.dx).add("dy", f.dy);
+  cj.add("i", f.ci).add("j", f.cj).add("fn", f.fn).add("fx", f.fx);
+  cj.add("fy", f.fy).add("mean_fn", mean);
+  cj.add("strong", a.extras.contact_strong);
+  cj.add("chain_id", a.extras.chain_id);
   write_atomic(dir + "/particles.json", pj.str(), false);
   write_atomic(dir + "/contacts.json", cj.str(), false);
   json entry = {{"frame", f.index}, {"u_over_h", fin(f.u_over_h)}, {"step", f.step},
                 {"time", fin(f.time)}, {"layer_depth", f.layer_depth}, {"fields", fields},
                 {"shear", a.shear}, {"body", {body.x0, body.y0, body.x1, body.y1}}};
+  // frames/index.json lists a frame once its files are written
   frame_index_.push_back(entry);
   write_atomic(opt_.out_dir + "/frames/index.json", frame_index_.dump(), false);
-  write_atomic(opt_.out_dir + "/series.json", series_.to_text(), false);  // the series so far
+  write_atomic(opt_.out_dir + "/series.json", series, false);
   unsynced_ = true;  // synced in one go before a checkpoint or the summary relies on them
-  ++next_frame_;
-  if (cb_.on_frame) cb_.on_frame(entry);
-  return "";
+  extras_[f.index] = a.extras;  // for the result file, which would otherwise analyse it again
+  // and the frame itself while the kept frames stay small (the result file then need not read
+  // its JSON files back); beyond kFrameCacheBytes the result file reads them
+  constexpr std::size_t kFrameCacheBytes = 64u << 20;
+  const std::size_t bytes = 8 * (10 * f.size() + 5 * f.fn.size());
+  if (frame_cache_bytes_ + bytes <= kFrameCacheBytes) {
+    frame_cache_bytes_ += bytes;
+    frames_[f.index] = std::move(f);
+  }
+  // the frame event goes out from the run's own thread (deliver_frames)
+  std::lock_guard<std::mutex> lock(written_mu_);
+  written_.push_back(std::move(entry));
+}
+
+void Runner::deliver_frames() {
+  std::vector<json> ready;
+  {
+    std::lock_guard<std::mutex> lock(written_mu_);
+    ready.swap(written_);
+  }
+  if (cb_.on_frame)
+    for (const json& e : ready) cb_.on_frame(e);
+}
+
+void Runner::finish_output() {
+  output_.drain();
+  deliver_frames();
 }
 
 void Runner::record(const dem::Model& m) {
@@ -733,6 +777,7 @@ std::string Runner::push() {
       frame_marks_.erase(frame_marks_.begin());
       take_frame(m);
     }
+    deliver_frames();
   }
   s.wall_vx[S_.wall] = 0;
   return "";
@@ -763,6 +808,7 @@ std::string Runner::run_box() {
       frame_marks_.erase(frame_marks_.begin());
       take_frame(m);
     }
+    deliver_frames();
   }
   take_frame(m);
   return "";
@@ -774,7 +820,8 @@ void Runner::checkpoint(bool force) {
   if (!force && now - last_ckpt_ < std::chrono::duration<double>(opt_.checkpoint_interval_s)) return;
   last_ckpt_ = now;
   ScopedTimer timer(output_s_);
-  sync_outputs();  // the frames the checkpoint lists must survive a crash with it
+  finish_output();  // the checkpoint lists the frames taken so far,
+  sync_outputs();   // and they must survive a crash with it
   json meta = {{"phase", phase_}, {"next_frame", next_frame_}, {"frame_index", frame_index_},
                {"next_sample", next_sample_}, {"frame_marks", frame_marks_},
                {"settle", settle_info_}, {"total_steps", total_steps_},
@@ -892,6 +939,10 @@ RunResult Runner::run() {
     err = run_box();
     if (err.empty() && !cancelled()) phase_ = 2;
   }
+  {
+    ScopedTimer timer(output_s_);
+    finish_output();  // before series.json is written here, and the summary reads frame_index_
+  }
   const double el = wall_s_ + std::chrono::duration<double>(Clock::now() - t0_).count();
   write_atomic(opt_.out_dir + "/series.json", series_.to_text());
   if (!err.empty()) {
@@ -946,8 +997,11 @@ RunResult Runner::run() {
   const double result_from = elapsed();
   auto timing = [&](double result_s) {
     const double total = el + result_s;
+    // analysis_output: what the run waited for (series samples, taking frames, checkpoints,
+    // the last frames); the frames' analyses and files themselves ran beside the steps on the
+    // output thread, for analysis_output_background of its own time
     json tm = {{"analysis_output", fin(output_s_)}, {"result_file", fin(result_s)},
-               {"total", fin(total)}};
+               {"analysis_output_background", fin(output_.busy_s())}, {"total", fin(total)}};
     if (box_) {
       tm["run"] = fin(el);
     } else {

@@ -16,13 +16,10 @@ declare -A dir label
 label[$1]=old
 label[$2]=new
 [ "$(git rev-parse "$1")" != "$(git rev-parse "$2")" ] || { echo "commit_compare: OLD and NEW are the same commit" >&2; exit 2; }
+source bench/lib/commit_build.sh
 for c in "$1" "$2"; do
-  sha=$(git rev-parse --short "$c")
-  d=/tmp/demd_commit_$sha
-  [ -d "$d" ] || git worktree add --detach "$d" "$sha" > /dev/null 2>&1
-  cmake -S "$d" -B "$d/build" -DCMAKE_BUILD_TYPE=Release > /dev/null
-  cmake --build "$d/build" -j2 --target dem_bench_throughput > /dev/null
-  dir[$c]=$d
+  commit_build "$c" dem_bench_throughput
+  dir[$c]=$commit_dir
 done
 out=/tmp/demd_commit_compare.csv
 : > "$out"

@@ -9,6 +9,8 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <thread>
+#include <vector>
 
 #include "api/result_file.h"
 
@@ -64,8 +66,25 @@ TEST(JobRunner, TinyEarthPressureRunCompletesWithResultFile) {
   const std::string out = temp_dir("ep");
   RunOptions opt;
   opt.out_dir = out;
-  RunResult r = run_job(tiny_earth_pressure(), opt);
+  // frame events: each frame once, in order, on the thread that runs the job (the frames'
+  // analyses and files run on the runner's output thread), each after its files were written
+  std::vector<int> events;
+  bool same_thread = true, files_there = true;
+  const std::thread::id caller = std::this_thread::get_id();
+  RunCallbacks cb;
+  cb.on_frame = [&](const json& e) {
+    events.push_back(e["frame"].get<int>());
+    same_thread = same_thread && std::this_thread::get_id() == caller;
+    char dir[16];
+    std::snprintf(dir, sizeof dir, "%06d", events.back());
+    for (const char* name : {"particles", "contacts", "rotation", "void_ratio", "vortices"})
+      files_there = files_there && fs::exists(out + "/frames/" + dir + "/" + name + ".json");
+  };
+  RunResult r = run_job(tiny_earth_pressure(), opt, cb);
   ASSERT_EQ(r.status, RunResult::Status::kSucceeded) << r.error;
+  EXPECT_EQ(events, (std::vector<int>{0, 1, 2}));
+  EXPECT_TRUE(same_thread);
+  EXPECT_TRUE(files_there);
   const json& s = r.summary;
   EXPECT_GT(s["K_max"].get<double>(), 0);
   EXPECT_GT(s["contacts_start"].get<double>(), 100);
@@ -79,6 +98,7 @@ TEST(JobRunner, TinyEarthPressureRunCompletesWithResultFile) {
   EXPECT_GT(tm["push"].get<double>(), 0);
   EXPECT_GT(tm["analysis_output"].get<double>(), 0);
   EXPECT_GT(tm["result_file"].get<double>(), 0);
+  EXPECT_GT(tm["analysis_output_background"].get<double>(), 0);  // the three frames' own time
   EXPECT_NEAR(tm["settle"].get<double>() + tm["push"].get<double>(), s["wall_s"].get<double>(), 1e-6);
   EXPECT_LE(tm["analysis_output"].get<double>() + tm["result_file"].get<double>(), total);
   EXPECT_NEAR(s["analysis_output_fraction"].get<double>(),
