@@ -43,7 +43,8 @@ bool load_job(const std::string& path, json* job) {
   if (job->is_discarded()) {
     // re-parse with exceptions to get the position of the error
     try {
-      (void)json::parse(ss.str());
+      const json again = json::parse(ss.str());  // throws here
+      static_cast<void>(again);
     } catch (const json::parse_error& e) {
       std::fprintf(stderr, "dem: %s is not valid JSON: %s\n", path.c_str(), e.what());
     }

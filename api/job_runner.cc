@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -20,6 +21,7 @@
 #include <memory>
 #include <mutex>
 #include <sstream>
+#include <stdexcept>
 
 #include "api/job_schema.h"
 #include "api/json_arrays.h"
@@ -182,7 +184,9 @@ class Runner {
   bool cancelled() const { return opt_.cancel && opt_.cancel->load(); }
   void checkpoint(bool force = false);
   // Makes the frame files written without their own fsync durable: one syncfs(2) of the output
-  // folder's file system instead of one fsync per file (7 per frame).
+  // folder's file system instead of one fsync per file (7 per frame). Called on the output thread
+  // after each frame (its 0.01-0.2 s then pass beside the steps), and by the run before it
+  // relies on the files.
   void sync_outputs() {
     if (!unsynced_) return;
     const int fd = ::open(opt_.out_dir.c_str(), O_RDONLY | O_DIRECTORY);
@@ -476,7 +480,13 @@ std::string Runner::take_frame(const dem::Model& m) {
 void Runner::write_frame(dem::Frame& f, const dem::Rect& body, const std::string& series) {
   json fields = json::array({"particles", "contacts"});
   const std::string dir = frame_dir(opt_.out_dir, f.index);
-  make_dirs(dir);
+  // a frame that cannot be written fails the job (at the runner's next post or drain), rather
+  // than leaving a hole in its output
+  auto write_atomic = [](const std::string& path, const std::string& data, bool sync) {
+    if (!api::write_atomic(path, data, sync))
+      throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
+  };
+  if (!make_dirs(dir)) throw std::runtime_error("cannot create " + dir + ": " + std::strerror(errno));
   // one thread: the steps have the others (their analyses give the same result on any count)
   Analysis a = analyse_frame(f, body, S_.d50, job_["output"]["window"], job_["output"]["stride"], S_.h,
                              mode_sign(), 1);
@@ -510,7 +520,8 @@ void Runner::write_frame(dem::Frame& f, const dem::Rect& body, const std::string
   frame_index_.push_back(entry);
   write_atomic(opt_.out_dir + "/frames/index.json", frame_index_.dump(), false);
   write_atomic(opt_.out_dir + "/series.json", series, false);
-  unsynced_ = true;  // synced in one go before a checkpoint or the summary relies on them
+  unsynced_ = true;
+  sync_outputs();  // here, beside the steps: a checkpoint may list the frame once it is written
   extras_[f.index] = a.extras;  // for the result file, which would otherwise analyse it again
   // and the frame itself while the kept frames stay small (the result file then need not read
   // its JSON files back); beyond kFrameCacheBytes the result file reads them
@@ -761,13 +772,13 @@ std::string Runner::push() {
     n = std::max<int64_t>(1, std::min<int64_t>(n, gi));
     advance(m, n, [&](dem::State& st) { st.wall_vx[S_.wall] = v * ramp(u_over_h()); });
     total_steps_ += n;
-    if (s.step % gi < n) {
+    const bool guard_now = s.step % gi < n;
+    if (guard_now) {
       std::string err = dem::check_stability(m, s, guard_);
       if (!err.empty()) return "push: " + err;
-      if (cancelled()) return "";
-      progress("push", u_over_h() / end);
-      checkpoint();
     }
+    // the sample and frames of this step before a stop or a checkpoint, which then hold them: a
+    // run resumed from there goes on exactly as one that never stopped
     const double u = u_over_h();
     if (u >= next_sample_ - 1e-12) {
       record(m);
@@ -778,6 +789,11 @@ std::string Runner::push() {
       take_frame(m);
     }
     deliver_frames();
+    if (guard_now) {
+      if (cancelled()) return "";
+      progress("push", u_over_h() / end);
+      checkpoint();
+    }
   }
   s.wall_vx[S_.wall] = 0;
   return "";
@@ -796,10 +812,8 @@ std::string Runner::run_box() {
   while (s.time < box_duration_) {
     std::string err = chunk(m, gi);
     if (!err.empty()) return err;
-    if (cancelled()) return "";
     if (s.step % (20 * gi) == 0) dem::choose_time_step(m, s);
-    progress("run", s.time / box_duration_);
-    checkpoint();
+    // this chunk's sample and frames before a stop or a checkpoint (as in push())
     if (s.time >= next_sample_) {
       record(m);
       while (next_sample_ <= s.time) next_sample_ += every;
@@ -809,6 +823,9 @@ std::string Runner::run_box() {
       take_frame(m);
     }
     deliver_frames();
+    if (cancelled()) return "";
+    progress("run", s.time / box_duration_);
+    checkpoint();
   }
   take_frame(m);
   return "";
@@ -992,9 +1009,9 @@ RunResult Runner::run() {
     sum["inertial_number"] = fin(v / S_.h * S_.d50 * std::sqrt(S_.push.material.density * S_.push.numerics.mass_scaling / pr));
     if (!frame_index_.empty()) sum["shear_final"] = frame_index_.back()["shear"];
   }
-  sync_outputs();
-  // the complete result file (timed as output too)
+  // the complete result file (timed as output too), after the frames' files are made durable
   const double result_from = elapsed();
+  sync_outputs();
   auto timing = [&](double result_s) {
     const double total = el + result_s;
     // analysis_output: what the run waited for (series samples, taking frames, checkpoints,

@@ -262,6 +262,24 @@ TEST(JobRunner, InvalidJobFailsWithTheFieldNamed) {
   EXPECT_NE(r.error.find("/params/d50"), std::string::npos) << r.error;
 }
 
+// A frame whose files cannot be written (here a plain file stands where the frame's folder goes)
+// fails the job with the path named, and the frames before it are kept; the frame's output
+// runs on the runner's output thread, whose exception reaches the run.
+TEST(JobRunner, AFrameThatCannotBeWrittenFailsTheJobWithThePath) {
+  const std::string out = temp_dir("unwritable");
+  fs::create_directories(out + "/frames");
+  { std::ofstream f(out + "/frames/000001"); f << "in the way\n"; }
+  RunOptions opt;
+  opt.out_dir = out;
+  RunResult r = run_job(tiny_earth_pressure(), opt);
+  EXPECT_EQ(r.status, RunResult::Status::kFailed);
+  EXPECT_NE(r.error.find("frames/000001"), std::string::npos) << r.error;
+  EXPECT_NE(r.error.find("cannot"), std::string::npos) << r.error;
+  EXPECT_TRUE(fs::exists(out + "/frames/000000/particles.json"));
+  EXPECT_FALSE(fs::exists(out + "/result.h5"));
+  fs::remove_all(out);
+}
+
 TEST(JobRunner, BadPackingFileFailsWithTheLine) {
   const std::string out = temp_dir("pack");
   fs::create_directories(out);
