@@ -58,6 +58,19 @@ struct ScopedTimer {
   Clock::time_point t0_ = Clock::now();
 };
 
+// A frame's files could not be written (the output thread's tasks throw it; the job fails with
+// its message).
+struct OutputError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// What a frame's analyses need of the job, copied when the frame is taken (the output thread
+// then reads nothing of the runner's job or scene).
+struct FrameSettings {
+  double d50 = 0, window = 0, stride = 0, wall_top = 0;  // [m], [d50], [d50], [m]
+  int curved_sense = 1;
+};
+
 bool make_dirs(const std::string& path) {
   std::string cur;
   std::stringstream ss(path);
@@ -174,7 +187,8 @@ class Runner {
   std::string take_frame(const dem::Model& m);
   // On output_: a frame's analyses and files, frames/index.json and series.json (`series`, the
   // series text when the frame was taken), and the frame's extras for the result file.
-  void write_frame(dem::Frame& f, const dem::Rect& body, const std::string& series);
+  void write_frame(dem::Frame& f, const dem::Rect& body, const FrameSettings& fs,
+                   const std::string& series);
   // On the run's thread: the frame events of the frames written since the last call.
   void deliver_frames();
   // Waits for the frames posted so far and sends their events (before the run relies on their
@@ -256,6 +270,7 @@ class Runner {
   // where the wall time went, over attempts [s]: the settling phase (all of it), and the
   // analysis and output inside the run (series samples, frames with their analysis, checkpoints)
   double settle_s_ = 0, output_s_ = 0;
+  double background_s_ = 0;  // the output thread's time in earlier attempts [s]
   double settle_from_ = 0;  // elapsed() when this attempt's settling began [s]
   Clock::time_point t0_ = Clock::now(), last_progress_{}, last_ckpt_ = Clock::now();
   double region_[4] = {0, 0, 0, 0};  // x0, x1, y0, y1 of the contact-count region [m]
@@ -471,25 +486,31 @@ std::string Runner::take_frame(const dem::Model& m) {
   ++next_frame_;
   // the series so far, rendered here (JsonTable renders each row once, on this thread)
   auto series = std::make_shared<std::string>(series_.to_text());
+  FrameSettings fs;
+  fs.d50 = S_.d50;
+  fs.window = job_["output"]["window"].get<double>();
+  fs.stride = job_["output"]["stride"].get<double>();
+  fs.wall_top = S_.h;
+  fs.curved_sense = mode_sign();
   // the analyses and files on the output thread, in the order the frames were taken; the run
   // steps on meanwhile (output_thread.h)
-  output_.post([this, f, body, series] { write_frame(*f, body, *series); });
+  output_.post([this, f, body, fs, series] { write_frame(*f, body, fs, *series); });
   return "";
 }
 
-void Runner::write_frame(dem::Frame& f, const dem::Rect& body, const std::string& series) {
+void Runner::write_frame(dem::Frame& f, const dem::Rect& body, const FrameSettings& fs,
+                         const std::string& series) {
   json fields = json::array({"particles", "contacts"});
   const std::string dir = frame_dir(opt_.out_dir, f.index);
   // a frame that cannot be written fails the job (at the runner's next post or drain), rather
   // than leaving a hole in its output
   auto write_atomic = [](const std::string& path, const std::string& data, bool sync) {
     if (!api::write_atomic(path, data, sync))
-      throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
+      throw OutputError("cannot write " + path + ": " + std::strerror(errno));
   };
-  if (!make_dirs(dir)) throw std::runtime_error("cannot create " + dir + ": " + std::strerror(errno));
+  if (!make_dirs(dir)) throw OutputError("cannot create " + dir + ": " + std::strerror(errno));
   // one thread: the steps have the others (their analyses give the same result on any count)
-  Analysis a = analyse_frame(f, body, S_.d50, job_["output"]["window"], job_["output"]["stride"], S_.h,
-                             mode_sign(), 1);
+  Analysis a = analyse_frame(f, body, fs.d50, fs.window, fs.stride, fs.wall_top, fs.curved_sense, 1);
   if (a.grids) {
     write_atomic(dir + "/void_ratio.json", grid_json(a.e, "-").dump(), false);
     write_atomic(dir + "/rotation.json", grid_json(a.w, "deg").dump(), false);
@@ -521,7 +542,10 @@ void Runner::write_frame(dem::Frame& f, const dem::Rect& body, const std::string
   write_atomic(opt_.out_dir + "/frames/index.json", frame_index_.dump(), false);
   write_atomic(opt_.out_dir + "/series.json", series, false);
   unsynced_ = true;
-  sync_outputs();  // here, beside the steps: a checkpoint may list the frame once it is written
+  // here, beside the steps (a checkpoint may list the frame once it is written), unless another
+  // frame waits: its sync covers this one's files too (syncfs), and a burst of frames does not
+  // wait on one sync each
+  if (output_.queued() == 0) sync_outputs();
   extras_[f.index] = a.extras;  // for the result file, which would otherwise analyse it again
   // and the frame itself while the kept frames stay small (the result file then need not read
   // its JSON files back); beyond kFrameCacheBytes the result file reads them
@@ -844,7 +868,7 @@ void Runner::checkpoint(bool force) {
                {"settle", settle_info_}, {"total_steps", total_steps_},
                {"wall_s", wall_s_ + std::chrono::duration<double>(now - t0_).count()},
                {"settle_s", settle_s_ + (phase_ == 0 ? elapsed() - settle_from_ : 0.0)},
-               {"output_s", output_s_},
+               {"output_s", output_s_}, {"output_background_s", background_s_ + output_.busy_s()},
                {"series", series_.cols}, {"guard_ke", guard_.ke_prev}, {"guard_n", guard_.growth_checks},
                {"guard_budget", guard_.work_budget}, {"guard_eref", guard_.e_ref},
                {"trimmed", trimmed_}, {"settle_stage", settle_stage_}, {"removed", removed_}, {"trim_x", trim_x_}, {"trim_y", trim_y_},
@@ -898,6 +922,7 @@ bool Runner::restore() {
   next_sample_ = meta["next_sample"]; frame_marks_ = meta["frame_marks"].get<std::vector<double>>();
   settle_info_ = meta["settle"]; total_steps_ = meta["total_steps"]; wall_s_ = meta["wall_s"];
   settle_s_ = meta.value("settle_s", 0.0); output_s_ = meta.value("output_s", 0.0);
+  background_s_ = meta.value("output_background_s", 0.0);
   series_.cols = meta["series"].get<std::vector<std::vector<double>>>();
   guard_.ke_prev = meta["guard_ke"]; guard_.growth_checks = meta["guard_n"];
   guard_.work_budget = meta.value("guard_budget", 0.0); guard_.e_ref = meta.value("guard_eref", -1.0);
@@ -941,27 +966,36 @@ RunResult Runner::run() {
   chooser_ = ThreadChooser(threads);
   bool resumed = false;
   if (opt_.resume) resumed = restore();
-  if (!box_) {
-    if (phase_ == 0) {
-      settle_from_ = elapsed();
-      err = settle();
-      settle_s_ += elapsed() - settle_from_;
-      if (err.empty() && !cancelled()) phase_ = 1;
-    }
-    if (err.empty() && !cancelled() && phase_ == 1) {
-      err = push();
+  try {
+    if (!box_) {
+      if (phase_ == 0) {
+        settle_from_ = elapsed();
+        err = settle();
+        settle_s_ += elapsed() - settle_from_;
+        if (err.empty() && !cancelled()) phase_ = 1;
+      }
+      if (err.empty() && !cancelled() && phase_ == 1) {
+        err = push();
+        if (err.empty() && !cancelled()) phase_ = 2;
+      }
+    } else {
+      err = run_box();
       if (err.empty() && !cancelled()) phase_ = 2;
     }
-  } else {
-    err = run_box();
-    if (err.empty() && !cancelled()) phase_ = 2;
-  }
-  {
     ScopedTimer timer(output_s_);
     finish_output();  // before series.json is written here, and the summary reads frame_index_
+    write_atomic(opt_.out_dir + "/series.json", series_.to_text());
+  } catch (const OutputError& e) {
+    // a frame could not be written: the job fails with the path (and with the engine's error if
+    // there was one too); the frames written before it keep their files and events. No
+    // checkpoint: the frame index would have a hole
+    deliver_frames();
+    write_atomic(opt_.out_dir + "/series.json", series_.to_text());
+    res.status = RunResult::Status::kFailed;
+    res.error = (err.empty() ? "" : err + "; and ") + "output: " + e.what();
+    return res;
   }
   const double el = wall_s_ + std::chrono::duration<double>(Clock::now() - t0_).count();
-  write_atomic(opt_.out_dir + "/series.json", series_.to_text());
   if (!err.empty()) {
     res.status = RunResult::Status::kFailed;
     res.error = err;
@@ -1018,7 +1052,8 @@ RunResult Runner::run() {
     // the last frames); the frames' analyses and files themselves ran beside the steps on the
     // output thread, for analysis_output_background of its own time
     json tm = {{"analysis_output", fin(output_s_)}, {"result_file", fin(result_s)},
-               {"analysis_output_background", fin(output_.busy_s())}, {"total", fin(total)}};
+               {"analysis_output_background", fin(background_s_ + output_.busy_s())},
+               {"total", fin(total)}};
     if (box_) {
       tm["run"] = fin(el);
     } else {
@@ -1026,7 +1061,8 @@ RunResult Runner::run() {
       tm["push"] = fin(el - settle_s_);
     }
     sum["timing_s"] = tm;
-    // the share of the run spent on analysis and output rather than on the time steps
+    // the share of the run spent waiting for analysis and output rather than stepping (the
+    // output thread's own time, beside the steps, is not in it: analysis_output_background)
     sum["analysis_output_fraction"] = total > 0 ? fin((output_s_ + result_s) / total) : 0.0;
   };
   auto fail = [&](const std::string& e) {

@@ -37,12 +37,13 @@ void OutputThread::post(std::function<void()> task) {
 
 void OutputThread::drain() {
   std::unique_lock<std::mutex> lock(mu_);
-  done_.wait(lock, [&] { return (queue_.empty() && !running_) || error_; });
-  if (error_) {  // the later tasks are skipped (post()); wait for the running one
-    queue_.clear();
-    done_.wait(lock, [&] { return !running_; });
-  }
+  done_.wait(lock, [&] { return queue_.empty() && !running_; });
   rethrow_locked(lock);
+}
+
+std::size_t OutputThread::queued() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return queue_.size();
 }
 
 bool OutputThread::busy() const {
@@ -62,23 +63,24 @@ void OutputThread::loop() {
     if (queue_.empty()) return;  // stop_, and nothing left
     std::function<void()> task = std::move(queue_.front());
     queue_.pop_front();
-    const bool skip = error_ != nullptr;
     running_ = true;
     lock.unlock();
+    done_.notify_all();  // a place in the queue is free: a post() waiting for one goes on
     const auto t0 = std::chrono::steady_clock::now();
     std::exception_ptr err;
-    if (!skip) {
-      try {
-        task();
-      } catch (...) {
-        err = std::current_exception();
-      }
+    try {
+      task();
+    } catch (...) {
+      err = std::current_exception();
     }
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     lock.lock();
     running_ = false;
     busy_s_ += s;
-    if (err && !error_) error_ = err;
+    if (err) {
+      if (!error_) error_ = err;  // the first unreported one
+      queue_.clear();             // the tasks behind a failed one are dropped
+    }
     done_.notify_all();
   }
 }

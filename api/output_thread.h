@@ -21,19 +21,23 @@ class OutputThread {
  public:
   // max_pending: tasks that may wait behind the running one before post() blocks (>= 1)
   explicit OutputThread(std::size_t max_pending = 2);
-  // Runs the tasks still queued (their exceptions are dropped), then joins.
+  // Runs the tasks still queued (an exception there is dropped, and the tasks after it), then
+  // joins.
   ~OutputThread();
   OutputThread(const OutputThread&) = delete;
   OutputThread& operator=(const OutputThread&) = delete;
 
-  // Queues a task; blocks while max_pending tasks wait. Rethrows here the exception of an
-  // earlier task that failed (its first), and then queues nothing: after a failed task the
-  // later ones are skipped, since they may rely on its files.
+  // Queues a task; blocks while max_pending tasks wait. A task that fails drops the tasks queued
+  // behind it (they may rely on its files), and its exception is rethrown once, by the next
+  // post() (which then queues nothing) or drain(); the tasks posted after that run as usual.
   void post(std::function<void()> task);
-  // Waits until every posted task has run; rethrows the first failed task's exception (once).
+  // Waits until every posted task has run or been dropped; rethrows a failed task's exception
+  // if it was not reported yet.
   void drain();
   // Whether a task is queued or running now.
   bool busy() const;
+  // Tasks queued behind the running one now.
+  std::size_t queued() const;
   // Wall time the thread spent running tasks so far [s].
   double busy_s() const;
 

@@ -205,6 +205,9 @@ TEST(JobRunner, ResumedRunMatchesUninterruptedRun) {
   RunResult rb = run_job(tiny_earth_pressure(), ob, cb);
   ASSERT_EQ(rb.status, RunResult::Status::kCancelled) << rb.error;
   ASSERT_TRUE(fs::exists(b + "/checkpoint.bin"));
+  // stopped in the middle of the push (the frame event comes once the output thread wrote the
+  // frame), so that the resume below has steps left to do
+  ASSERT_LT(read_json(b + "/series.json")["rows"].size(), read_json(a + "/series.json")["rows"].size());
   cancel = false;
   ob.resume = true;
   RunResult rc = run_job(tiny_earth_pressure(), ob);
@@ -274,7 +277,7 @@ TEST(JobRunner, AFrameThatCannotBeWrittenFailsTheJobWithThePath) {
   RunResult r = run_job(tiny_earth_pressure(), opt);
   EXPECT_EQ(r.status, RunResult::Status::kFailed);
   EXPECT_NE(r.error.find("frames/000001"), std::string::npos) << r.error;
-  EXPECT_NE(r.error.find("cannot"), std::string::npos) << r.error;
+  EXPECT_EQ(r.error.rfind("output: cannot", 0), 0u) << r.error;  // named as an output failure
   EXPECT_TRUE(fs::exists(out + "/frames/000000/particles.json"));
   EXPECT_FALSE(fs::exists(out + "/result.h5"));
   fs::remove_all(out);

@@ -1,6 +1,7 @@
 // Tests of api/output_thread: tasks run in the order posted, on another thread; post() blocks
-// while the queue is full; drain() waits for them all; a failed task's exception reaches the
-// caller once, and the tasks after it are skipped; the destructor runs what is still queued.
+// while the queue is full and goes on once the thread takes a task; drain() waits for them all;
+// a failed task's exception reaches the caller once, by post() or drain(), and the tasks queued
+// behind it are dropped; the destructor runs what is still queued.
 #include "api/output_thread.h"
 
 #include <atomic>
@@ -32,12 +33,15 @@ TEST(OutputThread, RunsTasksInOrderOnAnotherThread) {
 
 TEST(OutputThread, PostBlocksWhileMaxPendingTasksWait) {
   api::OutputThread out(1);
-  std::promise<void> go;
+  std::promise<void> go, started;
   std::shared_future<void> gate = go.get_future().share();
   std::atomic<int> ran{0};
-  out.post([&] { gate.wait(); ++ran; });  // running (or about to), holds the thread
-  while (!out.busy()) std::this_thread::sleep_for(1ms);
-  std::this_thread::sleep_for(20ms);      // let the thread take it off the queue
+  out.post([&] {  // holds the thread
+    started.set_value();
+    gate.wait();
+    ++ran;
+  });
+  started.get_future().wait();            // taken off the queue: one place free
   out.post([&] { ++ran; });               // waits behind it: the queue is full now
   auto third = std::async(std::launch::async, [&] { out.post([&] { ++ran; }); });
   EXPECT_EQ(third.wait_for(100ms), std::future_status::timeout);  // blocked
@@ -71,6 +75,37 @@ TEST(OutputThread, AFailedTaskFailsTheNextDrainOnceAndSkipsTheRest) {
   EXPECT_EQ(ran.load(), 2);
 }
 
+// The tasks queued behind a failed one are dropped even when post() reports the failure (they
+// may rely on the failed task's files: a frame listed after a missing one)
+TEST(OutputThread, TasksQueuedBehindAFailedOneNeverRun) {
+  for (int trial = 0; trial < 20; ++trial) {
+    api::OutputThread out(2);
+    std::atomic<int> ran{0};
+    std::promise<void> go, started;
+    std::shared_future<void> gate = go.get_future().share();
+    out.post([&] {
+      started.set_value();
+      gate.wait();
+      throw std::runtime_error("bad frame");
+    });
+    started.get_future().wait();
+    out.post([&] { ++ran; });
+    out.post([&] { ++ran; });  // the queue is full
+    auto third = std::async(std::launch::async, [&] {
+      try {
+        out.post([&] { ++ran; });
+        return false;
+      } catch (const std::runtime_error&) {
+        return true;
+      }
+    });
+    go.set_value();
+    EXPECT_TRUE(third.get());  // the blocked post() reports the failure and queues nothing
+    out.drain();
+    EXPECT_EQ(ran.load(), 0) << trial;
+  }
+}
+
 TEST(OutputThread, PostAfterAFailedTaskRethrowsIt) {
   api::OutputThread out(2);
   out.post([] { throw std::out_of_range("first"); });
@@ -90,4 +125,16 @@ TEST(OutputThread, DestructorRunsTheTasksStillQueued) {
       });
   }
   EXPECT_EQ(ran.load(), 5);
+  // a failure there is dropped (no exception leaves the destructor), and the tasks behind it too
+  ran = 0;
+  {
+    api::OutputThread out(8);
+    std::promise<void> go;
+    std::shared_future<void> gate = go.get_future().share();
+    out.post([&] { gate.wait(); ++ran; });  // all three are queued before the second fails
+    out.post([] { throw std::runtime_error("bad frame"); });
+    out.post([&] { ran += 100; });
+    go.set_value();
+  }
+  EXPECT_EQ(ran.load(), 1);
 }
