@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -274,6 +275,7 @@ class Runner {
   double settle_from_ = 0;  // elapsed() when this attempt's settling began [s]
   Clock::time_point t0_ = Clock::now(), last_progress_{}, last_ckpt_ = Clock::now();
   double region_[4] = {0, 0, 0, 0};  // x0, x1, y0, y1 of the contact-count region [m]
+  std::atomic<bool> output_computing_{false};  // the output thread analyses or renders a frame
   std::mutex written_mu_;
   std::vector<json> written_;  // index entries of the frames written, their events not yet sent
   // last: destroyed first, so that a task still queued finds the members above
@@ -305,10 +307,11 @@ void Runner::progress(const std::string& phase, double frac, bool force) {
 
 void Runner::advance(dem::Model& m, int64_t n, const dem::StepHook& hook) {
   int t = adapt_ ? chooser_.next() : threads_;
-  // while a frame's output runs, the runner's own choice of threads leaves it a core (a team
+  // while a frame's analyses and texts run, the runner's own choice of threads leaves them a core
+  // (not while the output thread only waits for the disk, in its syncfs; a team
   // that shares its cores with another thread waits at every step: thread_chooser.h); the
   // chooser is not told of these runs. The step is bitwise the same on any count.
-  const bool yield_core = adapt_ && t > 1 && output_.busy();
+  const bool yield_core = adapt_ && t > 1 && output_computing_.load(std::memory_order_relaxed);
   if (yield_core) --t;
   m.numerics.threads = t;
   const auto t0 = Clock::now();
@@ -500,6 +503,11 @@ std::string Runner::take_frame(const dem::Model& m) {
 
 void Runner::write_frame(dem::Frame& f, const dem::Rect& body, const FrameSettings& fs,
                          const std::string& series) {
+  output_computing_ = true;  // cleared before the sync, and by an exception
+  struct Done {
+    std::atomic<bool>& flag;
+    ~Done() { flag = false; }
+  } done{output_computing_};
   json fields = json::array({"particles", "contacts"});
   const std::string dir = frame_dir(opt_.out_dir, f.index);
   // a frame that cannot be written fails the job (at the runner's next post or drain), rather
@@ -545,6 +553,7 @@ void Runner::write_frame(dem::Frame& f, const dem::Rect& body, const FrameSettin
   // here, beside the steps (a checkpoint may list the frame once it is written), unless another
   // frame waits: its sync covers this one's files too (syncfs), and a burst of frames does not
   // wait on one sync each
+  output_computing_ = false;
   if (output_.queued() == 0) sync_outputs();
   extras_[f.index] = a.extras;  // for the result file, which would otherwise analyse it again
   // and the frame itself while the kept frames stay small (the result file then need not read
