@@ -70,6 +70,8 @@ struct OutputError : std::runtime_error {
 struct FrameSettings {
   double d50 = 0, window = 0, stride = 0, wall_top = 0;  // [m], [d50], [d50], [m]
   int curved_sense = 1;
+  bool beside = true;  // on the output thread; else on the run's thread, on `threads` threads
+  int threads = 1;
 };
 
 bool make_dirs(const std::string& path) {
@@ -186,8 +188,9 @@ class Runner {
   void record(const dem::Model& m);
   // Takes a frame (a copy of the state) and posts its analyses and files to output_.
   std::string take_frame(const dem::Model& m);
-  // On output_: a frame's analyses and files, frames/index.json and series.json (`series`, the
-  // series text when the frame was taken), and the frame's extras for the result file.
+  // On output_ (fs.beside), or on the run's thread where the steps use all cores: a frame's
+  // analyses and files, frames/index.json and series.json (`series`, the series text when the
+  // frame was taken), and the frame's extras for the result file.
   void write_frame(dem::Frame& f, const dem::Rect& body, const FrameSettings& fs,
                    const std::string& series);
   // On the run's thread: the frame events of the frames written since the last call.
@@ -495,15 +498,27 @@ std::string Runner::take_frame(const dem::Model& m) {
   fs.stride = job_["output"]["stride"].get<double>();
   fs.wall_top = S_.h;
   fs.curved_sense = mode_sign();
-  // the analyses and files on the output thread, in the order the frames were taken; the run
-  // steps on meanwhile (output_thread.h)
-  output_.post([this, f, body, fs, series] { write_frame(*f, body, fs, *series); });
+  // Where the steps run on one thread, the analyses and files go to the output thread, in the
+  // order the frames were taken, and the run steps on meanwhile (output_thread.h). Where they
+  // run on all cores, a frame is analysed and written here on the job's threads (as the steps
+  // would wait for the output thread's core otherwise: the fast job at d50 = 2 mm took 3% longer
+  // with every frame beside the steps, bench/output_compare.sh, docs/benchmarks.md).
+  const int t = adapt_ ? chooser_.next() : threads_;
+  fs.beside = t <= 1;
+  if (fs.beside) {
+    output_.post([this, f, body, fs, series] { write_frame(*f, body, fs, *series); });
+    return "";
+  }
+  fs.threads = t;
+  output_.drain();  // the frames before it first
+  write_frame(*f, body, fs, *series);
+  deliver_frames();
   return "";
 }
 
 void Runner::write_frame(dem::Frame& f, const dem::Rect& body, const FrameSettings& fs,
                          const std::string& series) {
-  output_computing_ = true;  // cleared before the sync, and by an exception
+  output_computing_ = fs.beside;  // cleared before the sync, and by an exception
   struct Done {
     std::atomic<bool>& flag;
     ~Done() { flag = false; }
@@ -518,7 +533,8 @@ void Runner::write_frame(dem::Frame& f, const dem::Rect& body, const FrameSettin
   };
   if (!make_dirs(dir)) throw OutputError("cannot create " + dir + ": " + std::strerror(errno));
   // one thread: the steps have the others (their analyses give the same result on any count)
-  Analysis a = analyse_frame(f, body, fs.d50, fs.window, fs.stride, fs.wall_top, fs.curved_sense, 1);
+  Analysis a = analyse_frame(f, body, fs.d50, fs.window, fs.stride, fs.wall_top, fs.curved_sense,
+                             fs.threads);
   if (a.grids) {
     write_atomic(dir + "/void_ratio.json", grid_json(a.e, "-").dump(), false);
     write_atomic(dir + "/rotation.json", grid_json(a.w, "deg").dump(), false);
@@ -533,13 +549,17 @@ void Runner::write_frame(dem::Frame& f, const dem::Rect& body, const FrameSettin
   for (double v : f.fn) mean += v;
   mean = f.fn.empty() ? 0 : mean / f.fn.size();
   JsonArrays pj, cj;
-  pj.add("id", f.id).add("x", f.x).add("y", f.y).add("r", f.r);
-  pj.add("vx", f.vx).add("vy", f.vy).add("omega_deg", f.omega_deg);
-  pj.add("dx", f.dx).add("dy", f.dy);
-  cj.add("i", f.ci).add("j", f.cj).add("fn", f.fn).add("fx", f.fx);
-  cj.add("fy", f.fy).add("mean_fn", mean);
-  cj.add("strong", a.extras.contact_strong);
-  cj.add("chain_id", a.extras.chain_id);
+  side_by_side(fs.threads, {[&] {
+                              pj.add("id", f.id).add("x", f.x).add("y", f.y).add("r", f.r);
+                              pj.add("vx", f.vx).add("vy", f.vy).add("omega_deg", f.omega_deg);
+                              pj.add("dx", f.dx).add("dy", f.dy);
+                            },
+                            [&] {
+                              cj.add("i", f.ci).add("j", f.cj).add("fn", f.fn).add("fx", f.fx);
+                              cj.add("fy", f.fy).add("mean_fn", mean);
+                              cj.add("strong", a.extras.contact_strong);
+                              cj.add("chain_id", a.extras.chain_id);
+                            }});
   write_atomic(dir + "/particles.json", pj.str(), false);
   write_atomic(dir + "/contacts.json", cj.str(), false);
   json entry = {{"frame", f.index}, {"u_over_h", fin(f.u_over_h)}, {"step", f.step},
@@ -554,7 +574,8 @@ void Runner::write_frame(dem::Frame& f, const dem::Rect& body, const FrameSettin
   // frame waits: its sync covers this one's files too (syncfs), and a burst of frames does not
   // wait on one sync each
   output_computing_ = false;
-  if (output_.queued() == 0) sync_outputs();
+  // on the run's thread the sync waits for a checkpoint or the summary (one syncfs for them all)
+  if (fs.beside && output_.queued() == 0) sync_outputs();
   extras_[f.index] = a.extras;  // for the result file, which would otherwise analyse it again
   // and the frame itself while the kept frames stay small (the result file then need not read
   // its JSON files back); beyond kFrameCacheBytes the result file reads them

@@ -140,6 +140,35 @@ TEST(JobRunner, TinyEarthPressureRunCompletesWithResultFile) {
   fs::remove_all(out);
 }
 
+// A frame is analysed and written on the output thread where the steps run on one thread, and on
+// the run's own threads where they run on all: both give the same files, byte for byte.
+TEST(JobRunner, FramesOnTheOutputThreadOrTheRunsThreadsAreTheSame) {
+  const std::string a = temp_dir("beside"), b = temp_dir("inline");
+  RunOptions oa;
+  oa.out_dir = a;
+  ASSERT_EQ(run_job(tiny_earth_pressure(), oa).status, RunResult::Status::kSucceeded);
+  json two = tiny_earth_pressure();
+  two["numerics"]["threads"] = 2;
+  RunOptions ob;
+  ob.out_dir = b;
+  ob.threads = 2;
+  ASSERT_EQ(run_job(two, ob).status, RunResult::Status::kSucceeded);
+  auto text = [](const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  for (const char* f : {"frames/index.json", "frames/000001/particles.json", "frames/000001/contacts.json",
+                        "frames/000002/rotation.json", "frames/000002/void_ratio.json", "frames/000002/vortices.json"}) {
+    const std::string ta = text(a + "/" + f);
+    EXPECT_FALSE(ta.empty()) << f;
+    EXPECT_EQ(ta, text(b + "/" + f)) << f;
+  }
+  fs::remove_all(a);
+  fs::remove_all(b);
+}
+
 // A layer between side walls whose settled body stands above the wall and is trimmed: the
 // grains kept are rebuilt at their own depth (rebuilt at z = 0, neighbours overlapped by more
 // than their radius and the stability guard stopped the job).
