@@ -498,13 +498,17 @@ std::string Runner::take_frame(const dem::Model& m) {
   fs.stride = job_["output"]["stride"].get<double>();
   fs.wall_top = S_.h;
   fs.curved_sense = mode_sign();
-  // Where the steps run on one thread, the analyses and files go to the output thread, in the
-  // order the frames were taken, and the run steps on meanwhile (output_thread.h). Where they
-  // run on all cores, a frame is analysed and written here on the job's threads (as the steps
-  // would wait for the output thread's core otherwise: the fast job at d50 = 2 mm took 3% longer
-  // with every frame beside the steps, bench/output_compare.sh, docs/benchmarks.md).
+  // Where the steps run on one thread, or on all cores but not much faster than on one, the
+  // analyses and files go to the output thread, in the order the frames were taken, and the run
+  // steps on meanwhile (output_thread.h). Where all cores step much faster, a frame is analysed
+  // and written here on the job's threads: a core given to the output thread costs the steps
+  // more than the frame holds them up (docs/benchmarks.md: beside the steps, the output of the
+  // fast job at d50 = 5 mm, two threads 1.0-1.35 times one, fell from 4.5-6.0% of the run to
+  // 2.3-2.8%; the fast job at d50 = 2 mm, two threads 1.9 times one, took 3% longer).
+  constexpr double kBesideBelowGain = 1.5;
   const int t = adapt_ ? chooser_.next() : threads_;
-  fs.beside = t <= 1;
+  const double gain = adapt_ ? chooser_.gain() : 0.0;
+  fs.beside = t <= 1 || (gain > 0 && gain < kBesideBelowGain);
   if (fs.beside) {
     output_.post([this, f, body, fs, series] { write_frame(*f, body, fs, *series); });
     return "";

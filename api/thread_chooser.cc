@@ -13,6 +13,7 @@ void ThreadChooser::report(int threads, int64_t steps, double seconds) {
   if (max_ == 1) return;
   const bool timed = steps >= kMinSteps && seconds > 0;
   const double t = timed ? seconds / static_cast<double>(steps) : 0;
+  if (timed) (threads > 1 ? last_max_ : last_one_) = t;
   if (threads != current_) {  // the try
     trying_ = false;
     since_try_ = 0;

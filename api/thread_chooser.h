@@ -30,6 +30,9 @@ class ThreadChooser {
   void report(int threads, int64_t steps, double seconds);
   // Steps run on one thread and on the job's count so far, and the changes of count.
   int64_t steps_on_one() const { return steps_one_; }
+  // How many times faster the job's count ran than one thread, from the latest timed run on
+  // each (the tries included); 0 until both were timed.
+  double gain() const { return last_one_ > 0 && last_max_ > 0 ? last_one_ / last_max_ : 0.0; }
   int64_t steps_on_max() const { return steps_max_; }
   int switches() const { return switches_; }
 
@@ -42,6 +45,7 @@ class ThreadChooser {
   bool trying_ = false;     // the next run is a try of the other count
   double before_ = 0;       // time per step of the last run on the current count [s]
   double tried_ = 0;        // of the try, awaiting the run after it [s]; 0 = none
+  double last_one_ = 0, last_max_ = 0;  // time per step of the latest timed run on each [s]
   int64_t steps_one_ = 0, steps_max_ = 0;
   int switches_ = 0;
 };

@@ -45,6 +45,21 @@ TEST(ThreadChooser, KeepsTheJobsThreadsWhenTheyAreFaster) {
   EXPECT_EQ(c.steps_on_one() + c.steps_on_max(), int64_t(runs) * 100);
 }
 
+TEST(ThreadChooser, GainIsOneThreadsTimeOverTheJobsFromTheLatestRunOfEach) {
+  ThreadChooser c(2);
+  EXPECT_EQ(c.gain(), 0.0);  // nothing timed yet
+  drive(c, 2, [](int n, int) { return n == 2 ? 0.5e-5 : 1e-5; });
+  EXPECT_EQ(c.gain(), 0.0);  // only the job's count so far (the first try comes after two runs)
+  EXPECT_EQ(c.next(), 1);
+  drive(c, 1, [](int n, int) { return n == 2 ? 0.5e-5 : 1e-5; });
+  EXPECT_NEAR(c.gain(), 2.0, 1e-12);  // the try of one thread was timed
+  // the machine changes: the latest runs decide
+  drive(c, 2 * ThreadChooser::kProbeEvery, [](int n, int) { return n == 2 ? 0.8e-5 : 1e-5; });
+  EXPECT_NEAR(c.gain(), 1.25, 1e-12);
+  c.report(1, ThreadChooser::kMinSteps - 1, 1.0);  // too short to be timed: no change
+  EXPECT_NEAR(c.gain(), 1.25, 1e-12);
+}
+
 TEST(ThreadChooser, FallsBackToOneThreadOnABusyMachineAndReturnsWhenItIsQuiet) {
   // beside a busy process two threads take twice one thread's time (docs/benchmarks.md); after
   // run 400 the machine is quiet again and two threads are faster
