@@ -128,9 +128,9 @@ TEST(OutputThread, DestructorRunsTheTasksStillQueued) {
   // a failure there is dropped (no exception leaves the destructor), and the tasks behind it too
   ran = 0;
   {
-    api::OutputThread out(8);
-    std::promise<void> go;
+    std::promise<void> go;  // before the thread: it outlives the tasks that wait on it
     std::shared_future<void> gate = go.get_future().share();
+    api::OutputThread out(8);
     out.post([&] { gate.wait(); ++ran; });  // all three are queued before the second fails
     out.post([] { throw std::runtime_error("bad frame"); });
     out.post([&] { ran += 100; });
