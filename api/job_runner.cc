@@ -186,7 +186,8 @@ class Runner {
   // the runner chooses the threads itself (adapt_), else on threads_
   void advance(dem::Model& m, int64_t n, const dem::StepHook& hook = nullptr);
   void record(const dem::Model& m);
-  // Takes a frame (a copy of the state) and posts its analyses and files to output_.
+  // Takes a frame (a copy of the state): its analyses and files go to output_, or are written
+  // here where all cores step much faster than one (the rule in take_frame).
   std::string take_frame(const dem::Model& m);
   // On output_ (fs.beside), or on the run's thread where the steps use all cores: a frame's
   // analyses and files, frames/index.json and series.json (`series`, the series text when the
@@ -536,7 +537,7 @@ void Runner::write_frame(dem::Frame& f, const dem::Rect& body, const FrameSettin
       throw OutputError("cannot write " + path + ": " + std::strerror(errno));
   };
   if (!make_dirs(dir)) throw OutputError("cannot create " + dir + ": " + std::strerror(errno));
-  // one thread: the steps have the others (their analyses give the same result on any count)
+  // beside the steps on one thread, else on the job's threads (the same result on any count)
   Analysis a = analyse_frame(f, body, fs.d50, fs.window, fs.stride, fs.wall_top, fs.curved_sense,
                              fs.threads);
   if (a.grids) {
