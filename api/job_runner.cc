@@ -204,8 +204,8 @@ class Runner {
   void checkpoint(bool force = false);
   // Makes the frame files written without their own fsync durable: one syncfs(2) of the output
   // folder's file system instead of one fsync per file (7 per frame). Called on the output thread
-  // after each frame (its 0.01-0.2 s then pass beside the steps), and by the run before it
-  // relies on the files.
+  // after a frame when no other waits (its 0.01-0.2 s then pass beside the steps), and by the run
+  // before it relies on the files.
   void sync_outputs() {
     if (!unsynced_) return;
     const int fd = ::open(opt_.out_dir.c_str(), O_RDONLY | O_DIRECTORY);
@@ -575,11 +575,11 @@ void Runner::write_frame(dem::Frame& f, const dem::Rect& body, const FrameSettin
   write_atomic(opt_.out_dir + "/frames/index.json", frame_index_.dump(), false);
   write_atomic(opt_.out_dir + "/series.json", series, false);
   unsynced_ = true;
-  // here, beside the steps (a checkpoint may list the frame once it is written), unless another
-  // frame waits: its sync covers this one's files too (syncfs), and a burst of frames does not
-  // wait on one sync each
-  output_computing_ = false;
-  // on the run's thread the sync waits for a checkpoint or the summary (one syncfs for them all)
+  output_computing_ = false;  // the sync only waits for the disk
+  // beside the steps, synced here (a checkpoint may list the frame once it is written) unless
+  // another frame waits, whose sync covers this one's files too (syncfs): a burst of frames does
+  // not wait on one sync each. On the run's thread the sync waits for a checkpoint or the
+  // summary, one syncfs for them all.
   if (fs.beside && output_.queued() == 0) sync_outputs();
   extras_[f.index] = a.extras;  // for the result file, which would otherwise analyse it again
   // and the frame itself while the kept frames stay small (the result file then need not read
@@ -1083,9 +1083,9 @@ RunResult Runner::run() {
   sync_outputs();
   auto timing = [&](double result_s) {
     const double total = el + result_s;
-    // analysis_output: what the run waited for (series samples, taking frames, checkpoints,
-    // the last frames); the frames' analyses and files themselves ran beside the steps on the
-    // output thread, for analysis_output_background of its own time
+    // analysis_output: what the run waited for (series samples, taking frames, the frames
+    // written between chunks, checkpoints, the last frames); the frames beside the steps took
+    // the output thread analysis_output_background of its own time
     json tm = {{"analysis_output", fin(output_s_)}, {"result_file", fin(result_s)},
                {"analysis_output_background", fin(background_s_ + output_.busy_s())},
                {"total", fin(total)}};
