@@ -61,9 +61,15 @@ std::size_t memory_bytes(const dem::Model& m, const dem::State& s) {
   return b;
 }
 
-// Median particle-steps/s of `steps` steps, 3 repeats on copies of the state.
-double measure(const dem::Model& m, const dem::State& s0, long steps) {
+// Median particle-steps/s of `steps` steps, 3 repeats on copies of the state, and the grain-grain
+// contacts per grain at the end of the timed steps (the same in each repeat).
+struct Measured {
+  double pps = 0;
+  double contacts_per_grain = 0;
+};
+Measured measure(const dem::Model& m, const dem::State& s0, long steps) {
   std::vector<double> r;
+  Measured out;
   for (int rep = 0; rep < 3; ++rep) {
     dem::State s = s0;
     dem::step(m, s);  // warm the lists
@@ -71,37 +77,55 @@ double measure(const dem::Model& m, const dem::State& s0, long steps) {
     dem::steps(m, s, steps);  // as the job runner steps (one team of threads for all)
     const double t = std::chrono::duration<double>(Clock::now() - t0).count();
     r.push_back(steps * double(m.size()) / t);
+    out.contacts_per_grain = double(s.contacts) / double(m.size());
   }
   std::sort(r.begin(), r.end());
-  return r[1];
+  out.pps = r[1];
+  return out;
 }
 
+// A dense static packing of about n equal grains: a square lattice in the layer, a simple cubic
+// one in 3D, at a spacing a just under the diameter, so that every neighbour on the lattice
+// touches (coordination 4 in the layer, 6 in 3D; 2 and 3 contacts per grain), held between walls
+// on every side that overlap the outer grains as much as the grains overlap each other. Each
+// grain's contact forces then cancel and nothing moves (no gravity), so the contacts measured
+// are those of the whole run. (Before 2026-12-15 the lattice had no walls and flew apart while
+// it was timed: the 3D box lost most of its contacts within 200 steps.) The grain count is the
+// nearest full lattice: sides round(n^(1/2)) or round(n^(1/3)), the last one rounded to fill n.
 void dense_packing(std::size_t n, bool planar, dem::Model& m, dem::State& s) {
-  // equal grains on a lattice (triangular in the layer, simple cubic in 3D) at a spacing just
-  // under the diameter: every neighbour touches (3 contacts per grain), nothing moves, no gravity
   const double r = 0.001, a = 2 * r * 0.9995;
   m = dem::Model{};
   m.material.E_c = 0.3e9;
   m.gravity[0] = m.gravity[1] = m.gravity[2] = 0;
-  const std::size_t side = static_cast<std::size_t>(planar ? std::ceil(std::sqrt(double(n)))
-                                                           : std::ceil(std::cbrt(double(n))));
-  std::vector<double> x, y, z;
-  for (std::size_t k = 0; x.size() < n; ++k) {
-    const std::size_t i = k % side, j = (k / side) % side, l = k / (side * side);
-    if (planar) {
-      x.push_back(i * a + (j % 2) * 0.5 * a);
-      y.push_back(j * a * std::sqrt(3.0) / 2);
-      z.push_back(0);
-    } else {
-      x.push_back(i * a); y.push_back(j * a); z.push_back(l * a);
+  const int dims = planar ? 2 : 3;
+  long side[3] = {1, 1, 1};
+  side[0] = std::lround(std::pow(double(n), 1.0 / dims));
+  if (planar) side[1] = std::max(1L, std::lround(double(n) / side[0]));
+  else { side[1] = side[0]; side[2] = std::max(1L, std::lround(double(n) / double(side[0] * side[1]))); }
+  const long count = side[0] * side[1] * side[2];
+  for (long q = 0; q < count; ++q) dem::add_sphere(m, r, planar ? dem::kDofPlanar : 0);
+  // walls: the outer grains' centres lie at 0 and (side - 1) a; a wall at a - r beyond them
+  // overlaps them by 2r - a, as each pair on the lattice overlaps
+  for (int k = 0; k < dims; ++k) {
+    for (int sgn : {1, -1}) {
+      dem::Wall w;
+      w.name = std::string(sgn > 0 ? "lo" : "hi") + char('x' + k);
+      w.normal[0] = w.normal[1] = w.normal[2] = 0;
+      w.normal[k] = sgn;
+      w.point[k] = sgn > 0 ? -(a - r) : (side[k] - 1) * a + (a - r);
+      w.friction_deg = 30;
+      m.walls.push_back(w);
     }
+    m.domain_lo[k] = -0.01;
+    m.domain_hi[k] = side[k] * a + 0.01;
   }
-  for (std::size_t k = 0; k < n; ++k) dem::add_sphere(m, r, planar ? dem::kDofPlanar : 0);
-  for (int k = 0; k < 3; ++k) { m.domain_lo[k] = -0.01; m.domain_hi[k] = side * a + 0.01; }
   if (planar) { m.domain_lo[2] = -r; m.domain_hi[2] = r; }
   dem::finalize_model(m);
   dem::init_state(m, s);
-  s.x = x; s.y = y; s.z = z;
+  std::size_t q = 0;
+  for (long l = 0; l < side[2]; ++l)
+    for (long j = 0; j < side[1]; ++j)
+      for (long i = 0; i < side[0]; ++i, ++q) { s.x[q] = i * a; s.y[q] = j * a; s.z[q] = l * a; }
   dem::choose_time_step(m, s);
   for (int k = 0; k < 10; ++k) dem::step(m, s);
 }
@@ -117,6 +141,7 @@ int main(int argc, char** argv) {
   bool main_only = false;
   std::string packing;  // --packing: a settled packing (api/packing_io.h) instead of the cache
   std::string write_packing;  // --write-packing: write the scene's grains (x,y,r,kind) and stop
+  std::string order = "as-is";  // --order: the free grains' order (as-is, morton, shuffle)
   std::vector<long> threads = {1, 2}, ns = {1000, 10000, 100000};
   for (int i = 2; i + 1 < argc; i += 2) {
     std::string a = argv[i], v = argv[i + 1];
@@ -130,6 +155,7 @@ int main(int argc, char** argv) {
     else if (a == "--main-only") main_only = v == "1";
     else if (a == "--packing") packing = v;
     else if (a == "--write-packing") write_packing = v;
+    else if (a == "--order") order = v;
   }
   std::printf("case,variant,grains,threads,contacts_per_grain,particle_steps_per_s,bytes_per_grain\n");
   if (mode == "scene") {
@@ -162,6 +188,43 @@ int main(int argc, char** argv) {
         p.given_x.push_back(x); p.given_y.push_back(y); p.given_r.push_back(r);
       }
       std::fclose(f);
+    }
+    if (order != "as-is") {
+      // the free grains given in another order: along a Morton (Z) curve of cells of d50, or at
+      // random, to measure what their order in memory costs
+      std::vector<std::size_t> idx(p.given_r.size());
+      for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = i;
+      if (order == "shuffle") {
+        uint64_t z = 12345;
+        for (std::size_t i = idx.size(); i > 1; --i) {
+          z = z * 6364136223846793005ULL + 1442695040888963407ULL;
+          std::swap(idx[i - 1], idx[(z >> 33) % i]);
+        }
+      } else if (order == "morton") {
+        auto spread = [](uint64_t v) {  // the bits of v at the even positions
+          v &= 0xffffffff;
+          v = (v | (v << 16)) & 0x0000ffff0000ffffULL;
+          v = (v | (v << 8)) & 0x00ff00ff00ff00ffULL;
+          v = (v | (v << 4)) & 0x0f0f0f0f0f0f0f0fULL;
+          v = (v | (v << 2)) & 0x3333333333333333ULL;
+          return (v | (v << 1)) & 0x5555555555555555ULL;
+        };
+        std::vector<uint64_t> key(idx.size());
+        for (std::size_t i = 0; i < idx.size(); ++i)
+          key[i] = spread(uint64_t(std::max(0.0, p.given_x[i] / d50))) |
+                   (spread(uint64_t(std::max(0.0, p.given_y[i] / d50))) << 1);
+        std::stable_sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) { return key[a] < key[b]; });
+      } else {
+        std::fprintf(stderr, "--order: as-is, morton or shuffle\n");
+        return 1;
+      }
+      auto permute = [&](std::vector<double>& v) {
+        if (v.empty()) return;
+        std::vector<double> w(v.size());
+        for (std::size_t i = 0; i < idx.size(); ++i) w[i] = v[idx[i]];
+        v.swap(w);
+      };
+      permute(p.given_x); permute(p.given_y); permute(p.given_z); permute(p.given_r);
     }
     const std::string err = dem::build_earth_pressure(p, &sc);
     if (!err.empty()) { std::fprintf(stderr, "%s\n", err.c_str()); return 1; }
@@ -210,9 +273,9 @@ int main(int argc, char** argv) {
       dem::Model m = sc.push;
       m.numerics.threads = static_cast<int>(t);
       dem::State s = sc.state;
-      const double pps = measure(m, s, steps);
+      const Measured r = measure(m, s, steps);
       std::printf("earth_pressure_d50_%gmm,%s,%zu,%ld,%.2f,%.4g,%zu\n", d50 * 1000, dem::step_variant(m).c_str(),
-                  m.size(), t, double(s.contacts) / m.size(), pps, memory_bytes(m, s) / m.size());
+                  m.size(), t, r.contacts_per_grain, r.pps, memory_bytes(m, s) / m.size());
       std::fflush(stdout);
     }
     if (main_only) return 0;
@@ -220,14 +283,14 @@ int main(int argc, char** argv) {
     dem::Model m = sc.push;
     m.numerics.threads = 1;
     dem::set_force_general_kernel(true);
+    Measured r = measure(m, sc.state, steps);
     std::printf("earth_pressure_d50_%gmm,%s(forced),%zu,1,%.2f,%.4g,%zu\n", d50 * 1000, dem::step_variant(m).c_str(),
-                m.size(), double(sc.state.contacts) / m.size(), measure(m, sc.state, steps),
-                memory_bytes(m, sc.state) / m.size());
+                m.size(), r.contacts_per_grain, r.pps, memory_bytes(m, sc.state) / m.size());
     dem::set_force_general_kernel(false);
     m.numerics.rolling = false;
+    r = measure(m, sc.state, steps);
     std::printf("earth_pressure_d50_%gmm,%s,%zu,1,%.2f,%.4g,%zu\n", d50 * 1000, dem::step_variant(m).c_str(),
-                m.size(), double(sc.state.contacts) / m.size(), measure(m, sc.state, steps),
-                memory_bytes(m, sc.state) / m.size());
+                m.size(), r.contacts_per_grain, r.pps, memory_bytes(m, sc.state) / m.size());
     return 0;
   }
   for (long n : ns) {
@@ -241,9 +304,9 @@ int main(int argc, char** argv) {
         for (long t : threads) {
           m.numerics.threads = static_cast<int>(t);
           const long st = std::max<long>(20, steps * 2000 / std::max<long>(n, 2000));
-          const double pps = measure(m, s, st);
-          std::printf("%s,%s,%ld,%ld,%.2f,%.4g,%zu\n", planar ? "layer" : "box3d", dem::step_variant(m).c_str(), n,
-                      t, double(s.contacts) / n, pps, memory_bytes(m, s) / n);
+          const Measured r = measure(m, s, st);
+          std::printf("%s,%s,%zu,%ld,%.2f,%.4g,%zu\n", planar ? "layer" : "box3d", dem::step_variant(m).c_str(),
+                      m.size(), t, r.contacts_per_grain, r.pps, memory_bytes(m, s) / m.size());
           std::fflush(stdout);
         }
       }
