@@ -5,9 +5,12 @@
 //       (--main-only 1: skip the forced-3D and no-rolling rows, for profiling; --packing FILE:
 //       push the settled free grains of FILE, a result .h5's first frame or a CSV x,y,z,r,
 //       instead of settling, e.g. the d50 = 1 mm body of scripts/validation.sh's d1_v01 run;
+//       --order morton|shuffle: the free grains renumbered along a Morton curve, or at random;
 //       --write-packing OUT: write the scene's grains as "x,y,r,kind" lines and stop)
 //   dem_bench_throughput scaling [--n 1000,10000,100000] [--steps S]
-//       dense random packings, one-grain layer and 3D box, rolling on and off
+//       dense lattices held by walls, one-grain layer and 3D box, rolling on and off
+//   either mode: --scalar-loops 1 runs the per-pair loops with branches instead of the
+//       vectorised passes (the same results to the bit)
 // Output: one CSV row per measurement on stdout (with a header), progress on stderr. Each
 // figure is the median of 3 repeats. Memory per grain counts the model, the state and the lists.
 #include <algorithm>
@@ -156,6 +159,7 @@ int main(int argc, char** argv) {
     else if (a == "--packing") packing = v;
     else if (a == "--write-packing") write_packing = v;
     else if (a == "--order") order = v;
+    else if (a == "--scalar-loops") dem::set_scalar_loops(v == "1");
   }
   std::printf("case,variant,grains,threads,contacts_per_grain,particle_steps_per_s,bytes_per_grain\n");
   if (mode == "scene") {

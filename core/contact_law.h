@@ -155,4 +155,92 @@ inline double spatial_contact(const LawParams& p, double tan_mu, const double n[
   return fn;
 }
 
+// The general 3D kernel written without branches, for the vectorised pass of the 3D step
+// (simulation.cc, spatial_pair_pass): every branch of spatial_contact above becomes a select
+// between the values that both of its sides compute, so that the result is that of
+// spatial_contact to the bit (Specialisation.VectorLoopsMatchScalarLoopsToTheBit). K_n is given
+// (PairList::kn, computed by the same expression as above), the twisting moment is chosen at
+// compile time (a flag read in the loop keeps the compiler from vectorising it), and every
+// vector is three scalars (GCC does not vectorise a loop with small arrays in it).
+// In: the normal (nx, ny, nz), dv = vb - va, the spins wa and wb. In and out: the history
+// (fs, mb, mtw, and the previous normal np, which becomes n). Out: the force on b (f) and the
+// torques on a (ta) and b (tb).
+#if defined(__GNUC__)
+#define DEMD_ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define DEMD_ALWAYS_INLINE inline
+#endif
+template <bool kRolling, bool kTwisting>
+DEMD_ALWAYS_INLINE double spatial_contact_select(
+    const LawParams& p, double tan_mu, double kn, double nx, double ny, double nz, double U,
+    double ra, double rb, double dvx, double dvy, double dvz, double wax, double way, double waz,
+    double wbx, double wby, double wbz, double dt, double& fsx, double& fsy, double& fsz,
+    double& mbx, double& mby, double& mbz, double& mtw, double& npx, double& npy, double& npz,
+    double& fx, double& fy, double& fz, double& tax, double& tay, double& taz, double& tbx,
+    double& tby, double& tbz) {
+  const double ks = p.nu_c * kn;
+  const double fn = kn * U;
+  const double ax = npy * nz - npz * ny, ay = npz * nx - npx * nz, az = npx * ny - npy * nx;
+  const double spin = 0.5 * dt * ((wax + wbx) * nx + (way + wby) * ny + (waz + wbz) * nz);
+  const double rx = ax + spin * nx, ry = ay + spin * ny, rz = az + spin * nz;
+  // spatial_contact's rotate: a zero vector is left as it is (there, an early return), and the
+  // length is restored only when the rotated vector is not zero
+  auto rotate = [&](double& v0, double& v1, double& v2) {
+    const double l2 = v0 * v0 + v1 * v1 + v2 * v2;
+    const double cx = v1 * rz - v2 * ry, cy = v2 * rx - v0 * rz, cz = v0 * ry - v1 * rx;
+    double u0 = v0 - cx, u1 = v1 - cy, u2 = v2 - cz;
+    const double vn = u0 * nx + u1 * ny + u2 * nz;
+    u0 = u0 - vn * nx; u1 = u1 - vn * ny; u2 = u2 - vn * nz;
+    const double m2 = u0 * u0 + u1 * u1 + u2 * u2;
+    const double sc = std::sqrt(l2 / m2);
+    const bool restore = m2 > 0, zero = l2 == 0;
+    u0 = restore ? u0 * sc : u0; u1 = restore ? u1 * sc : u1; u2 = restore ? u2 * sc : u2;
+    v0 = zero ? v0 : u0; v1 = zero ? v1 : u1; v2 = zero ? v2 : u2;
+  };
+  rotate(fsx, fsy, fsz);
+  const double wsx = ra * wax + rb * wbx, wsy = ra * way + rb * wby, wsz = ra * waz + rb * wbz;
+  const double vrx = dvx - (wsy * nz - wsz * ny), vry = dvy - (wsz * nx - wsx * nz),
+               vrz = dvz - (wsx * ny - wsy * nx);
+  const double vn = vrx * nx + vry * ny + vrz * nz;
+  fsx -= ks * (vrx - vn * nx) * dt;  // eq. 2
+  fsy -= ks * (vry - vn * ny) * dt;
+  fsz -= ks * (vrz - vn * nz) * dt;
+  const double cap = fn * tan_mu;  // eq. 4
+  const double fsn2 = fsx * fsx + fsy * fsy + fsz * fsz;
+  const double fsc = cap / std::sqrt(fsn2);
+  const bool slide = fsn2 > cap * cap;
+  fsx = slide ? fsx * fsc : fsx; fsy = slide ? fsy * fsc : fsy; fsz = slide ? fsz * fsc : fsz;
+  fx = fn * nx + fsx; fy = fn * ny + fsy; fz = fn * nz + fsz;
+  const double la = ra - 0.5 * U, lb = rb - 0.5 * U;
+  const double cx = ny * fsz - nz * fsy, cy = nz * fsx - nx * fsz, cz = nx * fsy - ny * fsx;
+  tax = -la * cx; tay = -la * cy; taz = -la * cz;
+  tbx = -lb * cx; tby = -lb * cy; tbz = -lb * cz;
+  if (kRolling) {
+    const double kr = p.beta * ks * ra * rb;  // eq. 5
+    rotate(mbx, mby, mbz);
+    const double thx = (wbx - wax) * dt, thy = (wby - way) * dt, thz = (wbz - waz) * dt;
+    const double tw = thx * nx + thy * ny + thz * nz;
+    mbx -= kr * (thx - tw * nx);  // eq. 5
+    mby -= kr * (thy - tw * ny);
+    mbz -= kr * (thz - tw * nz);
+    const double mcap = p.eta * rolling_radius(p, ra, rb) * fn;  // eq. 6
+    const double mn2 = mbx * mbx + mby * mby + mbz * mbz;
+    const double msc = mcap / std::sqrt(mn2);
+    const bool roll = mn2 > mcap * mcap;
+    mbx = roll ? mbx * msc : mbx; mby = roll ? mby * msc : mby; mbz = roll ? mbz * msc : mbz;
+    tbx += mbx; tax -= mbx;
+    tby += mby; tay -= mby;
+    tbz += mbz; taz -= mbz;
+    if (kTwisting) {
+      const double t = mtw - kr * tw;
+      mtw = t > mcap ? mcap : (t < -mcap ? -mcap : t);
+      tbx += mtw * nx; tax -= mtw * nx;
+      tby += mtw * ny; tay -= mtw * ny;
+      tbz += mtw * nz; taz -= mtw * nz;
+    }
+  }
+  npx = nx; npy = ny; npz = nz;
+  return fn;
+}
+
 }  // namespace dem

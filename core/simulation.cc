@@ -19,6 +19,7 @@ namespace dem {
 namespace {
 
 bool g_force_general = false;
+bool g_scalar_loops = false;  // set_scalar_loops: the per-pair loops with branches, for tests
 
 LawParams law_params(const Model& m) {
   LawParams p;
@@ -216,6 +217,100 @@ void planar_pair_pass(const LawParams& lp_in, double dt, std::size_t k0, std::si
   ncont += nc;
 }
 
+// The grains' data of a block of consecutive pairs for the 3D pass, as PairBlock: j's position
+// and velocity relative to i's [m, m/s] and both spins [1/s], copied by scalar loads and stores.
+struct SpatialBlock {
+  static constexpr std::size_t kSize = 128;  // pairs; the block's 12 arrays, 12 KiB, stay in L1
+  double dx[kSize], dy[kSize], dz[kSize], dvx[kSize], dvy[kSize], dvz[kSize];
+  double wax[kSize], way[kSize], waz[kSize], wbx[kSize], wby[kSize], wbz[kSize];
+  DEMD_NO_VECTORIZE_FN void fill(
+      std::size_t n, const uint32_t* __restrict pi, const uint32_t* __restrict pj,
+      const double* __restrict x, const double* __restrict y, const double* __restrict z,
+      const double* __restrict vx, const double* __restrict vy, const double* __restrict vz,
+      const double* __restrict wx, const double* __restrict wy, const double* __restrict wz) {
+    DEMD_NO_VECTORIZE_LOOP
+    for (std::size_t q = 0; q < n; ++q) {
+      const uint32_t a = pi[q], b = pj[q];
+      dx[q] = x[b] - x[a]; dy[q] = y[b] - y[a]; dz[q] = z[b] - z[a];
+      dvx[q] = vx[b] - vx[a]; dvy[q] = vy[b] - vy[a]; dvz[q] = vz[b] - vz[a];
+      wax[q] = wx[a]; way[q] = wy[a]; waz[q] = wz[a];
+      wbx[q] = wx[b]; wby[q] = wy[b]; wbz[q] = wz[b];
+    }
+  }
+};
+
+// Stage 2 of the 3D step for the pairs [k0, k1), as planar_pair_pass for the layer: the general
+// contact law (eqs. 1-6) of every pair without branches (spatial_contact_select), vectorised, the
+// grains' data copied per block of pairs. A pair that is apart gets U = 0 and zero history, force
+// and torques. Outputs per pair: fn, the force on j and the torques on i and j, added to the
+// grains afterwards in pair order by the caller; the history as the scalar path leaves it, to the
+// bit.
+template <bool kRolling, bool kMinRadius, bool kTwisting>
+void spatial_pair_pass(const LawParams& lp_in, double dt, std::size_t k0, std::size_t k1,
+                       const uint32_t* __restrict pi, const uint32_t* __restrict pj,
+                       const double* __restrict x, const double* __restrict y, const double* __restrict z,
+                       const double* __restrict vx, const double* __restrict vy, const double* __restrict vz,
+                       const double* __restrict wx, const double* __restrict wy, const double* __restrict wz,
+                       const double* __restrict pra, const double* __restrict prb,
+                       const double* __restrict kn, const double* __restrict inv_rmin,
+                       double* __restrict fs_x, double* __restrict fs_y, double* __restrict fs_z,
+                       double* __restrict m_x, double* __restrict m_y, double* __restrict m_z,
+                       double* __restrict m_tw, double* __restrict n_x, double* __restrict n_y,
+                       double* __restrict n_z, double* __restrict fn, double* __restrict f_x,
+                       double* __restrict f_y, double* __restrict f_z, double* __restrict ti_x,
+                       double* __restrict ti_y, double* __restrict ti_z, double* __restrict tj_x,
+                       double* __restrict tj_y, double* __restrict tj_z, double& maxov, int64_t& ncont) {
+  LawParams lp = lp_in;
+  lp.rolling_min_radius = kMinRadius;
+  lp.twisting = kTwisting;
+  double mo = maxov;
+  int64_t nc = 0;
+  alignas(64) SpatialBlock blk;
+  for (std::size_t kb = k0; kb < k1; kb += SpatialBlock::kSize) {
+    const std::size_t nb = std::min(SpatialBlock::kSize, k1 - kb);
+    blk.fill(nb, pi + kb, pj + kb, x, y, z, vx, vy, vz, wx, wy, wz);
+#pragma omp simd reduction(max : mo) reduction(+ : nc)
+    for (std::size_t q = 0; q < nb; ++q) {
+      const std::size_t k = kb + q;
+      const double ra = pra[k], rb = prb[k];
+      const double dx = blk.dx[q], dy = blk.dy[q], dz = blk.dz[q];
+      const double d2 = dx * dx + dy * dy + dz * dz;
+      const double rs = ra + rb;
+      const bool c = d2 < rs * rs;
+      const double d = std::sqrt(d2);
+      const double inv = 1.0 / d;
+      const double U = c ? rs - d : 0.0;
+      double fsx = c ? fs_x[k] : 0.0, fsy = c ? fs_y[k] : 0.0, fsz = c ? fs_z[k] : 0.0;
+      double mbx = 0.0, mby = 0.0, mbz = 0.0, mtw = 0.0;
+      if (kRolling) { mbx = c ? m_x[k] : 0.0; mby = c ? m_y[k] : 0.0; mbz = c ? m_z[k] : 0.0; }
+      if (kTwisting) mtw = c ? m_tw[k] : 0.0;
+      double npx = c ? n_x[k] : 0.0, npy = c ? n_y[k] : 0.0, npz = c ? n_z[k] : 0.0;
+      double fxk, fyk, fzk, tax, tay, taz, tbx, tby, tbz;
+      const double fnk = spatial_contact_select<kRolling, kTwisting>(
+          lp, lp.tan_mu, kn[k], dx * inv, dy * inv, dz * inv, U, ra, rb, blk.dvx[q], blk.dvy[q],
+          blk.dvz[q], blk.wax[q], blk.way[q], blk.waz[q], blk.wbx[q], blk.wby[q], blk.wbz[q], dt,
+          fsx, fsy, fsz, mbx, mby, mbz, mtw, npx, npy, npz, fxk, fyk, fzk, tax, tay, taz, tbx, tby, tbz);
+      // a pair apart stores exact zeros, as the scalar path's reset of its history
+      fn[k] = c ? fnk : 0.0;
+      fs_x[k] = c ? fsx : 0.0; fs_y[k] = c ? fsy : 0.0; fs_z[k] = c ? fsz : 0.0;
+      // without rolling resistance (or twisting) the moments are left as they are, except that
+      // a pair apart loses them, as in the scalar path (a state may come from a model with them)
+      m_x[k] = c ? (kRolling ? mbx : m_x[k]) : 0.0;
+      m_y[k] = c ? (kRolling ? mby : m_y[k]) : 0.0;
+      m_z[k] = c ? (kRolling ? mbz : m_z[k]) : 0.0;
+      m_tw[k] = c ? (kTwisting ? mtw : m_tw[k]) : 0.0;
+      n_x[k] = c ? npx : 0.0; n_y[k] = c ? npy : 0.0; n_z[k] = c ? npz : 0.0;
+      f_x[k] = c ? fxk : 0.0; f_y[k] = c ? fyk : 0.0; f_z[k] = c ? fzk : 0.0;
+      ti_x[k] = c ? tax : 0.0; ti_y[k] = c ? tay : 0.0; ti_z[k] = c ? taz : 0.0;
+      tj_x[k] = c ? tbx : 0.0; tj_y[k] = c ? tby : 0.0; tj_z[k] = c ? tbz : 0.0;
+      mo = std::max(mo, U * inv_rmin[k]);
+      nc += c;
+    }
+  }
+  maxov = mo;
+  ncont += nc;
+}
+
 // Stage 4 of the layer's step for the grains [g0, g1): gravity, Cundall damping (eq. 7) and the
 // leapfrog update of the in-plane velocities and positions, without branches so that the
 // compiler can vectorise it (the same arithmetic as advance() for each grain). A grain attached to
@@ -284,7 +379,7 @@ void planar_integrate(std::size_t g0, std::size_t g1, double dt, double alpha, d
 // barrier. A grain's contributions are added in increasing pair index for any division (the
 // crossing pairs into a grain have smaller indices than its own), so the result is bitwise the
 // same for any thread count; one thread does exactly the same with no crossing pairs.
-template <bool kPlanar, bool kRolling, bool kDamping>
+template <bool kPlanar, bool kRolling, bool kDamping, bool kVec>
 void steps_impl(const Model& m, State& s, int64_t n, const StepHook* before_step) {
   const int T = std::min(std::max(1, m.numerics.threads), kMaxThreads);
   const LawParams lp = law_params(m);
@@ -311,6 +406,10 @@ void steps_impl(const Model& m, State& s, int64_t n, const StepHook* before_step
         pc.part_grain.back() != m.size() || (T > 1 && pc.part_age >= kRebalanceSteps) ||
         (kPlanar && pc.ti_z.size() != pc.size()))  // sized for another model
       partition_pairs(m, s, T);
+    // the 3D pass stores the torques of every pair (spatial_pair_pass); partition_pairs sizes
+    // them for the crossing pairs of the scalar path only
+    if (!kPlanar && kVec && pc.tj_y.size() != pc.size())
+      for (auto* v : {&P.ti_x, &P.ti_y, &P.ti_z, &P.tj_x, &P.tj_y, &P.tj_z}) v->resize(pc.size(), 0.0);
     ++s.pairs.part_age;
     step_S = static_cast<int>(pc.part_grain.size()) - 1;
     step_dt = s.dt;
@@ -522,12 +621,23 @@ void steps_impl(const Model& m, State& s, int64_t n, const StepHook* before_step
     // stage 2a: the crossing pairs of the thread's range, stored (then all threads wait); in the
     // layer, the thread's share of all pairs (PairList::part_pass), by the vectorised pass
     for (int t = tid; t < S; t += nth) {
-      if constexpr (kPlanar && kVectorLoops) {
+      if constexpr (kPlanar && kVec) {
         auto pass = lp.rolling_min_radius ? &planar_pair_pass<kRolling, true>
                                           : &planar_pair_pass<kRolling, false>;
         pass(lp, dt, P.part_pass[t], P.part_pass[t + 1], p_i, p_j, s_x, s_y, s_vx, s_vy, s_wz,
              p_ra, p_rb, p_kn, p_inv_rmin, p_fs_x, p_m_z, p_fn, p_f_x, p_f_y, p_ti_z, p_tj_z,
              maxov, ncont);
+        continue;
+      }
+      if constexpr (!kPlanar && kVec) {
+        // the 3D step likewise: the thread's share of all pairs, by the vectorised pass
+        auto pass = lp.rolling_min_radius
+                        ? (lp.twisting ? &spatial_pair_pass<kRolling, true, true> : &spatial_pair_pass<kRolling, true, false>)
+                        : (lp.twisting ? &spatial_pair_pass<kRolling, false, true> : &spatial_pair_pass<kRolling, false, false>);
+        pass(lp, dt, P.part_pass[t], P.part_pass[t + 1], p_i, p_j, s_x, s_y, s_z, s_vx, s_vy, s_vz,
+             s_wx, s_wy, s_wz, p_ra, p_rb, p_kn, p_inv_rmin, p_fs_x, p_fs_y, p_fs_z, p_m_x, p_m_y,
+             p_m_z, p_m_tw, p_n_x, p_n_y, p_n_z, p_fn, p_f_x, p_f_y, p_f_z, p_ti_x, p_ti_y, p_ti_z,
+             p_tj_x, p_tj_y, p_tj_z, maxov, ncont);
         continue;
       }
       for (uint32_t c = P.cross_off[t]; c < P.cross_off[t + 1]; ++c) {
@@ -542,7 +652,7 @@ void steps_impl(const Model& m, State& s, int64_t n, const StepHook* before_step
     // stages 2b-4 for the thread's range
     for (int t = tid; t < S; t += nth) {
       const uint32_t g0 = P.part_grain[t], g1 = P.part_grain[t + 1];
-      if constexpr (kPlanar && kVectorLoops) {
+      if constexpr (kPlanar && kVec) {
         // stage 2b (layer): each own grain's sum of the pass's forces and torques, gathered in
         // pair order: first the pairs into it as j (smaller pair indices, from smaller i, in
         // this range or another), then its own pairs as i (consecutive). The additions and their
@@ -560,6 +670,25 @@ void steps_impl(const Model& m, State& s, int64_t n, const StepHook* before_step
           }
           for (; k < k1 && p_i[k] == g; ++k) { fx -= p_f_x[k]; fy -= p_f_y[k]; tz += p_ti_z[k]; }
           s_fx[g] = fx; s_fy[g] = fy; s_tz[g] = tz;
+        }
+      } else if constexpr (kVec) {
+        // stage 2b (3D): the same gather of the pass's forces and torques, in the same order
+        const uint32_t* __restrict in_off = P.in_off.data();
+        const uint32_t* __restrict in_k = P.in_k.data();
+        const uint32_t k1 = P.part_pair[t + 1];
+        uint32_t k = P.part_pair[t];
+        for (uint32_t g = g0; g < g1; ++g) {
+          double fx = 0, fy = 0, fz = 0, tx = 0, ty = 0, tz = 0;
+          for (uint32_t e = in_off[g]; e < in_off[g + 1]; ++e) {
+            const uint32_t q = in_k[e];
+            fx += p_f_x[q]; fy += p_f_y[q]; fz += p_f_z[q];
+            tx += p_tj_x[q]; ty += p_tj_y[q]; tz += p_tj_z[q];
+          }
+          for (; k < k1 && p_i[k] == g; ++k) {
+            fx -= p_f_x[k]; fy -= p_f_y[k]; fz -= p_f_z[k];
+            tx += p_ti_x[k]; ty += p_ti_y[k]; tz += p_ti_z[k];
+          }
+          s_fx[g] = fx; s_fy[g] = fy; s_fz[g] = fz; s_tx[g] = tx; s_ty[g] = ty; s_tz[g] = tz;
         }
       } else {
         // stage 2b: accumulators of the own grains from zero: first the crossing pairs into them
@@ -599,7 +728,7 @@ void steps_impl(const Model& m, State& s, int64_t n, const StepHook* before_step
       }
 
       // stages 3-4: per own grain, wall contacts, integrate
-      if constexpr (kPlanar && kVectorLoops) {
+      if constexpr (kPlanar && kVec) {
         for (uint32_t k = WP.off[g0]; k < WP.off[g1]; ++k) {
           const uint32_t i = WP.g[k];
           double fz = 0, tx = 0, ty = 0;
@@ -670,7 +799,7 @@ void steps_impl(const Model& m, State& s, int64_t n, const StepHook* before_step
     // the thread's busy time, for the next division (the wait at the barrier excluded); the
     // layer's pass has its own division and its own times
     if (S > 1 && tid < static_cast<int>(P.part_busy.size())) {
-      if (kPlanar && kVectorLoops) {
+      if (kVec) {
         P.part_busy_pass[tid] += t_wait - t_start;
         P.part_busy[tid] += omp_get_wtime() - t_resume;
       } else {
@@ -776,10 +905,11 @@ StepFn select(const Model& m, const char** name) {
   const bool planar = m.planar && !g_force_general;
   const bool rolling = m.numerics.rolling;
   const bool damping = m.numerics.damping > 0;
-#define DEM_SEL(P, R, D, NAME)                       \
-  if (planar == P && rolling == R && damping == D) { \
-    if (name) *name = NAME;                          \
-    return &steps_impl<P, R, D>;                      \
+  const bool vec = kVectorLoops && !g_scalar_loops;
+#define DEM_SEL(P, R, D, NAME)                                                   \
+  if (planar == P && rolling == R && damping == D) {                             \
+    if (name) *name = NAME;                                                      \
+    return vec ? &steps_impl<P, R, D, true> : &steps_impl<P, R, D, false>; \
   }
   DEM_SEL(true, true, true, "planar+rolling+damping")
   DEM_SEL(true, true, false, "planar+rolling")
@@ -825,6 +955,8 @@ std::string step_variant(const Model& m) {
 }
 
 void set_force_general_kernel(bool on) { g_force_general = on; }
+
+void set_scalar_loops(bool on) { g_scalar_loops = on; }
 
 double pwave_dt(const Model& m) {
   // P-wave estimate (YADE PWaveTimeStep): the time for an elastic wave to cross the smallest grain

@@ -41,6 +41,10 @@ std::string step_variant(const Model& m);
 // Forces the general 3D kernel even for a planar model (tests compare the two).
 void set_force_general_kernel(bool on);
 
+// Forces the per-pair loops with branches where the build would run the vectorised, branch-free
+// pass (AVX2 or wider); tests and benchmarks compare the two, which must agree to the bit.
+void set_scalar_loops(bool on);
+
 // Stable time-step estimates [s].
 double pwave_dt(const Model& m);                 // min R / sqrt(E_c / rho)
 double stiffness_dt(const Model& m, const State& s);  // min sqrt(m/K), sqrt(I/K_rot) over grains

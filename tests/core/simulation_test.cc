@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <string>
 #include <limits>
 #include <random>
 #include <stdexcept>
@@ -187,6 +189,91 @@ TEST(Specialisation, PlanarKernelMatchesGeneralKernel) {
                           std::abs(a.rot_z[i] - b.rot_z[i]) * m.radius[i]});
       EXPECT_LT(worst, 1e-8 * 0.002) << "rolling=" << rolling << " damping=" << damping;
       EXPECT_GT(a.contacts, 200);
+    }
+  }
+}
+
+// Every array of the state that a step writes, byte for byte (state_hash leaves some out).
+void expect_same_state(const State& a, const State& b, const std::string& what) {
+  auto same = [&](const std::vector<double>& u, const std::vector<double>& v, const char* name) {
+    ASSERT_EQ(u.size(), v.size()) << what << " " << name;
+    std::size_t differ = 0, first = u.size();
+    for (std::size_t k = 0; k < u.size(); ++k)
+      if (std::memcmp(&u[k], &v[k], sizeof(double)) != 0) { ++differ; first = std::min(first, k); }
+    EXPECT_EQ(differ, 0u) << what << " " << name << ": first at " << first;
+  };
+  same(a.x, b.x, "x"); same(a.y, b.y, "y"); same(a.z, b.z, "z");
+  same(a.vx, b.vx, "vx"); same(a.vy, b.vy, "vy"); same(a.vz, b.vz, "vz");
+  same(a.wx, b.wx, "wx"); same(a.wy, b.wy, "wy"); same(a.wz, b.wz, "wz");
+  same(a.qw, b.qw, "qw"); same(a.qx, b.qx, "qx"); same(a.qy, b.qy, "qy"); same(a.qz, b.qz, "qz");
+  same(a.rot_z, b.rot_z, "rot_z");
+  same(a.fx, b.fx, "fx"); same(a.fy, b.fy, "fy"); same(a.fz, b.fz, "fz");
+  same(a.tx, b.tx, "tx"); same(a.ty, b.ty, "ty"); same(a.tz, b.tz, "tz");
+  same(a.wall_fx, b.wall_fx, "wall_fx"); same(a.wall_fy, b.wall_fy, "wall_fy");
+  const PairList &p = a.pairs, &q = b.pairs;
+  ASSERT_EQ(p.i, q.i) << what;
+  ASSERT_EQ(p.j, q.j) << what;
+  same(p.fs_x, q.fs_x, "fs_x"); same(p.fs_y, q.fs_y, "fs_y"); same(p.fs_z, q.fs_z, "fs_z");
+  same(p.m_x, q.m_x, "m_x"); same(p.m_y, q.m_y, "m_y"); same(p.m_z, q.m_z, "m_z");
+  same(p.m_tw, q.m_tw, "m_tw");
+  same(p.n_x, q.n_x, "n_x"); same(p.n_y, q.n_y, "n_y"); same(p.n_z, q.n_z, "n_z");
+  same(p.fn, q.fn, "fn");
+  EXPECT_EQ(a.contacts, b.contacts) << what;
+  EXPECT_EQ(a.max_overlap_ratio, b.max_overlap_ratio) << what;
+  EXPECT_EQ(a.rebuilds, b.rebuilds) << what;
+}
+
+TEST(Specialisation, VectorLoopsMatchScalarLoopsToTheBit) {
+  // the vectorised branch-free passes (AVX2 or wider builds) must give the per-pair loops with
+  // branches to the bit: every state array after 400 steps of a dense box whose wall pushes in
+  // fast enough that contacts slide, roll and open, in the layer and in 3D, with and without
+  // rolling resistance and twisting, damped or not, on one and two threads. A portable build has
+  // no vectorised pass: both runs then take the same loops and the test checks nothing more.
+  for (bool planar : {true, false}) {
+    Model m0;
+    State s0;
+    dense_box(m0, s0, planar ? 300 : 250, planar);
+    for (int variant = 0; variant < 4; ++variant) {
+      for (int threads : {1, 2}) {
+        Model m = m0;
+        m.numerics.rolling = variant != 1;
+        m.numerics.twisting = variant == 2;
+        m.numerics.damping = variant == 3 ? 0.0 : 0.2;
+        m.numerics.threads = threads;
+        if (variant == 3) m.numerics.rolling_limit_radius = RollingLimitRadius::kMin;
+        finalize_or_fail(m);
+        const std::string what = std::string(planar ? "layer" : "3d") + " variant " +
+                                 std::to_string(variant) + " threads " + std::to_string(threads);
+        State a = s0, b = s0;
+        auto hook = [](State& st) { st.wall_vx[1] = 0.05; };  // the x = 0 wall pushes in
+        set_scalar_loops(true);
+        steps(m, a, 400, hook);
+        set_scalar_loops(false);
+        steps(m, b, 400, hook);
+        expect_same_state(a, b, what);
+        // the caps of eqs. 4 and 6 were reached, and contacts opened: the selects of every branch
+        // of the law were taken both ways
+        int sliding = 0, rolling_capped = 0, apart = 0;
+        for (std::size_t k = 0; k < b.pairs.size(); ++k) {
+          const double fn = b.pairs.fn[k];
+          if (fn == 0) { ++apart; continue; }
+          const double fs2 = b.pairs.fs_x[k] * b.pairs.fs_x[k] + b.pairs.fs_y[k] * b.pairs.fs_y[k] +
+                             b.pairs.fs_z[k] * b.pairs.fs_z[k];
+          const double cap = fn * m.tan_mu;
+          if (fs2 >= 0.999999 * cap * cap) ++sliding;
+          const double mm = std::sqrt(b.pairs.m_x[k] * b.pairs.m_x[k] + b.pairs.m_y[k] * b.pairs.m_y[k] +
+                                      b.pairs.m_z[k] * b.pairs.m_z[k]);
+          const double ri = m.radius[b.pairs.i[k]], rj = m.radius[b.pairs.j[k]];
+          const double rr = variant == 3 ? std::min(ri, rj) : 0.5 * (ri + rj);
+          if (m.numerics.rolling && mm >= 0.999999 * m.material.eta * rr * fn) ++rolling_capped;
+        }
+        EXPECT_GT(sliding, 0) << what;
+        EXPECT_GT(apart, 0) << what;
+        if (m.numerics.rolling) {
+          EXPECT_GT(rolling_capped, 0) << what;
+        }
+        EXPECT_GT(b.contacts, int64_t(m.size() / 2)) << what;
+      }
     }
   }
 }
