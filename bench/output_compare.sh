@@ -2,19 +2,21 @@
 # Time to solution and the share of analysis and output of whole earth-pressure jobs, for two
 # commits of this repository built side by side (bench/lib/commit_build.sh) and run in turns (the
 # machine's speed drifts), with the CLI's default thread count:
-#   bench/output_compare.sh OLD NEW [ROUNDS] [PRESET] [SIZE]   e.g. bench/output_compare.sh HEAD~1 HEAD 3 fast
+#   bench/output_compare.sh OLD NEW [ROUNDS] [PRESET] [SIZE] [LAYER]   e.g. bench/output_compare.sh HEAD~1 HEAD 3 fast
 # PRESET is numerics.preset (default fast), SIZE params.preset (default d50_5mm; d50_2mm takes
-# about 4 minutes a job with the fast preset).
+# about 4 minutes a job with the fast preset), LAYER params.layer (default planar; walls: 3D
+# spheres between side walls, on the general 3D step).
 # Prints one line per job (round, commit, wall_s, analysis_output_s, result_file_s, fraction,
 # K_max), then the median wall time and fraction of each commit. K_max must be the same for both
 # when the change touches output only.
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$here"
-[ $# -ge 2 ] || { echo "usage: bench/output_compare.sh OLD NEW [ROUNDS] [PRESET] [SIZE]" >&2; exit 2; }
+[ $# -ge 2 ] || { echo "usage: bench/output_compare.sh OLD NEW [ROUNDS] [PRESET] [SIZE] [LAYER]" >&2; exit 2; }
 rounds=${3:-3}
 preset=${4:-fast}
 size=${5:-d50_5mm}
+layer=${6:-planar}
 source bench/lib/commit_build.sh
 declare -A dem
 for c in "$1" "$2"; do
@@ -23,7 +25,7 @@ for c in "$1" "$2"; do
 done
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-echo "{\"scene\": \"earth_pressure\", \"params\": {\"preset\": \"$size\"}, \"numerics\": {\"preset\": \"$preset\"}}" > "$tmp/job.json"
+echo "{\"scene\": \"earth_pressure\", \"params\": {\"preset\": \"$size\", \"layer\": \"$layer\"}, \"numerics\": {\"preset\": \"$preset\"}}" > "$tmp/job.json"
 echo "round,commit,wall_s,analysis_output_s,result_file_s,analysis_output_fraction,K_max"
 for r in $(seq "$rounds"); do
   for c in "$1" "$2"; do

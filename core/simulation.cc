@@ -191,20 +191,24 @@ void planar_pair_pass(const LawParams& lp_in, double dt, std::size_t k0, std::si
       const double dx = blk.dx[q], dy = blk.dy[q];
       const double d2 = dx * dx + dy * dy;
       const double rs = ra + rb;
-      const bool c = d2 < rs * rs;
+      // apart as in the scalar path: not (d2 < rs^2), so that a NaN distance counts as touching
+      // there and here
+      const bool c = !(d2 >= rs * rs);
       const double d = std::sqrt(d2);
       const double inv = 1.0 / d;
       const double U = c ? rs - d : 0.0;
-      const double ft0 = ft[k], mz0 = mz[k];
+      const double ft0 = ft[k], mz0 = mz[k], fn0 = fn[k];
       double t = c ? ft0 : 0.0, mm = c ? mz0 : 0.0;
       double fxk, fyk, ta, tb;
       fn[k] = planar_contact_kn<kRolling>(lp, lp.tan_mu, kn[k], dx * inv, dy * inv, U, ra, rb,
                                           blk.dvx[q], blk.dvy[q], blk.wa[q], blk.wb[q], dt, t,
                                           mm, fxk, fyk, ta, tb);
-      // a pair apart stores exact zeros (the clamp to [-0, 0] may leave -0.0), so that its history
-      // is byte for byte that of the scalar path
-      ft[k] = c ? t : 0.0;
-      mz[k] = c ? mm : 0.0;
+      // a pair apart loses its history, as in the scalar path, which resets it only when the
+      // pair's normal force was not zero (a contact with zero overlap keeps what it stored, which
+      // may be -0.0): byte for byte that path's history
+      const bool keep = fn0 == 0;
+      ft[k] = c ? t : (keep ? ft0 : 0.0);
+      mz[k] = c ? mm : (keep ? mz0 : 0.0);
       fx[k] = c ? fxk : 0.0;
       fy[k] = c ? fyk : 0.0;
       ti[k] = c ? ta : 0.0;
@@ -276,30 +280,40 @@ void spatial_pair_pass(const LawParams& lp_in, double dt, std::size_t k0, std::s
       const double dx = blk.dx[q], dy = blk.dy[q], dz = blk.dz[q];
       const double d2 = dx * dx + dy * dy + dz * dz;
       const double rs = ra + rb;
-      const bool c = d2 < rs * rs;
+      // apart as in the scalar path (a NaN distance counts as touching there and here)
+      const bool c = !(d2 >= rs * rs);
       const double d = std::sqrt(d2);
       const double inv = 1.0 / d;
       const double U = c ? rs - d : 0.0;
-      double fsx = c ? fs_x[k] : 0.0, fsy = c ? fs_y[k] : 0.0, fsz = c ? fs_z[k] : 0.0;
+      const double fsx0 = fs_x[k], fsy0 = fs_y[k], fsz0 = fs_z[k], fn0 = fn[k];
+      const double mx0 = m_x[k], my0 = m_y[k], mz0 = m_z[k], mtw0 = m_tw[k];
+      const double nx0 = n_x[k], ny0 = n_y[k], nz0 = n_z[k];
+      double fsx = c ? fsx0 : 0.0, fsy = c ? fsy0 : 0.0, fsz = c ? fsz0 : 0.0;
       double mbx = 0.0, mby = 0.0, mbz = 0.0, mtw = 0.0;
-      if (kRolling) { mbx = c ? m_x[k] : 0.0; mby = c ? m_y[k] : 0.0; mbz = c ? m_z[k] : 0.0; }
-      if (kTwisting) mtw = c ? m_tw[k] : 0.0;
-      double npx = c ? n_x[k] : 0.0, npy = c ? n_y[k] : 0.0, npz = c ? n_z[k] : 0.0;
+      if (kRolling) { mbx = c ? mx0 : 0.0; mby = c ? my0 : 0.0; mbz = c ? mz0 : 0.0; }
+      if (kTwisting) mtw = c ? mtw0 : 0.0;
+      double npx = c ? nx0 : 0.0, npy = c ? ny0 : 0.0, npz = c ? nz0 : 0.0;
       double fxk, fyk, fzk, tax, tay, taz, tbx, tby, tbz;
       const double fnk = spatial_contact_select<kRolling, kTwisting>(
           lp, lp.tan_mu, kn[k], dx * inv, dy * inv, dz * inv, U, ra, rb, blk.dvx[q], blk.dvy[q],
           blk.dvz[q], blk.wax[q], blk.way[q], blk.waz[q], blk.wbx[q], blk.wby[q], blk.wbz[q], dt,
           fsx, fsy, fsz, mbx, mby, mbz, mtw, npx, npy, npz, fxk, fyk, fzk, tax, tay, taz, tbx, tby, tbz);
-      // a pair apart stores exact zeros, as the scalar path's reset of its history
       fn[k] = c ? fnk : 0.0;
-      fs_x[k] = c ? fsx : 0.0; fs_y[k] = c ? fsy : 0.0; fs_z[k] = c ? fsz : 0.0;
-      // without rolling resistance (or twisting) the moments are left as they are, except that
-      // a pair apart loses them, as in the scalar path (a state may come from a model with them)
-      m_x[k] = c ? (kRolling ? mbx : m_x[k]) : 0.0;
-      m_y[k] = c ? (kRolling ? mby : m_y[k]) : 0.0;
-      m_z[k] = c ? (kRolling ? mbz : m_z[k]) : 0.0;
-      m_tw[k] = c ? (kTwisting ? mtw : m_tw[k]) : 0.0;
-      n_x[k] = c ? npx : 0.0; n_y[k] = c ? npy : 0.0; n_z[k] = c ? npz : 0.0;
+      // a pair apart loses its history, as in the scalar path, which resets it only when the
+      // pair's normal force was not zero (a contact with zero overlap keeps the normal it stored);
+      // without rolling resistance (or twisting) the moments are left as they are while in
+      // contact (a state may come from a model with them)
+      const bool keep = fn0 == 0;
+      fs_x[k] = c ? fsx : (keep ? fsx0 : 0.0);
+      fs_y[k] = c ? fsy : (keep ? fsy0 : 0.0);
+      fs_z[k] = c ? fsz : (keep ? fsz0 : 0.0);
+      m_x[k] = c ? (kRolling ? mbx : mx0) : (keep ? mx0 : 0.0);
+      m_y[k] = c ? (kRolling ? mby : my0) : (keep ? my0 : 0.0);
+      m_z[k] = c ? (kRolling ? mbz : mz0) : (keep ? mz0 : 0.0);
+      m_tw[k] = c ? (kTwisting ? mtw : mtw0) : (keep ? mtw0 : 0.0);
+      n_x[k] = c ? npx : (keep ? nx0 : 0.0);
+      n_y[k] = c ? npy : (keep ? ny0 : 0.0);
+      n_z[k] = c ? npz : (keep ? nz0 : 0.0);
       f_x[k] = c ? fxk : 0.0; f_y[k] = c ? fyk : 0.0; f_z[k] = c ? fzk : 0.0;
       ti_x[k] = c ? tax : 0.0; ti_y[k] = c ? tay : 0.0; ti_z[k] = c ? taz : 0.0;
       tj_x[k] = c ? tbx : 0.0; tj_y[k] = c ? tby : 0.0; tj_z[k] = c ? tbz : 0.0;
@@ -901,11 +915,14 @@ void steps_impl(const Model& m, State& s, int64_t n, const StepHook* before_step
 
 using StepFn = void (*)(const Model&, State&, int64_t, const StepHook*);
 
-StepFn select(const Model& m, const char** name) {
+// The step for the model's features; *name its variant, *vector_loops whether it runs the
+// vectorised passes.
+StepFn select(const Model& m, const char** name, bool* vector_loops = nullptr) {
   const bool planar = m.planar && !g_force_general;
   const bool rolling = m.numerics.rolling;
   const bool damping = m.numerics.damping > 0;
   const bool vec = kVectorLoops && !g_scalar_loops;
+  if (vector_loops) *vector_loops = vec;
 #define DEM_SEL(P, R, D, NAME)                                                   \
   if (planar == P && rolling == R && damping == D) {                             \
     if (name) *name = NAME;                                                      \
@@ -957,6 +974,12 @@ std::string step_variant(const Model& m) {
 void set_force_general_kernel(bool on) { g_force_general = on; }
 
 void set_scalar_loops(bool on) { g_scalar_loops = on; }
+
+bool step_vector_loops(const Model& m) {
+  bool vec = false;
+  select(m, nullptr, &vec);
+  return vec;
+}
 
 double pwave_dt(const Model& m) {
   // P-wave estimate (YADE PWaveTimeStep): the time for an elastic wave to cross the smallest grain

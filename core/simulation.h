@@ -44,6 +44,9 @@ void set_force_general_kernel(bool on);
 // Forces the per-pair loops with branches where the build would run the vectorised, branch-free
 // pass (AVX2 or wider); tests and benchmarks compare the two, which must agree to the bit.
 void set_scalar_loops(bool on);
+// Whether step() runs the vectorised passes for this model (false with set_scalar_loops, or in a
+// build without AVX2).
+bool step_vector_loops(const Model& m);
 
 // Stable time-step estimates [s].
 double pwave_dt(const Model& m);                 // min R / sqrt(E_c / rho)

@@ -233,24 +233,35 @@ TEST(Specialisation, VectorLoopsMatchScalarLoopsToTheBit) {
     Model m0;
     State s0;
     dense_box(m0, s0, planar ? 300 : 250, planar);
-    for (int variant = 0; variant < 4; ++variant) {
+    // variants: 0 rolling, 1 none, 2 rolling and twisting, 3 rolling with the smaller radius in
+    // eq. 6 and no damping, 4 twisting with the smaller radius
+    for (int variant = 0; variant < 5; ++variant) {
       for (int threads : {1, 2}) {
         Model m = m0;
         m.numerics.rolling = variant != 1;
-        m.numerics.twisting = variant == 2;
+        m.numerics.twisting = variant == 2 || variant == 4;
         m.numerics.damping = variant == 3 ? 0.0 : 0.2;
         m.numerics.threads = threads;
-        if (variant == 3) m.numerics.rolling_limit_radius = RollingLimitRadius::kMin;
+        const bool min_radius = variant == 3 || variant == 4;
+        if (min_radius) m.numerics.rolling_limit_radius = RollingLimitRadius::kMin;
         finalize_or_fail(m);
         const std::string what = std::string(planar ? "layer" : "3d") + " variant " +
                                  std::to_string(variant) + " threads " + std::to_string(threads);
         State a = s0, b = s0;
         auto hook = [](State& st) { st.wall_vx[1] = 0.05; };  // the x = 0 wall pushes in
         set_scalar_loops(true);
+        EXPECT_FALSE(step_vector_loops(m)) << what;
         steps(m, a, 400, hook);
         set_scalar_loops(false);
+        const bool vector = step_vector_loops(m);
         steps(m, b, 400, hook);
         expect_same_state(a, b, what);
+        // the 3D pass stores every pair's torques, the per-pair loop on one thread none: the
+        // vectorised pass did run (where the build has one)
+        if (vector && !planar && threads == 1) {
+          EXPECT_EQ(b.pairs.ti_x.size(), b.pairs.size()) << what;
+          EXPECT_EQ(a.pairs.ti_x.size(), 0u) << what;
+        }
         // the caps of eqs. 4 and 6 were reached, and contacts opened: the selects of every branch
         // of the law were taken both ways
         int sliding = 0, rolling_capped = 0, apart = 0;
@@ -264,7 +275,7 @@ TEST(Specialisation, VectorLoopsMatchScalarLoopsToTheBit) {
           const double mm = std::sqrt(b.pairs.m_x[k] * b.pairs.m_x[k] + b.pairs.m_y[k] * b.pairs.m_y[k] +
                                       b.pairs.m_z[k] * b.pairs.m_z[k]);
           const double ri = m.radius[b.pairs.i[k]], rj = m.radius[b.pairs.j[k]];
-          const double rr = variant == 3 ? std::min(ri, rj) : 0.5 * (ri + rj);
+          const double rr = min_radius ? std::min(ri, rj) : 0.5 * (ri + rj);
           if (m.numerics.rolling && mm >= 0.999999 * m.material.eta * rr * fn) ++rolling_capped;
         }
         EXPECT_GT(sliding, 0) << what;
@@ -275,6 +286,45 @@ TEST(Specialisation, VectorLoopsMatchScalarLoopsToTheBit) {
         EXPECT_GT(b.contacts, int64_t(m.size() / 2)) << what;
       }
     }
+  }
+}
+
+TEST(Specialisation, AContactOfZeroOverlapLeavesTheSameHistoryInBothLoops) {
+  // two grains whose centre distance rounds to the sum of their radii while its square is below
+  // the sum's square: a contact with U = 0 and no force, which then opens. The per-pair loop
+  // keeps the history of a pair whose force was zero when it opens (in 3D the normal it stored);
+  // the vectorised pass must keep the same (it once zeroed it)
+  for (bool planar : {true, false}) {
+    Model m = empty_model(1e7, 30, true);
+    const double r = 0.0012;
+    add_sphere(m, r, planar ? kDofPlanar : 0);
+    add_sphere(m, r, planar ? kDofPlanar : 0);
+    if (planar) { m.domain_lo[2] = -r; m.domain_hi[2] = r; }
+    finalize_or_fail(m);
+    State s0;
+    init_state(m, s0);
+    s0.x[1] = 0.00239849885229027;
+    s0.y[1] = 8.487199515892164e-05;
+    s0.vx[1] = 0.01;  // moving apart
+    s0.dt = 1e-6;
+    // the squares rounded apart (volatile: no fused multiply-add in this file's build, as in
+    // the engine's, which is built with -ffp-contract=off)
+    const double rs = 2 * r;
+    volatile double dx2 = s0.x[1] * s0.x[1], dy2 = s0.y[1] * s0.y[1], rs2 = rs * rs;
+    const double d2 = dx2 + dy2;
+    ASSERT_LT(d2, rs2);
+    ASSERT_EQ(std::sqrt(d2), rs);
+    State a = s0, b = s0;
+    set_scalar_loops(true);
+    for (int k = 0; k < 3; ++k) step(m, a);
+    set_scalar_loops(false);
+    for (int k = 0; k < 3; ++k) step(m, b);
+    ASSERT_EQ(a.pairs.size(), 1u);
+    EXPECT_EQ(a.pairs.fn[0], 0.0);
+    if (!planar) {
+      EXPECT_NE(a.pairs.n_x[0], 0.0);  // the case arose: the stored normal is kept
+    }
+    expect_same_state(a, b, planar ? "layer" : "3d");
   }
 }
 
