@@ -191,24 +191,22 @@ void planar_pair_pass(const LawParams& lp_in, double dt, std::size_t k0, std::si
       const double dx = blk.dx[q], dy = blk.dy[q];
       const double d2 = dx * dx + dy * dy;
       const double rs = ra + rb;
-      // apart as in the scalar path: not (d2 < rs^2), so that a NaN distance counts as touching
-      // there and here
-      const bool c = !(d2 >= rs * rs);
       const double d = std::sqrt(d2);
+      // touching as in the per-pair loop: d2 < rs^2 and d < rs (a positive overlap; a NaN
+      // distance is apart)
+      const bool c = d2 < rs * rs && d < rs;
       const double inv = 1.0 / d;
       const double U = c ? rs - d : 0.0;
-      const double ft0 = ft[k], mz0 = mz[k], fn0 = fn[k];
+      const double ft0 = ft[k], mz0 = mz[k];
       double t = c ? ft0 : 0.0, mm = c ? mz0 : 0.0;
       double fxk, fyk, ta, tb;
       fn[k] = planar_contact_kn<kRolling>(lp, lp.tan_mu, kn[k], dx * inv, dy * inv, U, ra, rb,
                                           blk.dvx[q], blk.dvy[q], blk.wa[q], blk.wb[q], dt, t,
                                           mm, fxk, fyk, ta, tb);
-      // a pair apart loses its history, as in the scalar path, which resets it only when the
-      // pair's normal force was not zero (a contact with zero overlap keeps what it stored, which
-      // may be -0.0): byte for byte that path's history
-      const bool keep = fn0 == 0;
-      ft[k] = c ? t : (keep ? ft0 : 0.0);
-      mz[k] = c ? mm : (keep ? mz0 : 0.0);
+      // a pair apart stores exact zeros (the clamp to [-0, 0] may leave -0.0), so that its history
+      // is byte for byte that of the scalar path
+      ft[k] = c ? t : 0.0;
+      mz[k] = c ? mm : 0.0;
       fx[k] = c ? fxk : 0.0;
       fy[k] = c ? fyk : 0.0;
       ti[k] = c ? ta : 0.0;
@@ -280,12 +278,11 @@ void spatial_pair_pass(const LawParams& lp_in, double dt, std::size_t k0, std::s
       const double dx = blk.dx[q], dy = blk.dy[q], dz = blk.dz[q];
       const double d2 = dx * dx + dy * dy + dz * dz;
       const double rs = ra + rb;
-      // apart as in the scalar path (a NaN distance counts as touching there and here)
-      const bool c = !(d2 >= rs * rs);
       const double d = std::sqrt(d2);
+      const bool c = d2 < rs * rs && d < rs;  // touching as in the per-pair loop
       const double inv = 1.0 / d;
       const double U = c ? rs - d : 0.0;
-      const double fsx0 = fs_x[k], fsy0 = fs_y[k], fsz0 = fs_z[k], fn0 = fn[k];
+      const double fsx0 = fs_x[k], fsy0 = fs_y[k], fsz0 = fs_z[k];
       const double mx0 = m_x[k], my0 = m_y[k], mz0 = m_z[k], mtw0 = m_tw[k];
       const double nx0 = n_x[k], ny0 = n_y[k], nz0 = n_z[k];
       double fsx = c ? fsx0 : 0.0, fsy = c ? fsy0 : 0.0, fsz = c ? fsz0 : 0.0;
@@ -299,21 +296,15 @@ void spatial_pair_pass(const LawParams& lp_in, double dt, std::size_t k0, std::s
           blk.dvz[q], blk.wax[q], blk.way[q], blk.waz[q], blk.wbx[q], blk.wby[q], blk.wbz[q], dt,
           fsx, fsy, fsz, mbx, mby, mbz, mtw, npx, npy, npz, fxk, fyk, fzk, tax, tay, taz, tbx, tby, tbz);
       fn[k] = c ? fnk : 0.0;
-      // a pair apart loses its history, as in the scalar path, which resets it only when the
-      // pair's normal force was not zero (a contact with zero overlap keeps the normal it stored);
-      // without rolling resistance (or twisting) the moments are left as they are while in
-      // contact (a state may come from a model with them)
-      const bool keep = fn0 == 0;
-      fs_x[k] = c ? fsx : (keep ? fsx0 : 0.0);
-      fs_y[k] = c ? fsy : (keep ? fsy0 : 0.0);
-      fs_z[k] = c ? fsz : (keep ? fsz0 : 0.0);
-      m_x[k] = c ? (kRolling ? mbx : mx0) : (keep ? mx0 : 0.0);
-      m_y[k] = c ? (kRolling ? mby : my0) : (keep ? my0 : 0.0);
-      m_z[k] = c ? (kRolling ? mbz : mz0) : (keep ? mz0 : 0.0);
-      m_tw[k] = c ? (kTwisting ? mtw : mtw0) : (keep ? mtw0 : 0.0);
-      n_x[k] = c ? npx : (keep ? nx0 : 0.0);
-      n_y[k] = c ? npy : (keep ? ny0 : 0.0);
-      n_z[k] = c ? npz : (keep ? nz0 : 0.0);
+      // a pair apart has zero history, as in the per-pair loop; without rolling resistance (or
+      // twisting) the moments are left as they are while in contact (a state may come from a
+      // model with them)
+      fs_x[k] = c ? fsx : 0.0; fs_y[k] = c ? fsy : 0.0; fs_z[k] = c ? fsz : 0.0;
+      m_x[k] = c ? (kRolling ? mbx : mx0) : 0.0;
+      m_y[k] = c ? (kRolling ? mby : my0) : 0.0;
+      m_z[k] = c ? (kRolling ? mbz : mz0) : 0.0;
+      m_tw[k] = c ? (kTwisting ? mtw : mtw0) : 0.0;
+      n_x[k] = c ? npx : 0.0; n_y[k] = c ? npy : 0.0; n_z[k] = c ? npz : 0.0;
       f_x[k] = c ? fxk : 0.0; f_y[k] = c ? fyk : 0.0; f_z[k] = c ? fzk : 0.0;
       ti_x[k] = c ? tax : 0.0; ti_y[k] = c ? tay : 0.0; ti_z[k] = c ? taz : 0.0;
       tj_x[k] = c ? tbx : 0.0; tj_y[k] = c ? tby : 0.0; tj_z[k] = c ? tbz : 0.0;
@@ -523,7 +514,12 @@ void steps_impl(const Model& m, State& s, int64_t n, const StepHook* before_step
       const double dz = kPlanar ? 0.0 : s_z[b] - s_z[a];
       const double d2 = dx * dx + dy * dy + dz * dz;
       const double rs = ra + rb;
-      if (d2 >= rs * rs) {
+      // apart unless the overlap U = rs - d is positive (eq. 1): the test on the squares first,
+      // which spares most pairs apart the square root, then d < rs, since sqrt(d2) may round to
+      // rs when d2 < rs^2 (a "contact" of zero overlap and no force). A NaN distance is apart
+      // here as in the vectorised passes (the grain's own NaN is the stability guard's).
+      const double d = d2 >= rs * rs ? rs : std::sqrt(d2);
+      if (!(d < rs)) {
         // fn == 0 means the pair was already apart (its history is zero): nothing to reset
         if (p_fn[k] == 0) return false;
         p_fs_x[k] = p_fs_y[k] = p_fs_z[k] = 0;
@@ -533,7 +529,6 @@ void steps_impl(const Model& m, State& s, int64_t n, const StepHook* before_step
         if (kStore) p_ti_x[k] = p_ti_y[k] = p_ti_z[k] = p_tj_x[k] = p_tj_y[k] = p_tj_z[k] = 0;
         return false;
       }
-      const double d = std::sqrt(d2);
       const double inv = 1.0 / d;
       const double U = rs - d;
       maxov_t = std::max(maxov_t, U * p_inv_rmin[k]);

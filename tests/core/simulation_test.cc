@@ -289,11 +289,11 @@ TEST(Specialisation, VectorLoopsMatchScalarLoopsToTheBit) {
   }
 }
 
-TEST(Specialisation, AContactOfZeroOverlapLeavesTheSameHistoryInBothLoops) {
+TEST(Specialisation, ZeroOverlapIsNoContactInBothLoops) {
   // two grains whose centre distance rounds to the sum of their radii while its square is below
-  // the sum's square: a contact with U = 0 and no force, which then opens. The per-pair loop
-  // keeps the history of a pair whose force was zero when it opens (in 3D the normal it stored);
-  // the vectorised pass must keep the same (it once zeroed it)
+  // the sum's square: no overlap, so no contact (eq. 1: U > 0) in either loop. The per-pair loop
+  // once took it for a contact of zero force, stored its normal and kept it when the pair opened
+  // (its reset is skipped for a pair of zero force), while the vectorised pass zeroed it
   for (bool planar : {true, false}) {
     Model m = empty_model(1e7, 30, true);
     const double r = 0.0012;
@@ -316,13 +316,24 @@ TEST(Specialisation, AContactOfZeroOverlapLeavesTheSameHistoryInBothLoops) {
     ASSERT_EQ(std::sqrt(d2), rs);
     State a = s0, b = s0;
     set_scalar_loops(true);
-    for (int k = 0; k < 3; ++k) step(m, a);
+    step(m, a);
     set_scalar_loops(false);
-    for (int k = 0; k < 3; ++k) step(m, b);
+    step(m, b);
     ASSERT_EQ(a.pairs.size(), 1u);
-    EXPECT_EQ(a.pairs.fn[0], 0.0);
-    if (!planar) {
-      EXPECT_NE(a.pairs.n_x[0], 0.0);  // the case arose: the stored normal is kept
+    EXPECT_EQ(a.contacts, 0) << (planar ? "layer" : "3d");
+    EXPECT_EQ(b.contacts, 0) << (planar ? "layer" : "3d");
+    set_scalar_loops(true);
+    for (int k = 0; k < 2; ++k) step(m, a);
+    set_scalar_loops(false);
+    for (int k = 0; k < 2; ++k) step(m, b);
+    for (const State* st : {&a, &b}) {
+      const PairList& p = st->pairs;
+      EXPECT_EQ(p.fn[0], 0.0);
+      // every history value +0.0 (the normal stored by the old loop was not)
+      for (const std::vector<double>* v : {&p.fs_x, &p.fs_y, &p.fs_z, &p.m_x, &p.m_y, &p.m_z, &p.n_x, &p.n_y, &p.n_z}) {
+        if (v->empty()) continue;
+        EXPECT_TRUE((*v)[0] == 0.0 && !std::signbit((*v)[0])) << (planar ? "layer " : "3d ") << (*v)[0];
+      }
     }
     expect_same_state(a, b, planar ? "layer" : "3d");
   }
