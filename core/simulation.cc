@@ -33,6 +33,10 @@ LawParams law_params(const Model& m) {
   return p;
 }
 
+// A pair whose squared centre distance is at least (Ra + Rb)^2 times this is apart for sure (its
+// rounded distance cannot be below Ra + Rb): the per-pair loop skips the square root of such pairs
+constexpr double kApartSquares = 1.000000000000001;
+
 // the most threads a step uses (the job schema allows 256)
 constexpr int kMaxThreads = 256;
 
@@ -192,9 +196,7 @@ void planar_pair_pass(const LawParams& lp_in, double dt, std::size_t k0, std::si
       const double d2 = dx * dx + dy * dy;
       const double rs = ra + rb;
       const double d = std::sqrt(d2);
-      // touching as in the per-pair loop: d2 < rs^2 and d < rs (a positive overlap; a NaN
-      // distance is apart)
-      const bool c = d2 < rs * rs && d < rs;
+      const bool c = d < rs;  // touching as in the per-pair loop (a NaN distance is apart)
       const double inv = 1.0 / d;
       const double U = c ? rs - d : 0.0;
       const double ft0 = ft[k], mz0 = mz[k];
@@ -279,7 +281,7 @@ void spatial_pair_pass(const LawParams& lp_in, double dt, std::size_t k0, std::s
       const double d2 = dx * dx + dy * dy + dz * dz;
       const double rs = ra + rb;
       const double d = std::sqrt(d2);
-      const bool c = d2 < rs * rs && d < rs;  // touching as in the per-pair loop
+      const bool c = d < rs;  // touching as in the per-pair loop
       const double inv = 1.0 / d;
       const double U = c ? rs - d : 0.0;
       const double fsx0 = fs_x[k], fsy0 = fs_y[k], fsz0 = fs_z[k];
@@ -514,11 +516,12 @@ void steps_impl(const Model& m, State& s, int64_t n, const StepHook* before_step
       const double dz = kPlanar ? 0.0 : s_z[b] - s_z[a];
       const double d2 = dx * dx + dy * dy + dz * dz;
       const double rs = ra + rb;
-      // apart unless the overlap U = rs - d is positive (eq. 1): the test on the squares first,
-      // which spares most pairs apart the square root, then d < rs, since sqrt(d2) may round to
-      // rs when d2 < rs^2 (a "contact" of zero overlap and no force). A NaN distance is apart
-      // here as in the vectorised passes (the grain's own NaN is the stability guard's).
-      const double d = d2 >= rs * rs ? rs : std::sqrt(d2);
+      // touching when the overlap U = rs - d is positive (eq. 1), d < rs, as in the vectorised
+      // passes (not d2 < rs^2: sqrt(d2) may round to rs then, a "contact" of zero overlap and no
+      // force). The test on the squares spares most pairs apart the square root: above
+      // rs^2 (1 + 1e-15) the rounded root cannot fall below rs. A NaN distance is apart (the
+      // grain's own NaN is the stability guard's).
+      const double d = d2 >= rs * rs * kApartSquares ? rs : std::sqrt(d2);
       if (!(d < rs)) {
         // fn == 0 means the pair was already apart (its history is zero): nothing to reset
         if (p_fn[k] == 0) return false;
