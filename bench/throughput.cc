@@ -69,6 +69,7 @@ std::size_t memory_bytes(const dem::Model& m, const dem::State& s) {
 struct Measured {
   double pps = 0;
   double contacts_per_grain = 0;
+  std::size_t bytes_per_grain = 0;  // of the stepped state (the 3D pass sizes arrays of its own)
 };
 Measured measure(const dem::Model& m, const dem::State& s0, long steps) {
   std::vector<double> r;
@@ -81,6 +82,7 @@ Measured measure(const dem::Model& m, const dem::State& s0, long steps) {
     const double t = std::chrono::duration<double>(Clock::now() - t0).count();
     r.push_back(steps * double(m.size()) / t);
     out.contacts_per_grain = double(s.contacts) / double(m.size());
+    out.bytes_per_grain = memory_bytes(m, s) / m.size();
   }
   std::sort(r.begin(), r.end());
   out.pps = r[1];
@@ -92,8 +94,8 @@ Measured measure(const dem::Model& m, const dem::State& s0, long steps) {
 // touches (coordination 4 in the layer, 6 in 3D; 2 and 3 contacts per grain), held between walls
 // on every side that overlap the outer grains as much as the grains overlap each other. Each
 // grain's contact forces then cancel and nothing moves (no gravity), so the contacts measured
-// are those of the whole run. (Before 2026-12-15 the lattice had no walls and flew apart while
-// it was timed: the 3D box lost most of its contacts within 200 steps.) The grain count is the
+// are those of the whole run. (Until the sixth session of 2026-12-15 the lattice had no walls
+// and flew apart while it was timed: the 3D box lost most of its contacts within 200 steps.) The grain count is the
 // nearest full lattice: sides round(n^(1/2)) or round(n^(1/3)), the last one rounded to fill n.
 void dense_packing(std::size_t n, bool planar, dem::Model& m, dem::State& s) {
   const double r = 0.001, a = 2 * r * 0.9995;
@@ -279,7 +281,7 @@ int main(int argc, char** argv) {
       dem::State s = sc.state;
       const Measured r = measure(m, s, steps);
       std::printf("earth_pressure_d50_%gmm,%s,%zu,%ld,%.2f,%.4g,%zu\n", d50 * 1000, dem::step_variant(m).c_str(),
-                  m.size(), t, r.contacts_per_grain, r.pps, memory_bytes(m, s) / m.size());
+                  m.size(), t, r.contacts_per_grain, r.pps, r.bytes_per_grain);
       std::fflush(stdout);
     }
     if (main_only) return 0;
@@ -289,12 +291,12 @@ int main(int argc, char** argv) {
     dem::set_force_general_kernel(true);
     Measured r = measure(m, sc.state, steps);
     std::printf("earth_pressure_d50_%gmm,%s(forced),%zu,1,%.2f,%.4g,%zu\n", d50 * 1000, dem::step_variant(m).c_str(),
-                m.size(), r.contacts_per_grain, r.pps, memory_bytes(m, sc.state) / m.size());
+                m.size(), r.contacts_per_grain, r.pps, r.bytes_per_grain);
     dem::set_force_general_kernel(false);
     m.numerics.rolling = false;
     r = measure(m, sc.state, steps);
     std::printf("earth_pressure_d50_%gmm,%s,%zu,1,%.2f,%.4g,%zu\n", d50 * 1000, dem::step_variant(m).c_str(),
-                m.size(), r.contacts_per_grain, r.pps, memory_bytes(m, sc.state) / m.size());
+                m.size(), r.contacts_per_grain, r.pps, r.bytes_per_grain);
     return 0;
   }
   for (long n : ns) {
@@ -310,7 +312,7 @@ int main(int argc, char** argv) {
           const long st = std::max<long>(20, steps * 2000 / std::max<long>(n, 2000));
           const Measured r = measure(m, s, st);
           std::printf("%s,%s,%zu,%ld,%.2f,%.4g,%zu\n", planar ? "layer" : "box3d", dem::step_variant(m).c_str(),
-                      m.size(), t, r.contacts_per_grain, r.pps, memory_bytes(m, s) / m.size());
+                      m.size(), t, r.contacts_per_grain, r.pps, r.bytes_per_grain);
           std::fflush(stdout);
         }
       }

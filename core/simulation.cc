@@ -83,10 +83,12 @@ class SpinBarrier {
   std::atomic<int> gen_{0};
 };
 
-// The layer's step runs its pairs and its integration as branch-free loops, vectorised, where the
-// build has 4-wide or wider vectors (AVX2, AVX-512: DEMD_NATIVE on such a machine). With 2-wide
-// SSE2 (a portable x86-64 build) the per-pair loop with branches is faster, since it skips the
-// contact law of the pairs that are apart: bench/isa_compare.sh measures both builds.
+// The layer's step runs its pairs and its integration as branch-free loops, vectorised, and the
+// 3D step its pairs, where the build has 4-wide or wider vectors (AVX2, AVX-512: DEMD_NATIVE on
+// such a machine). With 2-wide SSE2 (a portable x86-64 build) the layer's per-pair loop with
+// branches is faster, since it skips the contact law of the pairs that are apart:
+// bench/isa_compare.sh measures both builds (the layer's step; the 3D step was not measured in
+// a portable build). set_scalar_loops forces the per-pair loops in any build.
 #if defined(__AVX2__)
 constexpr bool kVectorLoops = true;
 #else
@@ -630,8 +632,8 @@ void steps_impl(const Model& m, State& s, int64_t n, const StepHook* before_step
       }
     };
     const double t_start = S > 1 ? omp_get_wtime() : 0.0;
-    // stage 2a: the crossing pairs of the thread's range, stored (then all threads wait); in the
-    // layer, the thread's share of all pairs (PairList::part_pass), by the vectorised pass
+    // stage 2a: the crossing pairs of the thread's range, stored (then all threads wait); with
+    // the vectorised loops, the thread's share of all pairs (PairList::part_pass), by the pass
     for (int t = tid; t < S; t += nth) {
       if constexpr (kPlanar && kVec) {
         auto pass = lp.rolling_min_radius ? &planar_pair_pass<kRolling, true>
@@ -809,7 +811,7 @@ void steps_impl(const Model& m, State& s, int64_t n, const StepHook* before_step
       }
     }
     // the thread's busy time, for the next division (the wait at the barrier excluded); the
-    // layer's pass has its own division and its own times
+    // vectorised pass has its own division and its own times
     if (S > 1 && tid < static_cast<int>(P.part_busy.size())) {
       if (kVec) {
         P.part_busy_pass[tid] += t_wait - t_start;

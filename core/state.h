@@ -43,8 +43,8 @@ struct PairList {
   // each thread's share of the work [-] and its busy time since the division [s] (the next
   // division follows the threads' speeds)
   std::vector<double> part_share, part_busy;
-  // The layer's vectorised pass (the contact law of every pair, before the threads meet) is
-  // divided apart from the grains: thread t computes the pairs [part_pass[t], part_pass[t+1]),
+  // The vectorised pass of the layer and of the 3D step (the contact law of every pair, before
+  // the threads meet) is divided apart from the grains: thread t computes the pairs [part_pass[t], part_pass[t+1]),
   // in shares that follow its own busy time in the pass. One division for both stages left
   // each unbalanced, in opposite directions (a thread waited at the barrier, the other at
   // the end of the step).

@@ -231,12 +231,20 @@ TEST(JobRunner, ResumedRunMatchesUninterruptedRun) {
   ob.cancel = &cancel;
   RunCallbacks cb;
   cb.on_frame = [&](const json& e) { if (e["frame"] == 1) cancel = true; };
-  RunResult rb = run_job(tiny_earth_pressure(), ob, cb);
-  ASSERT_EQ(rb.status, RunResult::Status::kCancelled) << rb.error;
-  ASSERT_TRUE(fs::exists(b + "/checkpoint.bin"));
-  // stopped in the middle of the push (the frame event comes once the output thread wrote the
-  // frame), so that the resume below has steps left to do
-  ASSERT_LT(read_json(b + "/series.json")["rows"].size(), read_json(a + "/series.json")["rows"].size());
+  // it must stop in the middle of the push, so that the resume below has steps left to do. The
+  // frame event comes once the output thread has written the frame; on a loaded machine (a
+  // clean-clone CI run beside a build) that came after the last step once, and the run stopped
+  // with its push done: then it tries again, up to five times
+  bool mid_push = false;
+  for (int attempt = 0; attempt < 5 && !mid_push; ++attempt) {
+    fs::remove_all(b);
+    cancel = false;
+    RunResult rb = run_job(tiny_earth_pressure(), ob, cb);
+    ASSERT_NE(rb.status, RunResult::Status::kFailed) << rb.error;
+    mid_push = rb.status == RunResult::Status::kCancelled && fs::exists(b + "/checkpoint.bin") &&
+               read_json(b + "/series.json")["rows"].size() < read_json(a + "/series.json")["rows"].size();
+  }
+  ASSERT_TRUE(mid_push) << "in five tries the cancel never came before the push ended";
   cancel = false;
   ob.resume = true;
   RunResult rc = run_job(tiny_earth_pressure(), ob);
@@ -275,7 +283,7 @@ TEST(JobRunner, ResumedRunMatchesUninterruptedRun) {
     EXPECT_EQ(fa.u_over_h, fb.u_over_h) << fr;
   }
   // a checkpoint continues only its own job: another job refuses to resume from it
-  rb = run_job(tiny_earth_pressure(), ob, cb);
+  run_job(tiny_earth_pressure(), ob, cb);
   cancel = false;
   json other = tiny_earth_pressure();
   other["params"]["seed"] = 99;
