@@ -267,8 +267,7 @@ void spatial_pair_pass(const LawParams& lp_in, double dt, std::size_t k0, std::s
                        double* __restrict ti_y, double* __restrict ti_z, double* __restrict tj_x,
                        double* __restrict tj_y, double* __restrict tj_z, double& maxov, int64_t& ncont) {
   LawParams lp = lp_in;
-  lp.rolling_min_radius = kMinRadius;
-  lp.twisting = kTwisting;
+  lp.rolling_min_radius = kMinRadius;  // (the twisting moment is the template's kTwisting)
   double mo = maxov;
   int64_t nc = 0;
   alignas(64) SpatialBlock blk;
@@ -666,27 +665,13 @@ void steps_impl(const Model& m, State& s, int64_t n, const StepHook* before_step
     // stages 2b-4 for the thread's range
     for (int t = tid; t < S; t += nth) {
       const uint32_t g0 = P.part_grain[t], g1 = P.part_grain[t + 1];
-      if constexpr (kPlanar && kVec) {
-        // stage 2b (layer): each own grain's sum of the pass's forces and torques, gathered in
-        // pair order: first the pairs into it as j (smaller pair indices, from smaller i, in
-        // this range or another), then its own pairs as i (consecutive). The additions and their
-        // order are those of the scattering loop below, so the result is the same to the bit,
-        // without a store to another grain per pair (whose reload waited on the store).
-        const uint32_t* __restrict in_off = P.in_off.data();
-        const uint32_t* __restrict in_k = P.in_k.data();
-        const uint32_t k1 = P.part_pair[t + 1];
-        uint32_t k = P.part_pair[t];
-        for (uint32_t g = g0; g < g1; ++g) {
-          double fx = 0, fy = 0, tz = 0;
-          for (uint32_t e = in_off[g]; e < in_off[g + 1]; ++e) {
-            const uint32_t q = in_k[e];
-            fx += p_f_x[q]; fy += p_f_y[q]; tz += p_tj_z[q];
-          }
-          for (; k < k1 && p_i[k] == g; ++k) { fx -= p_f_x[k]; fy -= p_f_y[k]; tz += p_ti_z[k]; }
-          s_fx[g] = fx; s_fy[g] = fy; s_tz[g] = tz;
-        }
-      } else if constexpr (kVec) {
-        // stage 2b (3D): the same gather of the pass's forces and torques, in the same order
+      if constexpr (kVec) {
+        // stage 2b: each own grain's sum of the pass's forces and torques (in the layer fx, fy
+        // and tz only), gathered in pair order: first the pairs into it as j (smaller pair
+        // indices, from smaller i, in this range or another), then its own pairs as i
+        // (consecutive). The additions and their order are those of the scattering loop below,
+        // so the result is the same to the bit, without a store to another grain per pair
+        // (whose reload waited on the store).
         const uint32_t* __restrict in_off = P.in_off.data();
         const uint32_t* __restrict in_k = P.in_k.data();
         const uint32_t k1 = P.part_pair[t + 1];
@@ -695,14 +680,15 @@ void steps_impl(const Model& m, State& s, int64_t n, const StepHook* before_step
           double fx = 0, fy = 0, fz = 0, tx = 0, ty = 0, tz = 0;
           for (uint32_t e = in_off[g]; e < in_off[g + 1]; ++e) {
             const uint32_t q = in_k[e];
-            fx += p_f_x[q]; fy += p_f_y[q]; fz += p_f_z[q];
-            tx += p_tj_x[q]; ty += p_tj_y[q]; tz += p_tj_z[q];
+            fx += p_f_x[q]; fy += p_f_y[q]; tz += p_tj_z[q];
+            if constexpr (!kPlanar) { fz += p_f_z[q]; tx += p_tj_x[q]; ty += p_tj_y[q]; }
           }
           for (; k < k1 && p_i[k] == g; ++k) {
-            fx -= p_f_x[k]; fy -= p_f_y[k]; fz -= p_f_z[k];
-            tx += p_ti_x[k]; ty += p_ti_y[k]; tz += p_ti_z[k];
+            fx -= p_f_x[k]; fy -= p_f_y[k]; tz += p_ti_z[k];
+            if constexpr (!kPlanar) { fz -= p_f_z[k]; tx += p_ti_x[k]; ty += p_ti_y[k]; }
           }
-          s_fx[g] = fx; s_fy[g] = fy; s_fz[g] = fz; s_tx[g] = tx; s_ty[g] = ty; s_tz[g] = tz;
+          s_fx[g] = fx; s_fy[g] = fy; s_tz[g] = tz;
+          if constexpr (!kPlanar) { s_fz[g] = fz; s_tx[g] = tx; s_ty[g] = ty; }
         }
       } else {
         // stage 2b: accumulators of the own grains from zero: first the crossing pairs into them
