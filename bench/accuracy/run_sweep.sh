@@ -24,6 +24,6 @@ fi
 /usr/bin/python3 bench/accuracy/sweep.py --dem "$DEM" "$@"
 # a full sweep (every seed and setting of the table) goes into the docs
 case " $* " in
-  *" --quick "*|*" --settings "*|*" --seeds "*) ;;
+  *" --quick "*|*" --settings "*|*" --seeds "*|*" --d50 "*) ;;  # a partial or other sweep: docs/ stay
   *) bench/accuracy/publish.sh ;;
 esac

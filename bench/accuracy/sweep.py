@@ -127,13 +127,23 @@ SETTINGS = [
     # slower than the reference: their "error" is the reference's own distance from a slower push
     ("v0.00625", {"dt_safety": 0.8, "wall_velocity": 0.00625}, "slower than the reference (convergence check)"),
     ("v0.003125", {"dt_safety": 0.8, "wall_velocity": 0.003125}, "slower than the reference (convergence check)"),
+    # softer contacts (params.material.E_c below the scene's 0.3 GPa): the time step grows as
+    # sqrt(1 / E_c), the inertial number stays; the stiffness number E_c / p falls
+    ("soft3", {"dt_safety": 0.8, "wall_velocity": 0.0125, "params.material.E_c": 1e8}, "contact stiffness"),
+    ("soft10", {"dt_safety": 0.8, "wall_velocity": 0.0125, "params.material.E_c": 3e7}, "contact stiffness"),
+    ("soft30", {"dt_safety": 0.8, "wall_velocity": 0.0125, "params.material.E_c": 1e7}, "contact stiffness"),
+    ("soft100", {"dt_safety": 0.8, "wall_velocity": 0.0125, "params.material.E_c": 3e6}, "contact stiffness"),
+    ("soft10_v0.05", {"dt_safety": 0.8, "wall_velocity": 0.05, "params.material.E_c": 3e7}, "contact stiffness, default wall"),
 ]
+SCENE_E_C = 0.3e9  # [Pa] the scene's contact modulus (api/job_schema.cc), for the cost estimate
 REFERENCE = SETTINGS[0][0]
 DEFAULT_DT, DEFAULT_V = 0.5, 0.05
 QUICK_SETTINGS = ["reference", "default", "fast"]
 
 # The scene: the seed job (d50 = 5 mm, 2600 grains, 0.4 m x 0.2 m); --quick: a smaller body.
 SCENE = {"d50": 0.005}
+# --d50 2 or 1: the paper's finer scenes (the counts of params.preset d50_2mm / d50_1mm)
+FINER_SCENES = {2: {"d50": 0.002, "count": 15600}, 1: {"d50": 0.001, "count": 62600}}
 QUICK_SCENE = {"d50": 0.005, "count": 700, "length": 0.2, "height": 0.1}
 
 # The metrics: (column, label, error kind) with kind "rel" (%) or "abs".
@@ -168,7 +178,7 @@ def fnum(v, digits=4):
 # jobs
 
 def scene_params(args):
-    p = dict(QUICK_SCENE if args.quick else SCENE)
+    p = dict(QUICK_SCENE if args.quick else FINER_SCENES.get(args.d50_mm, SCENE))
     return p
 
 
@@ -204,11 +214,15 @@ def push_job(args, seed, setting, packing_csv, r_mean):
         n["mass_scaling"] = ov.pop("mass_scaling")
     if "skin_rmean" in ov:
         n["skin"] = ov.pop("skin_rmean") * r_mean
-    for k, v in ov.items():  # literal JSON paths
+    for k, v in ov.items():  # literal JSON paths, e.g. params.material.E_c
         sec, _, key = k.partition(".")
-        if sec not in ("numerics", "params", "output") or not key:
+        if sec not in ("numerics", "params") or not key:
             raise SystemExit("sweep.py: setting %s: unknown override %r" % (setting, k))
-        ({"numerics": n, "params": p}.get(sec) or {}).__setitem__(key, v)
+        node = {"numerics": n, "params": p}[sec]
+        *parents, leaf = key.split(".")
+        for part in parents:
+            node = node.setdefault(part, {})
+        node[leaf] = v
     out = {"frames_at": [args.u_end], "frame_every": 0, "series_every": 1e-4}
     return {"scene": "earth_pressure", "params": p, "numerics": n, "output": out}
 
@@ -232,10 +246,10 @@ def overrides_text(name):
 
 
 def cost_estimate(name):
-    """Relative push cost ~ steps ~ 1 / (dt_safety sqrt(mass_scaling) v), for ordering."""
+    """Relative push cost ~ steps ~ sqrt(E_c) / (dt_safety sqrt(mass_scaling) v), for ordering."""
     ov = setting_overrides(name)
-    return 1.0 / (ov.get("dt_safety", DEFAULT_DT) * math.sqrt(ov.get("mass_scaling", 1.0))
-                  * ov.get("wall_velocity", DEFAULT_V))
+    return math.sqrt(ov.get("params.material.E_c", SCENE_E_C) / SCENE_E_C) / (
+        ov.get("dt_safety", DEFAULT_DT) * math.sqrt(ov.get("mass_scaling", 1.0)) * ov.get("wall_velocity", DEFAULT_V))
 
 
 def sha1_of(path):
@@ -578,7 +592,7 @@ def plot(args, summ, scatter, runs):
     ax.legend(fontsize=6, ncol=2)
     ax.grid(True, alpha=0.3)
     fig.suptitle("demd earth-pressure scene: run time against error (%s; u/h end %g; seeds %s)"
-                 % ("QUICK test scene" if args.quick else "d50 = 5 mm seed scene", args.u_end,
+                 % ("QUICK test scene" if args.quick else "d50 = %d mm seed scene" % args.d50_mm, args.u_end,
                     ",".join(str(s) for s in sorted({r["seed"] for r in runs}))))
     fig.tight_layout()
     fig.savefig(os.path.join(args.out, "pareto.png"), dpi=110)
@@ -691,6 +705,9 @@ def main():
     ap.add_argument("--seeds", default=None, help="comma-separated seeds (default 1,2,3; --quick: 1)")
     ap.add_argument("--settings", default=None, help="comma-separated setting names, or all (default all; "
                     "--quick: %s); the reference is always added" % ",".join(QUICK_SETTINGS))
+    ap.add_argument("--d50", dest="d50_mm", type=int, choices=[5, 2, 1], default=5,
+                    help="the scene's d50 in mm (default 5; 2 and 1: the paper's 15,600 and 62,600 "
+                    "grains, outputs in out/d50_<d>mm)")
     ap.add_argument("--jobs", type=int, default=2, help="runs at a time (default 2)")
     ap.add_argument("--quick", action="store_true",
                     help="test mode: 1 seed, 3 settings, 700 grains in 0.2 m x 0.1 m, u/h end 0.02")
@@ -710,7 +727,10 @@ def main():
         for name, ov, note in SETTINGS:
             print("%-18s %-55s %s" % (name, json.dumps(ov), note))
         return 0
-    args.out = os.path.abspath(args.out or os.path.join(HERE, "out", "quick" if args.quick else ""))
+    if args.quick and args.d50_mm != 5:
+        ap.error("--quick runs the small d50 = 5 mm body only")
+    args.out = os.path.abspath(args.out or os.path.join(
+        HERE, "out", "quick" if args.quick else ("" if args.d50_mm == 5 else "d50_%dmm" % args.d50_mm)))
     seeds = [int(s) for s in (args.seeds or ("1" if args.quick else "1,2,3")).split(",") if s]
     if args.settings == "all":
         args.settings = ",".join(n for n, _, _ in SETTINGS)
