@@ -322,22 +322,37 @@ const std::vector<AccuracyPreset>& accuracy_presets() {
   // engine thread). Errors: median over the seeds of |setting - reference| / reference for K_max
   // (K averaged over 0.005 of u/h) and residual K (mean K over u/h 0.10-0.15), and of
   // |difference| for u/h at K_max; push_s the median wall time of the push.
-  // Measured 2026-12-14 (bench/accuracy/out/table.md, rows fast, dt0.8 and reference). Almost
-  // all of the error is the wall velocity's: K grows with the inertial number, while the time
-  // step has no effect above the seed scatter up to dt_safety 1 (docs/benchmarks.md).
+  // Errors measured 2026-12-14, push times again 2026-12-15 with the final engine (rows fast,
+  // dt0.8 and reference of bench/accuracy/out/table.md; the errors came out the same). Almost all
+  // of the error is the wall velocity's: K grows with it, while the time step has no effect above
+  // the seed scatter up to dt_safety 1 (docs/benchmarks.md). The same settings err more at
+  // d50 = 2 mm (`run_sweep.sh --d50 2 --seeds 1,2 --settings reference,dt0.8,fast,dt0.8_v0.2`,
+  // two packings): at_d50_2mm.
   auto err = [](double kmax, double kmax_worst, double du, double kres, double kres_worst,
-                double contacts, double push_s) {
+                double contacts, double push_s, json at_2mm) {
     return json{{"K_max_pct", kmax}, {"K_max_pct_worst", kmax_worst}, {"u_at_K_max", du},
                 {"K_residual_pct", kres}, {"K_residual_pct_worst", kres_worst},
                 {"contacts_end_pct", contacts}, {"push_s_d50_5mm_1_thread", push_s},
-                {"against", "reference"}, {"seeds", 3},
+                {"against", "reference"}, {"seeds", 3}, {"d50_m", 0.005},
+                {"at_d50_2mm", std::move(at_2mm)},
                 {"measured_by", "bench/accuracy/run_sweep.sh (docs/benchmarks.md)"}};
   };
+  // two packings at d50 = 2 mm (15,600 grains): the same medians and worst cases against the
+  // reference there, and of |difference| in the curved shear zone's inclination [deg] (over the
+  // runs that found the zone)
+  auto at_2mm = [](double kmax, double kmax_worst, double kres, double kres_worst, double incl_deg,
+                   double push_s) {
+    return json{{"K_max_pct", kmax}, {"K_max_pct_worst", kmax_worst}, {"K_residual_pct", kres},
+                {"K_residual_pct_worst", kres_worst}, {"incl_curved_deg", incl_deg},
+                {"push_s_1_thread", push_s}, {"seeds", 2}, {"d50_m", 0.002},
+                {"measured_by", "bench/accuracy/run_sweep.sh --d50 2 --seeds 1,2 (docs/benchmarks.md)"}};
+  };
   static const std::vector<AccuracyPreset> kPresets = {
-      {"fast", 0.8, 0.1, 1.0, err(70.6, 93.6, 0.038, 52.5, 54.4, 20.1, 13.5)},
-      {"default", 0.8, 0.05, 1.0, err(35.6, 44.6, 0.013, 25.7, 26.3, 11.6, 29.1)},
+      {"fast", 0.8, 0.1, 1.0, err(70.6, 93.6, 0.038, 52.5, 54.4, 20.1, 6.76, at_2mm(86.6, 88.6, 81.0, 83.6, 0.27, 202))},
+      {"default", 0.8, 0.05, 1.0, err(35.6, 44.6, 0.013, 25.7, 26.3, 11.6, 12.4, at_2mm(37.9, 38.0, 38.7, 42.6, 0.44, 365))},
       {"reference", 0.8, 0.0125, 1.0,
-       {{"push_s_d50_5mm_1_thread", 170}, {"seeds", 3},
+       {{"push_s_d50_5mm_1_thread", 52.8}, {"seeds", 3}, {"d50_m", 0.005},
+        {"push_s_d50_2mm_1_thread", 1376},
         {"note", "the slowest wall of the sweep; halving the wall speed again from 0.025 m/s changed "
                  "K_max by 11% and residual K by 9%, so it is not yet the quasi-static limit. The "
                  "scatter between packings (std over 3 seeds) is 41% in K_max, 25% in residual K"},

@@ -65,6 +65,12 @@ TEST(JobSchema, AccuracyPresetsFillTheirSettingsUnlessGivenAndStateTheirError) {
       const json& e = sc["accuracy_presets"][a.name];
       EXPECT_DOUBLE_EQ(e["dt_safety"], a.dt_safety);
       EXPECT_TRUE(e["error"].contains("measured_by")) << e.dump();
+      // the grain size the error was measured at: d50 = 5 mm, and 2 mm for the faster presets
+      EXPECT_DOUBLE_EQ(e["error"].value("d50_m", 0.0), 0.005) << e.dump();
+      if (a.name != "reference") {
+        EXPECT_DOUBLE_EQ(e["error"]["at_d50_2mm"].value("d50_m", 0.0), 0.002) << e.dump();
+        EXPECT_GT(e["error"]["at_d50_2mm"].value("K_max_pct", 0.0), 0.0) << e.dump();
+      }
     }
   }
   EXPECT_TRUE(seen);
