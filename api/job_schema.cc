@@ -325,8 +325,8 @@ const std::vector<AccuracyPreset>& accuracy_presets() {
   // Errors measured 2026-12-14, push times again 2026-12-15 with the final engine (rows fast,
   // dt0.8 and reference of bench/accuracy/out/table.md; the errors came out the same). Almost all
   // of the error is the wall velocity's: K grows with it, while the time step has no effect above
-  // the seed scatter up to dt_safety 1 (docs/benchmarks.md). The same settings err more at
-  // d50 = 2 mm (`run_sweep.sh --d50 2 --seeds 1,2 --settings reference,dt0.8,fast,dt0.8_v0.2`,
+  // the seed scatter up to dt_safety 1 (docs/benchmarks.md). The same settings err no less at
+  // d50 = 2 mm, and more in residual K (`run_sweep.sh --d50 2 --seeds 1,2 --settings reference,dt0.8,fast,dt0.8_v0.2`,
   // two packings): at_d50_2mm.
   auto err = [](double kmax, double kmax_worst, double du, double kres, double kres_worst,
                 double contacts, double push_s, json at_2mm) {
@@ -338,23 +338,25 @@ const std::vector<AccuracyPreset>& accuracy_presets() {
                 {"measured_by", "bench/accuracy/run_sweep.sh (docs/benchmarks.md)"}};
   };
   // two packings at d50 = 2 mm (15,600 grains): the same medians and worst cases against the
-  // reference there, and of |difference| in the curved shear zone's inclination [deg] (over the
-  // runs that found the zone)
-  auto at_2mm = [](double kmax, double kmax_worst, double kres, double kres_worst, double incl_deg,
-                   double push_s) {
+  // reference there, of |difference| for u/h at K_max, and of |difference| in the curved shear
+  // zone's inclination [deg] over the incl_runs runs that found the zone
+  auto at_2mm = [](double kmax, double kmax_worst, double kres, double kres_worst, double du,
+                   double incl_deg, int incl_runs, double push_s) {
     return json{{"K_max_pct", kmax}, {"K_max_pct_worst", kmax_worst}, {"K_residual_pct", kres},
-                {"K_residual_pct_worst", kres_worst}, {"incl_curved_deg", incl_deg},
+                {"K_residual_pct_worst", kres_worst}, {"u_at_K_max", du},
+                {"incl_curved_deg", incl_deg}, {"incl_curved_runs", incl_runs},
                 {"push_s_1_thread", push_s}, {"seeds", 2}, {"d50_m", 0.002},
                 {"measured_by", "bench/accuracy/run_sweep.sh --d50 2 --seeds 1,2 (docs/benchmarks.md)"}};
   };
   static const std::vector<AccuracyPreset> kPresets = {
-      {"fast", 0.8, 0.1, 1.0, err(70.6, 93.6, 0.038, 52.5, 54.4, 20.1, 6.76, at_2mm(86.6, 88.6, 81.0, 83.6, 0.27, 202))},
-      {"default", 0.8, 0.05, 1.0, err(35.6, 44.6, 0.013, 25.7, 26.3, 11.6, 12.4, at_2mm(37.9, 38.0, 38.7, 42.6, 0.44, 365))},
+      {"fast", 0.8, 0.1, 1.0, err(70.6, 93.6, 0.038, 52.5, 54.4, 20.1, 6.76, at_2mm(86.6, 88.6, 81.0, 83.6, 0.042, 0.27, 1, 202))},
+      {"default", 0.8, 0.05, 1.0, err(35.6, 44.6, 0.013, 25.7, 26.3, 11.6, 12.4, at_2mm(37.9, 38.0, 38.7, 42.6, 0.053, 0.44, 2, 365))},
       {"reference", 0.8, 0.0125, 1.0,
        {{"push_s_d50_5mm_1_thread", 52.8}, {"seeds", 3}, {"d50_m", 0.005},
         {"push_s_d50_2mm_1_thread", 1376},
-        {"note", "the slowest wall of the sweep; halving the wall speed again from 0.025 m/s changed "
-                 "K_max by 11% and residual K by 9%, so it is not yet the quasi-static limit. The "
+        {"note", "the wall of 0.0125 m/s; halving the wall speed again from 0.025 m/s changed "
+                 "K_max by 11% and residual K by 9%, and halving it once more (0.00625 m/s) residual "
+                 "K by about 4%, so it is not yet the quasi-static limit. The "
                  "scatter between packings (std over 3 seeds) is 41% in K_max, 25% in residual K"},
         {"measured_by", "bench/accuracy/run_sweep.sh (docs/benchmarks.md)"}}}};
   return kPresets;

@@ -153,7 +153,7 @@ export class JobForm {
     if (!this.accuracyNote) return;
     const e = a && a.error;
     if (!e) { this.accuracyNote.textContent = ''; return; }
-    const f = e.at_d50_2mm;  // the same setting at d50 = 2 mm, where it errs more
+    const f = e.at_d50_2mm;  // the same setting at d50 = 2 mm (no less error there)
     this.accuracyNote.textContent = e.K_max_pct != null
       ? `measured against the reference (${e.seeds} packings): K_max +${e.K_max_pct}%, residual K +${e.K_residual_pct}%, push ${e.push_s_d50_5mm_1_thread} s at d50 = 5 mm` +
         (f ? `; at d50 = 2 mm (${f.seeds} packing${f.seeds > 1 ? 's' : ''}) K_max +${f.K_max_pct}%, residual K +${f.K_residual_pct}%` : '')

@@ -3,11 +3,12 @@
 
     /usr/bin/python3 bench/accuracy/sweep.py [--dem build/server/dem] [--out bench/accuracy/out]
         [--seeds 1,2,3] [--settings reference,dt0.8,...] [--jobs 2] [--quick] [--report-only]
-        [--list] [--retry-failed] [--u-end 0.15] [--resettle-time 1e-6]
+        [--list] [--retry-failed] [--u-end 0.15] [--resettle-time 1e-6] [--d50 5|2|1]
 
 What is run
 -----------
-For every seed s, ONE settling run: the default d50 = 5 mm earth-pressure job (generation,
+For every seed s, ONE settling run: the default d50 = 5 mm earth-pressure job (--d50 2 or 1: the
+paper's 15,600- or 62,600-grain scene instead; generation,
 deposition at settle_gravity_factor x g, equilibrium at 1 g, trimming to the wall height) with a
 negligible push (u_over_h_end 1e-4) and only frame 0 (the settled packing). Its frame 0 (free
 grains only; the runner adds the rough bottom row and the wall column itself) is written to
@@ -54,7 +55,8 @@ Errors are against the reference setting of the SAME seed: relative in % (signed
 u_at_K_max (u/h) and the inclinations (degrees), and also relative in % for the inclination
 (err_incl_rel_pct, for the 3 % criterion of the issue).
 
-Outputs (in OUT, default bench/accuracy/out; --quick: bench/accuracy/out/quick)
+Outputs (in OUT, default bench/accuracy/out; --quick: bench/accuracy/out/quick; --d50 2 or 1:
+bench/accuracy/out/d50_2mm or d50_1mm, which run_sweep.sh does not copy into docs/)
 -------------------------------------------------------------------------------
   runs.csv        one row per run: seed, setting, overrides, times, metrics, signed errors
   settle.csv      one row per seed: settling time (wall, simulated, steps), grains, e0
@@ -68,6 +70,11 @@ Resumable: a run whose summary.json exists and whose stamp.txt (its job, and for
 of its packing CSV) equals what it would run now is not run again (a changed setting or a
 re-settled packing reruns); a failed run (error.txt) is skipped unless --retry-failed; --rerun
 runs everything again (after an engine change). --report-only only (re)builds the outputs.
+
+Overrides given as literal JSON paths (e.g. params.material.E_c of the softer-contact settings)
+apply to the pushes only: the packing is settled once, with the scene's own values, and each
+push re-settles it for --resettle-time with its own (a softer push starts with its grains sinking
+into each other; frame0_max_disp_d50 shows by how much).
 
 Uses only the standard library plus numpy, matplotlib and h5py from Debian (/usr/bin/python3).
 """
@@ -108,7 +115,7 @@ REPO = os.path.dirname(os.path.dirname(HERE))
 # (always written explicitly, so the accuracy presets never fill them in).
 # The first entry is the reference: the most refined setting, the one errors are measured from.
 SETTINGS = [
-    ("reference", {"dt_safety": 0.8, "wall_velocity": 0.0125}, "reference preset: the slowest wall"),
+    ("reference", {"dt_safety": 0.8, "wall_velocity": 0.0125}, "reference preset (0.0125 m/s)"),
     ("dt0.25_v0.025", {"dt_safety": 0.25, "wall_velocity": 0.025}, "time step and wall velocity"),
     ("default", {"dt_safety": 0.5, "wall_velocity": 0.05}, "the default preset before 2026-12-14"),
     ("dt0.8", {"dt_safety": 0.8, "wall_velocity": 0.05}, "time step (the default preset)"),
@@ -592,7 +599,7 @@ def plot(args, summ, scatter, runs):
     ax.legend(fontsize=6, ncol=2)
     ax.grid(True, alpha=0.3)
     fig.suptitle("demd earth-pressure scene: run time against error (%s; u/h end %g; seeds %s)"
-                 % ("QUICK test scene" if args.quick else "d50 = %d mm seed scene" % args.d50_mm, args.u_end,
+                 % ("QUICK test scene" if args.quick else ("d50 = 5 mm seed scene" if args.d50_mm == 5 else "d50 = %d mm scene" % args.d50_mm), args.u_end,
                     ",".join(str(s) for s in sorted({r["seed"] for r in runs}))))
     fig.tight_layout()
     fig.savefig(os.path.join(args.out, "pareto.png"), dpi=110)

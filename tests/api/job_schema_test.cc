@@ -67,10 +67,19 @@ TEST(JobSchema, AccuracyPresetsFillTheirSettingsUnlessGivenAndStateTheirError) {
       EXPECT_TRUE(e["error"].contains("measured_by")) << e.dump();
       // the grain size the error was measured at: d50 = 5 mm, and 2 mm for the faster presets
       EXPECT_DOUBLE_EQ(e["error"].value("d50_m", 0.0), 0.005) << e.dump();
-      if (a.name != "reference") {
-        EXPECT_DOUBLE_EQ(e["error"]["at_d50_2mm"].value("d50_m", 0.0), 0.002) << e.dump();
-        EXPECT_GT(e["error"]["at_d50_2mm"].value("K_max_pct", 0.0), 0.0) << e.dump();
-      }
+      if (a.name == "reference") continue;
+      ASSERT_TRUE(e["error"].contains("at_d50_2mm")) << e.dump();
+      const json& f = e["error"].at("at_d50_2mm");
+      EXPECT_DOUBLE_EQ(f.value("d50_m", 0.0), 0.002) << f.dump();
+      EXPECT_EQ(f.value("seeds", 0), 2) << f.dump();
+      for (const char* k : {"K_max_pct", "K_max_pct_worst", "K_residual_pct", "K_residual_pct_worst",
+                            "u_at_K_max", "incl_curved_deg", "push_s_1_thread"})
+        EXPECT_TRUE(f.contains(k) && f.at(k).is_number()) << k << " " << f.dump();
+      // a worst case is at least its median, and the zone counts only runs that found it
+      EXPECT_GE(f.value("K_max_pct_worst", 0.0), f.value("K_max_pct", 1.0)) << f.dump();
+      EXPECT_GE(f.value("K_residual_pct_worst", 0.0), f.value("K_residual_pct", 1.0)) << f.dump();
+      EXPECT_GE(f.value("incl_curved_runs", 0), 1) << f.dump();
+      EXPECT_LE(f.value("incl_curved_runs", 3), f.value("seeds", 0)) << f.dump();
     }
   }
   EXPECT_TRUE(seen);
