@@ -135,7 +135,7 @@ SETTINGS = [
     ("v0.00625", {"dt_safety": 0.8, "wall_velocity": 0.00625}, "slower than the reference (convergence check)"),
     ("v0.003125", {"dt_safety": 0.8, "wall_velocity": 0.003125}, "slower than the reference (convergence check)"),
     # softer contacts (params.material.E_c below the scene's 0.3 GPa): the time step grows as
-    # sqrt(1 / E_c), the inertial number stays; the stiffness number E_c / p falls
+    # sqrt(1 / E_c), the inertial number stays; the stiffness number E_c / (2p) falls
     ("soft3", {"dt_safety": 0.8, "wall_velocity": 0.0125, "params.material.E_c": 1e8}, "contact stiffness"),
     ("soft10", {"dt_safety": 0.8, "wall_velocity": 0.0125, "params.material.E_c": 3e7}, "contact stiffness"),
     ("soft30", {"dt_safety": 0.8, "wall_velocity": 0.0125, "params.material.E_c": 1e7}, "contact stiffness"),
