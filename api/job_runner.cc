@@ -140,7 +140,7 @@ dem::Material material_from(const json& m) {
 }
 
 // The OpenMP settings of the environment the run had (null where unset): they change the speed
-// of a multi-thread run, on a busy machine above all (docs/benchmarks.md, "On a busy machine";
+// of a multi-thread run, on a busy machine above all (docs/performance.md, "On a busy machine";
 // bench/spin_compare.sh).
 json omp_env() {
   json e = json::object();
@@ -503,7 +503,7 @@ std::string Runner::take_frame(const dem::Model& m) {
   // analyses and files go to the output thread, in the order the frames were taken, and the run
   // steps on meanwhile (output_thread.h). Where all cores step much faster, a frame is analysed
   // and written here on the job's threads: a core given to the output thread costs the steps
-  // more than the frame holds them up (docs/benchmarks.md: beside the steps, the output of the
+  // more than the frame holds them up (docs/performance.md: beside the steps, the output of the
   // fast job at d50 = 5 mm, two threads 1.0-1.35 times one, fell from 4.5-6.0% of the run to
   // 2.3-2.8%; the fast job at d50 = 2 mm, two threads 1.9 times one, took 3% longer).
   constexpr double kBesideBelowGain = 1.5;

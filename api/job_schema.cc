@@ -28,7 +28,7 @@ const double kInf = std::numeric_limits<double>::infinity();
 std::vector<Field> common_fields() {
   return {
       {"/numerics/preset", Type::kEnum, "default", 0, 0, false, false, "-",
-       "accuracy preset: sets dt_safety, the wall velocity and the mass scaling where not given; GET /scenes states its measured error (docs/benchmarks.md)",
+       "accuracy preset: sets dt_safety, the wall velocity and the mass scaling where not given; GET /scenes states its measured error (docs/performance.md)",
        {"fast", "default", "reference"}},
       {"/numerics/dt", Type::kNumber, 0.0, 0, 1, false, false, "s",
        "time step; 0 = dt_safety x stable estimate", {}},
@@ -318,14 +318,14 @@ std::vector<FieldError> validate_job(const json& job) {
 
 const std::vector<AccuracyPreset>& accuracy_presets() {
   // Settings, and their error measured against the reference setting on the same packings by
-  // bench/accuracy/run_sweep.sh (the table in docs/benchmarks.md; d50 = 5 mm, 3 seeds, one
+  // bench/accuracy/run_sweep.sh (the table in docs/performance.md; d50 = 5 mm, 3 seeds, one
   // engine thread). Errors: median over the seeds of |setting - reference| / reference for K_max
   // (K averaged over 0.005 of u/h) and residual K (mean K over u/h 0.10-0.15), and of
   // |difference| for u/h at K_max; push_s the median wall time of the push.
   // Errors measured 2026-12-14, push times again 2026-12-15 with the final engine (rows fast,
   // dt0.8 and reference of bench/accuracy/out/table.md; the errors came out the same). Almost all
   // of the error is the wall velocity's: K grows with it, while the time step has no effect above
-  // the seed scatter up to dt_safety 1 (docs/benchmarks.md). The same settings err no less at
+  // the seed scatter up to dt_safety 1 (docs/performance.md). The same settings err no less at
   // d50 = 2 mm, and more in residual K (`run_sweep.sh --d50 2 --seeds 1,2 --settings reference,dt0.8,fast,dt0.8_v0.2`,
   // two packings): at_d50_2mm.
   auto err = [](double kmax, double kmax_worst, double du, double kres, double kres_worst,
@@ -335,7 +335,7 @@ const std::vector<AccuracyPreset>& accuracy_presets() {
                 {"contacts_end_pct", contacts}, {"push_s_d50_5mm_1_thread", push_s},
                 {"against", "reference"}, {"seeds", 3}, {"d50_m", 0.005},
                 {"at_d50_2mm", std::move(at_2mm)},
-                {"measured_by", "bench/accuracy/run_sweep.sh (docs/benchmarks.md)"}};
+                {"measured_by", "bench/accuracy/run_sweep.sh (docs/performance.md)"}};
   };
   // two packings at d50 = 2 mm (15,600 grains): the same medians and worst cases against the
   // reference there, of |difference| for u/h at K_max, and of |difference| in the curved shear
@@ -346,7 +346,7 @@ const std::vector<AccuracyPreset>& accuracy_presets() {
                 {"K_residual_pct_worst", kres_worst}, {"u_at_K_max", du},
                 {"incl_curved_deg", incl_deg}, {"incl_curved_runs", incl_runs},
                 {"push_s_1_thread", push_s}, {"seeds", 2}, {"d50_m", 0.002},
-                {"measured_by", "bench/accuracy/run_sweep.sh --d50 2 --seeds 1,2 (docs/benchmarks.md)"}};
+                {"measured_by", "bench/accuracy/run_sweep.sh --d50 2 --seeds 1,2 (docs/performance.md)"}};
   };
   static const std::vector<AccuracyPreset> kPresets = {
       {"fast", 0.8, 0.1, 1.0, err(70.6, 93.6, 0.038, 52.5, 54.4, 20.1, 6.76, at_2mm(86.6, 88.6, 81.0, 83.6, 0.042, 0.27, 1, 202))},
@@ -358,7 +358,7 @@ const std::vector<AccuracyPreset>& accuracy_presets() {
                  "K_max by 11% and residual K by 9%, and halving it once more (0.00625 m/s) residual "
                  "K by about 4%, so it is not yet the quasi-static limit. The "
                  "scatter between packings (std over 3 seeds) is 41% in K_max, 25% in residual K"},
-        {"measured_by", "bench/accuracy/run_sweep.sh (docs/benchmarks.md)"}}}};
+        {"measured_by", "bench/accuracy/run_sweep.sh (docs/performance.md)"}}}};
   return kPresets;
 }
 
@@ -384,7 +384,7 @@ json normalize_job(const json& job) {
     if (!job.contains(json::json_pointer("/params/d50"))) out["params"]["d50"] = d50;
     if (!job.contains(json::json_pointer("/params/count"))) out["params"]["count"] = count;
   }
-  // accuracy presets (their error is measured in docs/benchmarks.md): the time-step safety
+  // accuracy presets (their error is measured in docs/performance.md): the time-step safety
   // factor and, for earth_pressure, the wall velocity and the mass scaling, each only where the
   // job does not set it
   const AccuracyPreset& acc = accuracy_preset(out["numerics"]["preset"].get<std::string>());

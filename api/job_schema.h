@@ -20,7 +20,7 @@ struct FieldError {
 std::vector<FieldError> validate_job(const nlohmann::json& job);
 
 // An accuracy preset (numerics.preset): the settings it fills where a job leaves them out, and
-// the error it was measured to have against the reference setting (docs/benchmarks.md).
+// the error it was measured to have against the reference setting (docs/performance.md).
 struct AccuracyPreset {
   std::string name;
   double dt_safety;      // safety factor on the stable time step [-]

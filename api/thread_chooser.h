@@ -4,7 +4,7 @@
 // The step is bitwise the same for any thread count, so the count is a matter of speed only, and
 // the faster count depends on the machine's load: on a quiet machine two threads push the seed
 // scene faster than one, but beside another busy process they wait for each other at every
-// step, and the job took about twice as long as on one thread (docs/benchmarks.md, "On a busy
+// step, and the job took about twice as long as on one thread (docs/performance.md, "On a busy
 // machine"). The runner, when it chooses the threads itself (numerics.threads = 0), therefore
 // keeps a current count (the job's at first) and every kProbeEvery runs tries the other for one
 // run. The machine's speed drifts by more than the two counts differ on a quiet machine, so the

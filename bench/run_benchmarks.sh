@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Throughput benchmarks of the engine -> docs/benchmarks_throughput.csv and the table in
-# docs/benchmarks.md (between the BEGIN/END markers).
+# docs/performance.md (between the BEGIN/END markers).
 #   bench/run_benchmarks.sh           seed scene d50 = 5 mm (1 and 2 threads) + scaling 1e3..1e6
 #                                     (about 3 minutes; the scaling mode times 2000 steps x
 #                                     2000 / N, at least 20: 20 steps at 1e6 grains)
@@ -33,7 +33,7 @@ for r in rows:
           r["contacts_per_grain"], float(r["particle_steps_per_s"]) / 1e6, r["bytes_per_grain"]))
 PY
 )
-/usr/bin/python3 - docs/benchmarks.md "$machine" "$table" <<'PY'
+/usr/bin/python3 - docs/performance.md "$machine" "$table" <<'PY'
 import sys, datetime
 path, machine, table = sys.argv[1:4]
 text = open(path).read()
@@ -43,4 +43,4 @@ block = "%s\nMeasured %s on %s by `bench/run_benchmarks.sh`:\n\n%s\n%s" % (
 i, j = text.index(a), text.index(b) + len(b)
 open(path, "w").write(text[:i] + block + text[j:])
 PY
-echo "benchmarks: wrote $csv and docs/benchmarks.md" >&2
+echo "benchmarks: wrote $csv and docs/performance.md" >&2

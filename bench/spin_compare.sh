@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Wall time of the default d50 = 5 mm job (dem run, both threads) with two GOMP_SPINCOUNT values
-# in turns: a short spin against libgomp's own default of 300000 (docs/benchmarks.md, "On a busy
+# in turns: a short spin against libgomp's own default of 300000 (docs/performance.md, "On a busy
 # machine"). Set BUSY=1 to run a busy loop beside the jobs (another process holding a core).
 #   bench/spin_compare.sh [ROUNDS] [SHORT] [LONG]      (defaults 3, 1000, 300000)
 # Prints each job's wall time and the median ratio SHORT / LONG of the rounds.

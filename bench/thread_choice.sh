@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Wall time of the default d50 = 5 mm job (dem run) with the runner's choice of threads (one or
 # both, api/thread_chooser.h) against two threads and one thread fixed, in turns
-# (docs/benchmarks.md, "On a busy machine"). Set BUSY=1 to run a busy loop beside the jobs
+# (docs/performance.md, "On a busy machine"). Set BUSY=1 to run a busy loop beside the jobs
 # (another process holding a core).
 #   bench/thread_choice.sh [ROUNDS]      (default 1)
 # Prints each job's wall time [s] and, for the runner's choice, the steps it ran on each count.

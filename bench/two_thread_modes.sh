@@ -6,7 +6,7 @@
 # On this virtual machine the team's throughput moves between rounds (1.1 to 1.7 times one
 # thread) while the side-by-side processes stay near one thread's speed each: the cores do not
 # slow each other's work; what varies is what the team shares, the data passed between the cores
-# at every step (docs/benchmarks.md, "Two threads").
+# at every step (docs/performance.md, "Two threads").
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$here"

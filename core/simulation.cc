@@ -126,7 +126,7 @@ inline void advance(double& v, double a, double dt, double alpha, bool blocked) 
 // The grains' data of a block of consecutive pairs, copied into contiguous arrays by scalar loads
 // and stores for the vectorised pass to read in order. The vector gathers that the pass did
 // instead (ten per pair) took longer: the block is 1.06 times faster on one thread
-// (docs/benchmarks.md). A copy through AVX-512 permutations of windows of 16 grains, made
+// (docs/performance.md). A copy through AVX-512 permutations of windows of 16 grains, made
 // for the runs of nearby indices in consecutive pairs, was slower still: the j of eight
 // consecutive pairs lie in three or more such runs.
 #if defined(__clang__)
@@ -821,7 +821,7 @@ void steps_impl(const Model& m, State& s, int64_t n, const StepHook* before_step
     // the attached grains' forces, in order; a run of grains on the same wall (the scene's
     // rows are runs) is summed in registers: the same additions in the same order as one at a
     // time into the wall's sums in memory, which waited on each store (1.05 times on two
-    // threads, docs/benchmarks.md)
+    // threads, docs/performance.md)
     const uint32_t* att = m.attached_grains.data();
     const std::size_t na = m.attached_grains.size();
     for (std::size_t q = 0; q < na;) {

@@ -2,7 +2,7 @@
 # run_sweep.sh: the run-time-against-error benchmark of issue #6 in one command: settles each
 # seed's packing once, pushes the wall with every setting of the table in sweep.py from that same
 # packing, and writes runs.csv, settle.csv, summary.csv, pareto.png and table.md (the table for
-# docs/benchmarks.md) into bench/accuracy/out/ (bench/accuracy/out/quick/ with --quick; bench/accuracy/out/d50_2mm/ with --d50 2, not copied into docs/).
+# docs/performance.md) into bench/accuracy/out/ (bench/accuracy/out/quick/ with --quick; bench/accuracy/out/d50_2mm/ with --d50 2, not copied into docs/).
 #
 #   bench/accuracy/run_sweep.sh                  # the full sweep: 3 seeds x 23 settings, d50 = 5 mm (about 18 minutes)
 #   bench/accuracy/run_sweep.sh --quick          # test: 1 seed, 3 settings, small body, ~15 s

@@ -64,7 +64,7 @@ bench/accuracy/out/d50_2mm or d50_1mm, which run_sweep.sh does not copy into doc
                   and (row "scatter_between_seeds") the std and range of the reference over seeds
   pareto.png      run time against error, Pareto front highlighted: the main panel has
                   y = max over seeds of max(|dK_max| %, |d inclination| %); one panel per metric
-  table.md        the Markdown table for docs/benchmarks.md
+  table.md        the Markdown table for docs/performance.md
   runs/seed<s>/<setting>/   each run's job (request.json), summary.json, series.json, result.h5
 Resumable: a run whose summary.json exists and whose stamp.txt (its job, and for a push the sha1
 of its packing CSV) equals what it would run now is not run again (a changed setting or a

@@ -61,7 +61,7 @@ TEST(ThreadChooser, GainIsOneThreadsTimeOverTheJobsFromTheLatestRunOfEach) {
 }
 
 TEST(ThreadChooser, FallsBackToOneThreadOnABusyMachineAndReturnsWhenItIsQuiet) {
-  // beside a busy process two threads take twice one thread's time (docs/benchmarks.md); after
+  // beside a busy process two threads take twice one thread's time (docs/performance.md); after
   // run 400 the machine is quiet again and two threads are faster
   ThreadChooser c(2);
   int first_on_1 = -1, back_on_2 = -1;
