@@ -34,12 +34,11 @@ for r in rows:
 PY
 )
 /usr/bin/python3 - docs/performance.md "$machine" "$table" <<'PY'
-import sys, datetime
+import sys
 path, machine, table = sys.argv[1:4]
 text = open(path).read()
 a, b = "<!-- BEGIN throughput -->", "<!-- END throughput -->"
-block = "%s\nMeasured %s on %s by `bench/run_benchmarks.sh`:\n\n%s\n%s" % (
-    a, datetime.date.today().isoformat(), machine, table, b)
+block = "%s\nMeasured on %s by `bench/run_benchmarks.sh`:\n\n%s\n%s" % (a, machine, table, b)
 i, j = text.index(a), text.index(b) + len(b)
 open(path, "w").write(text[:i] + block + text[j:])
 PY

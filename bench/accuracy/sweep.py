@@ -639,8 +639,8 @@ def table(args, seeds, summ, scatter, settle_rows, runs):
             argv.append(a)
     cmd = " ".join(["/usr/bin/python3 bench/accuracy/sweep.py"] + argv)
     lines.append("<!-- BEGIN accuracy -->")
-    lines.append("Measured %s on %s (%d cores), %d run(s) at a time with 1 engine thread each, by `%s`%s:"
-                 % (datetime.date.today().isoformat(), cpu or platform.machine(), os.cpu_count() or 0,
+    lines.append("Measured on %s (%d cores), %d run(s) at a time with 1 engine thread each, by `%s`%s:"
+                 % (cpu or platform.machine(), os.cpu_count() or 0,
                     args.jobs, cmd, " (QUICK test scene, not the seed scene)" if args.quick else ""))
     lines.append("")
     lines.append("Every setting pushes the same settled packing of each seed to u/h = %g; errors against "
