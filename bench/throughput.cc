@@ -94,9 +94,9 @@ Measured measure(const dem::Model& m, const dem::State& s0, long steps) {
 // touches (coordination 4 in the layer, 6 in 3D; 2 and 3 contacts per grain), held between walls
 // on every side that overlap the outer grains as much as the grains overlap each other. Each
 // grain's contact forces then cancel and nothing moves (no gravity), so the contacts measured
-// are those of the whole run. (Until the sixth session of 2026-12-15 the lattice had no walls
-// and flew apart while it was timed: the 3D box lost most of its contacts within 200 steps.) The grain count is the
-// nearest full lattice: sides round(n^(1/2)) or round(n^(1/3)), the last one rounded to fill n.
+// are those of the whole run (without the walls the lattice flies apart while it is timed: the
+// 3D box loses most of its contacts within 200 steps). The grain count is the nearest full
+// lattice: sides round(n^(1/2)) or round(n^(1/3)), the last one rounded to fill n.
 void dense_packing(std::size_t n, bool planar, dem::Model& m, dem::State& s) {
   const double r = 0.001, a = 2 * r * 0.9995;
   m = dem::Model{};

@@ -1,5 +1,5 @@
 #!/bin/sh
-# run_sweep.sh: the run-time-against-error benchmark of issue #6 in one command: settles each
+# run_sweep.sh: the run-time-against-error benchmark in one command: settles each
 # seed's packing once, pushes the wall with every setting of the table in sweep.py from that same
 # packing, and writes runs.csv, settle.csv, summary.csv, pareto.png and table.md (the table for
 # docs/performance.md) into bench/accuracy/out/ (bench/accuracy/out/quick/ with --quick; bench/accuracy/out/d50_2mm/ with --d50 2, not copied into docs/).
@@ -11,7 +11,7 @@
 # Every argument goes to sweep.py (its header documents the design, metrics and outputs;
 # `--help`, `--list`). DEM names the dem CLI binary (default build/server/dem; built in build/
 # with the Release type when it is missing). The sweep is resumable: finished runs are kept.
-# Cost of the full sweep on the 2-core machine: about 18 minutes with --jobs 2 (the default), the final engine of 2026-12-15.
+# Cost of the full sweep on the 2-core machine: about 18 minutes with --jobs 2 (the default).
 set -eu
 cd "$(dirname "$0")/../.."
 DEM=${DEM:-build/server/dem}

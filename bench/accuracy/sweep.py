@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""sweep.py: run time against error for the seed scene (issue #6, "Run time against error").
+"""sweep.py: run time against error for the seed scene (docs/performance.md, "Run time against error").
 
     /usr/bin/python3 bench/accuracy/sweep.py [--dem build/server/dem] [--out bench/accuracy/out]
         [--seeds 1,2,3] [--settings reference,dt0.8,...] [--jobs 2] [--quick] [--report-only]
@@ -53,7 +53,7 @@ Metrics (per run)
 Errors are against the reference setting of the SAME seed: relative in % (signed,
 100 (x - x_ref) / |x_ref|) for K_max, K_max_raw, K_residual, thickness and contacts; absolute for
 u_at_K_max (u/h) and the inclinations (degrees), and also relative in % for the inclination
-(err_incl_rel_pct, for the 3 % criterion of the issue).
+(err_incl_rel_pct, for a criterion of 3 % on the inclination).
 
 Outputs (in OUT, default bench/accuracy/out; --quick: bench/accuracy/out/quick; --d50 2 or 1:
 bench/accuracy/out/d50_2mm or d50_1mm, which run_sweep.sh does not copy into docs/)
@@ -111,13 +111,14 @@ REPO = os.path.dirname(os.path.dirname(HERE))
 # The settings: name -> (overrides, note). Keys: "dt_safety", "wall_velocity" [m/s],
 # "mass_scaling", "skin_rmean" (Verlet skin as a multiple of the model's mean radius, the
 # engine's own default being 0.3), or any JSON path "numerics.x" / "params.x" given literally.
-# A setting not naming dt_safety / wall_velocity gets the default preset's 0.5 / 0.05 m/s
+# A setting not naming dt_safety / wall_velocity gets the sweep's base 0.5 / 0.05 m/s (the row
+# "default"; the default preset is dt_safety 0.8, the row "dt0.8")
 # (always written explicitly, so the accuracy presets never fill them in).
 # The first entry is the reference: the most refined setting, the one errors are measured from.
 SETTINGS = [
     ("reference", {"dt_safety": 0.8, "wall_velocity": 0.0125}, "reference preset (0.0125 m/s)"),
     ("dt0.25_v0.025", {"dt_safety": 0.25, "wall_velocity": 0.025}, "time step and wall velocity"),
-    ("default", {"dt_safety": 0.5, "wall_velocity": 0.05}, "the default preset before 2026-12-14"),
+    ("default", {"dt_safety": 0.5, "wall_velocity": 0.05}, "time step 0.5 at the default wall (no preset; the default preset is dt0.8)"),
     ("dt0.8", {"dt_safety": 0.8, "wall_velocity": 0.05}, "time step (the default preset)"),
     ("dt1.0", {"dt_safety": 1.0, "wall_velocity": 0.05}, "time step"),
     ("v0.1", {"dt_safety": 0.5, "wall_velocity": 0.1}, "wall velocity"),

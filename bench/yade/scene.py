@@ -26,8 +26,8 @@ def build(g, packing, damping=0.08):
             momentRotationLaw=True, alphaKr=0.7, etaRoll=0.4, isCohesive=False))
     mat, smooth = material(18), material(0)
     # YADE computes contacts between two fixed bodies too (and adds their forces to the wall's):
-    # with one mask for everything, the moving wall box pressed into the fixed bottom row, and
-    # K climbed by about 60 per 0.001 of u/h. The masks let the free grains (7) touch every
+    # with one mask for everything, the moving wall box presses into the fixed bottom row, and
+    # K climbs by about 60 per 0.001 of u/h. The masks let the free grains (7) touch every
     # boundary body and keep the bottom's (1), the wall's (2) and the far end's (4) apart, as
     # demd's boundary grains never interact.
     FREE, BOTTOM, WALL, FAR = 7, 1, 2, 4
