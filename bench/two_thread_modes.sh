@@ -3,7 +3,7 @@
 # (dem_bench_throughput scene --threads 2) and then two 1-thread processes side by side, pinned to
 # the two cores (taskset), each timing the same push. Prints one line per round.
 #   bench/two_thread_modes.sh [ROUNDS] [STEPS]   (defaults 8, 20000)
-# On this virtual machine the team's throughput moves between rounds (1.1 to 1.7 times one
+# On this virtual machine the team's throughput moves between rounds (1.04 to 1.35 times one
 # thread) while the side-by-side processes stay near one thread's speed each: the cores do not
 # slow each other's work; what varies is what the team shares, the data passed between the cores
 # at every step (docs/performance.md, "Two threads").
