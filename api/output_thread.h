@@ -3,7 +3,7 @@
 //
 // A frame is a copy of the state (core/frame.h), so its analyses and files need nothing of the
 // engine once it is taken: the runner posts them here and steps on while they run on a core
-// that the steps leave free or hardly use (Runner::take_frame says when). The run waits only
+// that the steps leave free or hardly use (RunLoop::take_frame says when). The run waits only
 // when more than `max_pending` tasks are queued, and before it relies on the files (a
 // checkpoint, the result file).
 #pragma once

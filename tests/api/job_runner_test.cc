@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -59,6 +60,12 @@ TEST(JobRunner, BoxSettleWritesSummaryAndFiles) {
   for (const char* f : {"job.json", "series.json", "summary.json", "result.h5", "result.xdmf", "frames/index.json"})
     EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
   EXPECT_FALSE(fs::exists(out + "/checkpoint.bin"));
+  // the series holds the columns every scene has, and none of the earth-pressure scene's
+  const json cols = read_json(out + "/series.json")["columns"];
+  EXPECT_EQ(cols.front(), "contacts") << cols.dump();
+  for (const char* c : {"u_over_h", "K", "wall_force_x", "wall_force_y"})
+    EXPECT_EQ(std::find(cols.begin(), cols.end(), c), cols.end()) << c;
+  EXPECT_FALSE(r.summary.contains("K_max"));
   fs::remove_all(out);
 }
 

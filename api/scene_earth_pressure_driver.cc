@@ -1,0 +1,334 @@
+// scene_earth_pressure_driver.cc: the seed scene's driver: the layer of grains behind a
+// retaining wall (core/scene_earth_pressure.h) settles under gravity, is trimmed to the wall's
+// height, and is then pushed (passive) or released (active) by the wall; the series carry the
+// wall's force and the earth-pressure coefficient K, the summary its peak and residual.
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "api/packing_io.h"
+#include "api/run_loop.h"
+#include "api/run_support.h"
+#include "api/scene_driver.h"
+#include "api/scene_params.h"
+#include "api/series.h"
+#include "core/neighbor_list.h"
+#include "core/scene_earth_pressure.h"
+
+namespace api {
+namespace {
+
+using nlohmann::json;
+
+// the residual window: K averaged over these wall displacements [u/h]
+constexpr double kResidualFrom = 0.10, kResidualTo = 0.15;
+
+class EarthPressureDriver : public SceneDriver {
+ public:
+  std::string build(const json& job) override;
+  dem::State& state() override { return S_.state; }
+  const dem::Model& model() const override { return S_.push; }
+  void set_threads(int threads) override {
+    threads_ = threads;
+    S_.settle.numerics.threads = S_.push.numerics.threads = threads;
+  }
+
+  const std::vector<Phase>& phases() const override {
+    // settling counts as the first 20% of the job's progress
+    static const std::vector<Phase> kPhases = {{"settle", 0.2}, {"push", 0.8}};
+    return kPhases;
+  }
+  std::string run_phase(int k, RunLoop& loop) override {
+    return k == 0 ? settle(loop) : push(loop);
+  }
+
+  std::vector<Column> columns() const override {
+    return {{"u_over_h", "-"}, {"K", "-"}, {"wall_force_x", "N"}, {"wall_force_y", "N"}};
+  }
+  void sample(std::vector<double>& row) const override {
+    const dem::State& s = S_.state;
+    for (double v : {u_over_h(), K(), s.wall_fx[S_.wall], s.wall_fy[S_.wall]}) row.push_back(v);
+  }
+  dem::Rect contact_region() const override { return region_; }
+  void add_progress(json& p) const override {
+    p["u_over_h"] = fin(u_over_h());
+    p["K"] = fin(K());
+  }
+
+  const std::vector<uint32_t>& free_grains() const override { return S_.free_grains; }
+  double frame_position() const override { return u_over_h(); }
+  double layer_depth() const override { return S_.layer_depth; }
+  dem::Rect body(const dem::Model& m) const override {
+    const double top = dem::measure_body(S_, m, S_.state).top;
+    return dem::Rect{S_.x_inner + S_.state.wall_dx[S_.wall], S_.y_inner,
+                     S_.push.walls[S_.far].point[0], top};
+  }
+  FrameSettings frame_settings() const override {
+    FrameSettings fs;
+    fs.d50 = S_.d50;
+    fs.wall_top = S_.h;
+    fs.curved_sense = mode_sign();
+    return fs;
+  }
+
+  void add_summary(json& sum, const Series& series, const json& frame_index) const override;
+  void save(json& meta) const override;
+  bool restore(const json& meta) override;
+
+ private:
+  std::string settle(RunLoop& loop);
+  std::string push(RunLoop& loop);
+  std::string rebuild_trimmed();
+  // K = 2 E_h / (gamma h^2 d50): E_h the horizontal force on the wall of a layer d50 deep
+  double K() const {
+    return 2.0 * std::abs(S_.state.wall_fx[S_.wall]) / (gamma_ * S_.h * S_.h * S_.layer_depth);
+  }
+  double u_over_h() const { return std::abs(S_.state.wall_dx[S_.wall]) / S_.h; }
+  // Wall speed factor [-] at wall displacement u/h: the wall starts from rest and speeds up as at
+  // constant acceleration, v/v_wall = sqrt(u / u_ramp), over u/h = params.wall_ramp (started at
+  // 5% so that it moves at all); a sudden start sends a stress wave that shows as a spike of K.
+  // A function of the displacement, not of time, so a resumed run follows the same profile.
+  double ramp(double u) const {
+    if (!(wall_ramp_ > 0) || u >= wall_ramp_) return 1.0;
+    return std::max(0.05, std::sqrt(u / wall_ramp_));
+  }
+  // +1 passive (the wall moves into the body; the curved zone turns clockwise, analysis_shear.h),
+  // -1 active
+  int mode_sign() const { return passive_ ? +1 : -1; }
+
+  json params_, output_;                // the job's "params" and "output"
+  dem::EarthPressureScene S_;
+  dem::EarthPressureParams ep_;       // the scene's parameters (rebuilt when trimming)
+  double gamma_ = 16750;              // unit weight of the body [N/m^3]
+  bool passive_ = true;
+  int threads_ = 1;
+  double wall_ramp_ = 0;              // params.wall_ramp [-]
+  dem::Rect region_;                  // the contact-count region [m]
+  json settle_info_ = json::object();
+  int settle_stage_ = 0;              // 0 deposition under increased gravity, 1 at 1 g
+  bool trimmed_ = false;
+  int64_t removed_ = 0;               // grains removed above h
+  std::vector<double> trim_x_, trim_y_, trim_z_, trim_r_;  // grains kept by the trim [m]
+};
+
+std::string EarthPressureDriver::build(const json& job) {
+  params_ = job["params"];
+  output_ = job["output"];
+  const json& p = params_;
+  dem::EarthPressureParams ep;
+  ep.d50 = p["d50"]; ep.count = p["count"].get<std::size_t>();
+  ep.length = p["length"]; ep.height = p["height"];
+  ep.wall_velocity = p["wall_velocity"];
+  ep.passive = p["mode"] == "passive";
+  ep.u_over_h_end = p["u_over_h_end"];
+  ep.seed = p["seed"].get<uint64_t>();
+  const std::string b = p["boundary"];
+  ep.boundary = b == "no_slip" ? dem::Boundary::kNoSlip : b == "frictional" ? dem::Boundary::kFrictional
+                                                                           : dem::Boundary::kRoughGrains;
+  ep.wall_friction_deg = p["wall_friction_deg"];
+  ep.settle_friction_deg = p["settle_friction_deg"];
+  ep.settle_damping = p["settle_damping"];
+  ep.wall_grain_clearance = p["wall_grain_clearance"];
+  ep.side_walls_depth = p.value("layer", std::string("planar")) == "walls"
+                            ? p.value("layer_depth", 1.5) * ep.d50 : 0.0;
+  ep.bottom_grain_diameter = p["bottom_grain_diameter"];
+  ep.material = material_from(p["material"]);
+  ep.numerics = numerics_from(job["numerics"]);
+  gamma_ = p["gamma"];
+  passive_ = p.value("mode", std::string("passive")) != "active";
+  const std::string packing = p["packing"];
+  if (!packing.empty()) {
+    Packing pk;
+    std::string err;
+    // a result file gives its last frame: the body where that run ended
+    if (!read_packing(packing, &pk, &err, -1)) return "params.packing: " + err;
+    if (is_result_file(packing) && ep.side_walls_depth > 0)
+      return "params.packing: a result file holds the grains' x and y only; a layer between side "
+             "walls needs their z too: give a CSV x,y,z,r";
+    ep.given_x = pk.x; ep.given_y = pk.y; ep.given_z = pk.z; ep.given_r = pk.r;
+  }
+  ep_ = ep;
+  const std::string err = dem::build_earth_pressure(ep, &S_);
+  if (!err.empty()) return err;
+  // contact-count region: a 0.25 h square in the middle of the body (the paper's Fig. 7B zoom)
+  region_.x0 = 0.35 * ep.length; region_.x1 = region_.x0 + 0.25 * ep.height;
+  region_.y0 = 0.25 * ep.height; region_.y1 = region_.y0 + 0.25 * ep.height;
+  return "";
+}
+
+std::string EarthPressureDriver::settle(RunLoop& loop) {
+  dem::State& s = S_.state;
+  const json& p = params_;
+  const double tmax = p["settle_max_time"], crit = p["settle_max_unbalanced"];
+  const double gfac = p["settle_gravity_factor"];
+  // stage 0: deposition under gravity x settle_gravity_factor (time scales as 1/sqrt(g), the
+  // packing geometry hardly depends on g for such stiff contacts); stage 1: equilibrium at 1 g
+  dem::Model heavy = S_.settle;
+  for (double& g : heavy.gravity) g *= gfac;
+  if (gfac == 1.0 && settle_stage_ == 0) settle_stage_ = 1;
+  const int gi = S_.settle.numerics.guard_interval;
+  if (s.step == 0) dem::choose_time_step(settle_stage_ == 0 ? heavy : S_.settle, s);
+  while (true) {
+    dem::Model& m = settle_stage_ == 0 ? heavy : S_.settle;
+    std::string err = loop.chunk(m, gi);
+    if (!err.empty()) return "settling: " + err;
+    if (loop.cancelled()) return "";
+    // follow the stiffness estimate as contacts form (on a step count, so that a resumed run
+    // makes the same choices)
+    if (s.step % (20 * gi) == 0) dem::choose_time_step(m, s);
+    const double ub = dem::unbalanced_force(m, s);
+    // equilibrium: YADE's unbalanced-force ratio below the criterion, and a mean coordination
+    // number of at least 3 (grains still falling have few contacts, and a few violent impacts
+    // can make the ratio small), checked after 0.05 s
+    int64_t wc = 0;
+    for (double f : s.wall_pairs.fn) wc += f > 0;
+    const double z = 2.0 * double(s.contacts + wc) / std::max<std::size_t>(1, S_.free_grains.size());
+    const bool eq = s.time > 0.05 && ub < crit && z >= 3.0;
+    loop.progress(s.time / tmax);
+    loop.checkpoint();
+    if (settle_stage_ == 0 && (eq || s.time >= tmax)) {
+      settle_stage_ = 1;  // deposited: now find the equilibrium under the real gravity
+      continue;
+    }
+    if (!(eq || s.time >= tmax)) continue;
+    const dem::BodyMeasure b = dem::measure_body(S_, m, s);
+    if (!trimmed_ && p["trim_to_height"].get<bool>() && b.top > S_.h + 0.25 * S_.d50) {
+      // the body must not stand higher than the wall: remove the grains whose centres lie
+      // above h, and settle the rest again (they are nearly at rest already)
+      trim_x_.clear(); trim_y_.clear(); trim_z_.clear(); trim_r_.clear();
+      for (uint32_t i : S_.free_grains)
+        if (s.y[i] <= S_.h) {
+          trim_x_.push_back(s.x[i]); trim_y_.push_back(s.y[i]); trim_z_.push_back(s.z[i]);
+          trim_r_.push_back(S_.push.radius[i]);
+        }
+      trimmed_ = true;
+      removed_ = static_cast<int64_t>(S_.free_grains.size() - trim_r_.size());
+      const std::string e = rebuild_trimmed();
+      if (!e.empty()) return e;
+      dem::choose_time_step(m, s);
+      loop.reset_guard();
+      continue;
+    }
+    const double ke = dem::kinetic_energy(m, s);
+    settle_info_ = {{"time_s", fin(s.time)}, {"steps", loop.total_steps()}, {"unbalanced", fin(ub)},
+                    {"kinetic_energy_J", fin(ke)}, {"coordination", fin(z)},
+                    {"reached_equilibrium", eq}, {"height_m", fin(b.top)}, {"e0_3d", fin(b.e3d)},
+                    {"e0_2d", fin(b.e2d)}, {"contacts", s.contacts},
+                    {"grains", S_.free_grains.size()}, {"grains_removed_above_h", removed_}};
+    return "";
+  }
+}
+
+std::string EarthPressureDriver::rebuild_trimmed() {
+  ep_.given_x = trim_x_; ep_.given_y = trim_y_; ep_.given_z = trim_z_; ep_.given_r = trim_r_;
+  const std::string err = dem::build_earth_pressure(ep_, &S_);
+  if (!err.empty()) return "trimming: " + err;
+  set_threads(threads_);
+  return "";
+}
+
+std::string EarthPressureDriver::push(RunLoop& loop) {
+  dem::State& s = S_.state;
+  dem::Model& m = S_.push;
+  const json& p = params_;
+  const double v = p["wall_velocity"].get<double>() * mode_sign();
+  wall_ramp_ = p["wall_ramp"].get<double>();
+  const double end = p["u_over_h_end"];
+  const double every = output_["series_every"], fevery = output_["frame_every"];
+  const int gi = m.numerics.guard_interval;
+  FrameBaseline& base = loop.baseline();
+  if (base.rot_ref.empty()) {  // start of the push
+    base.rot_ref = s.rot_z;
+    base.prev_x = s.x; base.prev_y = s.y;
+    dem::set_skin(m, s, dem::push_skin(m));
+    dem::choose_time_step(m, s);
+    s.wall_vx[S_.wall] = v * ramp(0);
+    loop.add_frame_marks(fevery, end);
+    loop.record(m);
+    loop.take_frame(m);  // frame 0: the settled packing
+    loop.start_samples(every);
+  }
+  while (u_over_h() < end - 1e-12) {
+    // steps to the next sample (series or frame), at most a guard interval
+    const double target = std::min(loop.next_mark(), end);
+    const double du = (target - u_over_h()) * S_.h;
+    int64_t n = static_cast<int64_t>(std::ceil(du / (std::abs(v) * s.dt) - 1e-9));
+    n = std::max<int64_t>(1, std::min<int64_t>(n, gi));
+    loop.advance(m, n, [&](dem::State& st) { st.wall_vx[S_.wall] = v * ramp(u_over_h()); });
+    const bool guard_now = s.step % gi < n;
+    if (guard_now) {
+      std::string err = loop.check_guard(m);
+      if (!err.empty()) return "push: " + err;
+    }
+    loop.observe(m, u_over_h(), every, 1e-12, 1e-9);
+    if (guard_now) {
+      if (loop.cancelled()) return "";
+      loop.progress(u_over_h() / end);
+      loop.checkpoint();
+    }
+  }
+  s.wall_vx[S_.wall] = 0;
+  return "";
+}
+
+void EarthPressureDriver::add_summary(json& sum, const Series& series,
+                                      const json& frame_index) const {
+  const auto& uh = *series.column("u_over_h");
+  const auto& Kc = *series.column("K");
+  const auto& ct = *series.column("contacts");
+  double kmax = 0, ukmax = 0, res_sum = 0;
+  int res_n = 0;
+  for (std::size_t r = 0; r < uh.size(); ++r) {
+    if (Kc[r] > kmax) { kmax = Kc[r]; ukmax = uh[r]; }
+    if (uh[r] >= kResidualFrom - 1e-9 && uh[r] <= kResidualTo + 1e-9) { res_sum += Kc[r]; ++res_n; }
+  }
+  sum["K_max"] = fin(kmax);
+  sum["u_over_h_at_K_max"] = fin(ukmax);
+  sum["K_residual"] = res_n ? fin(res_sum / res_n) : 0.0;
+  sum["contacts_start"] = ct.empty() ? 0.0 : ct.front();
+  sum["contacts_end"] = ct.empty() ? 0.0 : ct.back();
+  sum["settle"] = settle_info_;
+  sum["e0"] = settle_info_.value("e0_3d", 0.0);
+  sum["e0_definition"] = "e = (body area x layer depth d50 - grain volume) / grain volume";
+  // inertial number I = gamma_dot d50 sqrt(rho / p) (rho the inertial density, x mass_scaling)
+  // with gamma_dot = v / h and p the mean geostatic pressure gamma h / 2 (GDR MiDi 2004)
+  const double v = params_["wall_velocity"];
+  const double pr = gamma_ * S_.h / 2;
+  sum["inertial_number"] = fin(v / S_.h * S_.d50 *
+                               std::sqrt(S_.push.material.density * S_.push.numerics.mass_scaling / pr));
+  if (!frame_index.empty()) sum["shear_final"] = frame_index.back()["shear"];
+}
+
+void EarthPressureDriver::save(json& meta) const {
+  meta["settle"] = settle_info_;
+  meta["settle_stage"] = settle_stage_;
+  meta["trimmed"] = trimmed_;
+  meta["removed"] = removed_;
+  meta["trim_x"] = trim_x_;
+  meta["trim_y"] = trim_y_;
+  meta["trim_z"] = trim_z_;
+  meta["trim_r"] = trim_r_;
+}
+
+bool EarthPressureDriver::restore(const json& meta) {
+  settle_stage_ = meta.value("settle_stage", 0);
+  settle_info_ = meta.value("settle", json::object());
+  if (meta.value("trimmed", false)) {  // the run had removed grains above h: rebuild that scene
+    trimmed_ = true;
+    removed_ = meta["removed"];
+    trim_x_ = meta["trim_x"].get<std::vector<double>>();
+    trim_y_ = meta["trim_y"].get<std::vector<double>>();
+    trim_z_ = meta["trim_z"].get<std::vector<double>>();
+    trim_r_ = meta["trim_r"].get<std::vector<double>>();
+    if (trim_z_.size() != trim_r_.size() || !rebuild_trimmed().empty()) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+std::unique_ptr<SceneDriver> make_earth_pressure_driver() {
+  return std::make_unique<EarthPressureDriver>();
+}
+
+}  // namespace api
