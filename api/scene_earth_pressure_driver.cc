@@ -4,6 +4,7 @@
 // wall's force and the earth-pressure coefficient K, the summary its peak and residual.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "api/packing_io.h"
@@ -284,7 +285,17 @@ void EarthPressureDriver::add_summary(json& sum, const Series& series,
   }
   sum["K_max"] = fin(kmax);
   sum["u_over_h_at_K_max"] = fin(ukmax);
-  sum["K_residual"] = res_n ? fin(res_sum / res_n) : 0.0;
+  if (res_n > 0) {
+    sum["K_residual"] = fin(res_sum / res_n);
+  } else {
+    // no sample in the residual window: no residual value, and why
+    char reason[160];
+    std::snprintf(reason, sizeof reason,
+                  "no sample in the residual window u/h %.2f-%.2f: the push ended at u/h = %.4g",
+                  kResidualFrom, kResidualTo, uh.empty() ? 0.0 : uh.back());
+    sum["K_residual"] = nullptr;
+    sum["K_residual_reason"] = reason;
+  }
   sum["contacts_start"] = ct.empty() ? 0.0 : ct.front();
   sum["contacts_end"] = ct.empty() ? 0.0 : ct.back();
   sum["settle"] = settle_info_;

@@ -47,7 +47,7 @@ def row(name, d, params):
     plateau = [r[ik] for r in rows if 0.02 <= r[iu] <= 0.15]
     target = 0.8 * sum(plateau) / len(plateau)
     u80 = next(r[iu] for r in rows if r[ik] >= target)
-    res = s["K_residual"]
+    res = s["K_residual"] if s["K_residual"] is not None else float("nan")  # null: no residual window
     cells += ["%.3f" % s["e0"], "%.2f" % rows[0][ik], "%.4f" % u80, "%.2f" % mean[u_pk], "%.3f" % u_pk,
               "%.2f" % res, "%.2f" % s["K_max"], "%.0f" % (100 * (1 - res / mean[u_pk])),
               "%.1f" % (100 * (1 - s["contacts_end"] / s["contacts_start"]))]

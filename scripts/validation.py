@@ -79,8 +79,9 @@ def metrics(run):
     m["height_m"] = s["settle"]["height_m"]
     m["u_peak"] = s["u_over_h_at_K_max"]
     m["K_max"] = s["K_max"]
-    m["K_res"] = s["K_residual"]
-    m["drop_pct"] = 100 * (s["K_max"] - s["K_residual"]) / s["K_max"] if s["K_max"] > 0 else 0
+    # null where the push ended before the residual window (summary's K_residual_reason)
+    m["K_res"] = s["K_residual"] if s["K_residual"] is not None else float("nan")
+    m["drop_pct"] = 100 * (s["K_max"] - m["K_res"]) / s["K_max"] if s["K_max"] > 0 else 0
     # K smoothed over u/h windows of 0.005 (the spikes are single force-chain events)
     u, K = col["u_over_h"], col["K"]
     win = 0.005

@@ -94,6 +94,9 @@ TEST(JobRunner, TinyEarthPressureRunCompletesWithResultFile) {
   EXPECT_TRUE(files_there);
   const json& s = r.summary;
   EXPECT_GT(s["K_max"].get<double>(), 0);
+  // the push ends at u/h = 0.03, before the residual window (u/h 0.10-0.15): no residual K
+  EXPECT_TRUE(s["K_residual"].is_null()) << s.dump();
+  EXPECT_NE(s.value("K_residual_reason", std::string()).find("0.10-0.15"), std::string::npos);
   EXPECT_GT(s["contacts_start"].get<double>(), 100);
   EXPECT_GT(s["e0"].get<double>(), 0);
   EXPECT_TRUE(s["settle"]["reached_equilibrium"].get<bool>()) << s.dump();
