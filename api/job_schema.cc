@@ -322,8 +322,7 @@ const std::vector<AccuracyPreset>& accuracy_presets() {
   // engine thread). Errors: median over the seeds of |setting - reference| / reference for K_max
   // (K averaged over 0.005 of u/h) and residual K (mean K over u/h 0.10-0.15), and of
   // |difference| for u/h at K_max; push_s the median wall time of the push.
-  // Errors measured 2026-12-14, push times again 2026-12-15 with the final engine (rows fast,
-  // dt0.8 and reference of bench/accuracy/out/table.md; the errors came out the same). Almost all
+  // The figures are the rows fast, dt0.8 and reference of bench/accuracy/out/table.md. Almost all
   // of the error is the wall velocity's: K grows with it, while the time step has no effect above
   // the seed scatter up to dt_safety 1 (docs/performance.md). The same settings err no less at
   // d50 = 2 mm, and more in residual K (`run_sweep.sh --d50 2 --seeds 1,2 --settings reference,dt0.8,fast,dt0.8_v0.2`,

@@ -102,7 +102,7 @@ TEST(ValidationRejects, GrainsLargerThanTheBox) {
 }
 
 TEST(ValidationRejects, BoxWithTheWrongNumberOfElements) {
-  // regression: the cross-field check indexed box[1] of a one-element array (fuzzer finding)
+  // the cross-field check reads box[0..2]: a box of another length is an error of its own first
   for (json box : {json::array({0.05}), json::array(), json::array({0.05, 0.1, 0.05, 0.1})}) {
     json job = {{"scene", "box_settle"}, {"params", {{"box", box}}}};
     EXPECT_NE(problem_at(job, "/params/box").find("3 elements"), std::string::npos) << box.dump();
