@@ -330,7 +330,7 @@ void partition_pairs(const Model& m, State& s, int threads) {
   // the crossing torques need no clearing: they are read only for a pair in contact, whose
   // torques stage 2a has just stored
   for (auto* v : {&P.ti_x, &P.ti_y, &P.tj_x, &P.tj_y}) v->resize(T > 1 ? np : 0, 0.0);
-  // the layer's step stores the torques about z of every pair (simulation.cc, planar_pair_pass)
+  // the layer's step stores the torques about z of every pair (core/pair_stages.h, PlanarPassPair)
   for (auto* v : {&P.ti_z, &P.tj_z}) v->resize(T > 1 || m.planar ? np : 0, 0.0);
   P.part_age = 0;
   if (T == 1) return;

@@ -1,13 +1,15 @@
 // simulation.h: one time step of the DEM, `step(const Model&, State&)`, and the quantities that
 // observers read between steps (energies, unbalanced force, a state hash, the stable time step).
 //
-// A step reads as a list of stages (simulation.cc):
+// A step reads as a list of stages (simulation.cc: prepare_step, thread_step, finish_step):
 //   1. neighbour lists: rebuilt only when stale (neighbor_list.h);
-//   2. grain-grain contact law, eqs. 1-6 of the paper (contact_law.h), one pass over the pairs;
-//   3. grain-wall contact law, the wall acting as a grain of the same radius;
-//   4. per grain: gather forces in a fixed order, gravity, Cundall local damping (eq. 7),
-//      leapfrog update of velocity, position and rotation, with blocked DOFs held;
+//   2. grain-grain contact law, eqs. 1-6 of the paper (contact_law.h), one pass over the pairs,
+//      and each grain's sums of its pairs in a fixed order (pair_stages.h);
+//   3. grain-wall contact law, the wall acting as a grain of the same radius (grain_stages.h);
+//   4. per grain: gravity, Cundall local damping (eq. 7), leapfrog update of velocity, position
+//      and rotation, with blocked DOFs held (grain_stages.h);
 //   5. walls and attached grains move with their prescribed velocity; wall resultants summed.
+// The stages read and write the state through views of its arrays (step_views.h).
 // The step is specialised at compile time for planar (one-grain layer) vs 3D motion, with or
 // without rolling resistance and damping, so an unused feature costs nothing.
 #pragma once

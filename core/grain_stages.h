@@ -1,0 +1,232 @@
+// grain_stages.h: stages 3 and 4 of the step, per grain of a range: its wall contacts (the wall
+// acting as a grain of the same radius, core/contact_law.h) and its motion: gravity, Cundall
+// local damping and the leapfrog update (eq. 7), the orientation in 3D, and the displacement
+// since the list build. The layer's vectorised step integrates with a branch-free loop
+// (planar_integrate); every other variant with the per-grain loop (grain_motion).
+#pragma once
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+
+#include "core/contact_law.h"
+#include "core/pair_stages.h"
+#include "core/step_views.h"
+
+namespace dem {
+
+// Cundall local non-viscous damping (eq. 7) applied to one acceleration component a, with the
+// velocity at the current time estimated as v(t) = v(t - dt/2) + a dt/2 (YADE NewtonIntegrator).
+// F_damped = F - alpha sgn(v) |F| = F (1 - alpha sgn(F v)).
+inline double damp(double a, double v_half, double dt, double alpha) {
+  const double v = v_half + 0.5 * dt * a;
+  const double fv = a * v;
+  const double sgn = static_cast<double>((fv > 0) - (fv < 0));
+  return a * (1.0 - alpha * sgn);
+}
+
+// The same written with selects, which the vectoriser accepts (the integer form above is the
+// faster one in scalar code); the result is the same to the bit.
+inline double damp_select(double a, double v_half, double dt, double alpha) {
+  const double v = v_half + 0.5 * dt * a;
+  const double fv = a * v;
+  const double sgn = (fv > 0 ? 1.0 : 0.0) - (fv < 0 ? 1.0 : 0.0);
+  return a * (1.0 - alpha * sgn);
+}
+
+// Leapfrog update of one translational or rotational component (blocked components keep their
+// prescribed velocity).
+template <bool kDamping>
+inline void advance(double& v, double a, double dt, double alpha, bool blocked) {
+  if (blocked) return;
+  if (kDamping) a = damp(a, v, dt, alpha);
+  v += dt * a;
+}
+
+// Stage 3 for grain-wall contact k of grain i, added to the grain's sums f and t: the wall is
+// grain "b" with the grain's radius and zero spin (K_n = E_c R). A contact outside the wall's
+// extent, or apart, has no force and loses its history.
+template <class V>
+void wall_contact(const StepViews& v, uint32_t k, uint32_t i, Vec3& f, Vec3& t, StepSums& sums) {
+  constexpr bool kPlanar = V::kPlanar;
+  const GrainArrays& g = v.g;
+  const WallArrays& W = v.w;
+  const LawParams& lp = v.prm.law;
+  const uint32_t w = W.w[k];
+  const Wall& wl = W.walls[w];
+  const double ra = g.radius[i];
+  const double dist = (g.x[i] - wl.point[0] - W.dx[w]) * wl.normal[0] +
+                      (g.y[i] - wl.point[1] - W.dy[w]) * wl.normal[1] +
+                      (kPlanar ? 0.0 : (g.z[i] - wl.point[2] - W.dz[w]) * wl.normal[2]);
+  bool inside = dist < ra;
+  if (inside && wl.extent_axis >= 0) {
+    const double c = wl.extent_axis == 0 ? g.x[i] - W.dx[w]
+                   : wl.extent_axis == 1 ? g.y[i] - W.dy[w] : g.z[i] - W.dz[w];
+    inside = c >= wl.extent_lo && c <= wl.extent_hi;
+  }
+  if (!inside) {
+    if (W.fn[k] != 0) W.clear(k);  // (fn == 0: already apart, the history is zero)
+    return;
+  }
+  const double U = ra - dist;
+  sums.overlap = std::max(sums.overlap, U / ra);
+  const double tmu = W.tan_mu[w];
+  const double dt = v.prm.dt;
+  if constexpr (kPlanar) {
+    double bx, by, ta, tb;
+    W.fn[k] = planar_contact_kn<V::kRolling>(lp, tmu, lp.E_c * ra, -wl.normal[0], -wl.normal[1],
+                                             U, ra, ra, W.vx[w] - g.vx[i], W.vy[w] - g.vy[i],
+                                             g.wz[i], 0.0, dt, W.fs_x[k], W.m_z[k], bx, by, ta, tb);
+    W.f_x[k] = -bx; W.f_y[k] = -by;
+    f.x -= bx; f.y -= by; t.z += ta;
+  } else {
+    SpatialHistory h{{W.fs_x[k], W.fs_y[k], W.fs_z[k]}, {W.m_x[k], W.m_y[k], W.m_z[k]}, W.m_tw[k],
+                     {W.n_x[k], W.n_y[k], W.n_z[k]}};
+    SpatialForces o;
+    W.fn[k] = spatial_contact_branches<V::kRolling>(
+        lp, tmu, normal_stiffness(lp.E_c, ra, ra), {-wl.normal[0], -wl.normal[1], -wl.normal[2]},
+        U, ra, ra, {W.vx[w] - g.vx[i], W.vy[w] - g.vy[i], W.vz[w] - g.vz[i]},
+        {g.wx[i], g.wy[i], g.wz[i]}, {0.0, 0.0, 0.0}, dt, h, o);
+    W.fs_x[k] = h.fs.x; W.fs_y[k] = h.fs.y; W.fs_z[k] = h.fs.z;
+    W.m_x[k] = h.mb.x; W.m_y[k] = h.mb.y; W.m_z[k] = h.mb.z; W.m_tw[k] = h.mtw;
+    W.n_x[k] = h.np.x; W.n_y[k] = h.np.y; W.n_z[k] = h.np.z;
+    W.f_x[k] = -o.f.x; W.f_y[k] = -o.f.y; W.f_z[k] = -o.f.z;
+    f = f - o.f;
+    t = t + o.ta;
+  }
+}
+
+// The orientation of grain i to t + dt: q <- exp(w dt / 2) q (exact rotation by the angle
+// |w| dt), renormalised.
+inline void rotate_orientation(const GrainArrays& g, uint32_t i, double dt) {
+  const double ox = g.wx[i] * dt, oy = g.wy[i] * dt, oz = g.wz[i] * dt;
+  const double ang = std::sqrt(ox * ox + oy * oy + oz * oz);
+  if (!(ang > 0)) return;
+  const double h = 0.5 * ang, sn = std::sin(h) / ang, cs = std::cos(h);
+  const double ex = ox * sn, ey = oy * sn, ez = oz * sn;
+  const double qw = g.qw[i], qx = g.qx[i], qy = g.qy[i], qz = g.qz[i];
+  const double rw = cs * qw - ex * qx - ey * qy - ez * qz;
+  const double rx = cs * qx + ex * qw + ey * qz - ez * qy;
+  const double ry = cs * qy - ex * qz + ey * qw + ez * qx;
+  const double rz = cs * qz + ex * qy - ey * qx + ez * qw;
+  const double nq = 1.0 / std::sqrt(rw * rw + rx * rx + ry * ry + rz * rz);
+  g.qw[i] = rw * nq; g.qx[i] = rx * nq; g.qy[i] = ry * nq; g.qz[i] = rz * nq;
+}
+
+// Stage 4 of the per-grain loop for grain i, whose sums of contact forces and torques are f and
+// t: a grain attached to a wall rides on it rigidly (its contact force recorded, its motion
+// prescribed); a free one gets gravity and is integrated by the leapfrog (eq. 7), with its
+// blocked components held. Then its position (and in 3D its orientation) to t + dt, and its
+// squared displacement since the list build.
+template <class V>
+void grain_motion(const StepViews& v, uint32_t i, Vec3 f, Vec3 t, StepSums& sums) {
+  constexpr bool kPlanar = V::kPlanar, kDamping = V::kDamping;
+  const GrainArrays& g = v.g;
+  const double dt = v.prm.dt, alpha = v.prm.alpha;
+  const int aw = g.attached_wall[i];
+  if (aw >= 0) {
+    g.fx[i] = f.x; g.fy[i] = f.y; g.fz[i] = f.z; g.tx[i] = t.x; g.ty[i] = t.y; g.tz[i] = t.z;
+    g.vx[i] = v.w.vx[aw]; g.vy[i] = v.w.vy[aw]; g.vz[i] = v.w.vz[aw];
+    g.wx[i] = g.wy[i] = g.wz[i] = 0;
+  } else {
+    const double mass = g.mass[i];
+    f.x += mass * v.prm.g[0]; f.y += mass * v.prm.g[1]; f.z += mass * v.prm.g[2];
+    g.fx[i] = f.x; g.fy[i] = f.y; g.tz[i] = t.z;
+    if (!kPlanar) { g.fz[i] = f.z; g.tx[i] = t.x; g.ty[i] = t.y; }  // planar: they stay 0
+    const double im = g.inv_mass[i], ii = g.inv_inertia[i];
+    const uint8_t bl = g.blocked[i];
+    advance<kDamping>(g.vx[i], f.x * im, dt, alpha, bl & kDofX);
+    advance<kDamping>(g.vy[i], f.y * im, dt, alpha, bl & kDofY);
+    advance<kDamping>(g.wz[i], t.z * ii, dt, alpha, bl & kDofRZ);
+    if (!kPlanar) {
+      advance<kDamping>(g.vz[i], f.z * im, dt, alpha, bl & kDofZ);
+      advance<kDamping>(g.wx[i], t.x * ii, dt, alpha, bl & kDofRX);
+      advance<kDamping>(g.wy[i], t.y * ii, dt, alpha, bl & kDofRY);
+    }
+  }
+  g.x[i] += dt * g.vx[i];
+  g.y[i] += dt * g.vy[i];
+  if (!kPlanar) {
+    g.z[i] += dt * g.vz[i];
+    rotate_orientation(g, i, dt);
+  }
+  g.rot_z[i] += dt * g.wz[i];  // accumulated in-plane rotation, not wrapped
+  const double ex = g.x[i] - g.x_ref[i], ey = g.y[i] - g.y_ref[i];
+  const double ez = kPlanar ? 0.0 : g.z[i] - g.z_ref[i];
+  sums.disp2 = std::max(sums.disp2, ex * ex + ey * ey + ez * ez);
+}
+
+// Stage 4 of the layer's vectorised step for the grains [g0, g1): gravity, Cundall damping
+// (eq. 7) and the leapfrog update of the in-plane velocities and positions, without branches so
+// that the compiler can vectorise it (the same arithmetic as advance() for each grain). A grain
+// attached to a wall keeps the velocity it has, which the caller has set to the wall's (and no
+// spin), and keeps the contact force without gravity; a blocked component keeps its velocity.
+template <bool kDamping>
+void planar_integrate(const StepParams prm, const GrainArrays g, std::size_t g0, std::size_t g1,
+                      StepSums& sums) {
+  const double dt = prm.dt, alpha = prm.alpha, gx = prm.g[0], gy = prm.g[1];
+  double md = sums.disp2;
+  auto step_v = [&](double v, double a, bool fixed) {
+    if (kDamping) a = damp_select(a, v, dt, alpha);
+    const double nv = v + dt * a;
+    return fixed ? v : nv;
+  };
+#pragma omp simd reduction(max : md)
+  for (std::size_t i = g0; i < g1; ++i) {
+    const bool att = g.attached_wall[i] >= 0;
+    const double m = g.mass[i];
+    const double fxi = g.fx[i], fyi = g.fy[i];
+    const double fxg = fxi + m * gx, fyg = fyi + m * gy;
+    g.fx[i] = att ? fxi : fxg;
+    g.fy[i] = att ? fyi : fyg;
+    const double im = g.inv_mass[i], ii = g.inv_inertia[i];
+    const int bl = g.blocked[i];
+    const double nvx = step_v(g.vx[i], fxg * im, bl & kDofX);
+    const double nvy = step_v(g.vy[i], fyg * im, bl & kDofY);
+    const double nwz = step_v(g.wz[i], g.tz[i] * ii, bl & kDofRZ);
+    // an attached grain's velocity is its wall's, set by the caller (a gather of the wall's
+    // velocity here made the loop slower for the few attached grains)
+    const double vxi = att ? g.vx[i] : nvx, vyi = att ? g.vy[i] : nvy;
+    const double wzi = att ? 0.0 : nwz;
+    g.vx[i] = vxi; g.vy[i] = vyi; g.wz[i] = wzi;
+    const double xi = g.x[i] + dt * vxi, yi = g.y[i] + dt * vyi;
+    g.x[i] = xi; g.y[i] = yi;
+    g.rot_z[i] += dt * wzi;  // accumulated in-plane rotation, not wrapped
+    const double ex = xi - g.x_ref[i], ey = yi - g.y_ref[i];
+    md = std::max(md, ex * ex + ey * ey);
+  }
+  sums.disp2 = md;
+}
+
+// Stages 3-4 for the grains [g0, g1) of a range, after their sums of the pairs' forces and
+// torques (stage 2b).
+template <class V>
+void walls_and_motion(const StepViews v, uint32_t g0, uint32_t g1, StepSums& sums) {
+  const GrainArrays& g = v.g;
+  const WallArrays& W = v.w;
+  StepSums acc = sums;
+  if constexpr (V::kPlanar && V::kVec) {
+    for (uint32_t k = W.off[g0]; k < W.off[g1]; ++k) {
+      const uint32_t i = W.g[k];
+      Vec3 f = {g.fx[i], g.fy[i], 0.0}, t = {0.0, 0.0, g.tz[i]};
+      wall_contact<V>(v, k, i, f, t, acc);
+      g.fx[i] = f.x; g.fy[i] = f.y; g.tz[i] = t.z;
+    }
+    // the attached grains of the range take their wall's velocity
+    for (const uint32_t* a = std::lower_bound(g.attached, g.attached + g.n_attached, g0);
+         a != g.attached + g.n_attached && *a < g1; ++a) {
+      const int w = g.attached_wall[*a];
+      g.vx[*a] = W.vx[w]; g.vy[*a] = W.vy[w]; g.wz[*a] = 0;
+    }
+    planar_integrate<V::kDamping>(v.prm, g, g0, g1, acc);
+  } else {
+    for (uint32_t i = g0; i < g1; ++i) {
+      Vec3 f = {g.fx[i], g.fy[i], 0.0}, t = {0.0, 0.0, g.tz[i]};
+      if (!V::kPlanar) { f.z = g.fz[i]; t.x = g.tx[i]; t.y = g.ty[i]; }
+      for (uint32_t k = W.off[i]; k < W.off[i + 1]; ++k) wall_contact<V>(v, k, i, f, t, acc);
+      grain_motion<V>(v, i, f, t, acc);
+    }
+  }
+  sums = acc;
+}
+
+}  // namespace dem

@@ -1,0 +1,393 @@
+// pair_stages.h: stage 2 of the step, the grain-grain contacts (the contact law of the paper,
+// eqs. 1-6, in core/contact_law.h), in the two forms the step is compiled with:
+//   - the vectorised pass (kVec): the law of every pair without branches, the results stored per
+//     pair (vectorised_pair_pass of PlanarPassPair or SpatialPassPair), then each grain's sums
+//     gathered in pair order (gather_pair_sums);
+//   - the per-pair loop: the crossing pairs of a range computed and stored first
+//     (crossing_pairs), then the range's own pairs added to their grains as they are computed
+//     (pair_loop).
+// Both add every grain's contributions in increasing pair index, so they give the same state to
+// the bit (Specialisation.VectorLoopsMatchScalarLoopsToTheBit), for any division into ranges.
+#pragma once
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <type_traits>
+
+#include "core/contact_law.h"
+#include "core/step_views.h"
+
+namespace dem {
+
+// A pair whose squared centre distance is at least (Ra + Rb)^2 times this is apart for sure (its
+// rounded distance cannot be below Ra + Rb): the per-pair loop skips the square root of such pairs
+constexpr double kApartSquares = 1.000000000000001;
+
+// The grains' data of a block of consecutive pairs, copied into contiguous arrays by scalar loads
+// and stores for the vectorised pass to read in order. The vector gathers that the pass did
+// instead (ten per pair) took longer (docs/performance.md). A copy through AVX-512 permutations
+// of windows of 16 grains, made for the runs of nearby indices in consecutive pairs, was slower
+// still: the j of eight consecutive pairs lie in three or more such runs. The copy is not
+// vectorised (that would gather again): GCC's optimize attribute (the compiler of this
+// project's Debian toolchain), Clang's loop pragma.
+#if defined(__clang__)
+#define DEMD_NO_VECTORIZE_FN __attribute__((noinline))
+#define DEMD_NO_VECTORIZE_LOOP _Pragma("clang loop vectorize(disable)")
+#elif defined(__GNUC__)
+#define DEMD_NO_VECTORIZE_FN __attribute__((noinline, optimize("no-tree-vectorize")))
+#define DEMD_NO_VECTORIZE_LOOP
+#else
+#define DEMD_NO_VECTORIZE_FN
+#define DEMD_NO_VECTORIZE_LOOP
+#endif
+// The layer's block: j's position and velocity relative to i's [m, m/s] (the differences the
+// pass takes, computed here: fewer stores), and the two spins [1/s].
+struct PairBlock {
+  static constexpr std::size_t kSize = 128;  // pairs; the block's 6 arrays, 6 KiB, stay in L1
+  double dx[kSize], dy[kSize], dvx[kSize], dvy[kSize], wa[kSize], wb[kSize];
+  // pairs [0, n) of the block, with indices pi, pj
+  DEMD_NO_VECTORIZE_FN void fill(std::size_t n, const uint32_t* __restrict pi,
+                                 const uint32_t* __restrict pj, const GrainArrays& g) {
+    DEMD_NO_VECTORIZE_LOOP
+    for (std::size_t q = 0; q < n; ++q) {
+      const uint32_t a = pi[q], b = pj[q];
+      dx[q] = g.x[b] - g.x[a]; dy[q] = g.y[b] - g.y[a];
+      dvx[q] = g.vx[b] - g.vx[a]; dvy[q] = g.vy[b] - g.vy[a];
+      wa[q] = g.wz[a]; wb[q] = g.wz[b];
+    }
+  }
+};
+// The 3D step's block, as PairBlock: relative positions and velocities and both spins.
+struct SpatialBlock {
+  static constexpr std::size_t kSize = 128;  // pairs; the block's 12 arrays, 12 KiB, stay in L1
+  double dx[kSize], dy[kSize], dz[kSize], dvx[kSize], dvy[kSize], dvz[kSize];
+  double wax[kSize], way[kSize], waz[kSize], wbx[kSize], wby[kSize], wbz[kSize];
+  DEMD_NO_VECTORIZE_FN void fill(std::size_t n, const uint32_t* __restrict pi,
+                                 const uint32_t* __restrict pj, const GrainArrays& g) {
+    DEMD_NO_VECTORIZE_LOOP
+    for (std::size_t q = 0; q < n; ++q) {
+      const uint32_t a = pi[q], b = pj[q];
+      dx[q] = g.x[b] - g.x[a]; dy[q] = g.y[b] - g.y[a]; dz[q] = g.z[b] - g.z[a];
+      dvx[q] = g.vx[b] - g.vx[a]; dvy[q] = g.vy[b] - g.vy[a]; dvz[q] = g.vz[b] - g.vz[a];
+      wax[q] = g.wx[a]; way[q] = g.wy[a]; waz[q] = g.wz[a];
+      wbx[q] = g.wx[b]; wby[q] = g.wy[b]; wbz[q] = g.wz[b];
+    }
+  }
+};
+
+// The pair k (q of its block) of the layer's vectorised pass: the planar law
+// (planar_contact_kn), without branches. A pair that is apart gets U = 0 and zero history, hence
+// zero force and torques: eq. 1's "no tension" and the loss of its history. Stores fn, the force
+// on j (f_x, f_y) and the torques about z on i and j (ti_z, tj_z); returns whether the pair
+// touches, and its overlap ratio U / min(Ra, Rb) in `ratio`.
+template <bool kRolling, bool kMinRadius_>
+struct PlanarPassPair {
+  using Block = PairBlock;
+  static constexpr bool kMinRadius = kMinRadius_;
+  static DEMD_ALWAYS_INLINE bool eval(const LawParams& lp, double dt, const PairArrays& p,
+                                      const Block& blk, std::size_t q, std::size_t k,
+                                      double& ratio) {
+    const double ra = p.ra[k], rb = p.rb[k];
+    const double dx = blk.dx[q], dy = blk.dy[q];
+    const double d2 = dx * dx + dy * dy;
+    const double rs = ra + rb;
+    const double d = std::sqrt(d2);
+    const bool c = d < rs;  // touching as in the per-pair loop (a NaN distance is apart)
+    const double inv = 1.0 / d;
+    const double U = c ? rs - d : 0.0;
+    const double ft0 = p.fs_x[k], mz0 = p.m_z[k];
+    double t = c ? ft0 : 0.0, mm = c ? mz0 : 0.0;
+    double fxk, fyk, ta, tb;
+    p.fn[k] = planar_contact_kn<kRolling>(lp, lp.tan_mu, p.kn[k], dx * inv, dy * inv, U, ra, rb,
+                                          blk.dvx[q], blk.dvy[q], blk.wa[q], blk.wb[q], dt, t,
+                                          mm, fxk, fyk, ta, tb);
+    // a pair apart stores exact zeros (the clamp to [-0, 0] may leave -0.0), so that its history
+    // is byte for byte that of the per-pair loop
+    p.fs_x[k] = c ? t : 0.0;
+    p.m_z[k] = c ? mm : 0.0;
+    p.f_x[k] = c ? fxk : 0.0;
+    p.f_y[k] = c ? fyk : 0.0;
+    p.ti_z[k] = c ? ta : 0.0;
+    p.tj_z[k] = c ? tb : 0.0;
+    ratio = U * p.inv_rmin[k];
+    return c;
+  }
+};
+
+// The pair k (q of its block) of the 3D step's vectorised pass, as PlanarPassPair: the general
+// law (spatial_contact with Selects). Stores fn, the force on j, the torques on i and j, and the
+// history as the per-pair loop leaves it, to the bit.
+template <bool kRolling, bool kMinRadius_, bool kTwisting>
+struct SpatialPassPair {
+  using Block = SpatialBlock;
+  static constexpr bool kMinRadius = kMinRadius_;
+  static DEMD_ALWAYS_INLINE bool eval(const LawParams& lp, double dt, const PairArrays& p,
+                                      const Block& blk, std::size_t q, std::size_t k,
+                                      double& ratio) {
+    const double ra = p.ra[k], rb = p.rb[k];
+    const double dx = blk.dx[q], dy = blk.dy[q], dz = blk.dz[q];
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    const double rs = ra + rb;
+    const double d = std::sqrt(d2);
+    const bool c = d < rs;  // touching as in the per-pair loop
+    const double inv = 1.0 / d;
+    const double U = c ? rs - d : 0.0;
+    const Vec3 fs0 = {p.fs_x[k], p.fs_y[k], p.fs_z[k]}, mb0 = {p.m_x[k], p.m_y[k], p.m_z[k]};
+    const Vec3 np0 = {p.n_x[k], p.n_y[k], p.n_z[k]};
+    const double mtw0 = p.m_tw[k];
+    // a pair apart starts from zero history; the moments only where the law updates them
+    SpatialHistory h;
+    h.fs = {c ? fs0.x : 0.0, c ? fs0.y : 0.0, c ? fs0.z : 0.0};
+    h.mb = {0.0, 0.0, 0.0};
+    if (kRolling) h.mb = {c ? mb0.x : 0.0, c ? mb0.y : 0.0, c ? mb0.z : 0.0};
+    h.mtw = kTwisting && c ? mtw0 : 0.0;
+    h.np = {c ? np0.x : 0.0, c ? np0.y : 0.0, c ? np0.z : 0.0};
+    SpatialForces o;
+    const double fnk = spatial_contact<kRolling, kTwisting, Selects>(
+        lp, lp.tan_mu, p.kn[k], {dx * inv, dy * inv, dz * inv}, U, ra, rb,
+        {blk.dvx[q], blk.dvy[q], blk.dvz[q]}, {blk.wax[q], blk.way[q], blk.waz[q]},
+        {blk.wbx[q], blk.wby[q], blk.wbz[q]}, dt, h, o);
+    p.fn[k] = c ? fnk : 0.0;
+    // a pair apart has zero history, as in the per-pair loop; without rolling resistance (or
+    // twisting) the moments are left as they are while in contact (a state may come from a
+    // model with them)
+    p.fs_x[k] = c ? h.fs.x : 0.0; p.fs_y[k] = c ? h.fs.y : 0.0; p.fs_z[k] = c ? h.fs.z : 0.0;
+    p.m_x[k] = c ? (kRolling ? h.mb.x : mb0.x) : 0.0;
+    p.m_y[k] = c ? (kRolling ? h.mb.y : mb0.y) : 0.0;
+    p.m_z[k] = c ? (kRolling ? h.mb.z : mb0.z) : 0.0;
+    p.m_tw[k] = c ? (kTwisting ? h.mtw : mtw0) : 0.0;
+    p.n_x[k] = c ? h.np.x : 0.0; p.n_y[k] = c ? h.np.y : 0.0; p.n_z[k] = c ? h.np.z : 0.0;
+    p.f_x[k] = c ? o.f.x : 0.0; p.f_y[k] = c ? o.f.y : 0.0; p.f_z[k] = c ? o.f.z : 0.0;
+    p.ti_x[k] = c ? o.ta.x : 0.0; p.ti_y[k] = c ? o.ta.y : 0.0; p.ti_z[k] = c ? o.ta.z : 0.0;
+    p.tj_x[k] = c ? o.tb.x : 0.0; p.tj_y[k] = c ? o.tb.y : 0.0; p.tj_z[k] = c ? o.tb.z : 0.0;
+    ratio = U * p.inv_rmin[k];
+    return c;
+  }
+};
+
+// Stage 2a with the vectorised loops, for the pairs [k0, k1): per block of pairs, the grains'
+// data copied (Pair::Block), then Pair::eval of every pair of the block in a loop without
+// branches, which the compiler vectorises. The results are stored per pair and added to the
+// grains afterwards, in pair order (gather_pair_sums). Pair::kMinRadius is eq. 6's radius as a
+// constant, and the twisting moment a template parameter: a flag read inside the loop keeps the
+// compiler from vectorising it. Pair::eval is a function of its own, always inlined, so that the
+// loop holds no local aggregate (OpenMP gives each addressable local of a simd loop a per-lane
+// array, and an aggregate's copies into such arrays do not vectorise).
+template <class Pair>
+void vectorised_pair_pass(const StepParams prm, const GrainArrays g, const PairArrays p,
+                          std::size_t k0, std::size_t k1, StepSums& sums) {
+  using Block = typename Pair::Block;
+  LawParams lp = prm.law;
+  lp.rolling_min_radius = Pair::kMinRadius;
+  const double dt = prm.dt;
+  double mo = sums.overlap;
+  int64_t nc = 0;
+  alignas(64) Block blk;
+  for (std::size_t kb = k0; kb < k1; kb += Block::kSize) {
+    const std::size_t nb = std::min(Block::kSize, k1 - kb);
+    blk.fill(nb, p.i + kb, p.j + kb, g);
+    // no pair writes what another reads; the max and the count are the only reductions
+#pragma omp simd reduction(max : mo) reduction(+ : nc)
+    for (std::size_t q = 0; q < nb; ++q) {
+      double ratio;
+      nc += Pair::eval(lp, dt, p, blk, q, kb + q, ratio);
+      mo = std::max(mo, ratio);
+    }
+  }
+  sums.overlap = mo;
+  sums.contacts += nc;
+}
+
+// The vectorised pass of the step's variant for the pairs [k0, k1), for the law's switches
+// (eq. 6's radius, twisting) known only at run time.
+template <class V>
+void pair_pass(const StepViews& v, std::size_t k0, std::size_t k1, StepSums& sums) {
+  constexpr bool kR = V::kRolling;
+  const LawParams& lp = v.prm.law;
+  if constexpr (V::kPlanar) {
+    auto pass = lp.rolling_min_radius ? &vectorised_pair_pass<PlanarPassPair<kR, true>>
+                                      : &vectorised_pair_pass<PlanarPassPair<kR, false>>;
+    pass(v.prm, v.g, v.p, k0, k1, sums);
+  } else {
+    auto pass = lp.rolling_min_radius
+                    ? (lp.twisting ? &vectorised_pair_pass<SpatialPassPair<kR, true, true>>
+                                   : &vectorised_pair_pass<SpatialPassPair<kR, true, false>>)
+                    : (lp.twisting ? &vectorised_pair_pass<SpatialPassPair<kR, false, true>>
+                                   : &vectorised_pair_pass<SpatialPassPair<kR, false, false>>);
+    pass(v.prm, v.g, v.p, k0, k1, sums);
+  }
+}
+
+// The general law with branches (the per-pair loops and the 3D wall contacts), with the
+// twisting moment as the model chose it.
+template <bool kRolling>
+inline double spatial_contact_branches(const LawParams& lp, double tan_mu, double kn,
+                                       const Vec3& n, double U, double ra, double rb,
+                                       const Vec3& dv, const Vec3& wa, const Vec3& wb, double dt,
+                                       SpatialHistory& h, SpatialForces& o) {
+  if (kRolling && lp.twisting)
+    return spatial_contact<kRolling, true, Branches>(lp, tan_mu, kn, n, U, ra, rb, dv, wa, wb, dt, h, o);
+  return spatial_contact<kRolling, false, Branches>(lp, tan_mu, kn, n, U, ra, rb, dv, wa, wb, dt, h, o);
+}
+
+// The per-pair loop's law for pair k (a = i, b = j): the history updated and the force on b
+// stored; false when the grains are apart (no force, history lost: no tension, eq. 1). The
+// force on b and the torques on a and b are left in o (in the layer: f.x, f.y, ta.z, tb.z); a
+// crossing pair (kStore) also stores its torques for the other thread.
+template <class V, bool kStore>
+bool pair_contact(const StepViews& v, std::size_t k, SpatialForces& o, StepSums& sums) {
+  const GrainArrays& g = v.g;
+  const PairArrays& p = v.p;
+  const LawParams& lp = v.prm.law;
+  const uint32_t a = p.i[k], b = p.j[k];
+  const double ra = g.radius[a], rb = g.radius[b];
+  const double dx = g.x[b] - g.x[a], dy = g.y[b] - g.y[a];
+  const double dz = V::kPlanar ? 0.0 : g.z[b] - g.z[a];
+  const double d2 = dx * dx + dy * dy + dz * dz;
+  const double rs = ra + rb;
+  // touching when the overlap U = rs - d is positive (eq. 1), d < rs, as in the vectorised
+  // passes (not d2 < rs^2: sqrt(d2) may round to rs then, a "contact" of zero overlap and no
+  // force). The test on the squares spares most pairs apart the square root: above
+  // rs^2 (1 + 1e-15) the rounded root cannot fall below rs. A NaN distance is apart (the
+  // grain's own NaN is the stability guard's).
+  const double d = d2 >= rs * rs * kApartSquares ? rs : std::sqrt(d2);
+  if (!(d < rs)) {
+    // fn == 0 means the pair was already apart (its history is zero): nothing to reset
+    if (p.fn[k] == 0) return false;
+    p.clear(k);
+    if (kStore) p.ti_x[k] = p.ti_y[k] = p.ti_z[k] = p.tj_x[k] = p.tj_y[k] = p.tj_z[k] = 0;
+    return false;
+  }
+  const double inv = 1.0 / d;
+  const double U = rs - d;
+  sums.overlap = std::max(sums.overlap, U * p.inv_rmin[k]);
+  ++sums.contacts;
+  const double dt = v.prm.dt;
+  if constexpr (V::kPlanar) {
+    p.fn[k] = planar_contact_kn<V::kRolling>(lp, lp.tan_mu, p.kn[k], dx * inv, dy * inv, U, ra, rb,
+                                             g.vx[b] - g.vx[a], g.vy[b] - g.vy[a], g.wz[a],
+                                             g.wz[b], dt, p.fs_x[k], p.m_z[k], o.f.x, o.f.y,
+                                             o.ta.z, o.tb.z);
+    p.f_x[k] = o.f.x; p.f_y[k] = o.f.y;
+    if (kStore) { p.ti_z[k] = o.ta.z; p.tj_z[k] = o.tb.z; }
+  } else {
+    SpatialHistory h{{p.fs_x[k], p.fs_y[k], p.fs_z[k]}, {p.m_x[k], p.m_y[k], p.m_z[k]}, p.m_tw[k],
+                     {p.n_x[k], p.n_y[k], p.n_z[k]}};
+    p.fn[k] = spatial_contact_branches<V::kRolling>(
+        lp, lp.tan_mu, p.kn[k], {dx * inv, dy * inv, dz * inv}, U, ra, rb,
+        {g.vx[b] - g.vx[a], g.vy[b] - g.vy[a], g.vz[b] - g.vz[a]}, {g.wx[a], g.wy[a], g.wz[a]},
+        {g.wx[b], g.wy[b], g.wz[b]}, dt, h, o);
+    p.fs_x[k] = h.fs.x; p.fs_y[k] = h.fs.y; p.fs_z[k] = h.fs.z;
+    p.m_x[k] = h.mb.x; p.m_y[k] = h.mb.y; p.m_z[k] = h.mb.z; p.m_tw[k] = h.mtw;
+    p.n_x[k] = h.np.x; p.n_y[k] = h.np.y; p.n_z[k] = h.np.z;
+    p.f_x[k] = o.f.x; p.f_y[k] = o.f.y; p.f_z[k] = o.f.z;
+    if (kStore) {
+      p.ti_x[k] = o.ta.x; p.ti_y[k] = o.ta.y; p.ti_z[k] = o.ta.z;
+      p.tj_x[k] = o.tb.x; p.tj_y[k] = o.tb.y; p.tj_z[k] = o.tb.z;
+    }
+  }
+  return true;
+}
+
+// A pair's force and torques added to grain a (as i: -f, ta) or b (as j: +f, tb).
+template <bool kPlanar>
+inline void add_to_i(const GrainArrays& g, uint32_t a, const SpatialForces& o) {
+  g.fx[a] -= o.f.x; g.fy[a] -= o.f.y; g.tz[a] += o.ta.z;
+  if (!kPlanar) { g.fz[a] -= o.f.z; g.tx[a] += o.ta.x; g.ty[a] += o.ta.y; }
+}
+template <bool kPlanar>
+inline void add_to_j(const GrainArrays& g, uint32_t b, const SpatialForces& o) {
+  g.fx[b] += o.f.x; g.fy[b] += o.f.y; g.tz[b] += o.tb.z;
+  if (!kPlanar) { g.fz[b] += o.f.z; g.tx[b] += o.tb.x; g.ty[b] += o.tb.y; }
+}
+
+// A crossing pair's force on j and torques, as crossing_pairs stored them.
+template <bool kPlanar>
+inline SpatialForces stored_forces(const PairArrays& p, uint32_t k) {
+  SpatialForces o;
+  o.f = {p.f_x[k], p.f_y[k], kPlanar ? 0.0 : p.f_z[k]};
+  o.ta = {kPlanar ? 0.0 : p.ti_x[k], kPlanar ? 0.0 : p.ti_y[k], p.ti_z[k]};
+  o.tb = {kPlanar ? 0.0 : p.tj_x[k], kPlanar ? 0.0 : p.tj_y[k], p.tj_z[k]};
+  return o;
+}
+
+// Stage 2a of the per-pair loop: the crossing pairs of range t (j in a later range), computed
+// and stored with their torques, for j's thread to collect after the barrier.
+template <class V>
+void crossing_pairs(const StepViews v, int t, StepSums& sums) {
+  StepSums acc = sums;
+  for (uint32_t c = v.p.cross_off[t]; c < v.p.cross_off[t + 1]; ++c) {
+    SpatialForces o;
+    pair_contact<V, true>(v, v.p.cross[c], o, acc);
+  }
+  sums = acc;
+}
+
+// Stage 2b of the per-pair loop for range t: the sums of its grains from zero, first the
+// crossing pairs into them (smaller pair indices), then its own pairs in order.
+template <class V>
+void pair_loop(const StepViews v, int t, StepSums& sums) {
+  constexpr bool kPlanar = V::kPlanar;
+  const GrainArrays& g = v.g;
+  const PairArrays& p = v.p;
+  const uint32_t g0 = p.part_grain[t], g1 = p.part_grain[t + 1];
+  std::fill(g.fx + g0, g.fx + g1, 0.0);
+  std::fill(g.fy + g0, g.fy + g1, 0.0);
+  std::fill(g.tz + g0, g.tz + g1, 0.0);
+  if (!kPlanar) {
+    std::fill(g.fz + g0, g.fz + g1, 0.0);
+    std::fill(g.tx + g0, g.tx + g1, 0.0);
+    std::fill(g.ty + g0, g.ty + g1, 0.0);
+  }
+  StepSums acc = sums;
+  if (v.ranges > 1) {
+    for (uint32_t i = g0; i < g1; ++i)
+      for (uint32_t e = p.cross_in_off[i]; e < p.cross_in_off[i + 1]; ++e) {
+        const uint32_t k = p.cross_in[e];
+        if (p.fn[k] == 0) continue;
+        add_to_j<kPlanar>(g, i, stored_forces<kPlanar>(p, k));
+      }
+  }
+  for (uint32_t k = p.part_pair[t]; k < p.part_pair[t + 1]; ++k) {
+    if (p.j[k] >= g1) {  // crossing: computed in stage 2a, i's share
+      if (p.fn[k] == 0) continue;
+      add_to_i<kPlanar>(g, p.i[k], stored_forces<kPlanar>(p, k));
+      continue;
+    }
+    SpatialForces o;
+    if (!pair_contact<V, false>(v, k, o, acc)) continue;
+    add_to_i<kPlanar>(g, p.i[k], o);
+    add_to_j<kPlanar>(g, p.j[k], o);
+  }
+  sums = acc;
+}
+
+// Stage 2b with the vectorised loops for range t: each of its grains' sums of the pass's forces
+// and torques (in the layer fx, fy and tz only), gathered in pair order: first the pairs into it
+// as j (smaller pair indices, from smaller i, in this range or another), then its own pairs as
+// i (consecutive). The additions and their order are those of pair_loop, so the result is the
+// same to the bit, without a store to another grain per pair (whose reload waited on the store).
+template <class V>
+void gather_pair_sums(const StepViews v, int t) {
+  const GrainArrays& g = v.g;
+  const PairArrays& p = v.p;
+  const uint32_t g0 = p.part_grain[t], g1 = p.part_grain[t + 1];
+  const uint32_t k1 = p.part_pair[t + 1];
+  uint32_t k = p.part_pair[t];
+  for (uint32_t i = g0; i < g1; ++i) {
+    double fx = 0, fy = 0, fz = 0, tx = 0, ty = 0, tz = 0;
+    for (uint32_t e = p.in_off[i]; e < p.in_off[i + 1]; ++e) {
+      const uint32_t q = p.in_k[e];
+      fx += p.f_x[q]; fy += p.f_y[q]; tz += p.tj_z[q];
+      if constexpr (!V::kPlanar) { fz += p.f_z[q]; tx += p.tj_x[q]; ty += p.tj_y[q]; }
+    }
+    for (; k < k1 && p.i[k] == i; ++k) {
+      fx -= p.f_x[k]; fy -= p.f_y[k]; tz += p.ti_z[k];
+      if constexpr (!V::kPlanar) { fz -= p.f_z[k]; tx += p.ti_x[k]; ty += p.ti_y[k]; }
+    }
+    g.fx[i] = fx; g.fy[i] = fy; g.tz[i] = tz;
+    if constexpr (!V::kPlanar) { g.fz[i] = fz; g.tx[i] = tx; g.ty[i] = ty; }
+  }
+}
+
+}  // namespace dem
