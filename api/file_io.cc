@@ -7,6 +7,7 @@
 
 #include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 
@@ -33,7 +34,11 @@ bool write_atomic(const std::string& path, const std::string& data, bool sync) {
   ok = std::fflush(f) == 0 && ok;
   if (sync) ok = fsync(fileno(f)) == 0 && ok;
   ok = std::fclose(f) == 0 && ok;
-  return ok && std::rename(tmp.c_str(), path.c_str()) == 0;
+  if (!ok) {
+    std::remove(tmp.c_str());
+    return false;
+  }
+  return std::rename(tmp.c_str(), path.c_str()) == 0;
 }
 
 bool read_file(const std::string& path, std::string* out) {
@@ -41,6 +46,7 @@ bool read_file(const std::string& path, std::string* out) {
   if (!in) return false;
   std::ostringstream ss;
   ss << in.rdbuf();
+  if (in.bad()) return false;
   *out = ss.str();
   return true;
 }
@@ -53,6 +59,94 @@ void sync_file_system(const std::string& dir) {
   } else {
     ::sync();
   }
+}
+
+namespace {
+
+void set_err(std::string* err, const std::string& msg) {
+  if (err) *err = msg;
+}
+
+std::string too_large(const std::string& path, std::uint64_t size, std::uint64_t max_bytes) {
+  return path + ": " + std::to_string(size) + " bytes, more than the " +
+         std::to_string(max_bytes) + " bytes a packing may have";
+}
+
+bool check_stat(const std::string& path, const struct stat& st, std::uint64_t max_bytes,
+                std::string* err) {
+  if (!S_ISREG(st.st_mode)) {
+    set_err(err, path + ": not a regular file");
+    return false;
+  }
+  if (static_cast<std::uint64_t>(st.st_size) > max_bytes) {
+    set_err(err, too_large(path, static_cast<std::uint64_t>(st.st_size), max_bytes));
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+bool check_regular_file(const std::string& path, std::uint64_t max_bytes, std::string* err) {
+  struct stat st {};
+  if (stat(path.c_str(), &st) != 0) {
+    set_err(err, path + ": " + std::strerror(errno));
+    return false;
+  }
+  return check_stat(path, st, max_bytes, err);
+}
+
+bool read_regular_file(const std::string& path, std::uint64_t max_bytes, std::string* out,
+                       std::string* err) {
+  // O_NONBLOCK: opening a FIFO with no writer, or a device, returns at once instead of waiting;
+  // the fstat below then refuses anything but a regular file (on which O_NONBLOCK is a no-op).
+  int fd = open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK | O_NOCTTY);
+  if (fd < 0) {
+    set_err(err, path + ": " + (errno == ELOOP ? std::string("a symbolic link")
+                                               : std::string(std::strerror(errno))));
+    return false;
+  }
+  struct stat st {};
+  bool ok = fstat(fd, &st) == 0;
+  if (!ok) set_err(err, path + ": " + std::strerror(errno));
+  ok = ok && check_stat(path, st, max_bytes, err);
+  std::string data;
+  if (ok) {
+    // Read to the end but never past the cap: a file that grows while it is read is cut off
+    // with an error, not followed.
+    data.reserve(static_cast<std::size_t>(st.st_size));
+    char buf[65536];
+    for (;;) {
+      ssize_t n = read(fd, buf, sizeof buf);
+      if (n < 0) {
+        if (errno == EINTR) continue;
+        set_err(err, path + ": read error: " + std::strerror(errno));
+        ok = false;
+        break;
+      }
+      if (n == 0) break;
+      if (data.size() + static_cast<std::size_t>(n) > max_bytes) {
+        set_err(err, too_large(path, data.size() + static_cast<std::size_t>(n), max_bytes));
+        ok = false;
+        break;
+      }
+      data.append(buf, static_cast<std::size_t>(n));
+    }
+  }
+  close(fd);
+  if (ok) *out = std::move(data);
+  return ok;
+}
+
+std::string fnv1a_hex(const std::string& bytes) {
+  unsigned long long h = 14695981039346656037ULL;  // the 64-bit offset basis
+  for (unsigned char c : bytes) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", h);
+  return buf;
 }
 
 }  // namespace api

@@ -22,6 +22,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "api/packing_source.h"
+
 namespace api {
 
 struct RunOptions {
@@ -30,6 +32,7 @@ struct RunOptions {
   bool resume = false;           // continue from out_dir/checkpoint.bin when present
   double checkpoint_interval_s = 30;  // wall-clock seconds between checkpoints (0 = never)
   const std::atomic<bool>* cancel = nullptr;  // set to true to stop within about a second
+  PackingAccess packing;         // which files params.packing may name (packing_source.h)
 };
 
 // Progress event, called from the running thread about every 0.25 s of wall time:

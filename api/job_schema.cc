@@ -139,8 +139,10 @@ std::vector<Field> earth_pressure_fields() {
       {"/params/settle_max_time", Type::kNumber, 2.0, 0, 100, true, false, "s",
        "simulated time limit of settling", {}},
       {"/params/packing", Type::kString, "", 0, 0, false, false, "-",
-       "start from grains in a CSV (x,y,z,r) or a demd HDF5 result (its last frame) instead of "
-       "generating", {}},
+       "start from given grains instead of generating: \"upload:ID\" (a CSV x,y,z,r uploaded "
+       "with POST /api/v1/packings; dem submit uploads a local file itself), \"job:ID\" (an "
+       "earlier job's settled packing), or a path: on the daemon only inside its --packing-dir; "
+       "with dem run a local CSV or demd HDF5 result (its last frame)", {}},
   };
   for (auto& m : material_fields()) f.push_back(m);
   return f;

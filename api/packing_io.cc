@@ -9,10 +9,12 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <sstream>
 
+#include "api/file_io.h"
 #include "api/result_file.h"
 #include "core/frame.h"
 
@@ -49,7 +51,7 @@ std::string unquote(const std::string& s) {
 }
 
 // Shortened for messages.
-std::string show(const std::string& s) {
+std::string quoted(const std::string& s) {
   std::string t = s.size() > 40 ? s.substr(0, 40) + "..." : s;
   std::string out;
   for (char c : t) out += (static_cast<unsigned char>(c) < 0x20) ? '?' : c;
@@ -81,20 +83,43 @@ int column_of(const std::string& name) {
 
 }  // namespace
 
-bool read_packing_csv(const std::string& path, Packing* packing, std::string* err) {
-  try {
+bool read_packing_csv(const std::string& path, Packing* packing, std::string* err,
+                      const PackingReadOptions& options) {
+  std::string text;
+  if (options.regular_only) {
+    if (!read_regular_file(path, options.max_bytes, &text, err)) return false;
+  } else {
+    // Local paths as the CLI's user gives them (a pipe from a process substitution works), still
+    // never more than max_bytes.
     std::ifstream in(path, std::ios::binary);
     if (!in) {
       set_err(err, path + ": cannot open: " + std::strerror(errno));
       return false;
     }
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    std::string text = ss.str();
+    char buf[65536];
+    while (in.read(buf, sizeof buf) || in.gcount() > 0) {
+      if (text.size() + static_cast<std::size_t>(in.gcount()) > options.max_bytes) {
+        set_err(err, path + ": more than the " + std::to_string(options.max_bytes) +
+                         " bytes a packing may have");
+        return false;
+      }
+      text.append(buf, static_cast<std::size_t>(in.gcount()));
+    }
     if (in.bad()) {
       set_err(err, path + ": read error");
       return false;
     }
+  }
+  return parse_packing_csv(text, path, packing, err, options.quote_content);
+}
+
+bool parse_packing_csv(std::string text, const std::string& path, Packing* packing,
+                       std::string* err, bool quote_content) {
+  // what a message may show of a field: the text itself, or where it stands only
+  auto show = [quote_content](const std::string& s) {
+    return quote_content ? quoted(s) : std::string("the value");
+  };
+  try {
     if (text.compare(0, 3, "\xEF\xBB\xBF") == 0) text.erase(0, 3);
     if (text.find('\0') != std::string::npos) {
       set_err(err, path + ": not a text file (contains NUL bytes)");
@@ -118,7 +143,8 @@ bool read_packing_csv(const std::string& path, Packing* packing, std::string* er
         double dummy;
         if (parse_double(f[0], &dummy) == Num::kOk) {
           set_err(err, where(line_no) + "no header line: the first line must name the columns " +
-                           "x,y,z,r (any order), found " + show(t));
+                           "x,y,z,r (any order)" +
+                           (quote_content ? ", found " + quoted(t) : std::string()));
           return false;
         }
         for (std::size_t k = 0; k < f.size(); ++k) {
@@ -130,7 +156,8 @@ bool read_packing_csv(const std::string& path, Packing* packing, std::string* er
           }
           int c = column_of(name);
           if (c < 0) {
-            set_err(err, where(line_no) + "unknown column " + show(name) +
+            set_err(err, where(line_no) + "unknown column " +
+                             (quote_content ? quoted(name) : "in field " + std::to_string(k + 1)) +
                              " in header; the columns are x,y,z,r");
             return false;
           }
@@ -213,8 +240,11 @@ bool read_packing_csv(const std::string& path, Packing* packing, std::string* er
 }
 
 bool read_packing_h5(const std::string& path, Packing* packing, std::string* err,
-                     int frame_index) {
+                     int frame_index, const PackingReadOptions& options) {
   try {
+    // HDF5 reads only the frame it needs, so a result file has no size cap; it must still be a
+    // regular file when the request is untrusted (HDF5 would block on a FIFO)
+    if (options.regular_only && !check_regular_file(path, UINT64_MAX, err)) return false;
     dem::Frame f;
     if (!read_frame(path, frame_index, &f, err)) return false;
     if (f.size() == 0) {
@@ -238,36 +268,29 @@ bool is_result_file(const std::string& path) {
   return path.size() > 3 && path.compare(path.size() - 3, 3, ".h5") == 0;
 }
 
-bool read_packing(const std::string& path, Packing* packing, std::string* err, int h5_frame_index) {
-  return is_result_file(path) ? read_packing_h5(path, packing, err, h5_frame_index)
-                              : read_packing_csv(path, packing, err);
+bool read_packing(const std::string& path, Packing* packing, std::string* err, int h5_frame_index,
+                  const PackingReadOptions& options) {
+  return is_result_file(path) ? read_packing_h5(path, packing, err, h5_frame_index, options)
+                              : read_packing_csv(path, packing, err, options);
 }
 
-bool write_packing_csv(const std::string& path, const Packing& p, std::string* err) {
+bool packing_csv_text(const Packing& p, std::string* text, std::string* err) {
   const std::size_t n = p.x.size();
   if (p.y.size() != n || p.z.size() != n || p.r.size() != n) {
-    set_err(err, "write_packing_csv: x, y, z, r have " + std::to_string(n) + ", " +
+    set_err(err, "packing CSV: x, y, z, r have " + std::to_string(n) + ", " +
                      std::to_string(p.y.size()) + ", " + std::to_string(p.z.size()) + ", " +
                      std::to_string(p.r.size()) + " values");
     return false;
   }
+  std::string out = "x,y,z,r\n";
+  out.reserve(out.size() + n * 80);
   for (std::size_t k = 0; k < n; ++k) {
     if (!(std::isfinite(p.x[k]) && std::isfinite(p.y[k]) && std::isfinite(p.z[k]) &&
           std::isfinite(p.r[k]) && p.r[k] > 0)) {
-      set_err(err, "write_packing_csv: grain " + std::to_string(k) +
+      set_err(err, "packing CSV: grain " + std::to_string(k) +
                        " has a non-finite value or a radius <= 0");
       return false;
     }
-  }
-  const std::string tmp = path + ".tmp";
-  FILE* fp = std::fopen(tmp.c_str(), "wb");
-  if (!fp) {
-    set_err(err, "cannot create " + tmp + ": " + std::strerror(errno));
-    return false;
-  }
-  bool good = std::fputs("x,y,z,r\n", fp) >= 0;
-  for (std::size_t k = 0; k < n && good; ++k)
-  {
     // std::to_chars: shortest text that reads back to the same double, independent of locale.
     char buf[128];
     char* q = buf;
@@ -276,22 +299,17 @@ bool write_packing_csv(const std::string& path, const Packing& p, std::string* e
       q = std::to_chars(q, buf + sizeof buf, v[c]).ptr;
       *q++ = c < 3 ? ',' : '\n';
     }
-    good = std::fwrite(buf, 1, static_cast<std::size_t>(q - buf), fp) ==
-           static_cast<std::size_t>(q - buf);
+    out.append(buf, static_cast<std::size_t>(q - buf));
   }
-  good = std::fflush(fp) == 0 && good;
-  good = ::fsync(fileno(fp)) == 0 && good;
-  int e = errno;
-  good = std::fclose(fp) == 0 && good;
-  if (!good) {
-    std::remove(tmp.c_str());
-    set_err(err, "cannot write " + tmp + ": " + std::strerror(e));
-    return false;
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    e = errno;
-    std::remove(tmp.c_str());
-    set_err(err, "cannot rename " + tmp + " to " + path + ": " + std::strerror(e));
+  *text = std::move(out);
+  return true;
+}
+
+bool write_packing_csv(const std::string& path, const Packing& p, std::string* err) {
+  std::string text;
+  if (!packing_csv_text(p, &text, err)) return false;
+  if (!write_atomic(path, text)) {
+    set_err(err, "cannot write " + path + ": " + std::strerror(errno));
     return false;
   }
   return true;

@@ -246,7 +246,7 @@ RunResult RunLoop::run() {
     }
   }
   write_atomic(opt_.out_dir + "/job.json", job_.dump(2));
-  std::string err = driver_->build(job_);
+  std::string err = driver_->build(job_, opt_.packing);
   if (!err.empty()) { res.error = err; return res; }
   series_ = std::make_unique<Series>(driver_->columns());
   choose_threads();

@@ -14,7 +14,7 @@ using nlohmann::json;
 
 class BoxSettleDriver : public SceneDriver {
  public:
-  std::string build(const json& job) override;
+  std::string build(const json& job, const PackingAccess& packing) override;
   dem::State& state() override { return state_; }
   const dem::Model& model() const override { return model_; }
   void set_threads(int threads) override { model_.numerics.threads = threads; }
@@ -50,7 +50,7 @@ class BoxSettleDriver : public SceneDriver {
   dem::Rect region_;              // the box [m]
 };
 
-std::string BoxSettleDriver::build(const json& job) {
+std::string BoxSettleDriver::build(const json& job, const PackingAccess& /*packing*/) {
   const json& p = job["params"];
   series_every_ = job["output"]["series_every"];
   dem::Model m;

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "api/frame_output.h"
+#include "api/packing_source.h"
 #include "core/analysis_grid.h"
 #include "core/model.h"
 #include "core/state.h"
@@ -37,7 +38,8 @@ class SceneDriver {
   virtual ~SceneDriver() = default;
 
   // Builds the scene's models and initial state from the normalised job; "" or the error.
-  virtual std::string build(const nlohmann::json& job) = 0;
+  // `packing` says which files the job's given grains may come from (packing_source.h).
+  virtual std::string build(const nlohmann::json& job, const PackingAccess& packing) = 0;
   // The state the engine steps, and the scene's main model (its grains are the run's particles).
   virtual dem::State& state() = 0;
   virtual const dem::Model& model() const = 0;

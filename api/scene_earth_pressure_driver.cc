@@ -26,7 +26,7 @@ constexpr double kResidualFrom = 0.10, kResidualTo = 0.15;
 
 class EarthPressureDriver : public SceneDriver {
  public:
-  std::string build(const json& job) override;
+  std::string build(const json& job, const PackingAccess& packing) override;
   dem::State& state() override { return S_.state; }
   const dem::Model& model() const override { return S_.push; }
   void set_threads(int threads) override {
@@ -112,7 +112,7 @@ class EarthPressureDriver : public SceneDriver {
   std::vector<double> trim_x_, trim_y_, trim_z_, trim_r_;  // grains kept by the trim [m]
 };
 
-std::string EarthPressureDriver::build(const json& job) {
+std::string EarthPressureDriver::build(const json& job, const PackingAccess& access) {
   params_ = job["params"];
   output_ = job["output"];
   const json& p = params_;
@@ -140,10 +140,12 @@ std::string EarthPressureDriver::build(const json& job) {
   const std::string packing = p["packing"];
   if (!packing.empty()) {
     Packing pk;
-    std::string err;
-    // a result file gives its last frame: the body where that run ended
-    if (!read_packing(packing, &pk, &err, -1)) return "params.packing: " + err;
-    if (is_result_file(packing) && ep.side_walls_depth > 0)
+    PackingSource src;
+    // which files a job may read: packing_source.h (the CLI reads local paths; the daemon its
+    // uploads, earlier jobs' results and its import folder only)
+    const std::string err = load_packing(packing, access, &pk, &src);
+    if (!err.empty()) return "params.packing: " + err;
+    if (src.result_file && ep.side_walls_depth > 0)
       return "params.packing: a result file holds the grains' x and y only; a layer between side "
              "walls needs their z too: give a CSV x,y,z,r";
     ep.given_x = pk.x; ep.given_y = pk.y; ep.given_z = pk.z; ep.given_r = pk.r;

@@ -14,6 +14,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "api/file_io.h"
+#include "api/packing_io.h"
+
 namespace server {
 
 using nlohmann::json;
@@ -62,6 +65,7 @@ void SseParser::line(const std::string& l) {
 
 std::string client_usage() {
   return "  dem submit JOB.json [--priority P] [--idempotency-key K]   prints the job id\n"
+         "                           (a params.packing file on this machine is uploaded first)\n"
          "  dem status ID            the job as JSON\n"
          "  dem watch ID             progress on stderr, the summary JSON on stdout at the end\n"
          "  dem cancel ID\n"
@@ -239,6 +243,37 @@ int download(Conn& c, const std::string& path, const fs::path& dest) {
   return 0;
 }
 
+// When `ref` is a file on this machine (not "upload:ID" or "job:ID"), uploads it as a packing
+// (a result file's last frame as CSV) and sets *id to its upload reference; 0, or the exit
+// status of a failure. A ref that is no local file is left to the daemon (a path inside its
+// --packing-dir).
+int upload_local_packing(Conn& c, const std::string& ref, std::string* id) {
+  id->clear();
+  std::error_code ec;
+  if (ref.empty() || ref.rfind("upload:", 0) == 0 || ref.rfind("job:", 0) == 0 ||
+      !fs::is_regular_file(ref, ec))
+    return 0;
+  std::string csv, err;
+  if (api::is_result_file(ref)) {
+    api::Packing p;
+    if (!api::read_packing(ref, &p, &err, -1) || !api::packing_csv_text(p, &csv, &err)) {
+      std::fprintf(stderr, "dem: params.packing: %s\n", err.c_str());
+      return 2;
+    }
+  } else if (!api::read_file(ref, &csv)) {
+    std::fprintf(stderr, "dem: cannot read the packing %s\n", ref.c_str());
+    return 2;
+  }
+  auto res = c.cli->Post("/api/v1/packings", csv, "text/csv");
+  if (!res || (res->status != 201 && res->status != 200))
+    return report(res, "upload of the packing " + ref, c.opt);
+  json info = json::parse(res->body, nullptr, false);
+  *id = info.value("id", "");
+  std::fprintf(stderr, "dem: packing %s uploaded as %s (%lld grains)\n", ref.c_str(), id->c_str(),
+               info.value("grains", 0LL));
+  return 0;
+}
+
 }  // namespace
 
 int run_client_command(const std::string& cmd, std::vector<std::string> args) {
@@ -285,15 +320,24 @@ int run_client_command(const std::string& cmd, std::vector<std::string> args) {
     std::stringstream ss;
     ss << f.rdbuf();
     std::string body = ss.str();
-    if (has_prio) {
-      json j = json::parse(body, nullptr, false);
-      if (j.is_object()) {
-        try {
-          j["priority"] = std::stoi(prio);
-        } catch (...) {
-          std::fprintf(stderr, "dem: --priority needs an integer\n");
-          return 2;
-        }
+    json j = json::parse(body, nullptr, false);
+    if (has_prio && j.is_object()) {
+      try {
+        j["priority"] = std::stoi(prio);
+      } catch (...) {
+        std::fprintf(stderr, "dem: --priority needs an integer\n");
+        return 2;
+      }
+      body = j.dump();
+    }
+    // A local packing file goes up first: the daemon reads no path a client names
+    // (api/packing_source.h), so the job then names the upload.
+    if (j.is_object() && j["params"].is_object() && j["params"]["packing"].is_string()) {
+      std::string id;
+      int rc = upload_local_packing(c, j["params"]["packing"].get<std::string>(), &id);
+      if (rc != 0) return rc;
+      if (!id.empty()) {
+        j["params"]["packing"] = id;
         body = j.dump();
       }
     }
@@ -301,8 +345,8 @@ int run_client_command(const std::string& cmd, std::vector<std::string> args) {
     if (!key.empty()) h.emplace("Idempotency-Key", key);
     auto res = c.cli->Post("/api/v1/jobs", h, body, "application/json");
     if (!res || (res->status != 201 && res->status != 200)) return report(res, "submit", opt);
-    json j = json::parse(res->body, nullptr, false);
-    std::printf("%s\n", j.value("id", "").c_str());
+    json created = json::parse(res->body, nullptr, false);
+    std::printf("%s\n", created.value("id", "").c_str());
     return 0;
   }
   const std::string id = args[0];

@@ -1,16 +1,22 @@
 #include "server/daemon.h"
 
+#include <arpa/inet.h>
+#include <fcntl.h>
 #include <httplib.h>
+#include <sys/file.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "api/job_runner.h"
+#include "server/http_front.h"
 
 namespace server {
 
@@ -19,7 +25,8 @@ namespace fs = std::filesystem;
 std::string daemon_usage() {
   return "usage: demd [--listen HOST:PORT] [--data DIR] [--workers N] [--threads-per-job M]\n"
          "            [--web DIR] [--token-file FILE] [--max-body BYTES] [--max-queue N]\n"
-         "            [--max-particles N] [--job-timeout-s S]\n"
+         "            [--max-particles N] [--job-timeout-s S] [--packing-dir DIR]\n"
+         "            [--max-packing-bytes BYTES] [--max-streams N] [--allow-host NAME]\n"
          "  --listen HOST:PORT   address to serve (default 127.0.0.1:8080; a non-loopback\n"
          "                       address needs --token-file)\n"
          "  --data DIR           job database and job outputs (default ./data)\n"
@@ -30,11 +37,22 @@ std::string daemon_usage() {
          "  --max-body BYTES     largest accepted request body (default 1048576)\n"
          "  --max-queue N        most waiting jobs before submissions get 503 (default 1000)\n"
          "  --max-particles N    largest job accepted (default 2000000)\n"
-         "  --job-timeout-s S    stop and fail a job running longer than S (default 0: none)\n";
+         "  --job-timeout-s S    stop and fail a job running longer than S (default 0: none)\n"
+         "  --packing-dir DIR    a job's params.packing may name a file inside DIR by its\n"
+         "                       relative path (default: none; jobs use uploaded packings,\n"
+         "                       POST /api/v1/packings, or an earlier job's, \"job:ID\")\n"
+         "  --max-packing-bytes BYTES  largest packing CSV uploaded or read (default 67108864)\n"
+         "  --max-streams N      event streams open at once; more get 503 (default 32)\n"
+         "  --allow-host NAME    a host name the daemon answers to besides the loopback\n"
+         "                       names (repeatable; against DNS rebinding, a loopback daemon\n"
+         "                       answers only to localhost, 127.x.x.x and ::1)\n";
 }
 
 bool is_loopback(const std::string& host) {
-  return host == "localhost" || host == "::1" || host == "[::1]" || host.rfind("127.", 0) == 0;
+  if (host == "localhost" || host == "::1" || host == "[::1]") return true;
+  // a dotted IPv4 address in 127.0.0.0/8, parsed whole ("127.0.0.1.example.com" is a name)
+  in_addr a{};
+  return inet_pton(AF_INET, host.c_str(), &a) == 1 && (ntohl(a.s_addr) >> 24) == 127;
 }
 
 namespace {
@@ -98,17 +116,27 @@ std::string parse_daemon_args(int argc, char** argv, DaemonOptions* o) {
     } else if (a == "--web") {
       if (!next(&v)) return "--web needs a folder";
       o->web_dir = v;
+    } else if (a == "--allow-host") {
+      if (!next(&v) || v.empty()) return "--allow-host needs a host name";
+      std::transform(v.begin(), v.end(), v.begin(), [](unsigned char c) { return std::tolower(c); });
+      o->allowed_hosts.push_back(v);
+    } else if (a == "--packing-dir") {
+      if (!next(&v) || v.empty()) return "--packing-dir needs a folder";
+      o->packing_dir = v;
     } else if (a == "--token-file") {
       if (!next(&v)) return "--token-file needs a file";
       o->token_file = v;
     } else if (a == "--workers" || a == "--threads-per-job" || a == "--max-body" ||
-               a == "--max-queue" || a == "--max-particles") {
+               a == "--max-queue" || a == "--max-particles" || a == "--max-packing-bytes" ||
+               a == "--max-streams") {
       if (!next(&v) || !to_ll(v, &n) || n < 1) return a + " needs a positive integer";
       if (a == "--workers") o->workers = static_cast<int>(n);
       if (a == "--threads-per-job") o->threads_per_job = static_cast<int>(n);
       if (a == "--max-body") o->max_body = static_cast<size_t>(n);
       if (a == "--max-queue") o->max_queue = static_cast<size_t>(n);
       if (a == "--max-particles") o->max_particles = n;
+      if (a == "--max-packing-bytes") o->max_packing_bytes = static_cast<size_t>(n);
+      if (a == "--max-streams") o->max_streams = static_cast<int>(n);
     } else if (a == "--job-timeout-s") {
       if (!next(&v) || !to_double(v, &d) || d < 0) return "--job-timeout-s needs seconds >= 0";
       o->job_timeout_s = d;
@@ -125,7 +153,10 @@ Daemon::Daemon(DaemonOptions options, RunFn run) : opt_(std::move(options)), run
   };
 }
 
-Daemon::~Daemon() { stop(); }
+Daemon::~Daemon() {
+  stop();
+  if (lock_fd_ >= 0) close(lock_fd_);  // a start that failed after taking the lock
+}
 
 std::string Daemon::base_url() const {
   std::string host = opt_.host.find(':') != std::string::npos ? "[" + opt_.host + "]" : opt_.host;
@@ -245,6 +276,28 @@ bool Daemon::start(std::string* error) {
   }
   try {
     fs::create_directories(fs::path(opt_.data_dir) / "jobs");
+    // one daemon per data folder: a second would run the same jobs and fight over the database
+    const std::string lock_path = (fs::path(opt_.data_dir) / "demd.lock").string();
+    lock_fd_ = open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (lock_fd_ < 0) {
+      *error = "cannot open " + lock_path + ": " + std::strerror(errno);
+      return false;
+    }
+    if (flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
+      char pid[32] = {0};
+      ssize_t n = pread(lock_fd_, pid, sizeof pid - 1, 0);
+      std::string who = n > 0 ? std::string(pid, static_cast<size_t>(n)) : std::string("?");
+      while (!who.empty() && (who.back() == '\n' || who.back() == ' ')) who.pop_back();
+      *error = "another demd (pid " + who + ") serves the data folder " + opt_.data_dir +
+               "; stop it first, or give this one its own --data";
+      close(lock_fd_);
+      lock_fd_ = -1;
+      return false;
+    }
+    const std::string me = std::to_string(getpid()) + "\n";
+    if (ftruncate(lock_fd_, 0) != 0 || pwrite(lock_fd_, me.data(), me.size(), 0) < 0) {
+      // the lock holds without the pid; only the message to a second daemon is poorer
+    }
     store_ = std::make_unique<JobStore>((fs::path(opt_.data_dir) / "demd.sqlite").string());
   } catch (const std::exception& e) {
     *error = e.what();
@@ -254,7 +307,20 @@ bool Daemon::start(std::string* error) {
       std::chrono::duration_cast<std::chrono::milliseconds>(
           std::chrono::system_clock::now().time_since_epoch()).count() * 1000;
   bus_ = std::make_unique<EventBus>(10000, first_event);
+  api::PackingAccess packing = api::PackingAccess::none();
+  packing.upload_dir = (fs::path(opt_.data_dir) / "packings").string();
+  packing.jobs_dir = (fs::path(opt_.data_dir) / "jobs").string();
+  packing.max_bytes = opt_.max_packing_bytes;
+  if (!opt_.packing_dir.empty()) {
+    std::error_code ec;
+    if (!fs::is_directory(opt_.packing_dir, ec)) {
+      *error = "--packing-dir " + opt_.packing_dir + " is not a folder";
+      return false;
+    }
+    packing.import_dir = fs::absolute(opt_.packing_dir, ec).string();
+  }
   QueueConfig qc;
+  qc.packing = packing;
   qc.data_dir = opt_.data_dir;
   qc.workers = opt_.workers;
   qc.threads_per_job = opt_.threads_per_job;
@@ -267,14 +333,29 @@ bool Daemon::start(std::string* error) {
   ac.token = token;
   ac.max_body = opt_.max_body;
   ac.limits.max_particles = opt_.max_particles;
+  ac.packing = packing;
+  ac.max_streams = opt_.max_streams;
+  if (is_loopback(opt_.host)) {
+    // against DNS rebinding: a page of another site resolved to 127.0.0.1 sends its own name
+    ac.allowed_hosts = {"localhost", "127.0.0.1", "::1"};
+    if (std::find(ac.allowed_hosts.begin(), ac.allowed_hosts.end(), opt_.host) == ac.allowed_hosts.end())
+      ac.allowed_hosts.push_back(opt_.host);
+  }
+  if (!ac.allowed_hosts.empty() || !opt_.allowed_hosts.empty()) {
+    for (const auto& h : opt_.allowed_hosts) ac.allowed_hosts.push_back(h);
+  }
   ac.sse_keepalive = std::chrono::milliseconds(opt_.sse_keepalive_ms);
   api_ = std::make_unique<Api>(ac, *store_, *queue_, *bus_);
 
-  http_ = std::make_unique<httplib::Server>();
   int nthreads = std::max(4, opt_.http_threads);
+  FrontLimits fl;
+  fl.threads = nthreads;
+  // packing uploads may be larger than a job; each route checks its own limit
+  fl.max_body = std::max(opt_.max_body, opt_.max_packing_bytes);
+  fl.header_deadline = std::chrono::milliseconds(opt_.header_deadline_ms);
+  http_ = std::make_unique<GuardedServer>(fl);
   http_->new_task_queue = [nthreads] { return new httplib::ThreadPool(nthreads); };
-  http_->set_payload_max_length(opt_.max_body);
-  http_->set_keep_alive_timeout(1);
+  http_->set_payload_max_length(fl.max_body);
   http_->set_read_timeout(10, 0);
   http_->set_write_timeout(5, 0);
   Api* api = api_.get();
@@ -287,7 +368,7 @@ bool Daemon::start(std::string* error) {
   http_->Patch(".*", handler);
   http_->Delete(".*", handler);
   http_->Options(".*", handler);
-  size_t max_body = opt_.max_body;
+  size_t max_body = std::max(opt_.max_body, opt_.max_packing_bytes);
   // Errors httplib produces itself (body over the limit, unparsable request) get a problem body.
   httplib::Server::HandlerWithResponse on_error = [max_body](const httplib::Request&,
                                                              httplib::Response& res) {
@@ -296,7 +377,7 @@ bool Daemon::start(std::string* error) {
         res.status == 413
             ? problem(413, "body-too-large", "Payload Too Large",
                       "this daemon accepts request bodies of at most " + std::to_string(max_body) +
-                          " bytes (demd --max-body)")
+                          " bytes (demd --max-body for jobs, --max-packing-bytes for packings)")
             : problem(res.status, "", status_title(res.status), "");
     res.set_content(p.body, p.content_type);
     return httplib::Server::HandlerResponse::Handled;
@@ -324,6 +405,10 @@ bool Daemon::start(std::string* error) {
   }
   queue_->start();
   listen_thread_ = std::thread([this] { http_->listen_after_bind(); });
+  // httplib's stop() does nothing before the accept loop runs: a stop right after the start
+  // would leave that loop running and the join in stop() waiting forever
+  for (int i = 0; i < 5000 && !http_->is_running(); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
   started_ = true;
   std::fprintf(stderr, "demd: listening on %s (data %s, %d workers x %d threads%s)\n",
                base_url().c_str(), opt_.data_dir.c_str(), opt_.workers, opt_.threads_per_job,
@@ -338,6 +423,10 @@ void Daemon::stop() {
   http_->stop();     // no new connections; in-flight requests finish
   if (listen_thread_.joinable()) listen_thread_.join();
   queue_->shutdown();  // running jobs checkpoint and go back to "queued"
+  if (lock_fd_ >= 0) {
+    close(lock_fd_);  // releases the data folder's lock
+    lock_fd_ = -1;
+  }
   std::fprintf(stderr, "demd: stopped\n");
 }
 

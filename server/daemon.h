@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "server/event_bus.h"
 #include "server/http_api.h"
@@ -35,11 +36,16 @@ struct DaemonOptions {
   size_t max_queue = 1000;
   long long max_particles = 2'000'000;
   double job_timeout_s = 0;         // 0: none
+  std::string packing_dir;          // folder a job's params.packing path may name (empty: none)
+  size_t max_packing_bytes = 64u << 20;  // largest packing upload or import [bytes]
+  int max_streams = 32;             // event streams open at once
+  std::vector<std::string> allowed_hosts;  // --allow-host, besides the loopback names
   // Not on the command line (tests tune these):
   std::string token;                // used when token_file is empty
   int sse_keepalive_ms = 10000;
   double checkpoint_interval_s = 30;
   int http_threads = 64;
+  int header_deadline_ms = 5000;    // a request's header must arrive whole within this
 };
 
 // Parses demd's arguments (argv[0] is skipped). Returns "" or an error message; "help" for --help.
@@ -84,6 +90,7 @@ class Daemon {
   std::atomic<int> port_{0};
   bool started_ = false;
   bool stopped_ = false;
+  int lock_fd_ = -1;  // DATA/demd.lock, held (flock) while this daemon runs
 };
 
 }  // namespace server

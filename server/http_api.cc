@@ -8,6 +8,7 @@
 #include <sstream>
 #include <thread>
 
+#include "api/file_io.h"
 #include "api/job_schema.h"
 
 namespace server {
@@ -100,18 +101,6 @@ std::vector<std::string> split_path(const std::string& path) {
   return seg;
 }
 
-// FNV-1a, 64 bit: stable across builds and runs (std::hash is not promised to be).
-std::string fnv1a_hex(const std::string& s) {
-  unsigned long long h = 1469598103934665603ULL;
-  for (unsigned char c : s) {
-    h ^= c;
-    h *= 1099511628211ULL;
-  }
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", h);
-  return buf;
-}
-
 bool constant_time_equal(const std::string& a, const std::string& b) {
   if (a.size() != b.size()) return false;
   unsigned char d = 0;
@@ -134,14 +123,6 @@ json errors_json(const std::vector<api::FieldError>& errs) {
   return a;
 }
 
-bool read_file(const fs::path& p, std::string* out) {
-  std::ifstream f(p, std::ios::binary);
-  if (!f) return false;
-  std::ostringstream ss;
-  ss << f.rdbuf();
-  *out = ss.str();
-  return true;
-}
 
 std::string content_type_for(const fs::path& p) {
   static const std::map<std::string, std::string> types = {
@@ -167,12 +148,19 @@ const char* kFieldNames[] = {"rotation", "void_ratio", "particles", "contacts", 
 }  // namespace
 
 Api::Api(ApiConfig config, JobStore& store, JobQueue& queue, EventBus& bus)
-    : config_(std::move(config)), store_(store), queue_(queue), bus_(bus), started_at_(now_unix()) {}
+    : config_(std::move(config)), store_(store), queue_(queue), bus_(bus), started_at_(now_unix()) {
+  if (!config_.packing.upload_dir.empty()) {
+    packings_ = std::make_unique<PackingStore>(config_.packing.upload_dir,
+                                               config_.packing.max_bytes,
+                                               config_.limits.max_particles);
+  }
+}
 
 HttpResponse Api::handle(const HttpRequest& req) {
   ++requests_total_;
   try {
     std::vector<std::string> seg = split_path(req.path);
+    if (HttpResponse refusal; !cross_site_ok(req, &refusal)) return refusal;
     if (!seg.empty() && seg[0] == "api") {
       if (!config_.token.empty()) {
         std::string auth = req.header("Authorization");
@@ -197,6 +185,73 @@ HttpResponse Api::handle(const HttpRequest& req) {
   } catch (const std::exception& e) {
     return problem(500, "", "Internal Server Error", e.what());
   }
+}
+
+namespace {
+
+// The host part of a Host header or an origin's authority: "[::1]:8080" -> "::1", "a:1" -> "a".
+std::string host_name(std::string h) {
+  std::transform(h.begin(), h.end(), h.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (!h.empty() && h.front() == '[') {
+    auto close = h.find(']');
+    return close == std::string::npos ? h : h.substr(1, close - 1);
+  }
+  auto colon = h.rfind(':');
+  return colon == std::string::npos ? h : h.substr(0, colon);
+}
+
+bool is_json_type(std::string t) {
+  t = t.substr(0, t.find(';'));
+  std::transform(t.begin(), t.end(), t.begin(), [](unsigned char c) { return std::tolower(c); });
+  while (!t.empty() && t.back() == ' ') t.pop_back();
+  return t == "application/json" ||
+         (t.rfind("application/", 0) == 0 && t.size() > 5 && t.compare(t.size() - 5, 5, "+json") == 0);
+}
+
+}  // namespace
+
+// DNS rebinding and cross-site requests (a page in the user's browser that posts to the
+// daemon): the Host must name this daemon when allowed_hosts is set, and a write that a browser
+// sends from another origin (Origin or Sec-Fetch-Site says so) is refused. Clients that are not
+// browsers send neither header and are not affected.
+bool Api::cross_site_ok(const HttpRequest& req, HttpResponse* refusal) const {
+  auto allowed = [this](const std::string& name) {
+    return std::find(config_.allowed_hosts.begin(), config_.allowed_hosts.end(), name) !=
+           config_.allowed_hosts.end();
+  };
+  if (!config_.allowed_hosts.empty()) {
+    // no Host at all is no browser's request (each sends one); an HTTP/1.0 tool may omit it
+    const std::string host = host_name(req.header("Host"));
+    if (!host.empty() && !allowed(host)) {
+      *refusal = problem(421, "wrong-host", "Misdirected Request",
+                         "this daemon answers to the host names it listens on (demd --allow-host "
+                         "adds one); the request named \"" + host.substr(0, 100) + "\"");
+      return false;
+    }
+  }
+  const std::string& m = req.method;
+  if (m == "GET" || m == "HEAD" || m == "OPTIONS") return true;
+  const std::string origin = req.header("Origin");
+  if (!origin.empty()) {
+    // "scheme://host[:port]"; "null" (a sandboxed page or a file) is foreign too
+    auto sep = origin.find("://");
+    const std::string name = sep == std::string::npos ? "" : host_name(origin.substr(sep + 3));
+    const bool same = !name.empty() && (config_.allowed_hosts.empty()
+                                            ? name == host_name(req.header("Host"))
+                                            : allowed(name));
+    if (!same) {
+      *refusal = problem(403, "cross-origin", "Forbidden",
+                         "a request from the page at " + origin.substr(0, 100) +
+                             " may not change this daemon; use the console it serves");
+      return false;
+    }
+  }
+  if (req.header("Sec-Fetch-Site") == "cross-site") {
+    *refusal = problem(403, "cross-origin", "Forbidden",
+                       "a cross-site request may not change this daemon");
+    return false;
+  }
+  return true;
 }
 
 HttpResponse Api::route_api(const HttpRequest& req, const std::vector<std::string>& seg) {
@@ -224,6 +279,7 @@ HttpResponse Api::route_api(const HttpRequest& req, const std::vector<std::strin
       if (!get) return method_not_allowed("GET");
       return events(req, "");
     }
+    if (what == "packings") return packings(req, seg);
     if (what == "jobs") {
       if (get) return list_jobs(req);
       if (m == "POST") return submit(req);
@@ -231,6 +287,7 @@ HttpResponse Api::route_api(const HttpRequest& req, const std::vector<std::strin
     }
     return not_found("no such route: " + req.path);
   }
+  if (seg.size() >= 4 && seg[2] == "packings") return packings(req, seg);
   if (seg.size() >= 4 && seg[2] == "jobs") {
     const std::string& id = seg[3];
     auto rec = store_.get(id);
@@ -283,6 +340,12 @@ HttpResponse Api::route_api(const HttpRequest& req, const std::vector<std::strin
 }
 
 HttpResponse Api::submit(const HttpRequest& req) {
+  // A JSON body only: a cross-site form or a fetch without a preflight can send text/plain,
+  // urlencoded or multipart, never application/json.
+  if (!is_json_type(req.header("Content-Type"))) {
+    return problem(415, "unsupported-media-type", "Unsupported Media Type",
+                   "a job is sent as \"Content-Type: application/json\"");
+  }
   if (req.body.size() > config_.max_body) {
     return problem(413, "body-too-large", "Payload Too Large",
                    "the request body has " + std::to_string(req.body.size()) +
@@ -358,6 +421,18 @@ HttpResponse Api::submit(const HttpRequest& req) {
         normalized["priority"] = priority;  // the normalised job shows the priority it runs with
       }
       errs = api::check_limits(normalized, config_.limits);
+      if (errs.empty()) {
+        // the file a job names must be one this daemon lets a job read (packing_source.h)
+        const json& params = normalized.at("params");
+        const auto pk = params.find("packing");
+        if (pk != params.end() && pk->is_string() && !pk->get<std::string>().empty()) {
+          std::string perr = api::resolve_packing(pk->get<std::string>(), config_.packing, nullptr);
+          if (!perr.empty()) {
+            return problem(422, "invalid-job", "Invalid Job", "the job has 1 problem",
+                           json::array({{{"pointer", "/params/packing"}, {"message", perr}}}));
+          }
+        }
+      }
       if (!errs.empty()) {
         return problem(422, "limits-exceeded", "Job Exceeds Limits",
                        "the job exceeds this daemon's limits (demd --max-particles; max steps " +
@@ -374,7 +449,7 @@ HttpResponse Api::submit(const HttpRequest& req) {
                        (errs.size() == 1 ? " problem" : " problems"),
                    errors_json(errs));
   }
-  auto res = queue_.submit(normalized, priority, key, fnv1a_hex(body.dump()));
+  auto res = queue_.submit(normalized, priority, key, api::fnv1a_hex(body.dump()));
   switch (res.status) {
     case JobQueue::Status::kOk: {
       HttpResponse r = json_response(201, res.record.to_api_json());
@@ -395,6 +470,65 @@ HttpResponse Api::submit(const HttpRequest& req) {
     default:
       return problem(503, "shutting-down", "Service Unavailable", "the daemon is stopping");
   }
+}
+
+// /api/v1/packings: POST a CSV (text/csv), GET the list; /packings/ID: GET its metadata, DELETE
+// it; /packings/ID/csv: GET its bytes. ID may carry the "upload:" prefix a job names it by.
+HttpResponse Api::packings(const HttpRequest& req, const std::vector<std::string>& seg) {
+  if (!packings_) return not_found("this daemon takes no packing uploads");
+  const std::string& m = req.method;
+  const bool get = (m == "GET" || m == "HEAD");
+  if (seg.size() == 3) {
+    if (get) return json_response(200, {{"packings", packings_->list()}});
+    if (m != "POST") return method_not_allowed("GET, POST");
+    std::string type = req.header("Content-Type");
+    type = type.substr(0, type.find(';'));
+    std::transform(type.begin(), type.end(), type.begin(),
+                   [](unsigned char c) { return std::tolower(c); });
+    while (!type.empty() && type.back() == ' ') type.pop_back();
+    if (type != "text/csv") {
+      return problem(415, "unsupported-media-type", "Unsupported Media Type",
+                     "a packing is uploaded as \"Content-Type: text/csv\" (a header x,y,z,r, "
+                     "then one grain per line, metres)");
+    }
+    PackingStore::Saved s = packings_->save(req.body);
+    if (s.status >= 400) {
+      static const std::map<int, std::pair<const char*, const char*>> kinds = {
+          {409, {"packing-hash-conflict", "Conflict"}},
+          {413, {"body-too-large", "Payload Too Large"}},
+          {422, {"invalid-packing", "Invalid Packing"}},
+          {507, {"insufficient-storage", "Insufficient Storage"}}};
+      auto k = kinds.at(s.status);
+      return problem(s.status, k.first, k.second, s.error);
+    }
+    HttpResponse r = json_response(s.status, s.info);
+    r.headers.emplace_back("Location",
+                           "/api/v1/packings/" + s.info.value("id", "").substr(7));
+    return r;
+  }
+  std::string id = seg[3];
+  if (id.rfind("upload:", 0) == 0) id = id.substr(7);
+  auto info = packings_->info(id);
+  if (!info) return not_found("no packing upload " + seg[3]);
+  if (seg.size() == 4) {
+    if (get) return json_response(200, *info);
+    if (m == "DELETE") {
+      packings_->remove(id);
+      HttpResponse r;
+      r.status = 204;
+      r.content_type = "";
+      return r;
+    }
+    return method_not_allowed("GET, DELETE");
+  }
+  if (seg.size() == 5 && seg[4] == "csv") {
+    if (!get) return method_not_allowed("GET");
+    HttpResponse r;
+    r.content_type = "text/csv";
+    r.file_path = packings_->csv_path(id);
+    return r;
+  }
+  return not_found("no such route: " + req.path);
 }
 
 HttpResponse Api::list_jobs(const HttpRequest& req) {
@@ -482,7 +616,7 @@ HttpResponse Api::job_files(const HttpRequest& req, const JobRecord& r, const st
   }
   std::string index_text;
   json index;
-  if (read_file(dir / "frames" / "index.json", &index_text)) {
+  if (api::read_file((dir / "frames" / "index.json").string(), &index_text)) {
     index = json::parse(index_text, nullptr, false);
   }
   if (!index.is_array() || index.empty()) {
@@ -522,22 +656,35 @@ HttpResponse Api::events(const HttpRequest& req, const std::string& job_id) {
     return problem(400, "bad-parameter", "Bad Request",
                    "Last-Event-ID must be the id of an event this daemon sent");
   }
+  // A stream holds one of the HTTP server's threads while it lasts: past max_streams a client
+  // is told to come back, so that health, submissions and downloads keep their threads. The
+  // slot is held by the response (freed when the server drops it, streamed or not).
+  struct Slot {
+    std::atomic<int>& n;
+    explicit Slot(std::atomic<int>& c) : n(c) {}
+    ~Slot() { --n; }
+  };
+  if (open_streams_.fetch_add(1) >= config_.max_streams) {
+    --open_streams_;
+    HttpResponse r = problem(503, "too-many-streams", "Service Unavailable",
+                             "this daemon serves at most " + std::to_string(config_.max_streams) +
+                                 " event streams at once (demd --max-streams); retry later, or "
+                                 "poll GET /api/v1/jobs/ID");
+    r.headers.emplace_back("Retry-After", "5");
+    return r;
+  }
+  auto slot = std::make_shared<Slot>(open_streams_);
   HttpResponse res;
   res.content_type = "text/event-stream";
   res.headers.emplace_back("Cache-Control", "no-cache");
   res.headers.emplace_back("X-Accel-Buffering", "no");
-  res.stream = [this, job_id, has_last, last_id](StreamSink& sink) {
+  res.stream = [this, slot, job_id, has_last, last_id](StreamSink& sink) {
     run_stream(sink, job_id, has_last, last_id);
   };
   return res;
 }
 
 void Api::run_stream(StreamSink& sink, std::string job_id, bool has_last_id, long long last_id) {
-  struct Counter {
-    std::atomic<int>& n;
-    explicit Counter(std::atomic<int>& c) : n(c) { ++n; }
-    ~Counter() { --n; }
-  } counter(open_streams_);
   const bool per_job = !job_id.empty();
   long long cursor;
   std::vector<Event> replay;

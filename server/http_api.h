@@ -9,6 +9,7 @@
 #include <chrono>
 #include <functional>
 #include <map>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -16,9 +17,11 @@
 #include <nlohmann/json.hpp>
 
 #include "api/job_schema.h"
+#include "api/packing_source.h"
 #include "server/event_bus.h"
 #include "server/job_queue.h"
 #include "server/job_store.h"
+#include "server/packing_store.h"
 
 namespace server {
 
@@ -69,6 +72,14 @@ struct ApiConfig {
   api::JobLimits limits;
   std::chrono::milliseconds sse_keepalive{10000};
   std::chrono::milliseconds cancel_wait{3000};  // DELETE waits this long for a running job
+  // Which files a job's params.packing may name (api/packing_source.h): never a path as given;
+  // uploads when upload_dir is set (the packing routes serve them), earlier jobs' results when
+  // jobs_dir is, paths inside import_dir when it is.
+  api::PackingAccess packing = api::PackingAccess::none();
+  int max_streams = 32;             // event streams open at once; more get 503
+  // Host names a request's Host header may carry (lower case, no port; empty: any). The daemon
+  // sets the loopback names when it listens on a loopback address, against DNS rebinding.
+  std::vector<std::string> allowed_hosts;
 };
 
 class Api {
@@ -82,7 +93,9 @@ class Api {
 
  private:
   HttpResponse route_api(const HttpRequest& req, const std::vector<std::string>& seg);
+  bool cross_site_ok(const HttpRequest& req, HttpResponse* refusal) const;
   HttpResponse submit(const HttpRequest& req);
+  HttpResponse packings(const HttpRequest& req, const std::vector<std::string>& seg);
   HttpResponse list_jobs(const HttpRequest& req);
   HttpResponse job_files(const HttpRequest& req, const JobRecord& r, const std::string& what,
                          const std::vector<std::string>& seg);
@@ -95,6 +108,7 @@ class Api {
   JobStore& store_;
   JobQueue& queue_;
   EventBus& bus_;
+  std::unique_ptr<PackingStore> packings_;  // null when uploads are off (no upload_dir)
   std::atomic<unsigned long long> requests_total_{0};
   std::atomic<int> open_streams_{0};
   const double started_at_;

@@ -229,6 +229,7 @@ void JobQueue::run_one(const std::string& id, std::shared_ptr<Running> run) {
   opts.resume = rec->resume;
   opts.checkpoint_interval_s = config_.checkpoint_interval_s;
   opts.cancel = &run->cancel;
+  opts.packing = config_.packing;
 
   auto last_persist = std::chrono::steady_clock::now();
   api::RunCallbacks cb;

@@ -38,6 +38,7 @@ struct QueueConfig {
   double job_timeout_s = 0;        // 0: no limit; past it a running job is stopped and fails
   double checkpoint_interval_s = 30;
   double progress_persist_s = 2;   // how often live progress is written to the database
+  api::PackingAccess packing = api::PackingAccess::none();  // what params.packing may name
 };
 
 class JobQueue {

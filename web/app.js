@@ -6,6 +6,27 @@ import { LineChart } from './chart.js';
 import { GrainView } from './grains.js';
 import { HeatMap } from './heatmap.js';
 
+// A plain link sends no Authorization header: with a token (demd --token-file) a download is
+// fetched with it and saved from memory instead.
+async function downloadWithToken(ev, href, name) {
+  if (!token() || ev.currentTarget.classList.contains('disabled')) return;
+  ev.preventDefault();
+  try {
+    const res = await fetch(href, { headers: authHeaders() });
+    if (!res.ok) throw new ApiError(res.status, null, `download failed: HTTP ${res.status}`);
+    const url = URL.createObjectURL(await res.blob());
+    const tmp = document.createElement('a');
+    tmp.href = url;
+    tmp.download = name;
+    document.body.appendChild(tmp);
+    tmp.click();
+    tmp.remove();
+    setTimeout(() => URL.revokeObjectURL(url), 10000);
+  } catch (e) {
+    toast(`Download: ${e.message}`);
+  }
+}
+
 const $ = (sel) => document.querySelector(sel);
 const TERMINAL = new Set(['succeeded', 'failed', 'cancelled']);
 const POLL_MS = 2000;
@@ -612,9 +633,12 @@ class JobView {
     $('#view-cancel').hidden = !(j.state === 'queued' || j.state === 'running');
     $('#view-retry').hidden = !(j.state === 'failed' || j.state === 'cancelled');
     const done = j.state === 'succeeded';
-    for (const [sel, q] of [['#dl-h5', ''], ['#dl-xdmf', '?format=xdmf']]) {
+    for (const [sel, q, name] of [['#dl-h5', '', 'result.h5'], ['#dl-xdmf', '?format=xdmf', 'result.xdmf']]) {
       const a = $(sel);
       a.href = `${API}/jobs/${id}/result${q}`;
+      // saved under the names the XDMF refers to, so ParaView opens the pair as downloaded
+      a.download = name;
+      a.onclick = (ev) => downloadWithToken(ev, a.href, name);
       a.classList.toggle('disabled', !done);
       a.setAttribute('aria-disabled', String(!done));
       a.tabIndex = done ? 0 : -1;

@@ -48,6 +48,7 @@ struct Plain {
       r.query.emplace(qs.substr(0, eq), qs.substr(eq + 1));
     }
     r.body = body;
+    if (method == "POST") r.headers["Content-Type"] = "application/json";  // as every client sends
     for (auto& [k, v] : headers) r.headers[k] = v;
     return api.handle(r);
   }
@@ -87,5 +88,9 @@ TEST(Handlers, SubmitGetListCancelWithoutSockets) {
   auto g = p.call("GET", "/api/v1/events");
   server::StreamSink dead{[](const std::string&) { return false; }, [] { return false; }};
   g.stream(dead);
+  // a stream's slot is held until its response is dropped (streamed or not)
+  EXPECT_EQ(p.api.open_streams(), 2);
+  ev = {};
+  g = {};
   EXPECT_EQ(p.api.open_streams(), 0);
 }

@@ -396,6 +396,50 @@ await check('a narrow window shows one column without horizontal scrolling', asy
   await page.setViewportSize({ width: 1400, height: 1000 });
 });
 
+await check('with a token, the downloads send it and save as result.h5 and result.xdmf', async () => {
+  const tport = await freePort();
+  const tbase = `http://127.0.0.1:${tport}`;
+  const tokFile = path.join(tmp, 'token');
+  fs.writeFileSync(tokFile, 'test-token-42\n');
+  const tlog = fs.openSync(path.join(OUT, 'demd-token.log'), 'w');
+  const td = spawn(DEMD, ['--listen', `127.0.0.1:${tport}`, '--data', path.join(tmp, 'data-token'), '--web', WEB,
+    '--workers', '1', '--threads-per-job', '1', '--token-file', tokFile], { stdio: ['ignore', tlog, tlog] });
+  const auth = { Authorization: 'Bearer test-token-42' };
+  const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+  try {
+    for (let i = 0; ; i++) {
+      try { if ((await fetch(tbase + '/api/v1/health', { headers: auth })).ok) break; } catch { /* not yet */ }
+      if (i > 100) throw new Error('the daemon with a token did not start');
+      await sleep(100);
+    }
+    const sub = await fetch(tbase + '/api/v1/jobs', { method: 'POST', headers: { ...auth, 'Content-Type': 'application/json' },
+      body: JSON.stringify({ scene: 'box_settle', params: { count: 50 } }) });
+    assert(sub.status === 201, `submit with the token: ${sub.status}`);
+    const id = (await sub.json()).id;
+    for (let i = 0; ; i++) {
+      const j = await (await fetch(`${tbase}/api/v1/jobs/${id}`, { headers: auth })).json();
+      if (j.state === 'succeeded') break;
+      if (i > 600 || j.state === 'failed') throw new Error(`the job is ${j.state}`);
+      await sleep(100);
+    }
+    assert((await fetch(`${tbase}/api/v1/jobs/${id}/result`)).status === 401, 'a plain link gets 401');
+    const p2 = await context.newPage();
+    await p2.goto(`${tbase}/`);
+    await p2.evaluate(() => sessionStorage.setItem('demd-token', 'test-token-42'));
+    await p2.goto(`${tbase}/#/job/${id}`);
+    await p2.waitForFunction(() => !document.querySelector('#dl-h5').classList.contains('disabled'));
+    for (const [sel, name, magic] of [['#dl-h5', 'result.h5', 'HDF'], ['#dl-xdmf', 'result.xdmf', 'Xdmf']]) {
+      const [dl] = await Promise.all([p2.waitForEvent('download'), p2.click(sel)]);
+      assert(dl.suggestedFilename() === name, `saved as ${dl.suggestedFilename()}`);
+      const head = fs.readFileSync(await dl.path()).subarray(0, 300).toString('latin1');
+      assert(head.includes(magic), `${name} begins ${JSON.stringify(head.slice(0, 16))}`);
+    }
+    await p2.close();
+  } finally {
+    td.kill('SIGTERM');
+  }
+});
+
 await check('no uncaught errors in the page', async () => {
   assert(pageErrors.length === 0, pageErrors.join(' | '));
 });
