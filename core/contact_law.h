@@ -116,7 +116,8 @@ inline Vec3 cross(const Vec3& a, const Vec3& b) {
 // applies f to v when c holds. Branches does it with a branch (the per-pair loops, which skip
 // the work of a branch not taken); Selects computes f(v) always and chooses between v and f(v)
 // without a branch (the vectorised pass: a loop with branches does not vectorise). The values
-// are the same to the bit either way (Specialisation.VectorLoopsMatchScalarLoopsToTheBit).
+// are the same to the bit either way (ContactLaw.SpatialKernelBranchesAndSelectsAgreeToTheBit,
+// Specialisation.VectorLoopsMatchScalarLoopsToTheBit).
 struct Branches {
   template <class F>
   static DEMD_ALWAYS_INLINE void when(bool c, Vec3& v, F&& f) {
@@ -146,7 +147,7 @@ struct SpatialForces {
 };
 
 // General 3D kernel, the one law of the 3D step for every loop: the per-pair loops and the wall
-// contacts instantiate it with Branches, the vectorised pass (simulation.cc) with Selects.
+// contacts instantiate it with Branches, the vectorised pass (core/pair_stages.h) with Selects.
 // n: unit normal, U: overlap, dv = vb - va, wa and wb the angular velocities; `kn` is K_n of
 // eq. 3 (PairList::kn, or normal_stiffness). kTwisting adds the twisting moment (a flag read
 // in the loop would keep the compiler from vectorising it). Without kRolling the moments of

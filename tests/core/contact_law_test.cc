@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <random>
 
 #include "core/contact_law.h"
 #include "core/frame.h"
@@ -88,6 +90,60 @@ TEST(ContactLaw, SignsOfNormalAndTangentialForce) {
   EXPECT_LT(ft, 0);  // opposes b's relative motion along +t
   EXPECT_GT(fx, 0);  // normal force pushes b away from a along +n
   EXPECT_DOUBLE_EQ(fx, 1e7 * 0.01 * 1e-4);
+}
+
+TEST(ContactLaw, SpatialKernelBranchesAndSelectsAgreeToTheBit) {
+  // the one 3D law, taken through its two branch policies (the per-pair loops and the wall
+  // contacts use Branches, the vectorised pass Selects), on random contacts that stick or slide,
+  // roll or reach the rolling cap, twist, start from zero history or carry one
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  auto unit = [&] {
+    Vec3 v{u(rng), u(rng), u(rng)};
+    const double l = std::sqrt(dot(v, v));
+    return v * (1 / l);
+  };
+  auto same = [](const Vec3& a, const Vec3& b) {
+    return std::memcmp(&a.x, &b.x, sizeof(double)) == 0 && std::memcmp(&a.y, &b.y, sizeof(double)) == 0 &&
+           std::memcmp(&a.z, &b.z, sizeof(double)) == 0;
+  };
+  for (bool min_radius : {false, true}) {
+    LawParams p{1e7, 0.3, std::tan(0.5), 0.7, 0.4, min_radius, true};
+    int sliding = 0, rolling_capped = 0, fresh = 0;
+    for (int k = 0; k < 2000; ++k) {
+      const double ra = 0.001 * (1 + 0.5 * u(rng)), rb = 0.001 * (1 + 0.5 * u(rng));
+      const double U = 1e-5 * (1.01 + u(rng)), dt = 1e-5;
+      const Vec3 n = unit();
+      const double vs = k % 3 == 0 ? 10.0 : 0.01;  // fast contacts slide and reach the cap
+      const Vec3 dv = Vec3{u(rng), u(rng), u(rng)} * vs;
+      const Vec3 wa = Vec3{u(rng), u(rng), u(rng)} * (vs / ra), wb = Vec3{u(rng), u(rng), u(rng)} * (vs / rb);
+      SpatialHistory h0{{0, 0, 0}, {0, 0, 0}, 0, {0, 0, 0}};
+      if (k % 4 != 0) {  // a contact with history: its previous normal near n
+        h0.np = unit() * 0.01 + n;
+        h0.np = h0.np * (1 / std::sqrt(dot(h0.np, h0.np)));
+        h0.fs = Vec3{u(rng), u(rng), u(rng)} * 0.01;
+        h0.mb = Vec3{u(rng), u(rng), u(rng)} * 1e-6;
+        h0.mtw = 1e-6 * u(rng);
+      } else {
+        ++fresh;
+      }
+      const double kn = normal_stiffness(p.E_c, ra, rb);
+      SpatialHistory hb = h0, hs = h0;
+      SpatialForces ob, os;
+      const double fb = spatial_contact<true, true, Branches>(p, p.tan_mu, kn, n, U, ra, rb, dv, wa, wb, dt, hb, ob);
+      const double fs = spatial_contact<true, true, Selects>(p, p.tan_mu, kn, n, U, ra, rb, dv, wa, wb, dt, hs, os);
+      ASSERT_EQ(std::memcmp(&fb, &fs, sizeof(double)), 0) << k;
+      ASSERT_TRUE(same(hb.fs, hs.fs) && same(hb.mb, hs.mb) && same(hb.np, hs.np)) << k;
+      ASSERT_EQ(std::memcmp(&hb.mtw, &hs.mtw, sizeof(double)), 0) << k;
+      ASSERT_TRUE(same(ob.f, os.f) && same(ob.ta, os.ta) && same(ob.tb, os.tb)) << k;
+      const double cap = fb * p.tan_mu, mcap = p.eta * rolling_radius(p, ra, rb) * fb;
+      if (dot(hb.fs, hb.fs) >= 0.999999 * cap * cap) ++sliding;
+      if (dot(hb.mb, hb.mb) >= 0.999999 * mcap * mcap) ++rolling_capped;
+    }
+    EXPECT_GT(sliding, 100);
+    EXPECT_GT(rolling_capped, 100);
+    EXPECT_GT(fresh, 100);
+  }
 }
 
 TEST(Coulomb, TangentialPushSaturatesAtFnTanMu) {
