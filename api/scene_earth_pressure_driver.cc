@@ -328,11 +328,11 @@ bool EarthPressureDriver::restore(const json& meta) {
   settle_info_ = meta.value("settle", json::object());
   if (meta.value("trimmed", false)) {  // the run had removed grains above h: rebuild that scene
     trimmed_ = true;
-    removed_ = meta["removed"];
-    trim_x_ = meta["trim_x"].get<std::vector<double>>();
-    trim_y_ = meta["trim_y"].get<std::vector<double>>();
-    trim_z_ = meta["trim_z"].get<std::vector<double>>();
-    trim_r_ = meta["trim_r"].get<std::vector<double>>();
+    removed_ = meta.at("removed");
+    trim_x_ = meta.at("trim_x").get<std::vector<double>>();
+    trim_y_ = meta.at("trim_y").get<std::vector<double>>();
+    trim_z_ = meta.value("trim_z", std::vector<double>{});
+    trim_r_ = meta.at("trim_r").get<std::vector<double>>();
     if (trim_z_.size() != trim_r_.size() || !rebuild_trimmed().empty()) return false;
   }
   return true;
