@@ -27,6 +27,7 @@ std::string daemon_usage() {
          "            [--web DIR] [--token-file FILE] [--max-body BYTES] [--max-queue N]\n"
          "            [--max-particles N] [--job-timeout-s S] [--packing-dir DIR]\n"
          "            [--max-packing-bytes BYTES] [--max-streams N] [--allow-host NAME]\n"
+         "            [--min-free-bytes BYTES]\n"
          "  --listen HOST:PORT   address to serve (default 127.0.0.1:8080; a non-loopback\n"
          "                       address needs --token-file)\n"
          "  --data DIR           job database and job outputs (default ./data)\n"
@@ -43,6 +44,8 @@ std::string daemon_usage() {
          "                       POST /api/v1/packings, or an earlier job's, \"job:ID\")\n"
          "  --max-packing-bytes BYTES  largest packing CSV uploaded or read (default 67108864)\n"
          "  --max-streams N      event streams open at once; more get 503 (default 32)\n"
+         "  --min-free-bytes BYTES  below this free space on the data folder's disk, new\n"
+         "                       jobs get 507 and none starts (default 67108864)\n"
          "  --allow-host NAME    a host name the daemon answers to besides the loopback\n"
          "                       names (repeatable; against DNS rebinding, a loopback daemon\n"
          "                       answers only to localhost, 127.x.x.x and ::1)\n";
@@ -128,7 +131,7 @@ std::string parse_daemon_args(int argc, char** argv, DaemonOptions* o) {
       o->token_file = v;
     } else if (a == "--workers" || a == "--threads-per-job" || a == "--max-body" ||
                a == "--max-queue" || a == "--max-particles" || a == "--max-packing-bytes" ||
-               a == "--max-streams") {
+               a == "--max-streams" || a == "--min-free-bytes") {
       if (!next(&v) || !to_ll(v, &n) || n < 1) return a + " needs a positive integer";
       if (a == "--workers") o->workers = static_cast<int>(n);
       if (a == "--threads-per-job") o->threads_per_job = static_cast<int>(n);
@@ -137,6 +140,7 @@ std::string parse_daemon_args(int argc, char** argv, DaemonOptions* o) {
       if (a == "--max-particles") o->max_particles = n;
       if (a == "--max-packing-bytes") o->max_packing_bytes = static_cast<size_t>(n);
       if (a == "--max-streams") o->max_streams = static_cast<int>(n);
+      if (a == "--min-free-bytes") o->min_free_bytes = static_cast<std::uint64_t>(n);
     } else if (a == "--job-timeout-s") {
       if (!next(&v) || !to_double(v, &d) || d < 0) return "--job-timeout-s needs seconds >= 0";
       o->job_timeout_s = d;
@@ -151,6 +155,30 @@ Daemon::Daemon(DaemonOptions options, RunFn run) : opt_(std::move(options)), run
   if (!run_) run_ = [](const nlohmann::json& j, const api::RunOptions& o, const api::RunCallbacks& c) {
     return api::run_job(j, o, c);
   };
+}
+
+// The data folder takes writes when its file system has at least --min-free-bytes free and the
+// job database writes (the records it refused are written first). Logged when it changes.
+void Daemon::check_storage() {
+  Storage st;
+  st.min_free_bytes = opt_.min_free_bytes;
+  st.free_bytes = free_bytes(opt_.data_dir);
+  const bool space = st.free_bytes >= opt_.min_free_bytes;
+  const bool written = space && store_->flush();
+  st.read_only = store_->read_only();
+  st.unsaved = store_->unsaved();
+  st.disk_full = !space || store_->disk_full();
+  st.ok = space && written;
+  if (!space) {
+    st.why = disk_full_message(st.free_bytes, opt_.min_free_bytes);
+  } else if (!written) {
+    st.why = store_->fault();
+  }
+  const Storage before = storage_.get();
+  if (before.ok != st.ok || (!st.ok && before.why != st.why && before.why.empty()))
+    std::fprintf(stderr, "demd: storage %s%s%s\n", st.ok ? "writable again" : "refuses writes",
+                 st.ok ? "" : ": ", st.why.c_str());
+  storage_.set(std::move(st));
 }
 
 Daemon::~Daemon() {
@@ -319,8 +347,10 @@ bool Daemon::start(std::string* error) {
     }
     packing.import_dir = fs::absolute(opt_.packing_dir, ec).string();
   }
+  check_storage();  // before the queue starts: no job starts on a full disk
   QueueConfig qc;
   qc.packing = packing;
+  qc.storage = &storage_;
   qc.data_dir = opt_.data_dir;
   qc.workers = opt_.workers;
   qc.threads_per_job = opt_.threads_per_job;
@@ -334,6 +364,7 @@ bool Daemon::start(std::string* error) {
   ac.max_body = opt_.max_body;
   ac.limits.max_particles = opt_.max_particles;
   ac.packing = packing;
+  ac.storage = &storage_;
   ac.max_streams = opt_.max_streams;
   if (is_loopback(opt_.host)) {
     // against DNS rebinding: a page of another site resolved to 127.0.0.1 sends its own name
@@ -378,7 +409,10 @@ bool Daemon::start(std::string* error) {
             ? problem(413, "body-too-large", "Payload Too Large",
                       "this daemon accepts request bodies of at most " + std::to_string(max_body) +
                           " bytes (demd --max-body for jobs, --max-packing-bytes for packings)")
-            : problem(res.status, "", status_title(res.status), "");
+            : problem(res.status, "", status_title(res.status),
+                      res.status == 400   ? "the request line or a header could not be parsed"
+                      : res.status == 414 ? "the request line is longer than 8192 bytes"
+                                          : "");
     res.set_content(p.body, p.content_type);
     return httplib::Server::HandlerResponse::Handled;
   };
@@ -404,6 +438,13 @@ bool Daemon::start(std::string* error) {
     port_ = opt_.port;
   }
   queue_->start();
+  monitor_ = std::thread([this] {
+    while (!monitor_stop_) {
+      for (int t = 0; t < opt_.storage_check_ms && !monitor_stop_; t += 50)
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      if (!monitor_stop_) check_storage();
+    }
+  });
   listen_thread_ = std::thread([this] { http_->listen_after_bind(); });
   // httplib's stop() does nothing before the accept loop runs: a stop right after the start
   // would leave that loop running and the join in stop() waiting forever
@@ -423,6 +464,9 @@ void Daemon::stop() {
   http_->stop();     // no new connections; in-flight requests finish
   if (listen_thread_.joinable()) listen_thread_.join();
   queue_->shutdown();  // running jobs checkpoint and go back to "queued"
+  monitor_stop_ = true;
+  if (monitor_.joinable()) monitor_.join();
+  store_->flush();  // what the disk refused while the daemon ran, if it takes it now
   if (lock_fd_ >= 0) {
     close(lock_fd_);  // releases the data folder's lock
     lock_fd_ = -1;

@@ -4,6 +4,7 @@
 // Threads: construct, start() and stop() from one owning thread; port() from any.
 #pragma once
 #include <atomic>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <thread>
@@ -13,6 +14,7 @@
 #include "server/http_api.h"
 #include "server/job_queue.h"
 #include "server/job_store.h"
+#include "server/storage_status.h"
 
 #ifndef DEMD_WEB_DIR
 #define DEMD_WEB_DIR "web"
@@ -39,6 +41,7 @@ struct DaemonOptions {
   std::string packing_dir;          // folder a job's params.packing path may name (empty: none)
   size_t max_packing_bytes = 64u << 20;  // largest packing upload or import [bytes]
   int max_streams = 32;             // event streams open at once
+  std::uint64_t min_free_bytes = 64u << 20;  // below this free space new jobs get 507
   std::vector<std::string> allowed_hosts;  // --allow-host, besides the loopback names
   // Not on the command line (tests tune these):
   std::string token;                // used when token_file is empty
@@ -46,6 +49,7 @@ struct DaemonOptions {
   double checkpoint_interval_s = 30;
   int http_threads = 64;
   int header_deadline_ms = 5000;    // a request's header must arrive whole within this
+  int storage_check_ms = 2000;      // how often the storage monitor looks at the data folder
 };
 
 // Parses demd's arguments (argv[0] is skipped). Returns "" or an error message; "help" for --help.
@@ -91,6 +95,10 @@ class Daemon {
   bool started_ = false;
   bool stopped_ = false;
   int lock_fd_ = -1;  // DATA/demd.lock, held (flock) while this daemon runs
+  StorageStatus storage_;
+  std::thread monitor_;  // the storage monitor: check_storage() every storage_check_ms
+  std::atomic<bool> monitor_stop_{false};
+  void check_storage();
 };
 
 }  // namespace server

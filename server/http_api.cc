@@ -254,6 +254,17 @@ bool Api::cross_site_ok(const HttpRequest& req, HttpResponse* refusal) const {
   return true;
 }
 
+// 507 while the data folder takes no writes (storage_status.h): nothing new is accepted that
+// could not be kept.
+bool Api::storage_ok(HttpResponse* refusal) const {
+  if (!config_.storage) return true;
+  const Storage st = config_.storage->get();
+  if (st.ok) return true;
+  *refusal = problem(507, "insufficient-storage", "Insufficient Storage",
+                     st.why + "; the daemon takes new jobs again once there is space");
+  return false;
+}
+
 HttpResponse Api::route_api(const HttpRequest& req, const std::vector<std::string>& seg) {
   const std::string& m = req.method;
   const bool get = (m == "GET" || m == "HEAD");
@@ -261,11 +272,22 @@ HttpResponse Api::route_api(const HttpRequest& req, const std::vector<std::strin
     const std::string& what = seg[2];
     if (what == "health") {
       if (!get) return method_not_allowed("GET");
-      return json_response(200, {{"status", "ok"},
-                                 {"uptime_s", now_unix() - started_at_},
-                                 {"queued", queue_.queued()},
-                                 {"running", queue_.running()},
-                                 {"workers", queue_.config().workers}});
+      json h = {{"status", "ok"},
+                {"uptime_s", now_unix() - started_at_},
+                {"queued", queue_.queued()},
+                {"running", queue_.running()},
+                {"workers", queue_.config().workers}};
+      if (config_.storage) {
+        const Storage st = config_.storage->get();
+        h["storage"] = {{"ok", st.ok}, {"free_bytes", st.free_bytes},
+                        {"min_free_bytes", st.min_free_bytes}, {"disk_full", st.disk_full},
+                        {"read_only", st.read_only}, {"unsaved_records", st.unsaved}};
+        if (!st.ok) {
+          h["status"] = "degraded";
+          h["storage"]["detail"] = st.why;
+        }
+      }
+      return json_response(200, h);
     }
     if (what == "metrics") {
       if (!get) return method_not_allowed("GET");
@@ -311,6 +333,7 @@ HttpResponse Api::route_api(const HttpRequest& req, const std::vector<std::strin
     const std::string& what = seg[4];
     if (what == "retry" && seg.size() == 5) {
       if (m != "POST") return method_not_allowed("POST");
+      if (HttpResponse refusal; !storage_ok(&refusal)) return refusal;
       auto res = queue_.retry(id);
       switch (res.status) {
         case JobQueue::Status::kOk:
@@ -392,6 +415,7 @@ HttpResponse Api::submit(const HttpRequest& req) {
     return problem(422, "invalid-job", "Invalid Job", "the job has 1 problem",
                    json::array({{{"pointer", ""}, {"message", "a job must be a JSON object"}}}));
   }
+  if (HttpResponse refusal; !storage_ok(&refusal)) return refusal;
   std::string key = req.header("Idempotency-Key");
   if (key.size() > 200) {
     return problem(400, "bad-idempotency-key", "Bad Request",
@@ -467,6 +491,10 @@ HttpResponse Api::submit(const HttpRequest& req) {
                          " with a different body");
     case JobQueue::Status::kFull:
       return queue_full(queue_.config().max_queue);
+    case JobQueue::Status::kStorage:
+      return problem(507, "insufficient-storage", "Insufficient Storage",
+                     "the job could not be stored: " + res.record.error +
+                         "; nothing was queued, submit again once there is space");
     default:
       return problem(503, "shutting-down", "Service Unavailable", "the daemon is stopping");
   }
@@ -491,6 +519,7 @@ HttpResponse Api::packings(const HttpRequest& req, const std::vector<std::string
                      "a packing is uploaded as \"Content-Type: text/csv\" (a header x,y,z,r, "
                      "then one grain per line, metres)");
     }
+    if (HttpResponse refusal; !storage_ok(&refusal)) return refusal;
     PackingStore::Saved s = packings_->save(req.body);
     if (s.status >= 400) {
       static const std::map<int, std::pair<const char*, const char*>> kinds = {
@@ -733,10 +762,27 @@ void Api::run_stream(StreamSink& sink, std::string job_id, bool has_last_id, lon
   }
   if (!sink.write("retry: 2000\n\n")) return;
   auto last_write = std::chrono::steady_clock::now();
+  // The ring keeps the last events only: a client whose cursor fell behind its start (asked to
+  // replay from too far back, or too slow to read a burst) is told which events it missed, in a
+  // "gap" event, so it can reload what it shows (GET /api/v1/jobs) instead of missing them
+  // silently. Ids are consecutive, so a cursor below the oldest kept id minus one lost events.
+  bool real_cursor = has_last_id || !per_job;  // a per-job stream from the start has cursor 0
+  auto report_gap = [&]() -> bool {  // false: stop the stream
+    const long long oldest = bus_.oldest_id();
+    if (!real_cursor || cursor >= oldest - 1 || oldest > bus_.last_id()) return true;
+    json gap = {{"after", cursor}, {"next", oldest}, {"missed", oldest - 1 - cursor},
+                {"detail", "the daemon keeps only its latest events; reload the jobs you show"}};
+    if (!sink.write("event: gap\ndata: " + safe_dump(gap) + "\n\n")) return false;
+    cursor = oldest - 1;
+    return true;
+  };
+  if (!report_gap()) return;
+  if (has_last_id) replay = bus_.since(cursor, job_id);
   auto send = [&](const std::vector<Event>& evs) -> bool {  // false: stop the stream
     for (const auto& e : evs) {
       if (!sink.write(format_sse(e))) return false;
       cursor = e.id;
+      real_cursor = true;
       last_write = std::chrono::steady_clock::now();
       if (per_job && e.type == "state" &&
           is_terminal(parse_state(e.data.value("state", "")).value_or(JobState::kQueued))) {
@@ -749,6 +795,7 @@ void Api::run_stream(StreamSink& sink, std::string job_id, bool has_last_id, lon
   const auto poll = std::min<std::chrono::milliseconds>(config_.sse_keepalive,
                                                         std::chrono::milliseconds(500));
   while (sink.alive() && !bus_.closed()) {
+    if (!report_gap()) return;
     auto evs = bus_.wait_after(cursor, job_id, poll);
     if (!evs.empty()) {
       if (!send(evs)) return;

@@ -22,6 +22,7 @@
 #include "server/job_queue.h"
 #include "server/job_store.h"
 #include "server/packing_store.h"
+#include "server/storage_status.h"
 
 namespace server {
 
@@ -77,6 +78,7 @@ struct ApiConfig {
   // jobs_dir is, paths inside import_dir when it is.
   api::PackingAccess packing = api::PackingAccess::none();
   int max_streams = 32;             // event streams open at once; more get 503
+  const StorageStatus* storage = nullptr;  // when set and not ok: new work gets 507
   // Host names a request's Host header may carry (lower case, no port; empty: any). The daemon
   // sets the loopback names when it listens on a loopback address, against DNS rebinding.
   std::vector<std::string> allowed_hosts;
@@ -94,6 +96,7 @@ class Api {
  private:
   HttpResponse route_api(const HttpRequest& req, const std::vector<std::string>& seg);
   bool cross_site_ok(const HttpRequest& req, HttpResponse* refusal) const;
+  bool storage_ok(HttpResponse* refusal) const;
   HttpResponse submit(const HttpRequest& req);
   HttpResponse packings(const HttpRequest& req, const std::vector<std::string>& seg);
   HttpResponse list_jobs(const HttpRequest& req);

@@ -134,6 +134,9 @@ void refuse(socket_t sock, int status, const char* title, const std::string& det
 
 }  // namespace
 
+// httplib 0.11's CPPHTTPLIB_HEADER_MAX_LENGTH, compiled into Debian's library [bytes]
+constexpr std::size_t kHeaderLineMax = 8192;
+
 HeaderVerdict judge_header(const char* data, std::size_t n, const FrontLimits& limits) {
   HeaderVerdict v;
   const char* end = data + n;
@@ -160,6 +163,16 @@ HeaderVerdict judge_header(const char* data, std::size_t n, const FrontLimits& l
     const char* s = line + 1;
     const char* e = static_cast<const char*>(std::memchr(s, '\n', static_cast<std::size_t>(blank + 2 - s)));
     if (!e) break;
+    // httplib reads a header line into a buffer of this size and answers a longer one with a
+    // bare 400: it is one of the header's limits
+    if (static_cast<std::size_t>(e - s) > kHeaderLineMax) {
+      v.kind = HeaderVerdict::kTooLarge;
+      return v;
+    }
+    if (iequals_prefix(s, e, "content-encoding:")) {
+      v.kind = HeaderVerdict::kEncoded;
+      return v;
+    }
     if (iequals_prefix(s, e, "transfer-encoding:")) {
       v.kind = HeaderVerdict::kChunked;
       return v;
@@ -240,10 +253,15 @@ bool GuardedServer::process_and_close_socket(socket_t sock) {
       if (v.kind == HeaderVerdict::kTooLarge)
         refuse(sock, 431, "Request Header Fields Too Large",
                "the request line and headers may have at most " +
-                   std::to_string(L.max_header_bytes) + " bytes");
+                   std::to_string(L.max_header_bytes) + " bytes, one header line at most " +
+                   std::to_string(kHeaderLineMax));
       else if (v.kind == HeaderVerdict::kChunked)
         refuse(sock, 411, "Length Required",
                "send the body with a Content-Length (no Transfer-Encoding)");
+      else if (v.kind == HeaderVerdict::kEncoded)
+        refuse(sock, 415, "Unsupported Media Type",
+               "send the body uncompressed (no Content-Encoding): a compressed body is not "
+               "bounded by its length");
       else if (v.kind == HeaderVerdict::kBadLength)
         refuse(sock, 400, "Bad Request", "the Content-Length header is not one number");
       else

@@ -3,8 +3,10 @@
 //
 // For every request on a connection (keep-alive included) the header block (request line and
 // headers, up to the blank line) must arrive whole within `header_deadline` and be at most
-// `max_header_bytes`; its Content-Length must be within `max_body`; a body sent chunked (no
-// length) is refused. Otherwise the client gets 408, 431, 413 or 411 with a problem+json body,
+// `max_header_bytes` (one line at most 8192, httplib's own limit); its Content-Length must be
+// within `max_body`; a body sent chunked (no length) or compressed (Content-Encoding, whose
+// inflated size no length bounds) is refused. Otherwise the client gets 408, 431, 413, 411 or
+// 415 with a problem+json body,
 // and the connection is closed before any body is read into memory. So a client that trickles
 // its header holds a thread for at most the deadline (a shorter one while more than half of the
 // threads wait for headers), and a stop closes waiting connections at once.
@@ -46,7 +48,8 @@ class GuardedServer : public httplib::Server {
 
 // What the guard makes of the bytes a connection has sent so far (exposed for tests).
 struct HeaderVerdict {
-  enum Kind { kIncomplete, kOk, kTooLarge, kChunked, kBodyTooLarge, kBadLength } kind = kIncomplete;
+  enum Kind { kIncomplete, kOk, kTooLarge, kChunked, kEncoded, kBodyTooLarge, kBadLength };
+  Kind kind = kIncomplete;
   std::size_t header_bytes = 0;   // with the blank line, when complete
   std::size_t content_length = 0;
 };

@@ -97,7 +97,13 @@ JobQueue::Result JobQueue::submit(const json& normalized_job, int priority,
   r.body_hash = body_hash;
   r.created_at = now_unix();
   r.attempts = 1;
-  store_.insert(r);  // durable before anyone hears of the job
+  try {
+    store_.insert(r);  // durable before anyone hears of the job
+  } catch (const StorageError& e) {
+    Result res{Status::kStorage, {}};
+    res.record.error = e.what();
+    return res;
+  }
   pending_.insert(Key{-r.priority, r.seq, r.id});
   // "queued" is published before a worker can take the job (it needs mu_), so that a job's
   // events always start with it; publishing takes only the bus's own lock
@@ -196,7 +202,12 @@ void JobQueue::worker_loop() {
     std::shared_ptr<Running> run;
     {
       std::unique_lock<std::mutex> lock(mu_);
-      cv_.wait(lock, [&] { return stopping_ || !pending_.empty(); });
+      // while the data folder takes no writes no job starts (it would fail on its first file);
+      // the storage monitor's next check lets them go again
+      auto can_start = [&] {
+        return !pending_.empty() && (!config_.storage || config_.storage->get().ok);
+      };
+      while (!stopping_ && !can_start()) cv_.wait_for(lock, std::chrono::milliseconds(250));
       if (stopping_) return;
       id = std::get<2>(*pending_.begin());
       pending_.erase(pending_.begin());
@@ -220,7 +231,12 @@ void JobQueue::run_one(const std::string& id, std::shared_ptr<Running> run) {
     x.finished_at = 0;
   });
   if (!rec) return;
-  log_state(*rec, rec->resume ? "resuming from checkpoint" : "");
+  // a job requeued before it wrote a checkpoint (or whose checkpoint was removed) starts over
+  std::error_code ec;
+  const bool has_checkpoint = fs::exists(fs::path(job_dir(id)) / "checkpoint.bin", ec);
+  log_state(*rec, !rec->resume ? ""
+                  : has_checkpoint ? "resuming from its checkpoint"
+                                   : "starting over: no checkpoint was written");
   publish_state(*rec);
 
   api::RunOptions opts;
@@ -303,6 +319,13 @@ void JobQueue::run_one(const std::string& id, std::shared_ptr<Running> run) {
   } else {
     final_state = JobState::kFailed;
     error = result.error.empty() ? "the run failed without a message" : result.error;
+    if (config_.storage) {
+      // the run's own message names the file it could not write; this says why
+      const Storage st = config_.storage->get();
+      const std::uint64_t free = free_bytes(config_.data_dir);
+      if (!st.ok) error += " (" + st.why + ")";
+      else if (free < st.min_free_bytes) error += " (" + disk_full_message(free, st.min_free_bytes) + ")";
+    }
   }
   auto done = store_.modify(id, [&](JobRecord& x) {
     x.state = final_state;

@@ -24,6 +24,7 @@
 #include "api/job_runner.h"
 #include "server/event_bus.h"
 #include "server/job_store.h"
+#include "server/storage_status.h"
 
 namespace server {
 
@@ -39,6 +40,9 @@ struct QueueConfig {
   double checkpoint_interval_s = 30;
   double progress_persist_s = 2;   // how often live progress is written to the database
   api::PackingAccess packing = api::PackingAccess::none();  // what params.packing may name
+  // When set: no job starts while it says the data folder takes no writes, and a job that
+  // fails then says so in its error.
+  const StorageStatus* storage = nullptr;
 };
 
 class JobQueue {
@@ -56,7 +60,7 @@ class JobQueue {
   // to "queued" (resume = true) for the next start. Returns once every worker has ended.
   void shutdown();
 
-  enum class Status { kOk, kExisting, kNotFound, kConflict, kFull, kStopping };
+  enum class Status { kOk, kExisting, kNotFound, kConflict, kFull, kStopping, kStorage };
   struct Result {
     Status status = Status::kOk;
     JobRecord record;

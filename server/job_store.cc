@@ -144,26 +144,67 @@ struct Stmt {
 };
 }  // namespace
 
-JobStore::JobStore(const std::string& path) {
-  if (sqlite3_open_v2(path.c_str(), &db_,
-                      SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX,
-                      nullptr) != SQLITE_OK) {
-    std::string msg = db_ ? sqlite3_errmsg(db_) : "out of memory";
-    sqlite3_close(db_);
-    db_ = nullptr;
-    throw std::runtime_error("cannot open job database " + path + ": " + msg);
+void JobStore::open_locked(bool read_only, bool immutable) {
+  sqlite3* db = nullptr;
+  const int flags = (read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE) |
+                    SQLITE_OPEN_FULLMUTEX | (immutable ? SQLITE_OPEN_URI : 0);
+  // immutable: the database file alone, with no lock and no WAL index to create (what a full
+  // disk still allows); a WAL left by a crash is not read then
+  const std::string name = immutable ? "file:" + path_ + "?immutable=1" : path_;
+  if (sqlite3_open_v2(name.c_str(), &db, flags, nullptr) != SQLITE_OK) {
+    std::string msg = db ? sqlite3_errmsg(db) : "out of memory";
+    sqlite3_close(db);
+    throw std::runtime_error("cannot open job database " + path_ + ": " + msg);
   }
-  sqlite3_busy_timeout(db_, 5000);
-  exec_locked("PRAGMA journal_mode=WAL");
-  exec_locked("PRAGMA synchronous=FULL");
-  exec_locked(
-      "CREATE TABLE IF NOT EXISTS jobs ("
-      " id TEXT PRIMARY KEY,"
-      " seq INTEGER NOT NULL UNIQUE,"
-      " state TEXT NOT NULL,"
-      " idem_key TEXT,"
-      " data TEXT NOT NULL)");
-  exec_locked("CREATE UNIQUE INDEX IF NOT EXISTS jobs_idem ON jobs(idem_key) WHERE idem_key IS NOT NULL");
+  sqlite3* old = db_;
+  db_ = db;
+  try {
+    sqlite3_busy_timeout(db_, 5000);
+    if (!read_only) {
+      exec_locked("PRAGMA journal_mode=WAL");
+      exec_locked("PRAGMA synchronous=FULL");
+      exec_locked(
+          "CREATE TABLE IF NOT EXISTS jobs ("
+          " id TEXT PRIMARY KEY,"
+          " seq INTEGER NOT NULL UNIQUE,"
+          " state TEXT NOT NULL,"
+          " idem_key TEXT,"
+          " data TEXT NOT NULL)");
+      exec_locked("CREATE UNIQUE INDEX IF NOT EXISTS jobs_idem ON jobs(idem_key) WHERE idem_key IS NOT NULL");
+    }
+  } catch (...) {
+    sqlite3_close(db_);
+    db_ = old;
+    throw;
+  }
+  if (old) sqlite3_close(old);
+  read_only_ = read_only;
+}
+
+JobStore::JobStore(const std::string& path) : path_(path) {
+  try {
+    open_locked(false, false);
+    load_locked();
+    return;
+  } catch (const std::exception& e) {
+    // a full disk (or a folder that refuses writes) still lets the jobs be read: serve them
+    // read-only rather than fail to start
+    fault_ = std::string("the job database cannot be written (") + e.what() + ")";
+    disk_full_ = fault_.find("full") != std::string::npos || fault_.find("I/O") != std::string::npos;
+  }
+  try {
+    open_locked(true, false);
+    load_locked();
+  } catch (const std::exception&) {
+    open_locked(true, true);  // throws when the file cannot be read at all
+    load_locked();
+  }
+}
+
+void JobStore::load_locked() {
+  jobs_.clear();
+  by_seq_.clear();
+  by_key_.clear();
   Stmt st(db_, "SELECT data FROM jobs ORDER BY seq");
   while (sqlite3_step(st.s) == SQLITE_ROW) {
     const char* txt = reinterpret_cast<const char*>(sqlite3_column_text(st.s, 0));
@@ -191,6 +232,61 @@ void JobStore::exec_locked(const char* sql) {
   }
 }
 
+void JobStore::fault_locked(const StorageError& e) {
+  fault_ = e.what();
+  disk_full_ = e.disk_full;
+}
+
+std::string JobStore::fault() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return fault_;
+}
+
+bool JobStore::disk_full() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return disk_full_;
+}
+
+bool JobStore::read_only() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return read_only_;
+}
+
+size_t JobStore::unsaved() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return unsaved_.size();
+}
+
+bool JobStore::flush() {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (read_only_) {
+    try {
+      open_locked(false);
+    } catch (const std::exception& e) {
+      fault_ = std::string("the job database cannot be written (") + e.what() + ")";
+      return false;
+    }
+  }
+  while (!unsaved_.empty()) {
+    const std::string id = *unsaved_.begin();
+    auto it = jobs_.find(id);
+    if (it != jobs_.end()) {
+      try {
+        // a record inserted while the database refused writes does not exist on disk: only
+        // records that insert() stored reach here, so an UPDATE finds its row
+        write_locked(it->second, false);
+      } catch (const StorageError& e) {
+        fault_locked(e);
+        return false;
+      }
+    }
+    unsaved_.erase(id);
+  }
+  fault_.clear();
+  disk_full_ = false;
+  return true;
+}
+
 long long JobStore::next_seq() {
   std::lock_guard<std::mutex> lock(mu_);
   return ++max_seq_;
@@ -200,6 +296,7 @@ void JobStore::write_locked(const JobRecord& r, bool insert) {
   const char* sql = insert
       ? "INSERT INTO jobs (id, seq, state, idem_key, data) VALUES (?1, ?2, ?3, ?4, ?5)"
       : "UPDATE jobs SET seq = ?2, state = ?3, idem_key = ?4, data = ?5 WHERE id = ?1";
+  if (read_only_) throw StorageError("sqlite write: " + fault_, disk_full_);
   Stmt st(db_, sql);
   std::string data = r.to_storage_json().dump();
   sqlite3_bind_text(st.s, 1, r.id.c_str(), -1, SQLITE_TRANSIENT);
@@ -212,14 +309,25 @@ void JobStore::write_locked(const JobRecord& r, bool insert) {
   }
   sqlite3_bind_text(st.s, 5, data.c_str(), -1, SQLITE_TRANSIENT);
   if (sqlite3_step(st.s) != SQLITE_DONE) {
-    throw std::runtime_error(std::string("sqlite write: ") + sqlite3_errmsg(db_));
+    const int code = sqlite3_extended_errcode(db_) & 0xff;
+    throw StorageError(std::string("sqlite write: ") + sqlite3_errmsg(db_),
+                       code == SQLITE_FULL);
   }
 }
 
 void JobStore::insert(const JobRecord& r) {
   std::lock_guard<std::mutex> lock(mu_);
   if (jobs_.count(r.id)) throw std::runtime_error("duplicate job id " + r.id);
-  write_locked(r, true);  // autocommit: durable on return (synchronous=FULL)
+  try {
+    write_locked(r, true);  // autocommit: durable on return (synchronous=FULL)
+  } catch (const StorageError& e) {
+    fault_locked(e);
+    throw;
+  }
+  if (unsaved_.empty()) {
+    fault_.clear();
+    disk_full_ = false;
+  }
   max_seq_ = std::max(max_seq_, r.seq);
   by_seq_[r.seq] = r.id;
   if (!r.idempotency_key.empty()) by_key_[r.idempotency_key] = r.id;
@@ -233,7 +341,19 @@ std::optional<JobRecord> JobStore::modify(const std::string& id,
   auto it = jobs_.find(id);
   if (it == jobs_.end()) return std::nullopt;
   fn(it->second);
-  if (persist) write_locked(it->second, false);
+  if (persist) {
+    try {
+      write_locked(it->second, false);
+      unsaved_.erase(id);
+      if (unsaved_.empty()) {
+        fault_.clear();
+        disk_full_ = false;
+      }
+    } catch (const StorageError& e) {
+      fault_locked(e);
+      unsaved_.insert(id);
+    }
+  }
   return it->second;
 }
 

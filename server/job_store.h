@@ -8,6 +8,8 @@
 #include <map>
 #include <mutex>
 #include <optional>
+#include <set>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -62,9 +64,18 @@ struct JobRecord {
   nlohmann::json to_api_json() const;      // the object the HTTP API returns
 };
 
+// A write the database refused (a full disk, an I/O error). Thrown by insert(); modify() keeps
+// the change in memory instead and writes it at the next flush().
+struct StorageError : std::runtime_error {
+  StorageError(const std::string& what, bool full) : std::runtime_error(what), disk_full(full) {}
+  bool disk_full;
+};
+
 class JobStore {
  public:
-  // Opens or creates the database at `path` and loads every record. Throws std::runtime_error.
+  // Opens or creates the database at `path` and loads every record. Where it cannot be written
+  // (a full disk) it is opened read-only, with fault() set, and flush() opens it for writing
+  // again once it can. Throws std::runtime_error when it cannot be read either.
   explicit JobStore(const std::string& path);
   ~JobStore();
   JobStore(const JobStore&) = delete;
@@ -73,11 +84,14 @@ class JobStore {
   // The next sequence number (strictly increasing, also across restarts).
   long long next_seq();
 
-  // Inserts and commits; returns only once the row is durable. Throws on failure.
+  // Inserts and commits; returns only once the row is durable. Throws StorageError when the
+  // database refuses the write (the record is then not stored, in memory either).
   void insert(const JobRecord& r);
 
   // Applies `fn` to the record under the store's lock; when `persist`, writes it to disk
-  // (committed on return). Returns the modified copy, or nullopt when the id is unknown.
+  // (committed on return). A write the database refuses leaves the change in memory, counted
+  // in unsaved() and written by flush(); it never throws for that. Returns the modified copy,
+  // or nullopt when the id is unknown.
   std::optional<JobRecord> modify(const std::string& id, const std::function<void(JobRecord&)>& fn,
                                   bool persist = true);
 
@@ -93,9 +107,22 @@ class JobStore {
   std::vector<JobRecord> all() const;
   std::map<JobState, size_t> count_by_state() const;
 
+  // Storage health: the last refused write's message ("" while writes succeed), whether it was
+  // a full disk, whether the database is open read-only, and how many records wait for
+  // flush(). flush() reopens a read-only database for writing and writes the waiting records;
+  // true when nothing waits any more (the fault is then cleared).
+  std::string fault() const;
+  bool disk_full() const;
+  bool read_only() const;
+  size_t unsaved() const;
+  bool flush();
+
  private:
+  void open_locked(bool read_only, bool immutable = false);
+  void load_locked();
   void write_locked(const JobRecord& r, bool insert);
   void exec_locked(const char* sql);
+  void fault_locked(const StorageError& e);
 
   mutable std::mutex mu_;
   sqlite3* db_ = nullptr;
@@ -103,6 +130,11 @@ class JobStore {
   std::map<long long, std::string> by_seq_;     // seq -> id
   std::map<std::string, std::string> by_key_;   // idempotency key -> id
   long long max_seq_ = 0;
+  std::string path_;
+  std::string fault_;
+  bool disk_full_ = false;
+  bool read_only_ = false;
+  std::set<std::string> unsaved_;               // ids whose latest change is not on disk
 };
 
 }  // namespace server

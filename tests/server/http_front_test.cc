@@ -91,6 +91,12 @@ TEST(HttpFront, JudgesTheHeaderBlock) {
   EXPECT_EQ(j("POST / HTTP/1.1\r\nContent-Length: 1x\r\n\r\n").kind, server::HeaderVerdict::kBadLength);
   EXPECT_EQ(j("POST / HTTP/1.1\r\nContent-Length: 1\r\nContent-Length: 2\r\n\r\n").kind,
             server::HeaderVerdict::kBadLength);
+  EXPECT_EQ(j("POST / HTTP/1.1\r\nContent-Encoding: gzip\r\nContent-Length: 9\r\n\r\n").kind,
+            server::HeaderVerdict::kEncoded);
+  auto big = small_limits();
+  big.max_header_bytes = 100000;
+  const std::string long_line = "GET / HTTP/1.1\r\nX: " + std::string(9000, 'a') + "\r\n\r\n";
+  EXPECT_EQ(server::judge_header(long_line.data(), long_line.size(), big).kind, server::HeaderVerdict::kTooLarge);
   EXPECT_EQ(j("GET / HTTP/1.1\r\nX: " + std::string(2000, 'a')).kind, server::HeaderVerdict::kTooLarge);
   EXPECT_EQ(j("GET / HTTP/1.1\r\nX: " + std::string(2000, 'a') + "\r\n\r\n").kind,
             server::HeaderVerdict::kTooLarge);
@@ -120,6 +126,18 @@ TEST(HttpFront, OversizedAndChunkedRequestsAreRefusedBeforeTheirBody) {
   r = raw_request(port, "GET /api/v1/health HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Pad: " +
                             std::string(40000, 'p') + "\r\n\r\n");
   EXPECT_TRUE(has(r, "HTTP/1.1 431")) << r.substr(0, 200);
+  // one 8.5 KB header line (under the total): 431 too, not httplib's bare 400
+  r = raw_request(port, "GET /api/v1/health HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Pad: " +
+                            std::string(8500, 'p') + "\r\n\r\n");
+  EXPECT_TRUE(has(r, "HTTP/1.1 431")) << r.substr(0, 200);
+  // a gzip body: 415 (its inflated size is not bounded by its length)
+  r = raw_request(port, "POST /api/v1/jobs HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
+                        "Content-Encoding: gzip\r\nContent-Length: 4\r\n\r\nabcd");
+  EXPECT_TRUE(has(r, "HTTP/1.1 415")) << r;
+  // a request line httplib cannot parse: a 400 that says so
+  r = raw_request(port, "NONSENSE\r\n\r\n");
+  EXPECT_TRUE(has(r, "HTTP/1.1 400")) << r;
+  EXPECT_TRUE(has(r, "could not be parsed")) << r;
   // a request that is fine is answered, with keep-alive for the next on the same connection
   int fd = connect_to(port);
   send_all(fd, "GET /api/v1/health HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n"
