@@ -27,7 +27,7 @@ std::string daemon_usage() {
          "            [--web DIR] [--token-file FILE] [--max-body BYTES] [--max-queue N]\n"
          "            [--max-particles N] [--job-timeout-s S] [--packing-dir DIR]\n"
          "            [--max-packing-bytes BYTES] [--max-streams N] [--allow-host NAME]\n"
-         "            [--min-free-bytes BYTES]\n"
+         "            [--min-free-bytes BYTES] [--keep-days D] [--keep-jobs N]\n"
          "  --listen HOST:PORT   address to serve (default 127.0.0.1:8080; a non-loopback\n"
          "                       address needs --token-file)\n"
          "  --data DIR           job database and job outputs (default ./data)\n"
@@ -46,6 +46,9 @@ std::string daemon_usage() {
          "  --max-streams N      event streams open at once; more get 503 (default 32)\n"
          "  --min-free-bytes BYTES  below this free space on the data folder's disk, new\n"
          "                       jobs get 507 and none starts (default 67108864)\n"
+         "  --keep-days D        remove ended jobs (record and files) D days after they end\n"
+         "                       (default 0: keep them)\n"
+         "  --keep-jobs N        keep only the newest N ended jobs (default 0: all)\n"
          "  --allow-host NAME    a host name the daemon answers to besides the loopback\n"
          "                       names (repeatable; against DNS rebinding, a loopback daemon\n"
          "                       answers only to localhost, 127.x.x.x and ::1)\n";
@@ -141,6 +144,12 @@ std::string parse_daemon_args(int argc, char** argv, DaemonOptions* o) {
       if (a == "--max-packing-bytes") o->max_packing_bytes = static_cast<size_t>(n);
       if (a == "--max-streams") o->max_streams = static_cast<int>(n);
       if (a == "--min-free-bytes") o->min_free_bytes = static_cast<std::uint64_t>(n);
+    } else if (a == "--keep-days") {
+      if (!next(&v) || !to_double(v, &d) || d < 0) return "--keep-days needs days >= 0";
+      o->keep_days = d;
+    } else if (a == "--keep-jobs") {
+      if (!next(&v) || !to_ll(v, &n) || n < 0) return "--keep-jobs needs an integer >= 0";
+      o->keep_jobs = n;
     } else if (a == "--job-timeout-s") {
       if (!next(&v) || !to_double(v, &d) || d < 0) return "--job-timeout-s needs seconds >= 0";
       o->job_timeout_s = d;
@@ -174,6 +183,20 @@ void Daemon::check_storage() {
   } else if (!written) {
     st.why = store_->fault();
   }
+  const auto now = std::chrono::steady_clock::now();
+  if (sized_at_ == std::chrono::steady_clock::time_point{} ||
+      now - sized_at_ >= std::chrono::milliseconds(opt_.data_size_interval_ms)) {
+    std::uint64_t sum = 0;
+    std::error_code ec;
+    for (auto it = fs::recursive_directory_iterator(opt_.data_dir, ec);
+         !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
+      std::error_code e2;
+      if (it->is_regular_file(e2)) sum += it->file_size(e2);
+    }
+    data_bytes_ = sum;
+    sized_at_ = now;
+  }
+  st.data_bytes = data_bytes_;
   const Storage before = storage_.get();
   if (before.ok != st.ok || (!st.ok && before.why != st.why && before.why.empty()))
     std::fprintf(stderr, "demd: storage %s%s%s\n", st.ok ? "writable again" : "refuses writes",
@@ -442,7 +465,14 @@ bool Daemon::start(std::string* error) {
     while (!monitor_stop_) {
       for (int t = 0; t < opt_.storage_check_ms && !monitor_stop_; t += 50)
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
-      if (!monitor_stop_) check_storage();
+      if (monitor_stop_) break;
+      check_storage();
+      const auto now = std::chrono::steady_clock::now();
+      if ((opt_.keep_days > 0 || opt_.keep_jobs > 0) &&
+          now - pruned_at_ >= std::chrono::milliseconds(opt_.prune_interval_ms)) {
+        queue_->prune(opt_.keep_days, static_cast<size_t>(opt_.keep_jobs));
+        pruned_at_ = now;
+      }
     }
   });
   listen_thread_ = std::thread([this] { http_->listen_after_bind(); });

@@ -4,6 +4,7 @@
 // Threads: construct, start() and stop() from one owning thread; port() from any.
 #pragma once
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -42,6 +43,8 @@ struct DaemonOptions {
   size_t max_packing_bytes = 64u << 20;  // largest packing upload or import [bytes]
   int max_streams = 32;             // event streams open at once
   std::uint64_t min_free_bytes = 64u << 20;  // below this free space new jobs get 507
+  double keep_days = 0;             // retention: ended jobs older than this go (0: kept)
+  long long keep_jobs = 0;          // retention: ended jobs beyond the newest N go (0: kept)
   std::vector<std::string> allowed_hosts;  // --allow-host, besides the loopback names
   // Not on the command line (tests tune these):
   std::string token;                // used when token_file is empty
@@ -50,6 +53,8 @@ struct DaemonOptions {
   int http_threads = 64;
   int header_deadline_ms = 5000;    // a request's header must arrive whole within this
   int storage_check_ms = 2000;      // how often the storage monitor looks at the data folder
+  int prune_interval_ms = 60000;    // how often retention runs (when keep_days or keep_jobs)
+  int data_size_interval_ms = 30000;  // how often the data folder's size is summed
 };
 
 // Parses demd's arguments (argv[0] is skipped). Returns "" or an error message; "help" for --help.
@@ -99,6 +104,8 @@ class Daemon {
   std::thread monitor_;  // the storage monitor: check_storage() every storage_check_ms
   std::atomic<bool> monitor_stop_{false};
   void check_storage();
+  std::uint64_t data_bytes_ = 0;  // the last sum of the data folder's files
+  std::chrono::steady_clock::time_point sized_at_{}, pruned_at_{};
 };
 
 }  // namespace server

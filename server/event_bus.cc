@@ -7,7 +7,7 @@
 namespace server {
 
 EventBus::EventBus(size_t capacity, long long last_id)
-    : capacity_(std::max<size_t>(capacity, 1)), last_id_(last_id) {}
+    : capacity_(std::max<size_t>(capacity, 1)), last_id_(last_id), first_id_(last_id + 1) {}
 
 long long EventBus::publish(const std::string& type, const std::string& job_id,
                             nlohmann::json data) {
@@ -18,7 +18,10 @@ long long EventBus::publish(const std::string& type, const std::string& job_id,
     std::lock_guard<std::mutex> lock(mu_);
     id = ++last_id_;
     ring_.push_back(Event{id, type, job_id, std::move(data)});
-    while (ring_.size() > capacity_) ring_.pop_front();
+    while (ring_.size() > capacity_) {
+      dropped_through_ = ring_.front().id;
+      ring_.pop_front();
+    }
   }
   cv_.notify_all();
   return id;
@@ -60,6 +63,11 @@ std::vector<Event> EventBus::wait_after(long long after, const std::string& job_
 long long EventBus::last_id() const {
   std::lock_guard<std::mutex> lock(mu_);
   return last_id_;
+}
+
+long long EventBus::dropped_through() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return dropped_through_;
 }
 
 long long EventBus::oldest_id() const {

@@ -39,6 +39,8 @@ class EventBus {
 
   long long last_id() const;
   long long oldest_id() const;  // id of the oldest event in the ring (last_id()+1 when empty)
+  long long dropped_through() const;  // id of the newest event the ring let go (0: none yet)
+  long long first_id() const { return first_id_; }  // id of this bus's first event
 
   // Wakes every waiter; wait_after() returns at once from now on. Called at daemon shutdown.
   void close();
@@ -52,6 +54,8 @@ class EventBus {
   mutable std::condition_variable cv_;
   std::deque<Event> ring_;
   long long last_id_;
+  long long dropped_through_ = 0;
+  const long long first_id_;
   bool closed_ = false;
 };
 

@@ -279,7 +279,7 @@ HttpResponse Api::route_api(const HttpRequest& req, const std::vector<std::strin
                 {"workers", queue_.config().workers}};
       if (config_.storage) {
         const Storage st = config_.storage->get();
-        h["storage"] = {{"ok", st.ok}, {"free_bytes", st.free_bytes},
+        h["storage"] = {{"ok", st.ok}, {"free_bytes", st.free_bytes}, {"data_bytes", st.data_bytes},
                         {"min_free_bytes", st.min_free_bytes}, {"disk_full", st.disk_full},
                         {"read_only", st.read_only}, {"unsaved_records", st.unsaved}};
         if (!st.ok) {
@@ -353,6 +353,17 @@ HttpResponse Api::route_api(const HttpRequest& req, const std::vector<std::strin
     if (what == "events" && seg.size() == 5) {
       if (!get) return method_not_allowed("GET");
       return events(req, id);
+    }
+    if (what == "files" && seg.size() == 5) {
+      if (m != "DELETE") return method_not_allowed("DELETE");
+      auto res = queue_.delete_files(id);
+      if (res.status == JobQueue::Status::kNotFound) return not_found("no job with id " + id);
+      if (res.status == JobQueue::Status::kConflict) {
+        return problem(409, "job-not-terminal", "Conflict",
+                       "job " + id + " is " + to_string(res.record.state) +
+                           "; only an ended job's files can be deleted (cancel it first)");
+      }
+      return json_response(200, res.record.to_api_json());
     }
     if (what == "series" || what == "fields" || what == "result" || what == "frames") {
       if (!get) return method_not_allowed("GET");
@@ -600,6 +611,10 @@ HttpResponse Api::list_jobs(const HttpRequest& req) {
 HttpResponse Api::job_files(const HttpRequest& req, const JobRecord& r, const std::string& what,
                             const std::vector<std::string>& seg) {
   fs::path dir = queue_.job_dir(r.id);
+  if (r.files_deleted) {
+    return problem(410, "files-deleted", "Gone",
+                   "job " + r.id + "'s files were deleted; its record and summary remain");
+  }
   if (what == "series" || what == "frames") {
     if (seg.size() != 5) return not_found("no such route: " + req.path);
     fs::path p = what == "series" ? dir / "series.json" : dir / "frames" / "index.json";
@@ -765,15 +780,18 @@ void Api::run_stream(StreamSink& sink, std::string job_id, bool has_last_id, lon
   // The ring keeps the last events only: a client whose cursor fell behind its start (asked to
   // replay from too far back, or too slow to read a burst) is told which events it missed, in a
   // "gap" event, so it can reload what it shows (GET /api/v1/jobs) instead of missing them
-  // silently. Ids are consecutive, so a cursor below the oldest kept id minus one lost events.
+  // silently. Ids are consecutive: the client lost the events from its cursor up to the newest
+  // one the ring dropped (a cursor from before this daemon's first event, "0" included, loses
+  // only what this daemon dropped).
   bool real_cursor = has_last_id || !per_job;  // a per-job stream from the start has cursor 0
   auto report_gap = [&]() -> bool {  // false: stop the stream
-    const long long oldest = bus_.oldest_id();
-    if (!real_cursor || cursor >= oldest - 1 || oldest > bus_.last_id()) return true;
-    json gap = {{"after", cursor}, {"next", oldest}, {"missed", oldest - 1 - cursor},
+    const long long dropped = bus_.dropped_through();
+    if (!real_cursor || cursor >= dropped) return true;
+    const long long missed = dropped - std::max(cursor, bus_.first_id() - 1);
+    json gap = {{"after", cursor}, {"next", dropped + 1}, {"missed", missed},
                 {"detail", "the daemon keeps only its latest events; reload the jobs you show"}};
     if (!sink.write("event: gap\ndata: " + safe_dump(gap) + "\n\n")) return false;
-    cursor = oldest - 1;
+    cursor = dropped;
     return true;
   };
   if (!report_gap()) return;
@@ -827,6 +845,18 @@ HttpResponse Api::metrics() {
   o << "# HELP demd_event_streams Open Server-Sent Events streams.\n"
        "# TYPE demd_event_streams gauge\n"
     << "demd_event_streams " << open_streams_.load() << "\n";
+  if (config_.storage) {
+    const Storage st = config_.storage->get();
+    o << "# HELP demd_disk_free_bytes Free space of the data folder's file system.\n"
+         "# TYPE demd_disk_free_bytes gauge\n"
+      << "demd_disk_free_bytes " << st.free_bytes << "\n";
+    o << "# HELP demd_data_bytes Bytes of files under the data folder.\n"
+         "# TYPE demd_data_bytes gauge\n"
+      << "demd_data_bytes " << st.data_bytes << "\n";
+    o << "# HELP demd_storage_ok 1 while the data folder takes writes.\n"
+         "# TYPE demd_storage_ok gauge\n"
+      << "demd_storage_ok " << (st.ok ? 1 : 0) << "\n";
+  }
   HttpResponse res;
   res.content_type = "text/plain; version=0.0.4; charset=utf-8";
   res.body = o.str();

@@ -1,6 +1,7 @@
 #include "server/job_queue.h"
 
 #include <cstdio>
+#include <algorithm>
 #include <filesystem>
 
 namespace server {
@@ -177,6 +178,51 @@ JobQueue::Result JobQueue::retry(const std::string& id) {
   cv_.notify_all();
   log_state(*r, "retried");
   return {Status::kOk, *r};
+}
+
+JobQueue::Result JobQueue::delete_files(const std::string& id) {
+  std::unique_lock<std::mutex> lock(mu_);  // a retry of the same job waits
+  auto rec = store_.get(id);
+  if (!rec) return {Status::kNotFound, {}};
+  if (!is_terminal(rec->state) || running_.count(id)) return {Status::kConflict, *rec};
+  std::error_code ec;
+  fs::remove_all(job_dir(id), ec);
+  auto r = store_.modify(id, [](JobRecord& x) { x.files_deleted = true; });
+  lock.unlock();
+  log_state(*r, "files deleted");
+  return {Status::kOk, *r};
+}
+
+size_t JobQueue::prune(double keep_days, size_t keep_jobs) {
+  std::vector<JobRecord> ended;
+  for (JobRecord& r : store_.all())
+    if (is_terminal(r.state)) ended.push_back(std::move(r));
+  std::sort(ended.begin(), ended.end(), [](const JobRecord& a, const JobRecord& b) {
+    return a.finished_at > b.finished_at;  // newest first
+  });
+  const double cutoff = now_unix() - keep_days * 86400.0;
+  size_t removed = 0;
+  for (size_t k = 0; k < ended.size(); ++k) {
+    const JobRecord& r = ended[k];
+    const bool too_old = keep_days > 0 && r.finished_at > 0 && r.finished_at < cutoff;
+    const bool too_many = keep_jobs > 0 && k >= keep_jobs;
+    if (!too_old && !too_many) continue;
+    std::lock_guard<std::mutex> lock(mu_);
+    auto now = store_.get(r.id);  // retried since the list was taken: keep it
+    if (!now || !is_terminal(now->state) || running_.count(r.id)) continue;
+    try {
+      if (!store_.remove(r.id)) continue;
+    } catch (const StorageError& e) {
+      std::fprintf(stderr, "demd: retention: cannot remove job %s: %s\n", r.id.c_str(), e.what());
+      break;
+    }
+    std::error_code ec;
+    fs::remove_all(job_dir(r.id), ec);
+    ++removed;
+  }
+  if (removed)
+    std::fprintf(stderr, "demd: retention removed %zu ended job%s\n", removed, removed == 1 ? "" : "s");
+  return removed;
 }
 
 size_t JobQueue::queued() const {

@@ -78,6 +78,12 @@ class JobQueue {
 
   // Requeues a failed or cancelled job (kConflict otherwise, kFull when the queue is full).
   Result retry(const std::string& id);
+  // Removes a terminal job's folder (its result files, frames, series); the record stays, with
+  // files_deleted. kConflict unless the job is terminal.
+  Result delete_files(const std::string& id);
+  // Retention: removes terminal jobs (record and folder) that finished more than keep_days ago,
+  // and those beyond the newest keep_jobs terminal ones (0: no such limit). Returns how many.
+  size_t prune(double keep_days, size_t keep_jobs);
 
   size_t queued() const;
   size_t running() const;

@@ -78,7 +78,8 @@ json JobRecord::to_storage_json() const {
               {"particle_steps_per_s", particle_steps_per_s},
               {"latest", latest},
               {"summary", summary},
-              {"error", error}};
+              {"error", error},
+              {"files_deleted", files_deleted}};
 }
 
 JobRecord JobRecord::from_storage_json(const json& j) {
@@ -104,6 +105,7 @@ JobRecord JobRecord::from_storage_json(const json& j) {
   r.latest = j.value("latest", json::object());
   if (j.contains("summary")) r.summary = j["summary"];
   r.error = j.value("error", "");
+  r.files_deleted = j.value("files_deleted", false);
   return r;
 }
 
@@ -126,6 +128,7 @@ json JobRecord::to_api_json() const {
          {"finished_at", iso8601(finished_at)},
          {"attempts", attempts},
          {"resume", resume},
+         {"files_deleted", files_deleted},
          {"job", job}};
   return j;
 }
@@ -388,6 +391,26 @@ std::vector<JobRecord> JobStore::list(std::optional<JobState> state, long long b
     out.push_back(r);
   }
   return out;
+}
+
+bool JobStore::remove(const std::string& id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = jobs_.find(id);
+  if (it == jobs_.end()) return false;
+  if (read_only_) throw StorageError("sqlite write: " + fault_, disk_full_);
+  Stmt st(db_, "DELETE FROM jobs WHERE id = ?1");
+  sqlite3_bind_text(st.s, 1, id.c_str(), -1, SQLITE_TRANSIENT);
+  if (sqlite3_step(st.s) != SQLITE_DONE) {
+    StorageError e(std::string("sqlite write: ") + sqlite3_errmsg(db_),
+                   (sqlite3_extended_errcode(db_) & 0xff) == SQLITE_FULL);
+    fault_locked(e);
+    throw e;
+  }
+  by_seq_.erase(it->second.seq);
+  if (!it->second.idempotency_key.empty()) by_key_.erase(it->second.idempotency_key);
+  unsaved_.erase(id);
+  jobs_.erase(it);
+  return true;
 }
 
 std::vector<JobRecord> JobStore::all() const {

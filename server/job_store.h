@@ -58,6 +58,7 @@ struct JobRecord {
   nlohmann::json latest = nlohmann::json::object();   // {"K", "contacts"}
   nlohmann::json summary;          // the final summary (null until the run ends)
   std::string error;
+  bool files_deleted = false;      // the job's folder was removed (DELETE .../files)
 
   nlohmann::json to_storage_json() const;  // every field, for the database
   static JobRecord from_storage_json(const nlohmann::json& j);
@@ -105,6 +106,10 @@ class JobStore {
 
   // Every record, in ascending seq order.
   std::vector<JobRecord> all() const;
+
+  // Removes the record (its row and its idempotency key); false when the id is unknown. Throws
+  // StorageError when the database refuses.
+  bool remove(const std::string& id);
   std::map<JobState, size_t> count_by_state() const;
 
   // Storage health: the last refused write's message ("" while writes succeed), whether it was

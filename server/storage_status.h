@@ -20,6 +20,7 @@ struct Storage {
   bool read_only = false;       // the job database is open read-only
   std::uint64_t free_bytes = 0; // of the data folder's file system [bytes]
   std::uint64_t min_free_bytes = 0;
+  std::uint64_t data_bytes = 0; // of every file under the data folder [bytes]
   std::size_t unsaved = 0;      // job records waiting to be written
 };
 

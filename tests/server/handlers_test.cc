@@ -94,3 +94,42 @@ TEST(Handlers, SubmitGetListCancelWithoutSockets) {
   g = {};
   EXPECT_EQ(p.api.open_streams(), 0);
 }
+
+// A client whose Last-Event-ID is older than the ring's oldest event is told how many it
+// missed ("gap"), then gets what is kept, instead of a silent hole.
+TEST(Handlers, StreamBehindTheRingGetsAGapEvent) {
+  fs::path dir = make_temp_dir("gap");
+  FakeRunner fake;
+  server::JobStore store{(dir / "demd.sqlite").string()};
+  server::EventBus bus{5, 1000};
+  server::QueueConfig qc;
+  qc.data_dir = dir.string();
+  server::JobQueue queue(qc, store, bus, fake.fn());
+  server::Api api(server::ApiConfig{}, store, queue, bus);
+  for (int i = 0; i < 20; ++i) bus.publish("progress", "j", {{"step", i}});  // ids 1001..1020
+  server::HttpRequest r;
+  r.path = "/api/v1/events";
+  r.headers["Last-Event-ID"] = "1003";
+  auto res = api.handle(r);
+  ASSERT_TRUE(res.stream);
+  std::string text;
+  server::StreamSink sink{[&](const std::string& s) { text += s; return true; },
+                          [&] { return text.find("id: 1020\n") == std::string::npos; }};
+  res.stream(sink);
+  const auto gap = text.find("event: gap\ndata: ");
+  ASSERT_NE(gap, std::string::npos) << text;
+  const json g = json::parse(text.substr(gap + 17, text.find('\n', gap + 17) - gap - 17));
+  EXPECT_EQ(g["after"], 1003);
+  EXPECT_EQ(g["next"], 1016);  // the 5 kept: 1016..1020
+  EXPECT_EQ(g["missed"], 12);
+  EXPECT_NE(text.find("id: 1016\n"), std::string::npos) << text;
+  EXPECT_EQ(text.find("id: 1015\n"), std::string::npos) << text;
+  // a client that is not behind gets no gap
+  r.headers["Last-Event-ID"] = "1017";
+  auto ok = api.handle(r);
+  text.clear();
+  ok.stream(sink);
+  EXPECT_EQ(text.find("event: gap"), std::string::npos) << text;
+  EXPECT_NE(text.find("id: 1018\n"), std::string::npos) << text;
+  fs::remove_all(dir);
+}
