@@ -1,4 +1,5 @@
 // demd: the job daemon. See daemon.h for the options and docs/api.md for the HTTP API.
+#include <malloc.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -15,6 +16,11 @@ extern "C" void on_signal(int sig) { g_signal = sig; }
 }  // namespace
 
 int main(int argc, char** argv) {
+  // glibc gives each thread that allocates an arena of its own and keeps what is freed there:
+  // with 64 HTTP threads, each answering a large job list once, the daemon grew to hundreds of
+  // MB that it never used again. A few arenas shared by all threads keep it near its working set
+  // (bench/hostile/tries.py --only listing); the engine does not allocate in its step.
+  mallopt(M_ARENA_MAX, 4);
   server::DaemonOptions opt;
   std::string err = server::parse_daemon_args(argc, argv, &opt);
   if (err == "help") {

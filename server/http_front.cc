@@ -194,12 +194,24 @@ HeaderVerdict judge_header(const char* data, std::size_t n, const FrontLimits& l
     }
     line = e;
   }
+  const bool has_body_method = iequals_prefix(data, blank, "post ") ||
+                               iequals_prefix(data, blank, "put ") ||
+                               iequals_prefix(data, blank, "patch ");
+  if (has_body_method && !have_length) {
+    v.kind = HeaderVerdict::kNoLength;
+    return v;
+  }
   v.kind = v.content_length > limits.max_body ? HeaderVerdict::kBodyTooLarge : HeaderVerdict::kOk;
   return v;
 }
 
 bool GuardedServer::process_and_close_socket(socket_t sock) {
   const FrontLimits& L = limits_;
+  struct Active {
+    std::atomic<int>& n;
+    explicit Active(std::atomic<int>& c) : n(c) { ++n; }
+    ~Active() { --n; }
+  } active(active_);
   BoundedStream strm(sock, svr_sock_, std::chrono::milliseconds(10000),
                      std::chrono::milliseconds(5000));
   std::vector<char> peek(L.max_header_bytes + 1);
@@ -215,9 +227,12 @@ bool GuardedServer::process_and_close_socket(socket_t sock) {
     for (;;) {
       if (svr_sock_ == INVALID_SOCKET) break;  // the server stops: close at once
       const auto now = Clock::now();
-      const auto deadline =
-          idle ? L.keep_alive
-               : (waiting_ * 2 > L.threads ? L.busy_header_deadline : L.header_deadline);
+      // the fuller the pool, the less time a slow header may hold a thread of it
+      const int busy = active_;
+      const auto normal = idle ? L.keep_alive : L.header_deadline;
+      const auto deadline = busy * 4 >= L.threads * 3 ? std::min(normal, L.full_header_deadline)
+                            : busy * 2 >= L.threads   ? std::min(normal, L.busy_header_deadline)
+                                                      : normal;
       const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(start + deadline - now);
       if (left.count() <= 0) break;
       int lowat = static_cast<int>(seen + 1);
@@ -258,6 +273,9 @@ bool GuardedServer::process_and_close_socket(socket_t sock) {
       else if (v.kind == HeaderVerdict::kChunked)
         refuse(sock, 411, "Length Required",
                "send the body with a Content-Length (no Transfer-Encoding)");
+      else if (v.kind == HeaderVerdict::kNoLength)
+        refuse(sock, 411, "Length Required",
+               "a POST, PUT or PATCH needs a Content-Length (0 for no body)");
       else if (v.kind == HeaderVerdict::kEncoded)
         refuse(sock, 415, "Unsupported Media Type",
                "send the body uncompressed (no Content-Encoding): a compressed body is not "

@@ -84,6 +84,8 @@ TEST(HttpFront, JudgesTheHeaderBlock) {
   EXPECT_EQ(ok.content_length, 12u);
   EXPECT_EQ(ok.header_bytes, std::string("POST /x HTTP/1.1\r\nHost: a\r\nContent-Length: 12\r\n\r\n").size());
   EXPECT_EQ(j("GET / HTTP/1.1\r\n\r\n").kind, server::HeaderVerdict::kOk);
+  EXPECT_EQ(j("POST /x HTTP/1.1\r\nHost: a\r\n\r\n").kind, server::HeaderVerdict::kNoLength);
+  EXPECT_EQ(j("POST /x HTTP/1.1\r\nContent-Length: 0\r\n\r\n").kind, server::HeaderVerdict::kOk);
   EXPECT_EQ(j("POST / HTTP/1.1\r\ntransfer-ENCODING: chunked\r\n\r\n").kind, server::HeaderVerdict::kChunked);
   EXPECT_EQ(j("POST / HTTP/1.1\r\nContent-Length: 5001\r\n\r\n").kind, server::HeaderVerdict::kBodyTooLarge);
   EXPECT_EQ(j("POST / HTTP/1.1\r\nContent-Length: 99999999999999999999999\r\n\r\n").kind,
@@ -195,7 +197,7 @@ TEST(HttpFront, SlowClientsAndStreamsDoNotFreezeTheDaemon) {
   auto sub = t->cli->Post("/api/v1/jobs", tiny_job().dump(), "application/json");
   ASSERT_TRUE(sub);
   EXPECT_EQ(sub->status, 201);
-  // a trickler is cut off with 408 within the deadline (the shorter one: the pool is busy)
+  // a trickler is cut off with 408 within the deadline (a shorter one: the pool is busy)
   std::string r = read_until_closed(tricklers[0], std::chrono::seconds(5));
   EXPECT_TRUE(has(r, "HTTP/1.1 408")) << r;
   for (int i = 1; i < 70; ++i) send_all(tricklers[i], "2");  // still trickling
