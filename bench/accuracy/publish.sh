@@ -2,9 +2,54 @@
 # publish.sh: copies the outputs of the full sweep (bench/accuracy/out/) into the docs: the table
 # between the accuracy markers of docs/performance.md, the CSVs and the Pareto plot. run_sweep.sh
 # calls it after a full sweep; it can be run alone after `sweep.py --report-only`.
+#
+#   bench/accuracy/publish.sh --merge v0.0015625,dt0.8_v0.025
+# copies only the rows of the named settings from the out/runs.csv of a partial sweep (one with
+# --settings) into docs/benchmarks_accuracy_runs.csv, replacing the same seed's and setting's row,
+# in the table's order; the table, the summary and the plot stay. It refuses when a seed's
+# reference in out/ differs from the one in docs/ (the errors would be against another run).
 set -eu
 cd "$(dirname "$0")/../.."
 out=bench/accuracy/out
+if [ "${1:-}" = "--merge" ]; then
+  [ -n "${2:-}" ] || { echo "publish.sh: --merge needs a comma-separated list of settings" >&2; exit 2; }
+  /usr/bin/python3 - "$out/runs.csv" docs/benchmarks_accuracy_runs.csv "$2" <<'PY'
+import csv, sys
+sys.path.insert(0, "bench/accuracy")
+import sweep  # noqa: E402  (the settings table, for the row order)
+src, dst, names = sys.argv[1], sys.argv[2], [n for n in sys.argv[3].split(",") if n]
+order = {n: i for i, (n, _, _) in enumerate(sweep.SETTINGS)}
+for n in names:
+    if n not in order:
+        sys.exit("publish.sh: unknown setting %r" % n)
+with open(dst) as f:
+    rd = csv.DictReader(f)
+    cols, rows = rd.fieldnames, list(rd)
+with open(src) as f:
+    new = list(csv.DictReader(f))
+key = lambda r: (int(r["seed"]), r["setting"])
+have = {key(r): r for r in rows}
+for r in new:
+    if r["setting"] == sweep.REFERENCE and key(r) in have:
+        old = have[key(r)]
+        for c in ("K_max", "K_residual", "contacts_end", "push_steps"):
+            if r[c] != old[c]:
+                sys.exit("publish.sh: seed %s: the reference's %s is %s in %s, %s in %s; run the whole sweep"
+                         % (r["seed"], c, r[c], src, old[c], dst))
+added = 0
+for r in new:
+    if r["setting"] in names and r["status"] == "ok":
+        have[key(r)] = {c: r.get(c, "") for c in cols}
+        added += 1
+out = sorted(have.values(), key=lambda r: (int(r["seed"]), order.get(r["setting"], len(order))))
+with open(dst, "w", newline="") as f:
+    w = csv.DictWriter(f, fieldnames=cols)  # the line ends of sweep.py's own runs.csv
+    w.writeheader()
+    w.writerows(out)
+sys.stderr.write("publish.sh: %d row(s) of %s merged into %s\n" % (added, ",".join(names), dst))
+PY
+  exit 0
+fi
 for f in table.md runs.csv summary.csv pareto.png; do
   [ -s "$out/$f" ] || { echo "publish.sh: $out/$f is missing; run bench/accuracy/run_sweep.sh" >&2; exit 1; }
 done

@@ -135,6 +135,10 @@ SETTINGS = [
     # slower than the reference: their "error" is the reference's own distance from a slower push
     ("v0.00625", {"dt_safety": 0.8, "wall_velocity": 0.00625}, "slower than the reference (convergence check)"),
     ("v0.003125", {"dt_safety": 0.8, "wall_velocity": 0.003125}, "slower than the reference (convergence check)"),
+    ("v0.0015625", {"dt_safety": 0.8, "wall_velocity": 0.0015625}, "slower than the reference (convergence check)"),
+    # the wall-speed ladder at one time step (dt_safety 0.8; bench/accuracy/limit.py): 0.2, 0.1
+    # (fast), 0.05 (dt0.8), 0.025 (this row), 0.0125 (reference) and the slower rows above
+    ("dt0.8_v0.025", {"dt_safety": 0.8, "wall_velocity": 0.025}, "wall-speed ladder at dt_safety 0.8"),
     # softer contacts (params.material.E_c below the scene's 0.3 GPa): the time step grows as
     # sqrt(1 / E_c), the inertial number stays; the stiffness number E_c / (2p) falls
     ("soft3", {"dt_safety": 0.8, "wall_velocity": 0.0125, "params.material.E_c": 1e8}, "contact stiffness"),
