@@ -258,7 +258,7 @@ def main():
             v, K = data[s]
             f = pw["seeds"][s]
             fo = own[s]["seeds"][s]
-            rk0, rk0_u = richardson(v, K, pw["p"], pw["sigma_rel"] * f["K0"])
+            rk0, rk0_u = richardson(v, K, pw["p"], pw["sigma_rel"] * float(np.mean(K)))  # sigma is relative to the mean
             vmin, kmin = v[0], K[0]
             preset_err = {}  # against K0 (with its uncertainty) and against the slowest rung
             for pname, row in PRESETS:
