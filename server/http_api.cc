@@ -265,115 +265,192 @@ bool Api::storage_ok(HttpResponse* refusal) const {
   return false;
 }
 
-HttpResponse Api::route_api(const HttpRequest& req, const std::vector<std::string>& seg) {
-  const std::string& m = req.method;
-  const bool get = (m == "GET" || m == "HEAD");
-  if (seg.size() == 3) {
-    const std::string& what = seg[2];
-    if (what == "health") {
-      if (!get) return method_not_allowed("GET");
-      json h = {{"status", "ok"},
-                {"uptime_s", now_unix() - started_at_},
-                {"queued", queue_.queued()},
-                {"running", queue_.running()},
-                {"workers", queue_.config().workers}};
-      if (config_.storage) {
-        const Storage st = config_.storage->get();
-        h["storage"] = {{"ok", st.ok}, {"free_bytes", st.free_bytes}, {"data_bytes", st.data_bytes},
-                        {"min_free_bytes", st.min_free_bytes}, {"disk_full", st.disk_full},
-                        {"read_only", st.read_only}, {"unsaved_records", st.unsaved}};
-        if (!st.ok) {
-          h["status"] = "degraded";
-          h["storage"]["detail"] = st.why;
-        }
-      }
-      return json_response(200, h);
-    }
-    if (what == "metrics") {
-      if (!get) return method_not_allowed("GET");
-      return metrics();
-    }
-    if (what == "scenes") {
-      if (!get) return method_not_allowed("GET");
-      return json_response(200, api::scenes_catalog());
-    }
-    if (what == "events") {
-      if (!get) return method_not_allowed("GET");
-      return events(req, "");
-    }
-    if (what == "packings") return packings(req, seg);
-    if (what == "jobs") {
-      if (get) return list_jobs(req);
-      if (m == "POST") return submit(req);
-      return method_not_allowed("GET, POST");
-    }
-    return not_found("no such route: " + req.path);
-  }
-  if (seg.size() >= 4 && seg[2] == "packings") return packings(req, seg);
-  if (seg.size() >= 4 && seg[2] == "jobs") {
-    const std::string& id = seg[3];
-    auto rec = store_.get(id);
-    if (!rec) return not_found("no job with id " + id);
-    if (seg.size() == 4) {
-      if (get) return json_response(200, rec->to_api_json());
-      if (m == "DELETE") {
-        auto res = queue_.cancel(id, config_.cancel_wait);
-        if (res.status == JobQueue::Status::kNotFound) return not_found("no job with id " + id);
-        if (res.status == JobQueue::Status::kConflict) {
-          return problem(409, "job-terminal", "Conflict",
-                         "job " + id + " is already " + to_string(res.record.state) +
-                             "; only queued or running jobs can be cancelled");
-        }
-        // Still running when the wait ran out: the cancellation is under way.
-        return json_response(res.record.state == JobState::kRunning ? 202 : 200,
-                             res.record.to_api_json());
-      }
-      return method_not_allowed("GET, DELETE");
-    }
-    const std::string& what = seg[4];
-    if (what == "retry" && seg.size() == 5) {
-      if (m != "POST") return method_not_allowed("POST");
-      if (HttpResponse refusal; !storage_ok(&refusal)) return refusal;
-      auto res = queue_.retry(id);
-      switch (res.status) {
-        case JobQueue::Status::kOk:
-          return json_response(200, res.record.to_api_json());
-        case JobQueue::Status::kNotFound:
-          return not_found("no job with id " + id);
-        case JobQueue::Status::kConflict:
-          return problem(409, "job-not-retryable", "Conflict",
-                         "job " + id + " is " + to_string(res.record.state) +
-                             "; only failed or cancelled jobs can be retried");
-        case JobQueue::Status::kFull:
-          return queue_full(queue_.config().max_queue);
-        default:
-          return problem(503, "shutting-down", "Service Unavailable", "the daemon is stopping");
-      }
-    }
-    if (what == "events" && seg.size() == 5) {
-      if (!get) return method_not_allowed("GET");
-      return events(req, id);
-    }
-    if (what == "files" && seg.size() == 5) {
-      if (m != "DELETE") return method_not_allowed("DELETE");
-      auto res = queue_.delete_files(id);
-      if (res.status == JobQueue::Status::kNotFound) return not_found("no job with id " + id);
-      if (res.status == JobQueue::Status::kConflict) {
-        return problem(409, "job-not-terminal", "Conflict",
-                       "job " + id + " is " + to_string(res.record.state) +
-                           "; only an ended job's files can be deleted (cancel it first)");
-      }
-      return json_response(200, res.record.to_api_json());
-    }
-    if (what == "series" || what == "fields" || what == "result" || what == "frames") {
-      if (!get) return method_not_allowed("GET");
-      return job_files(req, *rec, what, seg);
-    }
-  }
-  return not_found("no such route: " + req.path);
+const std::vector<Api::Route>& Api::routes() {
+  using N = Route::Needs;
+  static const std::vector<Route> kRoutes = {
+      {"GET", "/api/v1/jobs", N::kNothing, &Api::list_jobs},
+      {"POST", "/api/v1/jobs", N::kNothing, &Api::submit},
+      {"GET", "/api/v1/jobs/{id}", N::kJob, &Api::get_job},
+      {"DELETE", "/api/v1/jobs/{id}", N::kJob, &Api::cancel_job},
+      {"DELETE", "/api/v1/jobs/{id}/files", N::kJob, &Api::delete_job_files},
+      {"POST", "/api/v1/jobs/{id}/retry", N::kJob, &Api::retry_job},
+      {"GET", "/api/v1/jobs/{id}/series", N::kJob, &Api::job_series},
+      {"GET", "/api/v1/jobs/{id}/frames", N::kJob, &Api::job_frames},
+      {"GET", "/api/v1/jobs/{id}/fields/{name}", N::kJob, &Api::job_field},
+      {"GET", "/api/v1/jobs/{id}/result", N::kJob, &Api::job_result},
+      {"GET", "/api/v1/jobs/{id}/events", N::kJob, &Api::job_events},
+      {"GET", "/api/v1/events", N::kNothing, &Api::all_events},
+      {"GET", "/api/v1/packings", N::kUploads, &Api::list_packings},
+      {"POST", "/api/v1/packings", N::kUploads, &Api::upload_packing},
+      {"GET", "/api/v1/packings/{id}", N::kUpload, &Api::get_packing},
+      {"DELETE", "/api/v1/packings/{id}", N::kUpload, &Api::delete_packing},
+      {"GET", "/api/v1/packings/{id}/csv", N::kUpload, &Api::packing_csv},
+      {"GET", "/api/v1/scenes", N::kNothing, &Api::scenes},
+      {"GET", "/api/v1/health", N::kNothing, &Api::health},
+      {"GET", "/api/v1/metrics", N::kNothing, &Api::metrics_text},
+  };
+  return kRoutes;
 }
 
-HttpResponse Api::submit(const HttpRequest& req) {
+namespace {
+
+// The path's segments against a pattern's; {name} segments go into *params.
+bool match_pattern(const std::string& pattern, const std::vector<std::string>& seg,
+                   std::map<std::string, std::string>* params) {
+  const std::vector<std::string> pat = split_path(pattern);
+  if (pat.size() != seg.size()) return false;
+  std::map<std::string, std::string> found;
+  for (size_t i = 0; i < pat.size(); ++i) {
+    const std::string& p = pat[i];
+    if (p.size() > 2 && p.front() == '{' && p.back() == '}') {
+      found[p.substr(1, p.size() - 2)] = seg[i];
+    } else if (p != seg[i]) {
+      return false;
+    }
+  }
+  *params = std::move(found);
+  return true;
+}
+
+}  // namespace
+
+// The job or the packing upload a path names, looked up before the method is: a missing one is
+// a 404 whatever the method.
+bool Api::resolve(Route::Needs needs, RouteMatch* m, HttpResponse* refusal) const {
+  switch (needs) {
+    case Route::Needs::kNothing:
+      return true;
+    case Route::Needs::kJob: {
+      const std::string& id = m->param("id");
+      m->job = store_.get(id);
+      if (!m->job) *refusal = not_found("no job with id " + id);
+      return m->job.has_value();
+    }
+    case Route::Needs::kUploads:
+    case Route::Needs::kUpload:
+      if (!packings_) {
+        *refusal = not_found("this daemon takes no packing uploads");
+        return false;
+      }
+      if (needs == Route::Needs::kUploads) return true;
+      m->upload_id = m->param("id");
+      if (m->upload_id.rfind("upload:", 0) == 0) m->upload_id = m->upload_id.substr(7);
+      m->upload = packings_->info(m->upload_id);
+      if (!m->upload) *refusal = not_found("no packing upload " + m->param("id"));
+      return m->upload.has_value();
+  }
+  return true;
+}
+
+HttpResponse Api::route_api(const HttpRequest& req, const std::vector<std::string>& seg) {
+  const std::string method = req.method == "HEAD" ? "GET" : req.method;
+  const Route* first = nullptr;  // the first row whose pattern matches the path
+  const Route* chosen = nullptr;
+  std::vector<std::string> methods;  // of the rows that match the path, in table order
+  RouteMatch match;
+  for (const Route& r : routes()) {
+    std::map<std::string, std::string> params;
+    if (!match_pattern(r.pattern, seg, &params)) continue;
+    if (!first) {
+      first = &r;
+      match.params = std::move(params);
+    }
+    if (!chosen && method == r.method) chosen = &r;
+    if (std::find(methods.begin(), methods.end(), r.method) == methods.end()) {
+      methods.push_back(r.method);
+    }
+  }
+  if (!first) return not_found("no such route: " + req.path);
+  if (HttpResponse refusal; !resolve(first->needs, &match, &refusal)) return refusal;
+  if (!chosen) {
+    std::string allow;
+    for (const std::string& x : methods) allow += (allow.empty() ? "" : ", ") + x;
+    return method_not_allowed(allow);
+  }
+  return (this->*(chosen->handler))(req, match);
+}
+
+HttpResponse Api::health(const HttpRequest&, const RouteMatch&) {
+  json h = {{"status", "ok"},
+            {"uptime_s", now_unix() - started_at_},
+            {"queued", queue_.queued()},
+            {"running", queue_.running()},
+            {"workers", queue_.config().workers}};
+  if (config_.storage) {
+    const Storage st = config_.storage->get();
+    h["storage"] = {{"ok", st.ok}, {"free_bytes", st.free_bytes}, {"data_bytes", st.data_bytes},
+                    {"min_free_bytes", st.min_free_bytes}, {"disk_full", st.disk_full},
+                    {"read_only", st.read_only}, {"unsaved_records", st.unsaved}};
+    if (!st.ok) {
+      h["status"] = "degraded";
+      h["storage"]["detail"] = st.why;
+    }
+  }
+  return json_response(200, h);
+}
+
+HttpResponse Api::metrics_text(const HttpRequest&, const RouteMatch&) { return metrics(); }
+
+HttpResponse Api::scenes(const HttpRequest&, const RouteMatch&) {
+  return json_response(200, api::scenes_catalog());
+}
+
+HttpResponse Api::all_events(const HttpRequest& req, const RouteMatch&) { return events(req, ""); }
+
+HttpResponse Api::job_events(const HttpRequest& req, const RouteMatch& m) {
+  return events(req, m.job->id);
+}
+
+HttpResponse Api::get_job(const HttpRequest&, const RouteMatch& m) {
+  return json_response(200, m.job->to_api_json());
+}
+
+HttpResponse Api::cancel_job(const HttpRequest&, const RouteMatch& m) {
+  const std::string& id = m.job->id;
+  auto res = queue_.cancel(id, config_.cancel_wait);
+  if (res.status == JobQueue::Status::kNotFound) return not_found("no job with id " + id);
+  if (res.status == JobQueue::Status::kConflict) {
+    return problem(409, "job-terminal", "Conflict",
+                   "job " + id + " is already " + to_string(res.record.state) +
+                       "; only queued or running jobs can be cancelled");
+  }
+  // Still running when the wait ran out: the cancellation is under way.
+  return json_response(res.record.state == JobState::kRunning ? 202 : 200, res.record.to_api_json());
+}
+
+HttpResponse Api::retry_job(const HttpRequest&, const RouteMatch& m) {
+  const std::string& id = m.job->id;
+  if (HttpResponse refusal; !storage_ok(&refusal)) return refusal;
+  auto res = queue_.retry(id);
+  switch (res.status) {
+    case JobQueue::Status::kOk:
+      return json_response(200, res.record.to_api_json());
+    case JobQueue::Status::kNotFound:
+      return not_found("no job with id " + id);
+    case JobQueue::Status::kConflict:
+      return problem(409, "job-not-retryable", "Conflict",
+                     "job " + id + " is " + to_string(res.record.state) +
+                         "; only failed or cancelled jobs can be retried");
+    case JobQueue::Status::kFull:
+      return queue_full(queue_.config().max_queue);
+    default:
+      return problem(503, "shutting-down", "Service Unavailable", "the daemon is stopping");
+  }
+}
+
+HttpResponse Api::delete_job_files(const HttpRequest&, const RouteMatch& m) {
+  const std::string& id = m.job->id;
+  auto res = queue_.delete_files(id);
+  if (res.status == JobQueue::Status::kNotFound) return not_found("no job with id " + id);
+  if (res.status == JobQueue::Status::kConflict) {
+    return problem(409, "job-not-terminal", "Conflict",
+                   "job " + id + " is " + to_string(res.record.state) +
+                       "; only an ended job's files can be deleted (cancel it first)");
+  }
+  return json_response(200, res.record.to_api_json());
+}
+
+HttpResponse Api::submit(const HttpRequest& req, const RouteMatch&) {
   // A JSON body only: a cross-site form or a fetch without a preflight can send text/plain,
   // urlencoded or multipart, never application/json.
   if (!is_json_type(req.header("Content-Type"))) {
@@ -511,67 +588,59 @@ HttpResponse Api::submit(const HttpRequest& req) {
   }
 }
 
-// /api/v1/packings: POST a CSV (text/csv), GET the list; /packings/ID: GET its metadata, DELETE
-// it; /packings/ID/csv: GET its bytes. ID may carry the "upload:" prefix a job names it by.
-HttpResponse Api::packings(const HttpRequest& req, const std::vector<std::string>& seg) {
-  if (!packings_) return not_found("this daemon takes no packing uploads");
-  const std::string& m = req.method;
-  const bool get = (m == "GET" || m == "HEAD");
-  if (seg.size() == 3) {
-    if (get) return json_response(200, {{"packings", packings_->list()}});
-    if (m != "POST") return method_not_allowed("GET, POST");
-    std::string type = req.header("Content-Type");
-    type = type.substr(0, type.find(';'));
-    std::transform(type.begin(), type.end(), type.begin(),
-                   [](unsigned char c) { return std::tolower(c); });
-    while (!type.empty() && type.back() == ' ') type.pop_back();
-    if (type != "text/csv") {
-      return problem(415, "unsupported-media-type", "Unsupported Media Type",
-                     "a packing is uploaded as \"Content-Type: text/csv\" (a header x,y,z,r, "
-                     "then one grain per line, metres)");
-    }
-    if (HttpResponse refusal; !storage_ok(&refusal)) return refusal;
-    PackingStore::Saved s = packings_->save(req.body);
-    if (s.status >= 400) {
-      static const std::map<int, std::pair<const char*, const char*>> kinds = {
-          {409, {"packing-hash-conflict", "Conflict"}},
-          {413, {"body-too-large", "Payload Too Large"}},
-          {422, {"invalid-packing", "Invalid Packing"}},
-          {507, {"insufficient-storage", "Insufficient Storage"}}};
-      auto k = kinds.at(s.status);
-      return problem(s.status, k.first, k.second, s.error);
-    }
-    HttpResponse r = json_response(s.status, s.info);
-    r.headers.emplace_back("Location",
-                           "/api/v1/packings/" + s.info.value("id", "").substr(7));
-    return r;
-  }
-  std::string id = seg[3];
-  if (id.rfind("upload:", 0) == 0) id = id.substr(7);
-  auto info = packings_->info(id);
-  if (!info) return not_found("no packing upload " + seg[3]);
-  if (seg.size() == 4) {
-    if (get) return json_response(200, *info);
-    if (m == "DELETE") {
-      packings_->remove(id);
-      HttpResponse r;
-      r.status = 204;
-      r.content_type = "";
-      return r;
-    }
-    return method_not_allowed("GET, DELETE");
-  }
-  if (seg.size() == 5 && seg[4] == "csv") {
-    if (!get) return method_not_allowed("GET");
-    HttpResponse r;
-    r.content_type = "text/csv";
-    r.file_path = packings_->csv_path(id);
-    return r;
-  }
-  return not_found("no such route: " + req.path);
+HttpResponse Api::list_packings(const HttpRequest&, const RouteMatch&) {
+  return json_response(200, {{"packings", packings_->list()}});
 }
 
-HttpResponse Api::list_jobs(const HttpRequest& req) {
+// A CSV (text/csv): a header x,y,z,r, then one grain per line.
+HttpResponse Api::upload_packing(const HttpRequest& req, const RouteMatch&) {
+  std::string type = req.header("Content-Type");
+  type = type.substr(0, type.find(';'));
+  std::transform(type.begin(), type.end(), type.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
+  while (!type.empty() && type.back() == ' ') type.pop_back();
+  if (type != "text/csv") {
+    return problem(415, "unsupported-media-type", "Unsupported Media Type",
+                   "a packing is uploaded as \"Content-Type: text/csv\" (a header x,y,z,r, "
+                   "then one grain per line, metres)");
+  }
+  if (HttpResponse refusal; !storage_ok(&refusal)) return refusal;
+  PackingStore::Saved s = packings_->save(req.body);
+  if (s.status >= 400) {
+    static const std::map<int, std::pair<const char*, const char*>> kinds = {
+        {409, {"packing-hash-conflict", "Conflict"}},
+        {413, {"body-too-large", "Payload Too Large"}},
+        {422, {"invalid-packing", "Invalid Packing"}},
+        {507, {"insufficient-storage", "Insufficient Storage"}}};
+    auto k = kinds.at(s.status);
+    return problem(s.status, k.first, k.second, s.error);
+  }
+  HttpResponse r = json_response(s.status, s.info);
+  r.headers.emplace_back("Location", "/api/v1/packings/" + s.info.value("id", "").substr(7));
+  return r;
+}
+
+// The {id} of the packing routes may carry the "upload:" prefix a job names an upload by.
+HttpResponse Api::get_packing(const HttpRequest&, const RouteMatch& m) {
+  return json_response(200, *m.upload);
+}
+
+HttpResponse Api::delete_packing(const HttpRequest&, const RouteMatch& m) {
+  packings_->remove(m.upload_id);
+  HttpResponse r;
+  r.status = 204;
+  r.content_type = "";
+  return r;
+}
+
+HttpResponse Api::packing_csv(const HttpRequest&, const RouteMatch& m) {
+  HttpResponse r;
+  r.content_type = "text/csv";
+  r.file_path = packings_->csv_path(m.upload_id);
+  return r;
+}
+
+HttpResponse Api::list_jobs(const HttpRequest& req, const RouteMatch&) {
   std::optional<JobState> state;
   if (req.has_param("state")) {
     state = parse_state(req.param("state"));
@@ -608,45 +677,64 @@ HttpResponse Api::list_jobs(const HttpRequest& req) {
   return json_response(200, out);
 }
 
-HttpResponse Api::job_files(const HttpRequest& req, const JobRecord& r, const std::string& what,
-                            const std::vector<std::string>& seg) {
+namespace {
+
+HttpResponse files_gone(const JobRecord& r) {
+  return problem(410, "files-deleted", "Gone",
+                 "job " + r.id + "'s files were deleted; its record and summary remain");
+}
+
+}  // namespace
+
+// series.json or frames/index.json of a job's folder
+HttpResponse Api::job_json_file(const JobRecord& r, const std::string& what) {
+  if (r.files_deleted) return files_gone(r);
   fs::path dir = queue_.job_dir(r.id);
-  if (r.files_deleted) {
-    return problem(410, "files-deleted", "Gone",
-                   "job " + r.id + "'s files were deleted; its record and summary remain");
+  fs::path p = what == "series" ? dir / "series.json" : dir / "frames" / "index.json";
+  if (!fs::is_regular_file(p)) {
+    return not_found("job " + r.id + " has no " + what + " yet (state " + to_string(r.state) + ")");
   }
-  if (what == "series" || what == "frames") {
-    if (seg.size() != 5) return not_found("no such route: " + req.path);
-    fs::path p = what == "series" ? dir / "series.json" : dir / "frames" / "index.json";
-    if (!fs::is_regular_file(p)) {
-      return not_found("job " + r.id + " has no " + what + " yet (state " + to_string(r.state) + ")");
-    }
-    HttpResponse res;
-    res.file_path = p.string();
-    return res;
+  HttpResponse res;
+  res.file_path = p.string();
+  return res;
+}
+
+HttpResponse Api::job_series(const HttpRequest&, const RouteMatch& m) {
+  return job_json_file(*m.job, "series");
+}
+
+HttpResponse Api::job_frames(const HttpRequest&, const RouteMatch& m) {
+  return job_json_file(*m.job, "frames");
+}
+
+HttpResponse Api::job_result(const HttpRequest& req, const RouteMatch& m) {
+  const JobRecord& r = *m.job;
+  if (r.files_deleted) return files_gone(r);
+  fs::path dir = queue_.job_dir(r.id);
+  std::string format = req.has_param("format") ? req.param("format") : "h5";
+  if (format != "h5" && format != "hdf5" && format != "xdmf") {
+    return problem(400, "bad-parameter", "Bad Request", "unknown result format",
+                   json::array({{{"parameter", "format"}, {"message", "h5 (default) or xdmf"}}}));
   }
-  if (what == "result") {
-    if (seg.size() != 5) return not_found("no such route: " + req.path);
-    std::string format = req.has_param("format") ? req.param("format") : "h5";
-    if (format != "h5" && format != "hdf5" && format != "xdmf") {
-      return problem(400, "bad-parameter", "Bad Request", "unknown result format",
-                     json::array({{{"parameter", "format"}, {"message", "h5 (default) or xdmf"}}}));
-    }
-    fs::path p = dir / (format == "xdmf" ? "result.xdmf" : "result.h5");
-    if (r.state != JobState::kSucceeded || !fs::is_regular_file(p)) {
-      return not_found("job " + r.id + " has no result (state " + to_string(r.state) +
-                       "); results exist once a job has succeeded");
-    }
-    HttpResponse res;
-    res.file_path = p.string();
-    res.content_type = content_type_for(p);
-    res.headers.emplace_back("Content-Disposition", "attachment; filename=\"" + r.id + "-" +
-                                                        p.filename().string() + "\"");
-    return res;
+  fs::path p = dir / (format == "xdmf" ? "result.xdmf" : "result.h5");
+  if (r.state != JobState::kSucceeded || !fs::is_regular_file(p)) {
+    return not_found("job " + r.id + " has no result (state " + to_string(r.state) +
+                     "); results exist once a job has succeeded");
   }
-  // fields/{name}
-  if (seg.size() != 6) return not_found("use /api/v1/jobs/ID/fields/NAME?frame=latest|N");
-  const std::string& name = seg[5];
+  HttpResponse res;
+  res.file_path = p.string();
+  res.content_type = content_type_for(p);
+  res.headers.emplace_back("Content-Disposition", "attachment; filename=\"" + r.id + "-" +
+                                                      p.filename().string() + "\"");
+  return res;
+}
+
+// fields/{name}?frame=latest|N
+HttpResponse Api::job_field(const HttpRequest& req, const RouteMatch& m) {
+  const JobRecord& r = *m.job;
+  if (r.files_deleted) return files_gone(r);
+  fs::path dir = queue_.job_dir(r.id);
+  const std::string& name = m.param("name");
   if (std::find(std::begin(kFieldNames), std::end(kFieldNames), name) == std::end(kFieldNames)) {
     return not_found("unknown field \"" + name +
                      "\"; fields are rotation, void_ratio, particles, contacts, vortices");

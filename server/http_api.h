@@ -10,6 +10,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -84,8 +85,32 @@ struct ApiConfig {
   std::vector<std::string> allowed_hosts;
 };
 
+// What a route's path named: its {parameters}, and the job or packing upload they resolve to.
+struct RouteMatch {
+  std::map<std::string, std::string> params;  // "{id}" in the pattern -> params["id"]
+  std::optional<JobRecord> job;               // for Route::Needs::kJob
+  std::string upload_id;                      // for Route::Needs::kUpload: {id} less "upload:"
+  std::optional<nlohmann::json> upload;       // that upload's metadata
+  const std::string& param(const std::string& name) const { return params.at(name); }
+};
+
 class Api {
  public:
+  // One row per method and path of /api/v1 (docs/api.md's "Routes" table lists the same rows).
+  // A pattern's segments are literals or {name} parameters, each matching one segment. GET rows
+  // answer HEAD too. A path that some row matches, asked with a method none of its rows has,
+  // gets 405 with the Allow header listing those rows' methods in table order.
+  struct Route {
+    // What the path must name before the method is looked at (404 otherwise); the rows of one
+    // path need the same.
+    enum class Needs { kNothing, kJob, kUploads, kUpload };
+    const char* method;
+    const char* pattern;
+    Needs needs;
+    HttpResponse (Api::*handler)(const HttpRequest& req, const RouteMatch& m);
+  };
+  static const std::vector<Route>& routes();
+
   Api(ApiConfig config, JobStore& store, JobQueue& queue, EventBus& bus);
 
   HttpResponse handle(const HttpRequest& req);
@@ -95,13 +120,32 @@ class Api {
 
  private:
   HttpResponse route_api(const HttpRequest& req, const std::vector<std::string>& seg);
+  bool resolve(Route::Needs needs, RouteMatch* m, HttpResponse* refusal) const;
   bool cross_site_ok(const HttpRequest& req, HttpResponse* refusal) const;
   bool storage_ok(HttpResponse* refusal) const;
-  HttpResponse submit(const HttpRequest& req);
-  HttpResponse packings(const HttpRequest& req, const std::vector<std::string>& seg);
-  HttpResponse list_jobs(const HttpRequest& req);
-  HttpResponse job_files(const HttpRequest& req, const JobRecord& r, const std::string& what,
-                         const std::vector<std::string>& seg);
+  // the routes' handlers
+  HttpResponse health(const HttpRequest& req, const RouteMatch& m);
+  HttpResponse metrics_text(const HttpRequest& req, const RouteMatch& m);
+  HttpResponse scenes(const HttpRequest& req, const RouteMatch& m);
+  HttpResponse all_events(const HttpRequest& req, const RouteMatch& m);
+  HttpResponse submit(const HttpRequest& req, const RouteMatch& m);
+  HttpResponse list_jobs(const HttpRequest& req, const RouteMatch& m);
+  HttpResponse get_job(const HttpRequest& req, const RouteMatch& m);
+  HttpResponse cancel_job(const HttpRequest& req, const RouteMatch& m);
+  HttpResponse retry_job(const HttpRequest& req, const RouteMatch& m);
+  HttpResponse delete_job_files(const HttpRequest& req, const RouteMatch& m);
+  HttpResponse job_events(const HttpRequest& req, const RouteMatch& m);
+  HttpResponse job_series(const HttpRequest& req, const RouteMatch& m);
+  HttpResponse job_frames(const HttpRequest& req, const RouteMatch& m);
+  HttpResponse job_result(const HttpRequest& req, const RouteMatch& m);
+  HttpResponse job_field(const HttpRequest& req, const RouteMatch& m);
+  HttpResponse list_packings(const HttpRequest& req, const RouteMatch& m);
+  HttpResponse upload_packing(const HttpRequest& req, const RouteMatch& m);
+  HttpResponse get_packing(const HttpRequest& req, const RouteMatch& m);
+  HttpResponse packing_csv(const HttpRequest& req, const RouteMatch& m);
+  HttpResponse delete_packing(const HttpRequest& req, const RouteMatch& m);
+
+  HttpResponse job_json_file(const JobRecord& r, const std::string& what);
   HttpResponse events(const HttpRequest& req, const std::string& job_id);
   HttpResponse metrics();
   HttpResponse static_file(const HttpRequest& req);
