@@ -1,0 +1,311 @@
+// job_view.js: one job's page: its charts (K, contacts, a chosen series), the frame slider with
+// the grains and the fields, the downloads and the summary.
+import { getJSON, fmtDuration, fmtNum, el, API } from './api.js';
+import { LineChart } from './chart.js';
+import { GrainView } from './grains.js';
+import { HeatMap } from './heatmap.js';
+import { FrameLoader } from './frame_loader.js';
+import { cancelJob, elapsedOf, etaOf, retryJob } from './job_list.js';
+import { TERMINAL, fetchJob, frameEntries, histories, jobs, progressOf } from './store.js';
+import { $, downloadWithToken, toast } from './ui.js';
+
+export class JobView {
+  constructor() {
+    this.id = null;
+    this.loader = new FrameLoader();
+    this.chartK = new LineChart($('#chart-k'), { xLabel: 'u/h (–)', yLabel: 'K (–)', color: '#c0392b', message: 'K appears once the wall moves' });
+    this.chartC = new LineChart($('#chart-c'), { xLabel: 'u/h (–)', yLabel: 'contacts (–)', color: '#1f5fbf' });
+    this.chartX = new LineChart($('#chart-x'), { xLabel: 'u/h (–)', yLabel: '', color: '#2c7a3f' });
+    this.grains = new GrainView($('#grain-canvas'), $('#grain-legend'));
+    this.heatW = new HeatMap($('#heat-rotation'), { palette: 'diverging', symmetric: true, label: 'ωᶜ (deg)' });
+    this.heatE = new HeatMap($('#heat-void'), { palette: 'viridis', label: 'void ratio e (–)' });
+    this.series = null;          // series.json of a finished job
+    this.latestFrame = -1;       // highest frame number known
+    this.shownFrame = -1;
+    this.loadingSeq = 0;
+    this.follow = true;
+    this.chartTimer = 0;
+    this._bind();
+  }
+
+  _bind() {
+    $('#series-select').addEventListener('change', () => this.drawCharts());
+    $('#color-mode').addEventListener('change', (e) => this.grains.setMode(e.target.value));
+    for (const name of ['forces', 'arrows', 'vortices']) {
+      const cb = $(`#ov-${name}`);
+      cb.addEventListener('change', () => { this.grains.overlays[name] = cb.checked; this.grains.setMode(this.grains.mode); });
+      this.grains.overlays[name] = cb.checked;
+    }
+    $('#grain-fit').addEventListener('click', () => this.grains.fit());
+    const slider = $('#frame-slider');
+    let t = 0;
+    slider.addEventListener('input', () => {
+      this.follow = Number(slider.value) >= this.latestFrame;
+      $('#frame-follow').checked = this.follow;
+      this.updateFrameLabel(Number(slider.value));
+      clearTimeout(t);
+      t = setTimeout(() => this.loadFrame(Number(slider.value)), 120);
+    });
+    $('#frame-prev').addEventListener('click', () => this.step(-1));
+    $('#frame-next').addEventListener('click', () => this.step(1));
+    $('#frame-follow').addEventListener('change', (e) => { this.follow = e.target.checked; if (this.follow) this.loadFrame('latest'); });
+    $('#view-cancel').addEventListener('click', () => cancelJob(this.id));
+    $('#view-retry').addEventListener('click', () => retryJob(this.id));
+    $('#grain-canvas').addEventListener('pointermove', (e) => this.hover(e));
+  }
+
+  step(d) {
+    const s = $('#frame-slider');
+    const v = Math.max(0, Math.min(this.latestFrame, Number(s.value) + d));
+    s.value = String(v);
+    this.follow = v >= this.latestFrame;
+    $('#frame-follow').checked = this.follow;
+    this.loadFrame(v);
+  }
+
+  open(id) {
+    if (this.id === id) { this.render(); return; }
+    this.id = id;
+    this.series = null;
+    this.latestFrame = -1;
+    this.shownFrame = -1;
+    this.follow = true;
+    $('#frame-follow').checked = true;
+    this.grains.p = null; this.grains.fitted = false; this.grains.message = 'loading…'; this.grains.request();
+    this.heatW.setGrid(null, 'loading…');
+    this.heatE.setGrid(null, 'loading…');
+    $('#series-select').replaceChildren(el('option', { value: '', text: 'other series…' }));
+    $('#view-summary').replaceChildren();
+    $('#grain-info').textContent = '';
+    $('#grain-hover').textContent = '';
+    if (!jobs.has(id)) fetchJob(id).then(() => this.afterOpen(id));
+    else this.afterOpen(id);
+    this.render();
+  }
+
+  afterOpen(id) {
+    if (this.id !== id) return;
+    const j = jobs.get(id);
+    if (!j) { $('#view-title').textContent = `No job ${id}`; return; }
+    if (TERMINAL.has(j.state)) this.loadSeries();
+    this.loadFrame('latest');
+    this.drawCharts();
+  }
+
+  close() { this.id = null; }
+
+  onEvent(type, id, data) {
+    if (id !== this.id) return;
+    if (type === 'progress') this.scheduleCharts();
+    else if (type === 'frame') {
+      this.setLatestFrame(data.frame);
+      if (this.follow) this.loadFrame(data.frame);
+    } else if (type === 'state' && data.state === 'queued' && (data.attempts || 1) > 1) {
+      this.id = null;          // retried: the old attempt's outputs are gone, start the view afresh
+      this.open(id);
+    } else if (type === 'state' && TERMINAL.has(data.state)) {
+      this.loadSeries();
+      this.loadFrame('latest');
+    }
+  }
+
+  onPoll() {
+    if (!this.id) return;
+    const j = jobs.get(this.id);
+    this.scheduleCharts();
+    if (j && j.state === 'running' && this.follow) this.loadFrame('latest', true);
+    if (j && TERMINAL.has(j.state) && !this.series && !this.seriesMissing) this.loadSeries();
+  }
+
+  scheduleCharts() {
+    if (this.chartTimer) return;
+    this.chartTimer = setTimeout(() => { this.chartTimer = 0; this.drawCharts(); }, 500);
+  }
+
+  async loadSeries() {
+    const id = this.id;
+    try {
+      const s = await getJSON(`/jobs/${id}/series`);
+      if (id !== this.id) return;
+      this.series = s;
+      this.seriesMissing = false;
+      const sel = $('#series-select');
+      const prevSel = sel.value;
+      sel.replaceChildren();
+      const xcol = this.xColumn();
+      (s.columns || []).forEach((c, k) => {
+        if (c === xcol) return;
+        const unit = s.units && s.units[k] && s.units[k] !== '-' ? ` (${s.units[k]})` : '';
+        sel.append(el('option', { value: c, text: `${c}${unit}` }));
+      });
+      sel.value = prevSel && s.columns.includes(prevSel) ? prevSel : (s.columns.includes('wall_force_x') ? 'wall_force_x' : sel.options[0]?.value || '');
+      this.drawCharts();
+    } catch (e) {
+      if (id === this.id) this.seriesMissing = true;
+    }
+  }
+
+  xColumn() {
+    const j = jobs.get(this.id);
+    return j && j.scene === 'box_settle' ? 'time' : 'u_over_h';
+  }
+
+  drawCharts() {
+    const id = this.id;
+    if (!id) return;
+    const xcol = this.xColumn();
+    const xl = xcol === 'time' ? 'time (s)' : 'u/h (–)';
+    const s = this.series;
+    if (s && s.rows && s.rows.length) {
+      const col = (name) => {
+        const k = s.columns.indexOf(name);
+        if (k < 0) return null;
+        const a = new Float64Array(s.rows.length);
+        for (let r = 0; r < s.rows.length; r++) a[r] = s.rows[r][k];
+        return a;
+      };
+      const x = col(xcol);
+      const K = col('K'), C = col('contacts');
+      this.chartK.setData(x, K || [], K ? x.length : 0, { xLabel: xl, message: 'no K in this scene' });
+      this.chartC.setData(x, C || [], C ? x.length : 0, { xLabel: xl });
+      const name = $('#series-select').value;
+      const Y = name ? col(name) : null;
+      const k = s.columns.indexOf(name);
+      const unit = k >= 0 && s.units && s.units[k] && s.units[k] !== '-' ? ` (${s.units[k]})` : '';
+      this.chartX.setData(x, Y || [], Y ? x.length : 0, { xLabel: xl, yLabel: name ? name + unit : '', message: 'pick a series' });
+      $('#series-note').textContent = `${s.rows.length} samples`;
+    } else {
+      const h = histories.get(id);
+      const n = h ? h.n : 0;
+      this.chartK.setData(h ? h.u : [], h ? h.K : [], n, { xLabel: xl, message: 'K appears once the wall moves' });
+      this.chartC.setData(h ? h.u : [], h ? h.C : [], n, { xLabel: xl, message: 'contacts appear once the wall moves' });
+      this.chartX.setData([], [], 0, { xLabel: xl, yLabel: '', message: 'other series once the job has ended' });
+      $('#series-note').textContent = n ? `live: ${n} progress samples` : '';
+    }
+  }
+
+  setLatestFrame(f) {
+    if (!(f > this.latestFrame)) return;
+    this.latestFrame = f;
+    const s = $('#frame-slider');
+    s.max = String(f);
+    s.disabled = false;
+    if (this.follow) s.value = String(f);
+    this.updateFrameLabel(Number(s.value));
+  }
+
+  updateFrameLabel(f) {
+    const m = frameEntries.get(this.id);
+    const e = m && m.get(f);
+    const uh = e && e.u_over_h != null ? ` · u/h = ${fmtNum(e.u_over_h)}` : '';
+    $('#frame-label').textContent = this.latestFrame < 0 ? 'no frames yet' : `frame ${f} of 0–${this.latestFrame}${uh}`;
+  }
+
+  // frame: a number or 'latest'. Loads particles first (its X-Demd-Frame header tells which
+  // frame 'latest' is), then contacts and the grids of that same frame.
+  async loadFrame(frame, quiet = false) {
+    const id = this.id;
+    if (!id) return;
+    if (frame !== 'latest' && frame === this.shownFrame) return;
+    if (this.loading && quiet) return;
+    const seq = ++this.loadingSeq;
+    this.loading = true;
+    try {
+      const p = await this.loader.load(id, 'particles', frame);
+      if (seq !== this.loadingSeq || id !== this.id) return;
+      const n = p.frame;
+      if (frame === 'latest' && n === this.shownFrame) return;
+      this.setLatestFrame(n);
+      const opt = (kind) => this.loader.load(id, kind, n).then((r) => r.data, () => null);
+      const known = frameEntries.get(id)?.get(n);
+      const hasVort = !known || !Array.isArray(known.fields) || known.fields.includes('vortices');
+      const [c, w, e, v] = await Promise.all([opt('contacts'), opt('rotation'), opt('void_ratio'),
+        hasVort ? opt('vortices') : Promise.resolve(null)]);
+      if (seq !== this.loadingSeq || id !== this.id) return;
+      this.shownFrame = n;
+      const s = $('#frame-slider');
+      if (Number(s.value) !== n && (this.follow || frame !== 'latest')) s.value = String(n);
+      this.updateFrameLabel(n);
+      const entry = frameEntries.get(id)?.get(n) || null;
+      this.grains.setData({ particles: p.data, contacts: c, grid: e, entry, vortices: v });
+      this.heatW.setGrid(w, 'no rotation grid in this frame');
+      this.heatE.setGrid(e, 'no void-ratio grid in this frame');
+      const nv = this.grains.vortices().length;
+      $('#grain-info').textContent = `${p.data.n.toLocaleString()} grains · ${c ? c.m.toLocaleString() : 0} contacts${nv ? ` · ${nv} vortices` : ''}`;
+    } catch (err) {
+      if (seq !== this.loadingSeq || id !== this.id) return;
+      if (err.status === 404) {
+        if (this.shownFrame < 0) {
+          this.grains.message = 'no frames yet';
+          this.grains.request();
+          this.heatW.setGrid(null, 'no frames yet');
+          this.heatE.setGrid(null, 'no frames yet');
+          this.updateFrameLabel(0);
+        }
+      } else toast(`Frame: ${err.message}`);
+    } finally {
+      if (seq === this.loadingSeq) this.loading = false;
+    }
+  }
+
+  hover(e) {
+    if (this.hoverQueued) return;
+    this.hoverQueued = true;
+    requestAnimationFrame(() => {
+      this.hoverQueued = false;
+      const r = e.target.getBoundingClientRect();
+      const k = this.grains.pick(e.clientX - r.left, e.clientY - r.top);
+      const p = this.grains.p;
+      $('#grain-hover').textContent = k < 0 || !p ? '' :
+        `grain ${p.id[k]}: r ${fmtNum(p.r[k] * 1000)} mm · ω ${fmtNum(p.omega[k])}° · |v| ${fmtNum(Math.hypot(p.vx[k], p.vy[k]))} m/s`;
+    });
+  }
+
+  render() {
+    const id = this.id;
+    if (!id) return;
+    const j = jobs.get(id);
+    if (!j) return;
+    $('#view-title').textContent = `Job ${id}`;
+    $('#job-view').dataset.state = j.state;
+    const st = $('#view-state');
+    st.textContent = j.state;
+    st.className = `state state-${j.state}`;
+    const pct = Math.round(progressOf(j) * 1000) / 10;
+    $('#view-fill').style.width = `${pct}%`;
+    $('#view-bar').setAttribute('aria-valuenow', String(pct));
+    $('#view-pct').textContent = `${pct.toFixed(pct >= 100 ? 0 : 1)}%`;
+    $('#view-cancel').hidden = !(j.state === 'queued' || j.state === 'running');
+    $('#view-retry').hidden = !(j.state === 'failed' || j.state === 'cancelled');
+    const done = j.state === 'succeeded';
+    for (const [sel, q, name] of [['#dl-h5', '', 'result.h5'], ['#dl-xdmf', '?format=xdmf', 'result.xdmf']]) {
+      const a = $(sel);
+      a.href = `${API}/jobs/${id}/result${q}`;
+      // saved under the names the XDMF refers to, so ParaView opens the pair as downloaded
+      a.download = name;
+      a.onclick = (ev) => downloadWithToken(ev, a.href, name);
+      a.classList.toggle('disabled', !done);
+      a.setAttribute('aria-disabled', String(!done));
+      a.tabIndex = done ? 0 : -1;
+    }
+    const eta = etaOf(j);
+    const meta = [
+      ['scene', j.scene], ['phase', j.phase || '–'], ['step', j.step != null ? j.step.toLocaleString() : '–'],
+      ['u/h', fmtNum(j.u_over_h)], ['K', fmtNum(j.latest && j.latest.K)], ['contacts', j.latest && j.latest.contacts != null ? String(j.latest.contacts) : '–'],
+      ['elapsed', fmtDuration(elapsedOf(j))], ['ETA', eta == null ? '–' : fmtDuration(eta)],
+      ['particle-steps/s', fmtNum(j.particle_steps_per_s)], ['attempts', String(j.attempts ?? '–')],
+      ['created', j.created_at || '–'], ['finished', j.finished_at || '–'],
+    ];
+    const dl = $('#view-meta');
+    if (dl.childElementCount !== meta.length) {
+      dl.replaceChildren(...meta.map(([k]) => el('div', {}, el('dt', { text: k }), el('dd'))));
+    }
+    meta.forEach(([, v], k) => { const dd = dl.children[k].lastChild; if (dd.textContent !== v) dd.textContent = v; });
+    const err = $('#view-error');
+    err.hidden = !j.error;
+    err.textContent = j.error ? `Error: ${j.error}` : '';
+    if (j.summary && !$('#view-summary').childElementCount) {
+      $('#view-summary').append(el('pre', { text: JSON.stringify(j.summary, null, 2) }));
+    }
+  }
+}
