@@ -10,8 +10,9 @@ namespace {
 constexpr uint64_t kMagic = 0x64656d6473743032ull;   // "demdst02"
 constexpr uint64_t kLegacy1 = 0x64656d6473743031ull;  // "demdst01", still read
 
-// kLegacy: the layout of "demdst01" (before 2026-12-15), which also held the pair incidence
-// lists and all per-pair torques; read into scratch and dropped (the step no longer uses them)
+// kLegacy: the "demdst01" layout, which also holds the pair incidence lists and all per-pair
+// torques; they are read into scratch and dropped (the step does not use them), so that a
+// checkpoint in that layout still resumes
 template <bool kLegacy = false, class F>
 void visit(State& s, F f) {
   f(&s.time); f(&s.step); f(&s.dt); f(&s.skin); f(&s.rebuilds); f(&s.max_disp2);

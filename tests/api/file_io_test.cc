@@ -1,6 +1,7 @@
 // file_io: atomic writes, and the bounded read of a file a request names (no FIFO stall, no
 // device, no final link, a size cap, and no content in the messages).
 #include "api/file_io.h"
+#include "tests/common/temp_dir.h"
 
 #include <gtest/gtest.h>
 #include <sys/stat.h>
@@ -16,9 +17,9 @@ namespace {
 namespace fs = std::filesystem;
 
 struct FileIo : ::testing::Test {
-  fs::path dir = fs::temp_directory_path() / ("demd-file-io-" + std::to_string(getpid()));
+  fs::path dir = demd_test::make_temp_dir("file-io");
   void SetUp() override { fs::create_directories(dir); }
-  void TearDown() override { fs::remove_all(dir); }
+  void TearDown() override { demd_test::remove_temp_dir(dir); }
   std::string put(const std::string& name, const std::string& text) {
     std::ofstream(dir / name, std::ios::binary) << text;
     return (dir / name).string();

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "api/result_file.h"
+#include "tests/common/temp_dir.h"
 
 namespace api {
 namespace {
@@ -22,9 +23,7 @@ using nlohmann::json;
 namespace fs = std::filesystem;
 
 std::string temp_dir(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("demd_runner_test_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  return p.string();
+  return demd_test::make_temp_dir("runner-" + name).string();
 }
 
 json read_json(const std::string& path) {

@@ -12,27 +12,12 @@
 #include <vector>
 
 #include "api/result_file.h"
+#include "tests/common/temp_dir.h"
 
 namespace {
 
-std::string make_temp_dir() {
-  const char* base = std::getenv("TMPDIR");
-  std::string tmpl = std::string(base && *base ? base : "/tmp") + "/demd_packing_XXXXXX";
-  std::vector<char> buf(tmpl.begin(), tmpl.end());
-  buf.push_back('\0');
-  char* d = ::mkdtemp(buf.data());
-  return d ? std::string(d) : std::string();
-}
-
-class PackingIoTest : public ::testing::Test {
+class PackingIoTest : public demd_test::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = make_temp_dir();
-    ASSERT_FALSE(dir_.empty());
-  }
-  void TearDown() override {
-    if (!HasFailure()) std::system(("rm -rf '" + dir_ + "'").c_str());
-  }
   std::string file(const std::string& name, const std::string& content) {
     std::string p = dir_ + "/" + name;
     std::ofstream(p, std::ios::binary) << content;

@@ -2,6 +2,7 @@
 // jobs' result files and paths inside its import folder, nothing else; the CLI reads local
 // paths as given.
 #include "api/packing_source.h"
+#include "tests/common/temp_dir.h"
 
 #include <gtest/gtest.h>
 #include <sys/stat.h>
@@ -18,7 +19,7 @@ namespace {
 namespace fs = std::filesystem;
 
 struct PackingSourceTest : ::testing::Test {
-  fs::path root = fs::temp_directory_path() / ("demd-packing-source-" + std::to_string(getpid()));
+  fs::path root = demd_test::make_temp_dir("packing-source");
   fs::path import = root / "import";
   api::PackingAccess daemon;
   void SetUp() override {
@@ -33,7 +34,7 @@ struct PackingSourceTest : ::testing::Test {
     daemon.upload_dir = (root / "uploads").string();
     daemon.jobs_dir = (root / "jobs").string();
   }
-  void TearDown() override { fs::remove_all(root); }
+  void TearDown() override { demd_test::remove_temp_dir(root); }
   std::string resolve(const std::string& ref, api::PackingSource* s = nullptr) {
     return api::resolve_packing(ref, daemon, s);
   }

@@ -1,6 +1,7 @@
 // result_file_test.cc: ResultWriter / readers: round trip, HDF5 layout (datasets, shapes, units),
 // XDMF well-formedness and consistency with the HDF5 file, atomic writes.
 #include "api/result_file.h"
+#include "tests/common/temp_dir.h"
 
 #include <gtest/gtest.h>
 #include <hdf5.h>
@@ -26,15 +27,6 @@ namespace {
 bool exists(const std::string& p) {
   struct stat st;
   return ::stat(p.c_str(), &st) == 0;
-}
-
-std::string make_temp_dir() {
-  const char* base = std::getenv("TMPDIR");
-  std::string tmpl = std::string(base && *base ? base : "/tmp") + "/demd_result_XXXXXX";
-  std::vector<char> buf(tmpl.begin(), tmpl.end());
-  buf.push_back('\0');
-  char* d = ::mkdtemp(buf.data());
-  return d ? std::string(d) : std::string();
 }
 
 std::string slurp(const std::string& path) {
@@ -329,17 +321,7 @@ std::string trim(const std::string& s) {
   return b == std::string::npos ? "" : s.substr(b, e - b + 1);
 }
 
-class ResultFileTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = make_temp_dir();
-    ASSERT_FALSE(dir_.empty());
-  }
-  void TearDown() override {
-    if (!HasFailure()) std::system(("rm -rf '" + dir_ + "'").c_str());
-  }
-  std::string dir_;
-};
+using ResultFileTest = demd_test::TempDirTest;
 
 }  // namespace
 

@@ -38,7 +38,7 @@ void gas_box(Model& m, State& s, bool walls, bool friction) {
     }
   }
   for (int k = 0; k < 3; ++k) { m.domain_lo[k] = walls ? -0.005 : -1; m.domain_hi[k] = walls ? L + 0.005 : 1; }
-  finalize_or_fail(m);
+  ASSERT_EQ(finalize_model(m), "");
   init_state(m, s);
   s.x = g.x; s.y = g.y; s.z = g.z;
   std::mt19937_64 rng(11);
@@ -54,7 +54,7 @@ TEST(Energy, UndampedFrictionlessBoxConservesEnergy) {
   // total energy (kinetic + elastic) within 1e-3 relative over 1e5 steps
   Model m;
   State s;
-  gas_box(m, s, true, false);
+  ASSERT_NO_FATAL_FAILURE(gas_box(m, s, true, false));
   const double e0 = kinetic_energy(m, s) + elastic_energy(m, s);
   double worst = 0;
   for (int k = 0; k < 100000; ++k) {
@@ -72,7 +72,7 @@ TEST(Energy, UndampedFrictionlessBoxConservesEnergy) {
 TEST(Momentum, ConservedToRoundingWithoutWalls) {
   Model m;
   State s;
-  gas_box(m, s, false, true);
+  ASSERT_NO_FATAL_FAILURE(gas_box(m, s, false, true));
   auto momentum = [&](int k) {
     double p = 0;
     for (std::size_t i = 0; i < m.size(); ++i)
@@ -97,7 +97,7 @@ TEST(Determinism, SameHashForAnyThreadCount) {
     for (int t : {1, 2, 3, 4, -1}) {
       Model m;
       State s;
-      dense_box(m, s, planar ? 800 : 500, planar);
+      ASSERT_NO_FATAL_FAILURE(dense_box(m, s, planar ? 800 : 500, planar));
       m.numerics.threads = t > 0 ? t : 2;
       m.numerics.rolling = true;
       for (int k = 0; k < 1000; ++k) {
@@ -123,7 +123,7 @@ TEST(Determinism, MoreThreadsThanGrainsAndPairs) {
     m.walls.push_back(plane(0, 0, 0, 0, 1, 0));
     m.gravity[1] = -9.81;
     m.numerics.threads = t;
-    finalize_or_fail(m);
+    ASSERT_EQ(finalize_model(m), "");
     State s;
     init_state(m, s);
     for (int k = 0; k < 6; ++k) { s.x[k] = 0.0019 * k; s.y[k] = 0.0012 + 0.0005 * (k % 2); s.vx[k] = 0.01 * (k - 2.5); }
@@ -139,11 +139,11 @@ TEST(Determinism, LayerStateSteppedByAnotherModelFirst) {
   // a restored layer state stepped once by a copy of its model that is not planar (the 3D
   // kernel, whose division sizes the per-pair torques for crossing pairs only: none on one
   // thread), then by the planar model on the same list: the layer's step must size them again
-  // (it used to write past them). The two kernels keep the shear history in different layouts
+  // rather than write past them. The two kernels keep the shear history in different layouts
   // (state.h), so such a state is only required to stay finite.
   Model m;
   State s0;
-  dense_box(m, s0, 800, true);
+  ASSERT_NO_FATAL_FAILURE(dense_box(m, s0, 800, true));
   m.numerics.rolling = true;
   State s;
   ASSERT_TRUE(deserialize_state(serialize_state(s0), s));
@@ -169,7 +169,7 @@ TEST(Specialisation, PlanarKernelMatchesGeneralKernel) {
     for (double damping : {0.0, 0.2}) {
       Model m;
       State a, b;
-      dense_box(m, a, 300, true);
+      ASSERT_NO_FATAL_FAILURE(dense_box(m, a, 300, true));
       m.numerics.rolling = rolling;
       m.numerics.damping = damping;
       // start both from the settled positions with no contact history (the planar kernel keeps
@@ -232,7 +232,7 @@ TEST(Specialisation, VectorLoopsMatchScalarLoopsToTheBit) {
   for (bool planar : {true, false}) {
     Model m0;
     State s0;
-    dense_box(m0, s0, planar ? 300 : 250, planar);
+    ASSERT_NO_FATAL_FAILURE(dense_box(m0, s0, planar ? 300 : 250, planar));
     // variants: 0 rolling, 1 none, 2 rolling and twisting, 3 rolling with the smaller radius in
     // eq. 6 and no damping, 4 twisting with the smaller radius
     for (int variant = 0; variant < 5; ++variant) {
@@ -244,7 +244,7 @@ TEST(Specialisation, VectorLoopsMatchScalarLoopsToTheBit) {
         m.numerics.threads = threads;
         const bool min_radius = variant == 3 || variant == 4;
         if (min_radius) m.numerics.rolling_limit_radius = RollingLimitRadius::kMin;
-        finalize_or_fail(m);
+        ASSERT_EQ(finalize_model(m), "");
         const std::string what = std::string(planar ? "layer" : "3d") + " variant " +
                                  std::to_string(variant) + " threads " + std::to_string(threads);
         State a = s0, b = s0;
@@ -255,7 +255,7 @@ TEST(Specialisation, VectorLoopsMatchScalarLoopsToTheBit) {
         set_scalar_loops(false);
         const bool vector = step_vector_loops(m);
         steps(m, b, 400, hook);
-        expect_same_state(a, b, what);
+        ASSERT_NO_FATAL_FAILURE(expect_same_state(a, b, what));
         // the 3D pass stores every pair's torques, the per-pair loop on one thread none: the
         // vectorised pass did run (where the build has one)
         if (vector && !planar && threads == 1) {
@@ -300,7 +300,7 @@ TEST(Specialisation, ZeroOverlapIsNoContactInBothLoops) {
     add_sphere(m, r, planar ? kDofPlanar : 0);
     add_sphere(m, r, planar ? kDofPlanar : 0);
     if (planar) { m.domain_lo[2] = -r; m.domain_hi[2] = r; }
-    finalize_or_fail(m);
+    ASSERT_EQ(finalize_model(m), "");
     State s0;
     init_state(m, s0);
     s0.x[1] = 0.00239849885229027;
@@ -329,13 +329,13 @@ TEST(Specialisation, ZeroOverlapIsNoContactInBothLoops) {
     for (const State* st : {&a, &b}) {
       const PairList& p = st->pairs;
       EXPECT_EQ(p.fn[0], 0.0);
-      // every history value +0.0 (the normal stored by the old loop was not)
+      // every history value +0.0, the stored normal included
       for (const std::vector<double>* v : {&p.fs_x, &p.fs_y, &p.fs_z, &p.m_x, &p.m_y, &p.m_z, &p.n_x, &p.n_y, &p.n_z}) {
         if (v->empty()) continue;
         EXPECT_TRUE((*v)[0] == 0.0 && !std::signbit((*v)[0])) << (planar ? "layer " : "3d ") << (*v)[0];
       }
     }
-    expect_same_state(a, b, planar ? "layer" : "3d");
+    ASSERT_NO_FATAL_FAILURE(expect_same_state(a, b, planar ? "layer" : "3d"));
   }
 }
 
@@ -345,7 +345,7 @@ TEST(Determinism, OneThreadStepsInsideTheCallersParallelRegion) {
   // the caller skipped the work and waited for a second thread that never came)
   Model m;
   State s0;
-  dense_box(m, s0, 300, true);
+  ASSERT_NO_FATAL_FAILURE(dense_box(m, s0, 300, true));
   m.numerics.threads = 1;
   State serial = s0;
   for (int k = 0; k < 200; ++k) step(m, serial);
@@ -367,10 +367,10 @@ TEST(Determinism, StepsAsRepeatedStepWithAHookOnAnyThreadCount) {
     for (int t : {0, 1, 2, 3}) {  // 0: step() one by one on one thread
       Model m;
       State s;
-      dense_box(m, s, planar ? 800 : 400, planar);
+      ASSERT_NO_FATAL_FAILURE(dense_box(m, s, planar ? 800 : 400, planar));
       // three grains ride on the moving wall (first, middle, last: in different threads' ranges)
       for (std::size_t i : {std::size_t{0}, m.size() / 2, m.size() - 1}) m.attached_wall[i] = 1;
-      finalize_or_fail(m);
+      ASSERT_EQ(finalize_model(m), "");
       ASSERT_EQ(m.attached_grains.size(), 3u);
       m.numerics.threads = std::max(t, 1);
       m.numerics.rolling = true;
@@ -403,7 +403,7 @@ TEST(Steps, AnExceptionOfTheHookEndsTheRunOfSteps) {
   // to the caller (an exception may not leave an OpenMP region)
   Model m;
   State s;
-  dense_box(m, s, 300, true);
+  ASSERT_NO_FATAL_FAILURE(dense_box(m, s, 300, true));
   m.numerics.threads = 2;
   const int64_t step0 = s.step;
   EXPECT_THROW(steps(m, s, 100,
@@ -419,7 +419,7 @@ TEST(Steps, AnExceptionOfTheHookEndsTheRunOfSteps) {
 TEST(NeighborList, FindsEveryTouchingPairAsBruteForce) {
   Model m;
   State s;
-  dense_box(m, s, 600, false);
+  ASSERT_NO_FATAL_FAILURE(dense_box(m, s, 600, false));
   for (int k = 0; k < 2000; ++k) step(m, s);
   std::size_t brute = 0;
   for (std::size_t i = 0; i < m.size(); ++i)
@@ -443,7 +443,7 @@ TEST(NeighborList, SkinChangesNoResult) {
   for (int t : {1, 2}) {
     Model m;
     State a;
-    dense_box(m, a, 800, true);
+    ASSERT_NO_FATAL_FAILURE(dense_box(m, a, 800, true));
     m.numerics.rolling = true;
     m.numerics.threads = t;
     for (int k = 0; k < 300; ++k) step(m, a);
@@ -471,7 +471,7 @@ TEST(NeighborList, SkinChangesNoResult) {
 TEST(Stability, TooLargeTimeStepIsReportedNotNaN) {
   Model m;
   State s;
-  dense_box(m, s, 400, true);
+  ASSERT_NO_FATAL_FAILURE(dense_box(m, s, 400, true));
   m.numerics.damping = 0;
   s.dt = 20 * stable_dt(m, s);
   GuardState g;
@@ -488,7 +488,7 @@ TEST(Stability, TooLargeTimeStepIsReportedNotNaN) {
 TEST(Stability, StableSettlingPassesTheGuard) {
   Model m;
   State s;
-  dense_box(m, s, 400, true);
+  ASSERT_NO_FATAL_FAILURE(dense_box(m, s, 400, true));
   GuardState g;
   for (int k = 0; k < 20000; ++k) {
     step(m, s);
@@ -539,8 +539,8 @@ TEST(MassScaling, KeepsStaticsAndStretchesTimeBySquareRoot) {
     *dt_est = stable_dt(m, s);
   };
   double ov1, p1, dt1, ov100, p100, dt100;
-  run(1, &ov1, &p1, &dt1);
-  run(100, &ov100, &p100, &dt100);
+  ASSERT_NO_FATAL_FAILURE(run(1, &ov1, &p1, &dt1));
+  ASSERT_NO_FATAL_FAILURE(run(100, &ov100, &p100, &dt100));
   Model m = empty_model(1e7);
   add_sphere(m, R);
   const double static_overlap = m.mass[0] * g / (m.material.E_c * R);
@@ -565,10 +565,11 @@ TEST(PairConstants, FollowTheSteppingModelsMaterial) {
     Model m = empty_model(E);
     add_sphere(m, R, kDofPlanar);
     add_sphere(m, R, kDofPlanar);
-    finalize_or_fail(m);
+    EXPECT_EQ(finalize_model(m), "");  // a lambda that returns a value cannot ASSERT
     return m;
   };
   Model soft = model(1e7), stiff = model(2e7);
+  ASSERT_FALSE(HasFailure());
   State s;
   init_state(soft, s);
   s.x[1] = 2 * R - U;

@@ -38,7 +38,7 @@ void two_grains(Model& m, State& s) {
   m.walls.push_back(plane(0, 0, 0, 0, 1, 0));
   add_sphere(m, 0.001);
   add_sphere(m, 0.001);
-  finalize_or_fail(m);
+  ASSERT_EQ(finalize_model(m), "");
   init_state(m, s);
   s.x = {0.0, 0.0021};
   s.y = {0.001, 0.001};
@@ -113,7 +113,7 @@ TEST(StabilityGuard, KineticEnergyGrowingWithoutASource) {
   Model m = empty_model();  // no gravity, no walls: nothing may add energy
   add_sphere(m, 0.001);
   add_sphere(m, 0.001);
-  finalize_or_fail(m);
+  ASSERT_EQ(finalize_model(m), "");
   State s;
   init_state(m, s);
   s.x = {0, 0.01};
@@ -137,7 +137,7 @@ TEST(StabilityGuard, FallingUnderGravityIsNotAnUnexplainedGrowth) {
   Model m = empty_model();
   m.gravity[1] = -9.81;
   add_sphere(m, 0.001);
-  finalize_or_fail(m);
+  ASSERT_EQ(finalize_model(m), "");
   State s;
   init_state(m, s);
   choose_time_step(m, s);
@@ -166,7 +166,7 @@ TEST(StabilityGuard, GrainCrossingMoreThanARadiusPerStep) {
 TEST(StabilityStress, TimeStepSweepIsAlwaysCaught) {
   Model m0;
   State s0;
-  dense_box(m0, s0, 150, true);
+  ASSERT_NO_FATAL_FAILURE(dense_box(m0, s0, 150, true));
   const double est = stable_dt(m0, s0);
   for (double f : {0.1, 0.5, 1.0, 2.0, 5.0, 20.0}) {
     Model m = m0;
@@ -207,7 +207,7 @@ TEST(StabilityStress, OverlappingStartIsResolvedOrReported) {
     Model m = empty_model(1e7, 30, true);
     m.numerics.damping = 0.1;
     for (int i = 0; i < 10; ++i) add_sphere(m, 0.001);
-    finalize_or_fail(m);
+    ASSERT_EQ(finalize_model(m), "");
     State s;
     init_state(m, s);
     for (int i = 0; i < 10; ++i) s.x[i] = i * 0.002 * (1 - ov / 2);  // overlap ov R between neighbours

@@ -13,9 +13,9 @@ namespace {
 
 using testing::dense_box;
 
-// The "demdst01" layout of checkpoints written before 2026-12-15: the same fields plus the pair
-// incidence lists (after i, j) and six per-pair torque arrays (after f_z), here written empty
-// and full, as old files have them.
+// The "demdst01" checkpoint layout: the same fields plus the pair incidence lists (after i, j)
+// and six per-pair torque arrays (after f_z), here written empty and full, as files in that
+// layout have them.
 std::string legacy_v1(const State& s0) {
   State s = s0;
   std::string out;
@@ -52,7 +52,7 @@ std::string legacy_v1(const State& s0) {
 // a settled dense layer, stepped on two threads so that the lists, history and the threads'
 // division are all in use
 void prepared(Model& m, State& s) {
-  dense_box(m, s, 400, true);
+  ASSERT_NO_FATAL_FAILURE(dense_box(m, s, 400, true));
   m.numerics.threads = 2;
   m.numerics.rolling = true;
   for (int k = 0; k < 300; ++k) step(m, s);
@@ -73,22 +73,22 @@ void expect_restores_and_continues(const Model& m, State a, const std::string& b
 TEST(StateIo, RestoredStateStepsBitwiseLikeTheOriginal) {
   Model m;
   State a;
-  prepared(m, a);
-  expect_restores_and_continues(m, a, serialize_state(a));
+  ASSERT_NO_FATAL_FAILURE(prepared(m, a));
+  ASSERT_NO_FATAL_FAILURE(expect_restores_and_continues(m, a, serialize_state(a)));
 }
 
 TEST(StateIo, ReadsTheOlderLayoutAndContinuesTheRun) {
   // the dropped torques (1.5 in the file) are not used: the runs stay bitwise equal
   Model m;
   State a;
-  prepared(m, a);
-  expect_restores_and_continues(m, a, legacy_v1(a));
+  ASSERT_NO_FATAL_FAILURE(prepared(m, a));
+  ASSERT_NO_FATAL_FAILURE(expect_restores_and_continues(m, a, legacy_v1(a)));
 }
 
 TEST(StateIo, RejectsForeignTruncatedAndPaddedBytes) {
   Model m;
   State a;
-  prepared(m, a);
+  ASSERT_NO_FATAL_FAILURE(prepared(m, a));
   const std::string bytes = serialize_state(a);
   State b;
   EXPECT_FALSE(deserialize_state("", b));

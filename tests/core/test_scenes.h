@@ -34,12 +34,8 @@ inline Wall plane(double px, double py, double pz, double nx, double ny, double 
   return w;
 }
 
-inline void finalize_or_fail(Model& m) {
-  const std::string err = finalize_model(m);
-  ASSERT_EQ(err, "");
-}
-
-// A dense random packing of n grains settled for a while in a planar (or 3D) box.
+// A dense random packing of n grains settled for a while in a planar (or 3D) box. It asserts:
+// call it as ASSERT_NO_FATAL_FAILURE(dense_box(...)) so that a failure stops the test.
 inline void dense_box(Model& m, State& s, std::size_t n, bool planar, uint64_t seed = 7) {
   const double r = 0.001;
   m = Model{};
@@ -64,7 +60,7 @@ inline void dense_box(Model& m, State& s, std::size_t n, bool planar, uint64_t s
   m.domain_lo[0] = -0.01; m.domain_hi[0] = w + 0.01;
   m.domain_lo[1] = -0.01; m.domain_hi[1] = 3 * w + 0.01;
   m.domain_lo[2] = planar ? -0.002 : -0.01; m.domain_hi[2] = planar ? 0.002 : w + 0.01;
-  finalize_or_fail(m);
+  ASSERT_EQ(finalize_model(m), "");
   init_state(m, s);
   s.x = g.x; s.y = g.y; s.z = g.z;
   s.dt = 0.3 * pwave_dt(m);

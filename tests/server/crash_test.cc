@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "server/job_store.h"
+#include "tests/common/temp_dir.h"
 
 #ifndef DEMD_BINARY
 #define DEMD_BINARY "demd"
@@ -79,7 +80,7 @@ int wait_exit(pid_t pid, std::chrono::milliseconds timeout) {
 
 TEST(CrashRecovery, KillNineMidRunThenRestart) {
   ASSERT_TRUE(fs::exists(DEMD_BINARY)) << DEMD_BINARY;
-  fs::path dir = fs::temp_directory_path() / ("demd-crash-" + server::random_job_id());
+  fs::path dir = demd_test::make_temp_dir("crash");
   fs::create_directories(dir / "web");
   int port = free_port();
   pid_t pid = start_demd(dir, port);

@@ -73,7 +73,7 @@ TEST(Storage, FullDiskRefusesNewWorkWithoutStoppingAndRecovers) {
   ASSERT_EQ(t->wait_state(before, "terminal")["state"], "succeeded");
   EXPECT_EQ(health(*t)["status"], "ok");
 
-  disk.fill();
+  ASSERT_NO_FATAL_FAILURE(disk.fill());
   ASSERT_TRUE(wait_for([&] { return health(*t).value("status", "") == "degraded"; }));
   json h = health(*t);
   EXPECT_TRUE(h["storage"]["disk_full"].get<bool>()) << h.dump();
@@ -96,7 +96,7 @@ TEST(Storage, FullDiskRefusesNewWorkWithoutStoppingAndRecovers) {
   // a daemon started while the disk is full serves its jobs and refuses new ones, then resumes
   t->dir.clear();  // keep the data folder for the restart
   t.reset();
-  disk.fill();
+  ASSERT_NO_FATAL_FAILURE(disk.fill());
   t = std::make_unique<TestDaemon>(fake.fn(), tweak, disk.mnt / "d");
   EXPECT_EQ(health(*t)["status"], "degraded");
   EXPECT_EQ(t->get_job(after)["state"], "succeeded");
@@ -119,7 +119,7 @@ TEST(Storage, StoreKeepsRefusedChangesAndFlushesThem) {
   {
     server::JobStore st(db);
     st.insert(r);
-    disk.fill();
+    ASSERT_NO_FATAL_FAILURE(disk.fill());
     // a record too large for what is left: the write is refused
     auto m = st.modify(r.id, [](server::JobRecord& x) {
       x.state = server::JobState::kFailed;

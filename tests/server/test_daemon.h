@@ -16,6 +16,7 @@
 #include <gtest/gtest.h>
 
 #include "server/daemon.h"
+#include "tests/common/temp_dir.h"
 
 namespace testing_server {
 
@@ -120,11 +121,7 @@ class FakeRunner {
   std::vector<bool> resumes_;
 };
 
-inline fs::path make_temp_dir(const std::string& tag) {
-  fs::path d = fs::temp_directory_path() / ("demd-" + tag + "-" + server::random_job_id());
-  fs::create_directories(d);
-  return d;
-}
+using demd_test::make_temp_dir;
 
 // A small valid job for the real schema.
 inline json tiny_job() { return json{{"scene", "box_settle"}, {"params", {{"count", 50}}}}; }

@@ -7,6 +7,7 @@
 #include "server/daemon.h"
 #include "server/event_bus.h"
 #include "server/job_store.h"
+#include "tests/common/temp_dir.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -63,8 +64,7 @@ TEST(SseParser, ParsesEventsAcrossChunks) {
 }
 
 TEST(JobStore, PersistsAcrossReopen) {
-  fs::path dir = fs::temp_directory_path() / ("demd-store-" + random_job_id());
-  fs::create_directories(dir);
+  fs::path dir = demd_test::make_temp_dir("store");
   std::string db = (dir / "demd.sqlite").string();
   {
     JobStore s(db);
