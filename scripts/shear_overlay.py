@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """shear_overlay.py: draw the shear-zone estimates over omega^c for checking by eye.
 
-Usage: SHEAR_DUMP_DIR=/tmp/shear build/tests/core_tests --gtest_filter=AnalysisShear.DISABLED_RealValidationFrames --gtest_also_run_disabled_tests
+Usage: mkdir -p /tmp/shear && build/bench/dem_shear_real_frames out/validation /tmp/shear
        /usr/bin/python3 scripts/shear_overlay.py /tmp/shear/*.json   (writes <name>.png beside each)
 Needs numpy and matplotlib.
 """

@@ -1,5 +1,5 @@
-// analysis_shear_test.cc: shear-zone geometry recovered from synthetic omega^c fields, and (when
-// the data is there) the estimates on the real validation runs.
+// analysis_shear_test.cc: shear-zone geometry recovered from synthetic omega^c fields (the
+// estimates on the real validation runs are printed by bench/shear_real_frames.cc).
 #include "core/analysis_shear.h"
 
 #include <gtest/gtest.h>
@@ -248,112 +248,6 @@ TEST(AnalysisShear, CountInShear) {
   f.omega_deg = {0, 4.9, 5.1, -6, 70, -3};
   EXPECT_EQ(count_in_shear(f), 3);
   EXPECT_EQ(count_in_shear(f, 50), 1);
-}
-
-// ---- real runs (out/validation/*), skipped when the data is missing ----
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-// Numbers of the JSON value after the last (or first) "key": (a number or a flat array).
-std::vector<double> numbers(const std::string& s, const std::string& key, bool last) {
-  const std::string k = "\"" + key + "\":";
-  const std::size_t at = last ? s.rfind(k) : s.find(k);
-  std::vector<double> out;
-  if (at == std::string::npos) return out;
-  std::size_t i = at + k.size();
-  while (i < s.size() && s[i] == ' ') ++i;
-  const bool arr = s[i] == '[';
-  if (arr) ++i;
-  while (i < s.size()) {
-    char* end = nullptr;
-    const double v = std::strtod(s.c_str() + i, &end);
-    if (end == s.c_str() + i) break;
-    out.push_back(v);
-    i = end - s.c_str();
-    while (i < s.size() && (s[i] == ' ' || s[i] == ',')) ++i;
-    if (!arr || s[i] == ']') break;
-  }
-  return out;
-}
-
-// Prints the estimates on the last frame of each validation run. Set SHEAR_DUMP_DIR to also
-// write each run's path and ridge (for scripts/shear_overlay.py).
-// Diagnostic, not a check (it asserts only finite values): prints the estimates on the real runs
-// in out/validation. Run it with --gtest_also_run_disabled_tests.
-TEST(AnalysisShear, DISABLED_RealValidationFrames) {
-  std::string root = __FILE__;
-  root = root.substr(0, root.rfind("tests/core/"));
-  const char* runs[] = {"d5_default", "d5_seed2", "d5_frictionless_settle", "d5_fast", "d2_fast"};
-  int done = 0;
-  for (const char* run : runs) {
-    const std::string dir = root + "out/validation/" + run + "/frames/";
-    const std::string index = slurp(dir + "index.json");
-    if (index.empty()) continue;
-    const std::vector<double> frame = numbers(index, "frame", true);
-    const std::vector<double> body = numbers(index, "body", true);
-    const std::vector<double> u = numbers(index, "u_over_h", true);
-    if (frame.empty() || body.size() != 4) continue;
-    char name[16];
-    std::snprintf(name, sizeof name, "%06d", static_cast<int>(frame[0]));
-    const std::string rot = slurp(dir + name + "/rotation.json");
-    if (rot.empty()) continue;
-    Grid g;
-    g.nx = static_cast<int>(numbers(rot, "nx", false).at(0));
-    g.ny = static_cast<int>(numbers(rot, "ny", false).at(0));
-    const std::vector<double> o = numbers(rot, "origin", false), sp = numbers(rot, "spacing", false);
-    g.origin_x = o.at(0);
-    g.origin_y = o.at(1);
-    g.spacing_x = sp.at(0);
-    g.spacing_y = sp.at(1);
-    g.window_x = g.window_y = numbers(rot, "window", false).at(0);
-    g.values = numbers(rot, "values", false);
-    for (double c : numbers(rot, "counts", false)) g.counts.push_back(static_cast<int>(c));
-    ASSERT_EQ(g.values.size(), static_cast<std::size_t>(g.nx) * g.ny);
-    ASSERT_EQ(g.counts.size(), g.values.size());
-    ShearZoneParams p;
-    p.wall_x = body[0];
-    p.bottom_y = body[1];
-    p.wall_top_y = 0.2;
-    const ShearZones zs = find_shear_zones(g, p);
-    const CurvedZone& c = zs.curved;
-    const double d50 = g.window_x / 5;
-    std::printf(
-        "%-24s u/h %.3f curved: found %d sign %+d incl fit %.1f chord %.1f ray %.1f start %.1f "
-        "kappa*h %.2f | score %.2f sig %.2f noise %.2f frac %.2f | t %.2f d50 fwhm %.2f d50 "
-        "peak %.1f surf %d\n%-24s radial: found %d sign %+d psi %.1f score %.2f sig %.2f len %.3f "
-        "t %.2f d50 fwhm %.2f d50\n",
-        run, u.empty() ? 0.0 : u[0], c.found, c.sign, c.fit_inclination_deg,
-        c.chord_inclination_deg, c.ray_inclination_deg, c.start_inclination_deg,
-        c.curvature * (body[3] - body[1]), c.score, c.significance, c.noise, c.fraction_in_shear,
-        c.thickness / d50, c.thickness_fwhm / d50, c.profile_peak, c.reaches_surface, "",
-        zs.radial.found, zs.radial.sign, zs.radial.inclination_to_vertical_deg, zs.radial.score,
-        zs.radial.significance, zs.radial.length, zs.radial.thickness / d50,
-        zs.radial.thickness_fwhm / d50);
-    EXPECT_TRUE(std::isfinite(c.fit_inclination_deg) && std::isfinite(c.thickness));
-    if (const char* dump = std::getenv("SHEAR_DUMP_DIR")) {
-      std::ofstream out(std::string(dump) + "/" + run + ".json");
-      auto arr = [&](const std::vector<double>& v) {
-        std::string s = "[";
-        for (std::size_t k = 0; k < v.size(); ++k) s += (k ? "," : "") + std::to_string(v[k]);
-        return s + "]";
-      };
-      out << "{\"frame_dir\":\"" << dir + name << "\",\"x\":" << arr(c.x) << ",\"y\":" << arr(c.y)
-          << ",\"ridge_x\":" << arr(c.ridge_x) << ",\"ridge_y\":" << arr(c.ridge_y)
-          << ",\"found\":" << c.found << ",\"incl\":" << c.fit_inclination_deg
-          << ",\"t\":" << c.thickness << ",\"fwhm\":" << c.thickness_fwhm
-          << ",\"wall_x\":" << p.wall_x << ",\"top_y\":" << std::min(0.2, body[3])
-          << ",\"psi\":" << zs.radial.inclination_to_vertical_deg
-          << ",\"radial_len\":" << zs.radial.length << ",\"radial_found\":" << zs.radial.found
-          << "}\n";
-    }
-    ++done;
-  }
-  if (done == 0) GTEST_SKIP() << "no out/validation data";
 }
 
 }  // namespace
