@@ -95,6 +95,21 @@ std::vector<Field> earth_pressure_fields() {
       {"/params/count", Type::kInteger, 2600, 10, 2000000, false, false, "-", "number of grains", {}},
       {"/params/wall_velocity", Type::kNumber, 0.05, 0, 10, true, false, "m/s",
        "wall translation speed (quasi-static: see the inertial number in the summary)", {}},
+      {"/params/loading/mode", Type::kEnum, "constant", 0, 0, false, false, "-",
+       "how the wall is driven: constant (wall_velocity throughout), adaptive (wall_velocity "
+       "lowered while the unbalanced-force ratio exceeds loading.unbalanced, down to "
+       "loading.min_speed x it), stepwise (steps of loading.step in u/h, each held until the "
+       "ratio is below loading.unbalanced; K sampled there); docs/physics.md",
+       {"constant", "adaptive", "stepwise"}},
+      {"/params/loading/unbalanced", Type::kNumber, 0.01, 0, 1, true, false, "-",
+       "unbalanced-force ratio the adaptive and stepwise loadings keep the body below", {}},
+      {"/params/loading/min_speed", Type::kNumber, 1.0 / 16, 0, 1, true, false, "-",
+       "adaptive: the slowest wall speed, as a fraction of wall_velocity", {}},
+      {"/params/loading/step", Type::kNumber, 0.001, 0, 0.1, true, false, "-",
+       "stepwise: wall displacement per step, u/h", {}},
+      {"/params/loading/max_hold", Type::kNumber, 0.02, 0, 10, true, false, "s",
+       "stepwise: longest hold of one step (simulated time); a hold that ends here is counted "
+       "in the summary's loading.holds_out_of_balance", {}},
       {"/params/wall_ramp", Type::kNumber, 0.002, 0, 0.1, false, false, "-",
        "u/h over which the wall speeds up from rest to wall_velocity (v ~ sqrt(u), as at constant "
        "acceleration); 0 = full speed at once", {}},

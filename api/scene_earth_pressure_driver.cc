@@ -79,6 +79,10 @@ class EarthPressureDriver : public SceneDriver {
  private:
   std::string settle(RunLoop& loop);
   std::string push(RunLoop& loop);
+  std::string push_stepwise(RunLoop& loop, double v, double end);
+  // the wall speed factor of the adaptive loading after a chunk whose end left the body with
+  // unbalanced-force ratio ub
+  void adapt_speed(double ub);
   std::string rebuild_trimmed();
   // K = 2 E_h / (gamma h^2 d50): E_h the horizontal force on the wall of a layer d50 deep
   double K() const {
@@ -110,12 +114,39 @@ class EarthPressureDriver : public SceneDriver {
   bool trimmed_ = false;
   int64_t removed_ = 0;               // grains removed above h
   std::vector<double> trim_x_, trim_y_, trim_z_, trim_r_;  // grains kept by the trim [m]
+
+  // How the wall is driven (params.loading; docs/physics.md, "Loading"): at constant speed, at a
+  // speed set between chunks from the unbalanced-force ratio, or in steps of u/h each held until
+  // the body is in equilibrium.
+  enum class Loading { kConstant, kAdaptive, kStepwise } loading_ = Loading::kConstant;
+  double ub_target_ = 0.01;           // unbalanced-force ratio the loading keeps below [-]
+  double min_speed_ = 1.0 / 16;       // adaptive: slowest speed / wall_velocity [-]
+  double step_ = 0.001;               // stepwise: u/h per step [-]
+  double max_hold_ = 0.02;            // stepwise: longest hold of one step, simulated [s]
+  // loading state, kept in a checkpoint
+  double speed_ = 1;                  // adaptive: the wall's speed / wall_velocity [-]
+  bool holding_ = false;              // stepwise: the wall is held at a step's end
+  double hold_from_ = 0;              // stepwise: simulated time the hold began [s]
+  int64_t holds_ = 0;                 // stepwise: holds ended
+  int64_t holds_capped_ = 0;          // stepwise: holds that ended at max_hold, out of balance
+  double hold_time_ = 0;              // stepwise: simulated time spent holding [s]
+  double push_from_ = -1;             // simulated time the push began [s]
+  double speed_sum_ = 0;              // adaptive: sum over chunks of speed x steps
+  int64_t speed_steps_ = 0;
 };
 
 std::string EarthPressureDriver::build(const json& job, const PackingAccess& access) {
   params_ = job["params"];
   output_ = job["output"];
   const json& p = params_;
+  const json& ld = p["loading"];
+  const std::string mode = ld["mode"];
+  loading_ = mode == "adaptive" ? Loading::kAdaptive
+             : mode == "stepwise" ? Loading::kStepwise : Loading::kConstant;
+  ub_target_ = ld["unbalanced"];
+  min_speed_ = ld["min_speed"];
+  step_ = ld["step"];
+  max_hold_ = ld["max_hold"];
   dem::EarthPressureParams ep;
   ep.d50 = p["d50"]; ep.count = p["count"].get<std::size_t>();
   ep.length = p["length"]; ep.height = p["height"];
@@ -249,15 +280,25 @@ std::string EarthPressureDriver::push(RunLoop& loop) {
     loop.add_frame_marks(fevery, end);
     loop.record(m);
     loop.take_frame(m);  // frame 0: the settled packing
-    loop.start_samples(every);
+    // stepwise: one sample at each step's end, in equilibrium
+    loop.start_samples(loading_ == Loading::kStepwise ? step_ : every);
+    push_from_ = s.time;
   }
+  if (loading_ == Loading::kStepwise) return push_stepwise(loop, v, end);
+  const bool adaptive = loading_ == Loading::kAdaptive;
   while (u_over_h() < end - 1e-12) {
     // steps to the next sample (series or frame), at most a guard interval
     const double target = std::min(loop.next_mark(), end);
     const double du = (target - u_over_h()) * S_.h;
-    int64_t n = static_cast<int64_t>(std::ceil(du / (std::abs(v) * s.dt) - 1e-9));
+    const double vs = adaptive ? v * speed_ : v;  // the constant loading: exactly v
+    int64_t n = static_cast<int64_t>(std::ceil(du / (std::abs(vs) * s.dt) - 1e-9));
     n = std::max<int64_t>(1, std::min<int64_t>(n, gi));
-    loop.advance(m, n, [&](dem::State& st) { st.wall_vx[S_.wall] = v * ramp(u_over_h()); });
+    loop.advance(m, n, [&](dem::State& st) { st.wall_vx[S_.wall] = vs * ramp(u_over_h()); });
+    if (adaptive) {
+      speed_sum_ += speed_ * static_cast<double>(n);
+      speed_steps_ += n;
+      adapt_speed(dem::unbalanced_force(m, s));
+    }
     const bool guard_now = s.step % gi < n;
     if (guard_now) {
       std::string err = loop.check_guard(m);
@@ -269,6 +310,76 @@ std::string EarthPressureDriver::push(RunLoop& loop) {
       loop.progress(u_over_h() / end);
       loop.checkpoint();
     }
+  }
+  s.wall_vx[S_.wall] = 0;
+  return "";
+}
+
+// Adaptive loading: a multiplicative controller on the wall speed. The unbalanced-force ratio
+// (YADE's unbalancedForce: mean resultant force on the free grains over the mean contact force)
+// measures how far the body is from static equilibrium; where it exceeds the target the body is
+// flowing faster than it can carry the load quasi-statically (the shear zones forming), and the
+// wall slows by 20% per chunk; where it is below half the target (the elastic part, or a steady
+// residual state) the wall speeds up by 10% per chunk, to params.wall_velocity at most and to
+// min_speed x that at least.
+void EarthPressureDriver::adapt_speed(double ub) {
+  if (!std::isfinite(ub) || ub > ub_target_) {
+    speed_ = std::max(min_speed_, speed_ * 0.8);
+  } else if (ub < 0.5 * ub_target_) {
+    speed_ = std::min(1.0, speed_ * 1.1);
+  }
+}
+
+// Stepwise loading: the wall advances by step x h at params.wall_velocity, then stands while
+// the body relaxes (Cundall damping removes the kinetic energy) until the unbalanced-force ratio
+// falls below the target or max_hold passes; K is sampled there, at (or near) equilibrium, as a
+// strain-controlled quasi-static test samples its stress. Frames are taken at the holds' ends.
+std::string EarthPressureDriver::push_stepwise(RunLoop& loop, double v, double end) {
+  dem::State& s = S_.state;
+  dem::Model& m = S_.push;
+  const int gi = m.numerics.guard_interval;
+  const double tol = 1e-9;
+  auto after_chunk = [&](int64_t n) -> std::string {
+    const bool guard_now = s.step % gi < n;
+    if (guard_now) {
+      std::string err = loop.check_guard(m);
+      if (!err.empty()) return "push: " + err;
+      loop.progress(u_over_h() / end);
+      loop.checkpoint();
+    }
+    return "";
+  };
+  while (u_over_h() < end - 1e-12) {
+    if (!holding_) {
+      // the next stop: the next multiple of the step, or the end
+      const double stop = std::min(end, (std::floor(u_over_h() / step_ + tol) + 1) * step_);
+      while (u_over_h() < stop - 1e-12) {
+        const double du = (stop - u_over_h()) * S_.h;
+        int64_t n = static_cast<int64_t>(std::ceil(du / (std::abs(v) * s.dt) - 1e-9));
+        n = std::max<int64_t>(1, std::min<int64_t>(n, gi));
+        loop.advance(m, n, [&](dem::State& st) { st.wall_vx[S_.wall] = v * ramp(u_over_h()); });
+        std::string err = after_chunk(n);
+        if (!err.empty()) return err;
+        if (loop.cancelled()) return "";
+      }
+      s.wall_vx[S_.wall] = 0;
+      holding_ = true;
+      hold_from_ = s.time;
+    }
+    // hold: the wall stands until the body is in equilibrium
+    double ub = dem::unbalanced_force(m, s);
+    while (ub >= ub_target_ && s.time - hold_from_ < max_hold_) {
+      loop.advance(m, gi, [&](dem::State& st) { st.wall_vx[S_.wall] = 0; });
+      std::string err = after_chunk(gi);
+      if (!err.empty()) return err;
+      if (loop.cancelled()) return "";
+      ub = dem::unbalanced_force(m, s);
+    }
+    holds_capped_ += ub >= ub_target_;
+    ++holds_;
+    hold_time_ += s.time - hold_from_;
+    holding_ = false;
+    loop.observe(m, u_over_h(), step_, 1e-9, 1e-9);
   }
   s.wall_vx[S_.wall] = 0;
   return "";
@@ -305,7 +416,23 @@ void EarthPressureDriver::add_summary(json& sum, const Series& series,
   sum["e0_definition"] = "e = (body area x layer depth d50 - grain volume) / grain volume";
   // inertial number I = gamma_dot d50 sqrt(rho / p) (rho the inertial density, x mass_scaling)
   // with gamma_dot = v / h and p the mean geostatic pressure gamma h / 2 (GDR MiDi 2004)
-  const double v = params_["wall_velocity"];
+  // with the mean wall speed of the push (the loading may vary it)
+  const double push_time = push_from_ >= 0 ? S_.state.time - push_from_ : 0;
+  const double u_end = uh.empty() ? 0.0 : uh.back() * S_.h;
+  const double v_mean = loading_ == Loading::kConstant || !(push_time > 0)
+                            ? params_["wall_velocity"].get<double>() : u_end / push_time;
+  const double v = v_mean;
+  json ld = {{"mode", loading_ == Loading::kConstant ? "constant"
+                      : loading_ == Loading::kAdaptive ? "adaptive" : "stepwise"},
+             {"mean_wall_velocity_m_s", fin(v_mean)}, {"push_time_s", fin(push_time)}};
+  if (loading_ == Loading::kAdaptive)
+    ld["mean_speed_ratio"] = fin(speed_steps_ > 0 ? speed_sum_ / static_cast<double>(speed_steps_) : 1.0);
+  if (loading_ == Loading::kStepwise) {
+    ld["holds"] = holds_;
+    ld["holds_out_of_balance"] = holds_capped_;
+    ld["hold_time_s"] = fin(hold_time_);
+  }
+  sum["loading"] = ld;
   const double pr = gamma_ * S_.h / 2;
   sum["inertial_number"] = fin(v / S_.h * S_.d50 *
                                std::sqrt(S_.push.material.density * S_.push.numerics.mass_scaling / pr));
@@ -321,10 +448,26 @@ void EarthPressureDriver::save(json& meta) const {
   meta["trim_y"] = trim_y_;
   meta["trim_z"] = trim_z_;
   meta["trim_r"] = trim_r_;
+  meta["loading"] = {{"speed", speed_}, {"holding", holding_}, {"hold_from", hold_from_},
+                     {"holds", holds_}, {"holds_capped", holds_capped_}, {"hold_time", hold_time_},
+                     {"push_from", push_from_}, {"speed_sum", speed_sum_},
+                     {"speed_steps", speed_steps_}};
 }
 
 bool EarthPressureDriver::restore(const json& meta) {
   settle_stage_ = meta.value("settle_stage", 0);
+  if (meta.contains("loading")) {
+    const json& l = meta.at("loading");
+    speed_ = l.at("speed");
+    holding_ = l.at("holding");
+    hold_from_ = l.at("hold_from");
+    holds_ = l.at("holds");
+    holds_capped_ = l.at("holds_capped");
+    hold_time_ = l.at("hold_time");
+    push_from_ = l.at("push_from");
+    speed_sum_ = l.at("speed_sum");
+    speed_steps_ = l.at("speed_steps");
+  }
   settle_info_ = meta.value("settle", json::object());
   if (meta.value("trimmed", false)) {  // the run had removed grains above h: rebuild that scene
     trimmed_ = true;

@@ -228,9 +228,13 @@ TEST(JobRunner, WallRampDelaysThePushByTheRampTime) {
 
 TEST(JobRunner, ResumedRunMatchesUninterruptedRun) {
   const std::string a = temp_dir("full"), b = temp_dir("resumed");
+  // a push long after its first frame (u/h 0.01 of 0.08), so that the cancel sent at that
+  // frame's event lands in the push even when the output thread writes the frame late
+  json job = tiny_earth_pressure();
+  job["params"]["u_over_h_end"] = 0.08;
   RunOptions oa;
   oa.out_dir = a;
-  RunResult ra = run_job(tiny_earth_pressure(), oa);
+  RunResult ra = run_job(job, oa);
   ASSERT_EQ(ra.status, RunResult::Status::kSucceeded) << ra.error;
 
   // cancel in the middle of the push, then resume from the checkpoint written on cancel
@@ -241,14 +245,13 @@ TEST(JobRunner, ResumedRunMatchesUninterruptedRun) {
   RunCallbacks cb;
   cb.on_frame = [&](const json& e) { if (e["frame"] == 1) cancel = true; };
   // it must stop in the middle of the push, so that the resume below has steps left to do. The
-  // frame event comes once the output thread has written the frame; on a loaded machine (a
-  // clean-clone CI run beside a build) that came after the last step once, and the run stopped
-  // with its push done: then it tries again, up to five times
+  // frame event comes once the output thread has written the frame; should that come after the
+  // last step on a loaded machine, it tries again, up to five times
   bool mid_push = false;
   for (int attempt = 0; attempt < 5 && !mid_push; ++attempt) {
     fs::remove_all(b);
     cancel = false;
-    RunResult rb = run_job(tiny_earth_pressure(), ob, cb);
+    RunResult rb = run_job(job, ob, cb);
     ASSERT_NE(rb.status, RunResult::Status::kFailed) << rb.error;
     mid_push = rb.status == RunResult::Status::kCancelled && fs::exists(b + "/checkpoint.bin") &&
                read_json(b + "/series.json")["rows"].size() < read_json(a + "/series.json")["rows"].size();
@@ -256,7 +259,7 @@ TEST(JobRunner, ResumedRunMatchesUninterruptedRun) {
   ASSERT_TRUE(mid_push) << "in five tries the cancel never came before the push ended";
   cancel = false;
   ob.resume = true;
-  RunResult rc = run_job(tiny_earth_pressure(), ob);
+  RunResult rc = run_job(job, ob);
   ASSERT_EQ(rc.status, RunResult::Status::kSucceeded) << rc.error;
   EXPECT_TRUE(rc.summary["resumed"].get<bool>());
   for (const char* k : {"K_max", "u_over_h_at_K_max", "contacts_end", "steps", "e0"})
@@ -292,7 +295,7 @@ TEST(JobRunner, ResumedRunMatchesUninterruptedRun) {
     EXPECT_EQ(fa.u_over_h, fb.u_over_h) << fr;
   }
   // a checkpoint continues only its own job: another job refuses to resume from it
-  run_job(tiny_earth_pressure(), ob, cb);
+  run_job(job, ob, cb);
   cancel = false;
   json other = tiny_earth_pressure();
   other["params"]["seed"] = 99;
