@@ -12,7 +12,7 @@ From the sweep's per-run rows (bench/accuracy/sweep.py, runs.csv; several --runs
 a later file's row replacing an earlier one of the same seed and setting), the wall-speed ladder
 of each seed is every successful run at dt_safety 0.8 with no other override (no mass scaling, the
 engine's own skin, the scene's own material): dt0.8_v0.2, fast, dt0.8, dt0.8_v0.025, reference,
-v0.00625, v0.003125, v0.0015625 where present. Other time steps (dt0.25_v0.025, default, dt1.0,
+v0.00625, v0.003125, v0.0015625, v0.00078125 where present. Other time steps (dt0.25_v0.025, default, dt1.0,
 v0.1, v0.2) stay out of the ladder; where dt0.25_v0.025 and dt0.8_v0.025 both exist, their
 difference is printed as the time step's effect at 0.025 m/s.
 

@@ -136,6 +136,7 @@ SETTINGS = [
     ("v0.00625", {"dt_safety": 0.8, "wall_velocity": 0.00625}, "slower than the reference (convergence check)"),
     ("v0.003125", {"dt_safety": 0.8, "wall_velocity": 0.003125}, "slower than the reference (convergence check)"),
     ("v0.0015625", {"dt_safety": 0.8, "wall_velocity": 0.0015625}, "slower than the reference (convergence check)"),
+    ("v0.00078125", {"dt_safety": 0.8, "wall_velocity": 0.00078125}, "slower than the reference (convergence check)"),
     # the wall-speed ladder at one time step (dt_safety 0.8; bench/accuracy/limit.py): 0.2, 0.1
     # (fast), 0.05 (dt0.8), 0.025 (this row), 0.0125 (reference) and the slower rows above
     ("dt0.8_v0.025", {"dt_safety": 0.8, "wall_velocity": 0.025}, "wall-speed ladder at dt_safety 0.8"),
