@@ -67,6 +67,9 @@ REPO = os.path.dirname(os.path.dirname(HERE))
 
 METRICS = [("K_max", "K_max"), ("K_residual", "residual K"), ("contacts_end", "final contacts")]
 PRESETS = [("fast", "fast"), ("default", "dt0.8"), ("reference", "reference")]  # preset, sweep row
+# the loadings that follow equilibrium (params.loading), compared the same way
+LOADINGS = [("adaptive", "adaptive_v0.1_u0.03"), ("stepwise", "stepwise_v0.05_s0.002")]
+COMPARED = PRESETS + LOADINGS
 LADDER_DT = 0.8
 P_GRID = np.round(np.arange(0.05, 3.0 + 1e-9, 0.01), 2)
 WINDOWS = (0.05, 0.025, 0.0125)  # the fit windows compared (fastest rung fitted, m/s)
@@ -261,7 +264,7 @@ def main():
             rk0, rk0_u = richardson(v, K, pw["p"], pw["sigma_rel"] * float(np.mean(K)))  # sigma is relative to the mean
             vmin, kmin = v[0], K[0]
             preset_err = {}  # against K0 (with its uncertainty) and against the slowest rung
-            for pname, row in PRESETS:
+            for pname, row in COMPARED:
                 r = rows.get((s, row))
                 if r is not None and r.get("status") == "ok" and r.get(key, "") != "":
                     x = float(r[key])
@@ -287,7 +290,7 @@ def main():
                                 "limit_determined": "yes" if fit["determined"] else "no: " + fit["why"],
                                 "slowest_fit_dist_pct": 100.0 * ff["a"] * vmin ** fit["p"] / ff["K0"]})
                 if form == "power":
-                    for pname, _ in PRESETS:
+                    for pname, _ in COMPARED:
                         if pname in preset_err:
                             row["err_%s_pct" % pname] = preset_err[pname][0]
                             row["err_%s_unc_pct" % pname] = preset_err[pname][1]
@@ -363,10 +366,11 @@ def main():
                 ", unbounded" if fw["p_unbounded"] else "", k0s, 100.0 * fw["sigma_rel"]))
     md.append("")
     # Markdown: the presets against the limit and against the slowest rung
-    md.append("| preset (sweep row) | metric | against K0: " + " / ".join("seed %d" % s for s in seeds)
-              + " (median) | against the slowest rung: " + " / ".join("seed %d" % s for s in seeds) + " (median) |")
-    md.append("| --- | --- | --- | --- |")
-    for pname, row in PRESETS:
+    md.append("| preset or loading (sweep row) | metric | against K0: " + " / ".join("seed %d" % s for s in seeds)
+              + " (median) | against the slowest rung: " + " / ".join("seed %d" % s for s in seeds)
+              + " (median) | push, one thread (median) |")
+    md.append("| --- | --- | --- | --- | --- |")
+    for pname, row in COMPARED:
         for key, label in METRICS:
             xs = [get(key, s, "power") for s in seeds]
             if any("err_%s_pct" % pname not in x for x in xs):
@@ -376,8 +380,11 @@ def main():
             es = [x["err_%s_slowest_pct" % pname] for x in xs]
             k0 = (" / ".join("%+.0f ± %.0f" % (a, b) for a, b in zip(e, eu)) + " (%+.0f%%)" % float(np.median(e))) \
                 if fits[key]["pw"]["determined"] else "-"
-            md.append("| %s (%s) | %s | %s | %s (%+.0f%%) |" % (
-                pname, row, label, k0, " / ".join("%+.0f" % x for x in es), float(np.median(es))))
+            times = [float(rows[(s, row)]["push_wall_s"]) for s in seeds
+                     if (s, row) in rows and rows[(s, row)].get("push_wall_s", "") != ""]
+            md.append("| %s (%s) | %s | %s | %s (%+.0f%%) | %s |" % (
+                pname, row, label, k0, " / ".join("%+.0f" % x for x in es), float(np.median(es)),
+                "%.0f s" % float(np.median(times)) if times else "-"))
     md.append("")
     # the time step at 0.025 m/s
     dt_notes = []
@@ -397,7 +404,7 @@ def main():
     cols = ["metric", "seed", "form", "limit_determined", "exponent_p", "p_lo", "p_hi", "K0", "K0_unc", "n_rungs", "v_fit_max",
             "rms_rel_pct", "sigma_rel_pct", "slowest_v", "slowest_value", "slowest_dist_pct",
             "slowest_fit_dist_pct", "log_per_halving_pct"] + \
-           ["err_%s%s_pct" % (p, u) for p, _ in PRESETS for u in ("", "_unc", "_slowest")] + \
+           ["err_%s%s_pct" % (p, u) for p, _ in COMPARED for u in ("", "_unc", "_slowest")] + \
            ["scatter_std_pct", "scatter_range_pct"]
     with open(args.csv, "w", newline="") as f:
         w = csv.writer(f)

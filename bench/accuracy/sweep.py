@@ -147,6 +147,13 @@ SETTINGS = [
     ("soft30", {"dt_safety": 0.8, "wall_velocity": 0.0125, "params.material.E_c": 1e7}, "contact stiffness"),
     ("soft100", {"dt_safety": 0.8, "wall_velocity": 0.0125, "params.material.E_c": 3e6}, "contact stiffness"),
     ("soft10_v0.05", {"dt_safety": 0.8, "wall_velocity": 0.05, "params.material.E_c": 3e7}, "contact stiffness, default wall"),
+    # loadings that follow equilibrium (params.loading, docs/physics.md "Loading"): the wall's
+    # speed set from the unbalanced-force ratio, or steps held until the body is in balance
+    ("adaptive_v0.1_u0.03", {"dt_safety": 0.8, "wall_velocity": 0.1, "params.loading.mode": "adaptive",
+                             "params.loading.unbalanced": 0.03}, "loading: adaptive wall speed"),
+    ("stepwise_v0.05_s0.002", {"dt_safety": 0.8, "wall_velocity": 0.05, "params.loading.mode": "stepwise",
+                               "params.loading.step": 0.002, "params.loading.unbalanced": 0.01},
+     "loading: steps held to equilibrium"),
 ]
 SCENE_E_C = 0.3e9  # [Pa] the scene's contact modulus (api/job_schema.cc), for the cost estimate
 REFERENCE = SETTINGS[0][0]
