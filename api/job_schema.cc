@@ -1,6 +1,11 @@
 // job_schema.cc: one table of fields drives defaults, validation and the published JSON Schema.
 #include "api/job_schema.h"
 
+#include <algorithm>
+#include <map>
+
+#include "api/accuracy_tables.h"
+
 #include <cmath>
 #include <sstream>
 
@@ -333,29 +338,106 @@ std::vector<FieldError> validate_job(const json& job) {
   return errs;
 }
 
+namespace {
+
+// The rows of a CSV table (RFC 4180 quoting) as name -> value maps.
+std::vector<std::map<std::string, std::string>> csv_rows(const std::string& text) {
+  std::vector<std::vector<std::string>> lines(1);
+  std::string field;
+  bool quoted = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"') field += '"', ++i;
+      else if (c == '"') quoted = false;
+      else field += c;
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      lines.back().push_back(field), field.clear();
+    } else if (c == '\n') {
+      lines.back().push_back(field), field.clear();
+      lines.emplace_back();
+    } else if (c != '\r') {
+      field += c;
+    }
+  }
+  if (!field.empty() || !lines.back().empty()) lines.back().push_back(field);
+  std::vector<std::map<std::string, std::string>> out;
+  for (std::size_t r = 1; r < lines.size(); ++r) {
+    if (lines[r].size() < 2) continue;
+    std::map<std::string, std::string> row;
+    for (std::size_t k = 0; k < lines[0].size() && k < lines[r].size(); ++k) row[lines[0][k]] = lines[r][k];
+    out.push_back(std::move(row));
+  }
+  return out;
+}
+
+// A table value rounded to one decimal (the tables carry six digits; the catalog states %).
+double cell(const std::map<std::string, std::string>& row, const std::string& key) {
+  auto it = row.find(key);
+  if (it == row.end() || it->second.empty()) return std::nan("");
+  return std::round(std::stod(it->second) * 10) / 10;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// The errors of the preset measured as sweep row `row`: against the reference (the summary's
+// medians and worst cases over the seeds) and against the quasi-static limit (per packing, the
+// power-form K0 of limit.py, and their median).
+json measured_error(const std::string& preset, const std::string& row) {
+  static const auto summary = csv_rows(kAccuracySummaryCsv);
+  static const auto limit = csv_rows(kAccuracyLimitCsv);
+  json e = json::object();
+  for (const auto& r : summary) {
+    if (r.at("setting") != row) continue;
+    e = {{"K_max_pct", cell(r, "med_abs_err_K_max")}, {"K_max_pct_worst", cell(r, "max_abs_err_K_max")},
+         {"u_at_K_max", std::round(std::stod(r.at("med_abs_err_u_at_K_max")) * 1000) / 1000},
+         {"K_residual_pct", cell(r, "med_abs_err_K_residual")},
+         {"K_residual_pct_worst", cell(r, "max_abs_err_K_residual")},
+         {"contacts_end_pct", cell(r, "med_abs_err_contacts_end")},
+         {"push_s_d50_5mm_1_thread", cell(r, "median_push_wall_s")},
+         {"against", "reference"}, {"seeds", std::stoi(r.at("n_seeds"))}, {"d50_m", 0.005},
+         {"measured_by", "bench/accuracy/run_sweep.sh (docs/benchmarks_accuracy_summary.csv, docs/performance.md)"}};
+    break;
+  }
+  json lim = {{"against", "the quasi-static limit K0 of each packing (K0 + a v^p over the wall-speed ladder)"},
+              {"measured_by", "bench/accuracy/limit.py (docs/benchmarks_accuracy_limit.csv, docs/performance.md)"}};
+  for (const char* metric : {"K_max", "K_residual"}) {
+    std::vector<double> per_seed, unc;
+    for (const auto& r : limit) {
+      if (r.at("metric") != metric || r.at("form") != "power" || r.at("limit_determined") != "yes") continue;
+      const double x = cell(r, "err_" + preset + "_pct");
+      if (!std::isnan(x)) per_seed.push_back(x), unc.push_back(cell(r, "err_" + preset + "_unc_pct"));
+    }
+    if (per_seed.empty()) continue;
+    lim[std::string(metric) + "_pct"] = median(per_seed);
+    lim[std::string(metric) + "_pct_per_packing"] = per_seed;
+    lim[std::string(metric) + "_pct_uncertainty"] = unc;
+    lim["seeds"] = per_seed.size();
+  }
+  e["against_limit"] = lim;
+  return e;
+}
+
+}  // namespace
+
 const std::vector<AccuracyPreset>& accuracy_presets() {
-  // Settings, and their error measured against the reference setting on the same packings by
-  // bench/accuracy/run_sweep.sh (the table in docs/performance.md; d50 = 5 mm, 3 seeds, one
-  // engine thread). Errors: median over the seeds of |setting - reference| / reference for K_max
-  // (K averaged over 0.005 of u/h) and residual K (mean K over u/h 0.10-0.15), and of
-  // |difference| for u/h at K_max; push_s the median wall time of the push.
-  // The figures are the rows fast, dt0.8 and reference of bench/accuracy/out/table.md. Almost all
-  // of the error is the wall velocity's: K grows with it, while the time step has no effect above
-  // the seed scatter up to dt_safety 1 (docs/performance.md). The same settings err no less at
-  // d50 = 2 mm, and more in residual K (`run_sweep.sh --d50 2 --seeds 1,2 --settings reference,dt0.8,fast,dt0.8_v0.2`,
-  // two packings): at_d50_2mm.
-  auto err = [](double kmax, double kmax_worst, double du, double kres, double kres_worst,
-                double contacts, double push_s, json at_2mm) {
-    return json{{"K_max_pct", kmax}, {"K_max_pct_worst", kmax_worst}, {"u_at_K_max", du},
-                {"K_residual_pct", kres}, {"K_residual_pct_worst", kres_worst},
-                {"contacts_end_pct", contacts}, {"push_s_d50_5mm_1_thread", push_s},
-                {"against", "reference"}, {"seeds", 3}, {"d50_m", 0.005},
-                {"at_d50_2mm", std::move(at_2mm)},
-                {"measured_by", "bench/accuracy/run_sweep.sh (docs/performance.md)"}};
-  };
-  // two packings at d50 = 2 mm (15,600 grains): the same medians and worst cases against the
-  // reference there, of |difference| for u/h at K_max, and of |difference| in the curved shear
-  // zone's inclination [deg] over the incl_runs runs that found the zone
+  // Settings, and their errors: against the reference setting on the same packings (the
+  // benchmark's summary table, rows fast, dt0.8 and reference) and against the quasi-static limit
+  // (limit.py), both embedded from docs/ at build time (api/CMakeLists.txt). Almost all of the
+  // error is the wall velocity's: K grows with it, while the time step has no effect above the
+  // seed scatter up to dt_safety 1 (docs/performance.md).
+  // The same settings at d50 = 2 mm (two packings, `run_sweep.sh --d50 2 --seeds 1,2 --settings
+  // reference,dt0.8,fast,dt0.8_v0.2`): that sweep is not published into docs/ (its cost), so its
+  // figures stand here, as medians and worst cases against the reference there, |difference| for
+  // u/h at K_max, and |difference| in the curved zone's inclination [deg] over the runs that found
+  // it.
   auto at_2mm = [](double kmax, double kmax_worst, double kres, double kres_worst, double du,
                    double incl_deg, int incl_runs, double push_s) {
     return json{{"K_max_pct", kmax}, {"K_max_pct_worst", kmax_worst}, {"K_residual_pct", kres},
@@ -364,17 +446,26 @@ const std::vector<AccuracyPreset>& accuracy_presets() {
                 {"push_s_1_thread", push_s}, {"seeds", 2}, {"d50_m", 0.002},
                 {"measured_by", "bench/accuracy/run_sweep.sh --d50 2 --seeds 1,2 (docs/performance.md)"}};
   };
+  auto with_2mm = [](json e, json f) {
+    e["at_d50_2mm"] = std::move(f);
+    return e;
+  };
   static const std::vector<AccuracyPreset> kPresets = {
-      {"fast", 0.8, 0.1, 1.0, err(70.6, 93.6, 0.038, 52.5, 54.4, 20.1, 6.76, at_2mm(86.6, 88.6, 81.0, 83.6, 0.042, 0.27, 1, 202))},
-      {"default", 0.8, 0.05, 1.0, err(35.6, 44.6, 0.013, 25.7, 26.3, 11.6, 12.4, at_2mm(37.9, 38.0, 38.7, 42.6, 0.053, 0.44, 2, 365))},
-      {"reference", 0.8, 0.0125, 1.0,
-       {{"push_s_d50_5mm_1_thread", 52.8}, {"seeds", 3}, {"d50_m", 0.005},
-        {"push_s_d50_2mm_1_thread", 1376},
-        {"note", "the wall of 0.0125 m/s; halving the wall speed again from 0.025 m/s changed "
-                 "K_max by 11% and residual K by 9%, and halving it once more (0.00625 m/s) residual "
-                 "K by about 4%, so it is not yet the quasi-static limit. The "
-                 "scatter between packings (std over 3 seeds) is 41% in K_max, 25% in residual K"},
-        {"measured_by", "bench/accuracy/run_sweep.sh (docs/performance.md)"}}}};
+      {"fast", 0.8, 0.1, 1.0,
+       with_2mm(measured_error("fast", "fast"), at_2mm(86.6, 88.6, 81.0, 83.6, 0.042, 0.27, 1, 202))},
+      {"default", 0.8, 0.05, 1.0,
+       with_2mm(measured_error("default", "dt0.8"), at_2mm(37.9, 38.0, 38.7, 42.6, 0.053, 0.44, 2, 365))},
+      {"reference", 0.8, 0.0125, 1.0, [] {
+         json e = measured_error("reference", "reference");
+         json r = {{"push_s_d50_5mm_1_thread", e.value("push_s_d50_5mm_1_thread", 0.0)}, {"seeds", 3},
+                   {"d50_m", 0.005}, {"push_s_d50_2mm_1_thread", 1376},
+                   {"against_limit", e["against_limit"]},
+                   {"note", "the wall of 0.0125 m/s, the reference of the errors above; it is not "
+                            "the quasi-static limit (against_limit). The scatter between "
+                            "packings (std over 3 seeds) is 41% in K_max, 25% in residual K"},
+                   {"measured_by", "bench/accuracy/run_sweep.sh (docs/performance.md)"}};
+         return r;
+       }()}};
   return kPresets;
 }
 

@@ -147,17 +147,23 @@ export class JobForm {
     return row;
   }
 
-  // The measured error of an accuracy preset (GET /scenes, from bench/accuracy/run_sweep.sh).
+  // The measured error of an accuracy preset (GET /scenes: bench/accuracy/run_sweep.sh against the
+  // reference, bench/accuracy/limit.py against the quasi-static limit).
   showAccuracy(name) {
     const a = this.scene && this.scene.accuracy_presets && this.scene.accuracy_presets[name];
     if (!this.accuracyNote) return;
     const e = a && a.error;
     if (!e) { this.accuracyNote.textContent = ''; return; }
     const f = e.at_d50_2mm;  // the same setting at d50 = 2 mm (no less error there)
+    const l = e.against_limit;  // against the quasi-static limit (bench/accuracy/limit.py)
+    const sign = (x) => (x >= 0 ? `+${x}` : `${x}`);
+    const limit = l && l.K_max_pct != null
+      ? `; against the quasi-static limit (${l.seeds} packings) K_max ${sign(l.K_max_pct)}%, residual K ${sign(l.K_residual_pct)}%`
+      : '';
     this.accuracyNote.textContent = e.K_max_pct != null
       ? `measured against the reference (${e.seeds} packings): K_max +${e.K_max_pct}%, residual K +${e.K_residual_pct}%, push ${e.push_s_d50_5mm_1_thread} s at d50 = 5 mm` +
-        (f ? `; at d50 = 2 mm (${f.seeds} packing${f.seeds > 1 ? 's' : ''}) K_max +${f.K_max_pct}%, residual K +${f.K_residual_pct}%` : '')
-      : (e.note ? `reference: ${e.note}` : '');
+        (f ? `; at d50 = 2 mm (${f.seeds} packing${f.seeds > 1 ? 's' : ''}) K_max +${f.K_max_pct}%, residual K +${f.K_residual_pct}%` : '') + limit
+      : (e.note ? `reference: ${e.note}${limit}` : limit.slice(2));
   }
 
   // Selecting an accuracy preset fills the settings it stands for (the form sends every field,

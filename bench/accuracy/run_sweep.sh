@@ -6,7 +6,7 @@
 #
 #   bench/accuracy/run_sweep.sh                  # the full sweep: 3 seeds x 26 settings, d50 = 5 mm (about an hour)
 #   bench/accuracy/run_sweep.sh --quick          # test: 1 seed, 3 settings, small body, ~15 s
-#   DEM=build-sweep/server/dem bench/accuracy/run_sweep.sh --seeds 1,2 --settings default,fast
+#   DEM=build-sweep/server/dem bench/accuracy/run_sweep.sh --seeds 1,2 --settings dt0.5,fast
 #
 # Every argument goes to sweep.py (its header documents the design, metrics and outputs;
 # `--help`, `--list`). DEM names the dem CLI binary (default build/server/dem; built in build/

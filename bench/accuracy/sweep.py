@@ -112,13 +112,13 @@ REPO = os.path.dirname(os.path.dirname(HERE))
 # "mass_scaling", "skin_rmean" (Verlet skin as a multiple of the model's mean radius, the
 # engine's own default being 0.3), or any JSON path "numerics.x" / "params.x" given literally.
 # A setting not naming dt_safety / wall_velocity gets the sweep's base 0.5 / 0.05 m/s (the row
-# "default"; the default preset is dt_safety 0.8, the row "dt0.8")
+# "dt0.5"; the default preset is dt_safety 0.8, the row "dt0.8")
 # (always written explicitly, so the accuracy presets never fill them in).
 # The first entry is the reference: the most refined setting, the one errors are measured from.
 SETTINGS = [
     ("reference", {"dt_safety": 0.8, "wall_velocity": 0.0125}, "reference preset (0.0125 m/s)"),
     ("dt0.25_v0.025", {"dt_safety": 0.25, "wall_velocity": 0.025}, "time step and wall velocity"),
-    ("default", {"dt_safety": 0.5, "wall_velocity": 0.05}, "time step 0.5 at the default wall (no preset; the default preset is dt0.8)"),
+    ("dt0.5", {"dt_safety": 0.5, "wall_velocity": 0.05}, "time step 0.5 at the default wall (no preset; the default preset is dt0.8)"),
     ("dt0.8", {"dt_safety": 0.8, "wall_velocity": 0.05}, "time step (the default preset)"),
     ("dt1.0", {"dt_safety": 1.0, "wall_velocity": 0.05}, "time step"),
     ("v0.1", {"dt_safety": 0.5, "wall_velocity": 0.1}, "wall velocity"),
@@ -158,7 +158,7 @@ SETTINGS = [
 SCENE_E_C = 0.3e9  # [Pa] the scene's contact modulus (api/job_schema.cc), for the cost estimate
 REFERENCE = SETTINGS[0][0]
 DEFAULT_DT, DEFAULT_V = 0.5, 0.05
-QUICK_SETTINGS = ["reference", "default", "fast"]
+QUICK_SETTINGS = ["reference", "dt0.5", "fast"]
 
 # The scene: the seed job (d50 = 5 mm, 2600 grains, 0.4 m x 0.2 m); --quick: a smaller body.
 SCENE = {"d50": 0.005}

@@ -3,8 +3,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
 
 namespace api {
 namespace {
@@ -168,6 +173,60 @@ TEST(JobSchema, LayerIsPlanarOrBetweenSideWallsAtLeastTheLargestGrainApart) {
   EXPECT_TRUE(has_error(errs, "/params/layer"));
   errs = validate_job({{"scene", "earth_pressure"}, {"params", {{"layer", "walls"}, {"layer_depth", 1.2}}}});
   EXPECT_TRUE(has_error(errs, "/params/layer_depth"));
+}
+
+}  // namespace
+}  // namespace api
+
+namespace api {
+namespace {
+
+// The catalog's preset errors are the published tables' (docs/benchmarks_accuracy_*.csv, read
+// here independently of the build's embedding): the default preset (sweep row dt0.8) against the
+// reference, and against the quasi-static limit per packing.
+TEST(JobSchema, PresetErrorsAreThoseOfThePublishedTables) {
+  auto lines = [](const std::string& name) {
+    std::ifstream f(std::string(DEMD_SOURCE_DIR) + "/docs/" + name);
+    std::vector<std::string> out;
+    for (std::string l; std::getline(f, l);) out.push_back(l);
+    return out;
+  };
+  auto fields = [](const std::string& line) {
+    std::vector<std::string> out;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) out.push_back(x);
+    return out;
+  };
+  auto column = [&](const std::vector<std::string>& header, const std::string& name) {
+    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  const auto summary = lines("benchmarks_accuracy_summary.csv");
+  ASSERT_GT(summary.size(), 1u);
+  const auto head = fields(summary[0]);
+  const json& e = accuracy_preset("default").error;
+  bool found = false;
+  for (std::size_t r = 1; r < summary.size(); ++r) {
+    const auto row = fields(summary[r]);
+    if (row.empty() || row[0] != "dt0.8") continue;
+    found = true;
+    EXPECT_NEAR(e["K_max_pct"].get<double>(), std::stod(row[column(head, "med_abs_err_K_max")]), 0.05);
+    EXPECT_NEAR(e["K_residual_pct"].get<double>(), std::stod(row[column(head, "med_abs_err_K_residual")]), 0.05);
+  }
+  EXPECT_TRUE(found) << "no row dt0.8 in the summary table";
+  const auto limit = lines("benchmarks_accuracy_limit.csv");
+  const auto lh = fields(limit.at(0));
+  std::vector<double> per_seed;
+  for (std::size_t r = 1; r < limit.size(); ++r) {
+    const auto row = fields(limit[r]);
+    if (row.size() > column(lh, "err_default_pct") && row[0] == "K_residual" && row[2] == "power" &&
+        row[3] == "yes" && !row[column(lh, "err_default_pct")].empty())
+      per_seed.push_back(std::stod(row[column(lh, "err_default_pct")]));
+  }
+  const json& lim = e.at("against_limit");
+  ASSERT_EQ(lim.at("K_residual_pct_per_packing").size(), per_seed.size());
+  for (std::size_t k = 0; k < per_seed.size(); ++k)
+    EXPECT_NEAR(lim["K_residual_pct_per_packing"][k].get<double>(), per_seed[k], 0.05);
+  EXPECT_GT(lim.at("K_residual_pct").get<double>(), 0);  // the default errs above the limit
 }
 
 }  // namespace

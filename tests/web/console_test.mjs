@@ -168,6 +168,8 @@ await check('page loads, the form is generated from /api/v1/scenes and the event
   assert(await page.inputValue(inp('/numerics/dt_safety')) === String(fast.dt_safety), 'fast sets dt_safety');
   const note = await page.textContent('.field[data-pointer="/numerics/preset"] .accuracy-note');
   assert(note.includes(`+${fast.error.K_max_pct}%`), `the preset's measured error is shown: ${note}`);
+  assert(note.includes(`against the quasi-static limit (${fast.error.against_limit.seeds} packings) K_max +${fast.error.against_limit.K_max_pct}%`),
+    `the error against the limit is shown: ${note}`);
   assert(note.includes(`d50 = 2 mm (${fast.error.at_d50_2mm.seeds} packing`) && note.includes(`K_max +${fast.error.at_d50_2mm.K_max_pct}%, residual K +${fast.error.at_d50_2mm.K_residual_pct}%`),
          `and its error at d50 = 2 mm: ${note}`);
 });
