@@ -421,7 +421,6 @@ void EarthPressureDriver::add_summary(json& sum, const Series& series,
   const double u_end = uh.empty() ? 0.0 : uh.back() * S_.h;
   const double v_mean = loading_ == Loading::kConstant || !(push_time > 0)
                             ? params_["wall_velocity"].get<double>() : u_end / push_time;
-  const double v = v_mean;
   json ld = {{"mode", loading_ == Loading::kConstant ? "constant"
                       : loading_ == Loading::kAdaptive ? "adaptive" : "stepwise"},
              {"mean_wall_velocity_m_s", fin(v_mean)}, {"push_time_s", fin(push_time)}};
@@ -434,7 +433,7 @@ void EarthPressureDriver::add_summary(json& sum, const Series& series,
   }
   sum["loading"] = ld;
   const double pr = gamma_ * S_.h / 2;
-  sum["inertial_number"] = fin(v / S_.h * S_.d50 *
+  sum["inertial_number"] = fin(v_mean / S_.h * S_.d50 *
                                std::sqrt(S_.push.material.density * S_.push.numerics.mass_scaling / pr));
   if (!frame_index.empty()) sum["shear_final"] = frame_index.back()["shear"];
 }

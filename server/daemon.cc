@@ -198,7 +198,7 @@ void Daemon::check_storage() {
   }
   st.data_bytes = data_bytes_;
   const Storage before = storage_.get();
-  if (before.ok != st.ok || (!st.ok && before.why != st.why && before.why.empty()))
+  if (before.ok != st.ok)
     std::fprintf(stderr, "demd: storage %s%s%s\n", st.ok ? "writable again" : "refuses writes",
                  st.ok ? "" : ": ", st.why.c_str());
   storage_.set(std::move(st));

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <thread>
 
 #include "server/daemon.h"
@@ -19,8 +20,9 @@ int main(int argc, char** argv) {
   // glibc gives each thread that allocates an arena of its own and keeps what is freed there:
   // with 64 HTTP threads, each answering a large job list once, the daemon grew to hundreds of
   // MB that it never used again. A few arenas shared by all threads keep it near its working set
-  // (bench/hostile/tries.py --only listing); the engine does not allocate in its step.
-  mallopt(M_ARENA_MAX, 4);
+  // (bench/hostile/tries.py --only listing); the engine does not allocate in its step. An
+  // operator's MALLOC_ARENA_MAX wins (glibc reads it itself).
+  if (!std::getenv("MALLOC_ARENA_MAX")) mallopt(M_ARENA_MAX, 4);
   server::DaemonOptions opt;
   std::string err = server::parse_daemon_args(argc, argv, &opt);
   if (err == "help") {

@@ -200,10 +200,16 @@ std::string host_name(std::string h) {
   return colon == std::string::npos ? h : h.substr(0, colon);
 }
 
-bool is_json_type(std::string t) {
+// A Content-Type header's media type: lower case, without parameters ("; charset=...").
+std::string media_type(const HttpRequest& req) {
+  std::string t = req.header("Content-Type");
   t = t.substr(0, t.find(';'));
   std::transform(t.begin(), t.end(), t.begin(), [](unsigned char c) { return std::tolower(c); });
   while (!t.empty() && t.back() == ' ') t.pop_back();
+  return t;
+}
+
+bool is_json_type(const std::string& t) {
   return t == "application/json" ||
          (t.rfind("application/", 0) == 0 && t.size() > 5 && t.compare(t.size() - 5, 5, "+json") == 0);
 }
@@ -453,7 +459,7 @@ HttpResponse Api::delete_job_files(const HttpRequest&, const RouteMatch& m) {
 HttpResponse Api::submit(const HttpRequest& req, const RouteMatch&) {
   // A JSON body only: a cross-site form or a fetch without a preflight can send text/plain,
   // urlencoded or multipart, never application/json.
-  if (!is_json_type(req.header("Content-Type"))) {
+  if (!is_json_type(media_type(req))) {
     return problem(415, "unsupported-media-type", "Unsupported Media Type",
                    "a job is sent as \"Content-Type: application/json\"");
   }
@@ -594,12 +600,7 @@ HttpResponse Api::list_packings(const HttpRequest&, const RouteMatch&) {
 
 // A CSV (text/csv): a header x,y,z,r, then one grain per line.
 HttpResponse Api::upload_packing(const HttpRequest& req, const RouteMatch&) {
-  std::string type = req.header("Content-Type");
-  type = type.substr(0, type.find(';'));
-  std::transform(type.begin(), type.end(), type.begin(),
-                 [](unsigned char c) { return std::tolower(c); });
-  while (!type.empty() && type.back() == ' ') type.pop_back();
-  if (type != "text/csv") {
+  if (media_type(req) != "text/csv") {
     return problem(415, "unsupported-media-type", "Unsupported Media Type",
                    "a packing is uploaded as \"Content-Type: text/csv\" (a header x,y,z,r, "
                    "then one grain per line, metres)");

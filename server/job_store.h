@@ -28,7 +28,7 @@ inline bool is_terminal(JobState s) {
 
 // Seconds since the Unix epoch (wall clock), with sub-second resolution.
 double now_unix();
-// "2024-05-01T12:00:00.123Z"; null for t <= 0.
+// "YYYY-MM-DDTHH:MM:SS.sssZ" (UTC); null for t <= 0.
 nlohmann::json iso8601(double t);
 // JSON text; invalid UTF-8 in strings is replaced instead of throwing.
 inline std::string safe_dump(const nlohmann::json& j, int indent = -1) {
