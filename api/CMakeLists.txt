@@ -22,4 +22,31 @@ file(READ ${DEMD_ACCURACY_SUMMARY} DEMD_ACCURACY_SUMMARY_CSV)
 file(READ ${DEMD_ACCURACY_LIMIT} DEMD_ACCURACY_LIMIT_CSV)
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/accuracy_tables.h.in
                ${CMAKE_CURRENT_BINARY_DIR}/generated/api/accuracy_tables.h @ONLY)
-target_include_directories(dem_api PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+# PUBLIC: the tests read the embedded tables too
+target_include_directories(dem_api PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/generated)
+
+# The engine's build id (api/prepared_cache.h): a settled packing is reused only by the build
+# that made it, since a change to the step, the settling, the state's layout, the compiler or its
+# flags (-march=native: the build machine's instruction set) may change the state's bits. The id
+# hashes those sources' contents and the compiler, its flags and, for a native build, the CPU's
+# feature flags; editing one of the sources reconfigures.
+file(GLOB DEMD_ENGINE_SOURCES ${PROJECT_SOURCE_DIR}/core/*.h ${PROJECT_SOURCE_DIR}/core/*.cc
+     ${PROJECT_SOURCE_DIR}/api/scene_*.cc ${PROJECT_SOURCE_DIR}/api/scene_*.h
+     ${PROJECT_SOURCE_DIR}/api/run_loop.* ${PROJECT_SOURCE_DIR}/api/checkpoint.*
+     ${PROJECT_SOURCE_DIR}/api/packing_io.*)
+list(SORT DEMD_ENGINE_SOURCES)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${DEMD_ENGINE_SOURCES})
+string(TOUPPER "${CMAKE_BUILD_TYPE}" _demd_bt)
+set(_demd_engine "${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION} ${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_demd_bt}} native=${DEMD_NATIVE} ${CMAKE_SYSTEM_PROCESSOR}")
+if(DEMD_NATIVE AND EXISTS /proc/cpuinfo)
+  file(STRINGS /proc/cpuinfo _demd_cpu_flags REGEX "^flags" LIMIT_COUNT 1)
+  string(APPEND _demd_engine " ${_demd_cpu_flags}")
+endif()
+foreach(_f ${DEMD_ENGINE_SOURCES})
+  file(SHA256 ${_f} _h)
+  string(APPEND _demd_engine " ${_h}")
+endforeach()
+string(SHA256 _demd_engine_hash "${_demd_engine}")
+string(SUBSTRING ${_demd_engine_hash} 0 16 DEMD_ENGINE_BUILD_ID)
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/engine_build.h.in
+               ${CMAKE_CURRENT_BINARY_DIR}/generated/api/engine_build.h @ONLY)

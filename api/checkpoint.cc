@@ -8,7 +8,7 @@
 
 namespace api {
 
-bool write_checkpoint(const std::string& path, const Checkpoint& c) {
+std::string encode_checkpoint(const Checkpoint& c) {
   auto bytes = [](const std::vector<double>& v) {
     return std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(double));
   };
@@ -18,13 +18,16 @@ bool write_checkpoint(const std::string& path, const Checkpoint& c) {
                              b.prev_y.size()};
   std::string out(reinterpret_cast<const char*>(sizes), sizeof sizes);
   out += m + c.state + bytes(b.rot_ref) + bytes(b.prev_x) + bytes(b.prev_y);
-  return write_atomic(path, out);
+  return out;
 }
 
-bool read_checkpoint(const std::string& path, Checkpoint* c) {
-  std::string in;
+bool write_checkpoint(const std::string& path, const Checkpoint& c) {
+  return write_atomic(path, encode_checkpoint(c));
+}
+
+bool decode_checkpoint(const std::string& in, Checkpoint* c) {
   uint64_t sizes[5];
-  if (!read_file(path, &in) || in.size() < sizeof sizes) return false;
+  if (in.size() < sizeof sizes) return false;
   std::memcpy(sizes, in.data(), sizeof sizes);
   std::size_t pos = sizeof sizes;
   const uint64_t need = sizes[0] + sizes[1] + 8 * (sizes[2] + sizes[3] + sizes[4]);
@@ -43,6 +46,11 @@ bool read_checkpoint(const std::string& path, Checkpoint* c) {
   take(c->baseline.prev_x, sizes[3]);
   take(c->baseline.prev_y, sizes[4]);
   return true;
+}
+
+bool read_checkpoint(const std::string& path, Checkpoint* c) {
+  std::string in;
+  return read_file(path, &in) && decode_checkpoint(in, c);
 }
 
 }  // namespace api

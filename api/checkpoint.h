@@ -18,6 +18,10 @@ struct Checkpoint {
   FrameBaseline baseline;  // rotation reference [rad] and the previous frame's positions [m]
 };
 
+// The file's bytes, and back; decode is false when they are short or the meta is not JSON.
+std::string encode_checkpoint(const Checkpoint& c);
+bool decode_checkpoint(const std::string& bytes, Checkpoint* c);
+
 // Writes the checkpoint atomically (file_io.h); false if it could not be written.
 bool write_checkpoint(const std::string& path, const Checkpoint& c);
 // Reads one back; false if the file is missing, short, or its meta is not JSON.

@@ -4,6 +4,8 @@
 #include <atomic>
 #include <csignal>
 #include <cstdio>
+#include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <iostream>
@@ -25,6 +27,9 @@ void on_signal(int) { g_cancel = true; }
 int usage() {
   std::fprintf(stderr,
                "usage: dem run JOB.json --out DIR [--threads N] [--quiet] [--resume]\n"
+               "               [--cache DIR | --no-cache]\n"
+               "         --cache DIR: settled packings are kept in and reused from DIR (default:\n"
+               "         $DEMD_CACHE_DIR, else $XDG_CACHE_HOME/demd/settled, else ~/.cache/demd/settled)\n"
                "       dem scene NAME            (earth_pressure | box_settle)\n"
                "       dem validate JOB.json\n");
   return 2;
@@ -72,8 +77,20 @@ void draw_bar(const json& p) {
   std::fflush(stderr);
 }
 
+// The settled-packing cache of `dem run` (prepared_cache.h): $DEMD_CACHE_DIR, else the XDG
+// cache folder; "" where neither it nor $HOME is set.
+std::string default_cache_dir() {
+  if (const char* d = std::getenv("DEMD_CACHE_DIR"); d && *d) return d;
+  if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) return std::string(x) + "/demd/settled";
+  if (const char* h = std::getenv("HOME"); h && *h) return std::string(h) + "/.cache/demd/settled";
+  return "";
+}
+
+// The cache keeps at most this much [bytes]; the least recently used entries go first.
+constexpr std::uint64_t kCliCacheBytes = 2ull << 30;
+
 int cmd_run(int argc, char** argv) {
-  std::string job_path, out;
+  std::string job_path, out, cache = default_cache_dir();
   int threads = 0;
   bool quiet = false, resume = false;
   for (int i = 2; i < argc; ++i) {
@@ -82,6 +99,8 @@ int cmd_run(int argc, char** argv) {
     else if (a == "--resume") resume = true;
     else if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
     else if (a == "--quiet") quiet = true;
+    else if (a == "--cache" && i + 1 < argc) cache = argv[++i];
+    else if (a == "--no-cache") cache.clear();
     else if (!a.empty() && a[0] != '-' && job_path.empty()) job_path = a;
     else return usage();
   }
@@ -93,10 +112,19 @@ int cmd_run(int argc, char** argv) {
   opt.threads = threads > 0 ? threads : std::max(1u, std::thread::hardware_concurrency());
   opt.cancel = &g_cancel;
   opt.resume = resume;  // continue from DIR/checkpoint.bin when there is one
+  opt.prepared_dir = cache;
+  opt.prepared_max_bytes = kCliCacheBytes;
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   RunCallbacks cb;
-  if (!quiet) cb.on_progress = draw_bar;
+  cb.on_progress = [quiet](const json& p) {
+    if (p.contains("settled_packing")) {
+      std::fprintf(stderr, "dem: the settled packing of %s is reused (cache entry %s)\n",
+                   p["settled_packing"].value("from_job", "").c_str(),
+                   p["settled_packing"].value("key", "").c_str());
+    }
+    if (!quiet) draw_bar(p);
+  };
   RunResult r = run_job(job, opt, cb);
   if (!quiet) std::fprintf(stderr, "\n");
   if (r.status == RunResult::Status::kSucceeded) {

@@ -16,6 +16,11 @@ bool make_dirs(const std::string& path);
 // leaves no NAME.tmp behind.
 bool write_atomic(const std::string& path, const std::string& data, bool sync = true);
 
+// The same for a file that several writers (threads or processes) may write at once: each
+// writes its own temporary file in NAME's folder (NAME.tmp-XXXXXX, mkstemp), synced, then renamed
+// over NAME, so NAME always holds one writer's whole data; the last rename wins.
+bool write_atomic_shared(const std::string& path, const std::string& data);
+
 // Reads a whole file into *out; false if it cannot be opened or read.
 bool read_file(const std::string& path, std::string* out);
 

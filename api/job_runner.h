@@ -17,6 +17,7 @@
 //   result.h5, result.xdmf   the complete result (HDF5 layout in docs/results.md)
 #pragma once
 #include <atomic>
+#include <cstdint>
 #include <functional>
 #include <string>
 
@@ -33,6 +34,12 @@ struct RunOptions {
   double checkpoint_interval_s = 30;  // wall-clock seconds between checkpoints (0 = never)
   const std::atomic<bool>* cancel = nullptr;  // set to true to stop within about a second
   PackingAccess packing;         // which files params.packing may name (packing_source.h)
+  // The prepared-state cache (prepared_cache.h): its folder ("": none) and size limit [bytes]
+  // (0: none), and the name this run's entries give as their origin (the daemon's job id; "":
+  // out_dir).
+  std::string prepared_dir;
+  std::uint64_t prepared_max_bytes = 0;
+  std::string job_id;
 };
 
 // Progress event, called from the running thread about every 0.25 s of wall time:

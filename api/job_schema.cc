@@ -5,6 +5,7 @@
 #include <map>
 
 #include "api/accuracy_tables.h"
+#include "api/csv_table.h"
 
 #include <cmath>
 #include <sstream>
@@ -55,6 +56,10 @@ std::vector<Field> common_fields() {
        "twisting moment about the normal (off in the paper)", {}},
       {"/numerics/rolling_limit_radius", Type::kEnum, "mean", 0, 0, false, false, "-",
        "radius in the rolling cap: mean (paper eq. 6) or min (YADE's code)", {"mean", "min"}},
+      {"/numerics/reuse_packing", Type::kBool, true, 0, 0, false, false, "-",
+       "start from the settled packing of an earlier job with the same generation and settling "
+       "parameters when the cache holds one (the results are bitwise those of settling again; "
+       "docs/physics.md, \"Settled packings are reused\")", {}},
       {"/numerics/max_overlap_ratio", Type::kNumber, 0.5, 0, 1, true, false, "-",
        "stability guard: largest overlap / radius before the run is stopped", {}},
       {"/output/frames_at", Type::kNumberArray, json::array({0.02, 0.045, 0.06, 0.09, 0.15}), 0, 10,
@@ -339,39 +344,6 @@ std::vector<FieldError> validate_job(const json& job) {
 }
 
 namespace {
-
-// The rows of a CSV table (RFC 4180 quoting) as name -> value maps.
-std::vector<std::map<std::string, std::string>> csv_rows(const std::string& text) {
-  std::vector<std::vector<std::string>> lines(1);
-  std::string field;
-  bool quoted = false;
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    const char c = text[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"') field += '"', ++i;
-      else if (c == '"') quoted = false;
-      else field += c;
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      lines.back().push_back(field), field.clear();
-    } else if (c == '\n') {
-      lines.back().push_back(field), field.clear();
-      lines.emplace_back();
-    } else if (c != '\r') {
-      field += c;
-    }
-  }
-  if (!field.empty() || !lines.back().empty()) lines.back().push_back(field);
-  std::vector<std::map<std::string, std::string>> out;
-  for (std::size_t r = 1; r < lines.size(); ++r) {
-    if (lines[r].size() < 2) continue;
-    std::map<std::string, std::string> row;
-    for (std::size_t k = 0; k < lines[0].size() && k < lines[r].size(); ++k) row[lines[0][k]] = lines[r][k];
-    out.push_back(std::move(row));
-  }
-  return out;
-}
 
 // A table value rounded to one decimal (the tables carry six digits; the catalog states %).
 double cell(const std::map<std::string, std::string>& row, const std::string& key) {

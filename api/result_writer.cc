@@ -139,6 +139,23 @@ void ResultWriter::write_summary(const std::string& summary_json) {
   try {
     write_string_dataset(impl_->file, "summary", summary_json, "json");
     impl_->have_summary = true;
+    // K and what is known of its error, as attributes of the file (docs/results.md)
+    const nlohmann::json sum = nlohmann::json::parse(summary_json);
+    const nlohmann::json& ke = sum.contains("K_error") ? sum["K_error"] : nlohmann::json();
+    for (const char* k : {"K_max", "K_residual"}) {
+      if (!sum.contains(k) || !sum[k].is_number()) continue;
+      const std::string name = k;
+      attr_value<double>(impl_->file, name.c_str(), sum[k].get<double>());
+      if (!ke.is_object() || !ke.value("applies", false) || !ke.contains(k)) continue;
+      const nlohmann::json& e = ke[k];
+      for (const char* f : {"quasi_static", "bias_pct", "packing_scatter_pct"})
+        if (e.contains(f) && e[f].is_number())
+          attr_value<double>(impl_->file, (name + "_" + f).c_str(), e[f].get<double>());
+      if (e.contains("interval_95") && e["interval_95"].is_array()) {
+        const double iv[2] = {e["interval_95"][0].get<double>(), e["interval_95"][1].get<double>()};
+        attr_values<double>(impl_->file, (name + "_interval_95").c_str(), iv, 2);
+      }
+    }
   } catch (const Error& e) {
     impl_->record(std::string("write_summary: ") + e.what());
   }

@@ -4,10 +4,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 
 #include "api/checkpoint.h"
 #include "api/file_io.h"
 #include "api/job_schema.h"
+#include "api/prepared_cache.h"
 #include "api/run_summary.h"
 #include "core/state_io.h"
 
@@ -165,6 +167,10 @@ void RunLoop::checkpoint(bool force) {
   ScopedTimer timer(output_s_);
   frames_.finish();  // the checkpoint lists the frames taken so far,
   frames_.sync();    // and they must survive a crash with it
+  write_checkpoint(opt_.out_dir + "/checkpoint.bin", snapshot(now));
+}
+
+Checkpoint RunLoop::snapshot(RunClock::time_point now) const {
   Checkpoint c;
   std::vector<double> phase_s;
   for (std::size_t k = 0; k < driver_->phases().size(); ++k) phase_s.push_back(phase_time(k));
@@ -174,24 +180,40 @@ void RunLoop::checkpoint(bool force) {
             {"wall_s", wall_s_ + std::chrono::duration<double>(now - t0_).count()},
             {"phase_s", phase_s}, {"output_s", output_s_},
             {"output_background_s", background_s_ + frames_.busy_s()},
-            {"series", series_->cols}, {"guard_ke", guard_.ke_prev},
-            {"guard_n", guard_.growth_checks}, {"guard_budget", guard_.work_budget},
-            {"guard_eref", guard_.e_ref}};
+            {"series", series_->cols}};
+  save_engine(c.meta);
   driver_->save(c.meta);
   c.state = dem::serialize_state(driver_->state());
   c.baseline = baseline_;
-  write_checkpoint(opt_.out_dir + "/checkpoint.bin", c);
+  return c;
 }
 
-bool RunLoop::restore() {
-  Checkpoint c;
-  if (!read_checkpoint(opt_.out_dir + "/checkpoint.bin", &c)) return false;
+void RunLoop::save_engine(json& meta) const {
+  meta["guard_ke"] = guard_.ke_prev;
+  meta["guard_n"] = guard_.growth_checks;
+  meta["guard_budget"] = guard_.work_budget;
+  meta["guard_eref"] = guard_.e_ref;
+}
+
+bool RunLoop::restore_engine(const Checkpoint& c) {
   const json& meta = c.meta;
   if (!driver_->restore(meta)) return false;
   dem::State st = driver_->state();
   if (!dem::deserialize_state(c.state, st)) return false;
   if (st.x.size() != driver_->state().x.size()) return false;
   driver_->state() = st;
+  guard_.ke_prev = meta.at("guard_ke");
+  guard_.growth_checks = meta.at("guard_n");
+  guard_.work_budget = meta.value("guard_budget", 0.0);
+  guard_.e_ref = meta.value("guard_eref", -1.0);
+  return true;
+}
+
+bool RunLoop::restore() {
+  Checkpoint c;
+  if (!read_checkpoint(opt_.out_dir + "/checkpoint.bin", &c)) return false;
+  if (!restore_engine(c)) return false;
+  const json& meta = c.meta;
   baseline_ = c.baseline;
   phase_ = meta.at("phase");
   next_frame_ = meta.at("next_frame");
@@ -204,11 +226,50 @@ bool RunLoop::restore() {
   output_s_ = meta.value("output_s", 0.0);
   background_s_ = meta.value("output_background_s", 0.0);
   series_->cols = meta.at("series").get<std::vector<std::vector<double>>>();
-  guard_.ke_prev = meta.at("guard_ke");
-  guard_.growth_checks = meta.at("guard_n");
-  guard_.work_budget = meta.value("guard_budget", 0.0);
-  guard_.e_ref = meta.value("guard_eref", -1.0);
   return true;
+}
+
+// The prepared state (prepared_cache.h): where an earlier job of the same preparation stored
+// one, the run starts from it, after the preparation phases, with its own counters (its steps
+// and wall time are its own; the state's step and time go on from the preparation's).
+bool RunLoop::reuse_prepared() {
+  const int n = driver_->prepared_phases();
+  if (n <= 0) return false;
+  if (opt_.prepared_dir.empty() || !job_["numerics"].value("reuse_packing", true)) {
+    prepared_ = {{"reused", false},
+                 {"cache", opt_.prepared_dir.empty() ? "off" : "off for this job (numerics.reuse_packing)"}};
+    return false;
+  }
+  key_ = prepared_key(job_["scene"].get<std::string>(), driver_->preparation_key(job_));
+  prepared_ = {{"reused", false}, {"key", key_.id}};
+  const PreparedCache cache(opt_.prepared_dir, opt_.prepared_max_bytes);
+  Checkpoint c;
+  json info;
+  if (!cache.load(key_, &c, &info)) return false;
+  // the entry read back whole and holds this key; a state that does not fit the scene built
+  // (it cannot, short of a key that misses a field) is not used, and the job settles itself
+  if (!restore_engine(c)) {
+    // the scene may be half restored (a trimmed body rebuilt): build it afresh
+    guard_ = dem::GuardState{};
+    if (!driver_->build(job_, opt_.packing).empty()) throw std::runtime_error("cannot rebuild the scene");
+    driver_->set_threads(threads_);
+    prepared_["note"] = "the cached state did not fit the scene; settled again";
+    return false;
+  }
+  phase_ = static_cast<std::size_t>(n);
+  prepared_ = {{"reused", true}, {"key", key_.id}, {"from_job", info.value("from_job", "")},
+               {"prepared_at", info.value("created_at", 0.0)}};
+  return true;
+}
+
+void RunLoop::store_prepared() {
+  if (key_.id.empty() || prepared_.value("reused", false)) return;
+  ScopedTimer timer(output_s_);
+  const PreparedCache cache(opt_.prepared_dir, opt_.prepared_max_bytes);
+  const std::string err = cache.store(key_, snapshot(RunClock::now()),
+                                      opt_.job_id.empty() ? opt_.out_dir : opt_.job_id);
+  prepared_["stored"] = err.empty();
+  if (!err.empty()) prepared_["note"] = "not stored: " + err;  // the job goes on regardless
 }
 
 void RunLoop::choose_threads() {
@@ -253,13 +314,28 @@ RunResult RunLoop::run() {
   const bool resumed = opt_.resume && restore();
   const auto& phases = driver_->phases();
   phase_s_.resize(phases.size(), 0.0);
+  if (!resumed && reuse_prepared() && cb_.on_progress) {
+    // one event that says so, at the end of the phases skipped
+    const std::size_t k = phase_ - 1;
+    json p = {{"phase", phases[k].name}, {"progress", 1.0}, {"step", total_steps_},
+              {"time_s", fin(driver_->state().time)}, {"contacts", driver_->state().contacts},
+              {"elapsed_s", fin(elapsed())}, {"settled_packing", prepared_}};
+    double overall = 0;
+    for (std::size_t j = 0; j < phase_; ++j) overall += phases[j].share;
+    p["overall"] = fin(overall);
+    cb_.on_progress(p);
+  }
+  const std::size_t prepared_end = static_cast<std::size_t>(std::max(0, driver_->prepared_phases()));
   try {
     while (err.empty() && !cancelled() && phase_ < phases.size()) {
       phase_from_ = elapsed();
       err = driver_->run_phase(static_cast<int>(phase_), *this);
       phase_s_[phase_] += elapsed() - phase_from_;
       phase_from_ = -1;
-      if (err.empty() && !cancelled()) ++phase_;
+      if (err.empty() && !cancelled()) {
+        ++phase_;
+        if (phase_ == prepared_end && !resumed) store_prepared();
+      }
     }
     ScopedTimer timer(output_s_);
     frames_.finish();  // before series.json is written here, and the summary reads the index
@@ -303,6 +379,7 @@ RunResult RunLoop::finish(RunResult res, bool resumed) {
   t.frames = next_frame_;
   json sum = summary_json(t);
   driver_->add_summary(sum, *series_, frames_.index());
+  if (driver_->prepared_phases() > 0) sum["settled_packing"] = prepared_;
   // the complete result file (timed as output too), after the frames' files are made durable
   const double result_from = elapsed();
   frames_.sync();

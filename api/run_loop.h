@@ -11,8 +11,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "api/checkpoint.h"
 #include "api/frame_output.h"
 #include "api/job_runner.h"
+#include "api/prepared_cache.h"
 #include "api/run_support.h"
 #include "api/scene_driver.h"
 #include "api/series.h"
@@ -61,7 +63,14 @@ class RunLoop {
 
  private:
   void choose_threads();
+  // the checkpoint of now; the engine's part of it (guard) and its restore with the scene's
+  Checkpoint snapshot(RunClock::time_point now) const;
+  void save_engine(nlohmann::json& meta) const;
+  bool restore_engine(const Checkpoint& c);
   bool restore();
+  // the prepared-state cache (prepared_cache.h): start from a stored state; store this run's
+  bool reuse_prepared();
+  void store_prepared();
   RunResult finish(RunResult res, bool resumed);
   double elapsed() const {
     return wall_s_ + std::chrono::duration<double>(RunClock::now() - t0_).count();
@@ -92,6 +101,8 @@ class RunLoop {
   double background_s_ = 0;  // the output thread's time in earlier attempts [s]
   double phase_from_ = -1;   // elapsed() when the running phase began [s]; -1: none runs
   RunClock::time_point t0_ = RunClock::now(), last_progress_{}, last_ckpt_ = RunClock::now();
+  PreparedKey key_;            // the preparation's key (empty id: no cache for this run)
+  nlohmann::json prepared_;    // the summary's settled_packing block
   // last: destroyed first, so that a frame task still queued finds the members above
   FrameOutput frames_;
 };

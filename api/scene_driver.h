@@ -78,6 +78,14 @@ class SceneDriver {
   // read back (a scene rebuilt on restore must have the state's size); false if it cannot.
   virtual void save(nlohmann::json& /*meta*/) const {}
   virtual bool restore(const nlohmann::json& /*meta*/) { return true; }
+
+  // Preparation (prepared_cache.h): the number of leading phases whose end state depends on
+  // nothing but preparation_key(job) (0: none, the run loop then neither stores nor reuses a
+  // state), and that part of the normalised job: every field the preparation phases read, and
+  // whatever else may change the state's bits (the body's extent sets the neighbour grid's
+  // origin, hence the order of the pairs and of their sums). Called after build().
+  virtual int prepared_phases() const { return 0; }
+  virtual nlohmann::json preparation_key(const nlohmann::json& /*job*/) const { return nullptr; }
 };
 
 // The driver of a scene named in a job's "scene" (job_schema.cc: scene_names()); null if none.

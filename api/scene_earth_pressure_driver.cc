@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <string>
 
+#include "api/file_io.h"
+#include "api/k_error.h"
 #include "api/packing_io.h"
 #include "api/run_loop.h"
 #include "api/run_support.h"
@@ -76,6 +78,27 @@ class EarthPressureDriver : public SceneDriver {
   void save(json& meta) const override;
   bool restore(const json& meta) override;
 
+  // The settled packing (the end of "settle") depends on the whole job but the wall's motion
+  // (its speed, ramp and loading, the mode passive or active: the push reads them), the unit
+  // weight (K's normalisation only), the output and the engine's thread count (the step is
+  // bitwise the same on any count). u_over_h_end stays in: it sets the domain's extent.
+  int prepared_phases() const override { return 1; }
+  json preparation_key(const json& job) const override {
+    json k = {{"params", job["params"]}, {"numerics", job["numerics"]}};
+    for (const char* f : {"wall_velocity", "wall_ramp", "loading", "mode", "gamma"})
+      k["params"].erase(f);
+    // the accuracy preset's settings are in the job already (job_schema.cc: normalize_job)
+    for (const char* f : {"threads", "preset", "reuse_packing"}) k["numerics"].erase(f);
+    // given grains: their coordinates, not the name they were read from
+    if (!k["params"]["packing"].get<std::string>().empty()) {
+      std::string bytes;
+      for (const auto* v : {&ep_.given_x, &ep_.given_y, &ep_.given_z, &ep_.given_r})
+        bytes.append(reinterpret_cast<const char*>(v->data()), v->size() * sizeof(double));
+      k["params"]["packing"] = fnv1a_hex(bytes) + " (" + std::to_string(ep_.given_r.size()) + " grains)";
+    }
+    return k;
+  }
+
  private:
   std::string settle(RunLoop& loop);
   std::string push(RunLoop& loop);
@@ -101,7 +124,7 @@ class EarthPressureDriver : public SceneDriver {
   // -1 active
   int mode_sign() const { return passive_ ? +1 : -1; }
 
-  json params_, output_;                // the job's "params" and "output"
+  json job_, params_, output_;          // the job, its "params" and "output"
   dem::EarthPressureScene S_;
   dem::EarthPressureParams ep_;       // the scene's parameters (rebuilt when trimming)
   double gamma_ = 16750;              // unit weight of the body [N/m^3]
@@ -136,6 +159,7 @@ class EarthPressureDriver : public SceneDriver {
 };
 
 std::string EarthPressureDriver::build(const json& job, const PackingAccess& access) {
+  job_ = job;
   params_ = job["params"];
   output_ = job["output"];
   const json& p = params_;
@@ -398,6 +422,8 @@ void EarthPressureDriver::add_summary(json& sum, const Series& series,
   }
   sum["K_max"] = fin(kmax);
   sum["u_over_h_at_K_max"] = fin(ukmax);
+  // what is known of K's error: the bias of the wall speed, the scatter between packings
+  sum["K_error"] = k_error(job_, kmax, res_n > 0 ? res_sum / res_n : std::nan(""));
   if (res_n > 0) {
     sum["K_residual"] = fin(res_sum / res_n);
   } else {

@@ -28,6 +28,7 @@ std::string daemon_usage() {
          "            [--max-particles N] [--job-timeout-s S] [--packing-dir DIR]\n"
          "            [--max-packing-bytes BYTES] [--max-streams N] [--allow-host NAME]\n"
          "            [--min-free-bytes BYTES] [--keep-days D] [--keep-jobs N]\n"
+         "            [--settled-cache-bytes BYTES]\n"
          "  --listen HOST:PORT   address to serve (default 127.0.0.1:8080; a non-loopback\n"
          "                       address needs --token-file)\n"
          "  --data DIR           job database and job outputs (default ./data)\n"
@@ -49,6 +50,10 @@ std::string daemon_usage() {
          "  --keep-days D        remove ended jobs (record and files) D days after they end\n"
          "                       (default 0: keep them)\n"
          "  --keep-jobs N        keep only the newest N ended jobs (default 0: all)\n"
+         "  --settled-cache-bytes BYTES  size of the settled-packing cache, DATA/settled:\n"
+         "                       a job starts from the settled packing of an earlier job of\n"
+         "                       the same generation and settling (default 4294967296;\n"
+         "                       0: no cache, every job settles)\n"
          "  --allow-host NAME    a host name the daemon answers to besides the loopback\n"
          "                       names (repeatable; against DNS rebinding, a loopback daemon\n"
          "                       answers only to localhost, 127.x.x.x and ::1)\n";
@@ -147,6 +152,9 @@ std::string parse_daemon_args(int argc, char** argv, DaemonOptions* o) {
     } else if (a == "--keep-days") {
       if (!next(&v) || !to_double(v, &d) || d < 0) return "--keep-days needs days >= 0";
       o->keep_days = d;
+    } else if (a == "--settled-cache-bytes") {
+      if (!next(&v) || !to_ll(v, &n) || n < 0) return "--settled-cache-bytes needs bytes >= 0";
+      o->settled_cache_bytes = static_cast<std::uint64_t>(n);
     } else if (a == "--keep-jobs") {
       if (!next(&v) || !to_ll(v, &n) || n < 0) return "--keep-jobs needs an integer >= 0";
       o->keep_jobs = n;
@@ -375,6 +383,10 @@ bool Daemon::start(std::string* error) {
   qc.packing = packing;
   qc.storage = &storage_;
   qc.data_dir = opt_.data_dir;
+  if (opt_.settled_cache_bytes > 0) {
+    qc.prepared_dir = (fs::path(opt_.data_dir) / "settled").string();
+    qc.prepared_max_bytes = opt_.settled_cache_bytes;
+  }
   qc.workers = opt_.workers;
   qc.threads_per_job = opt_.threads_per_job;
   qc.max_queue = opt_.max_queue;

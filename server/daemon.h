@@ -45,6 +45,7 @@ struct DaemonOptions {
   std::uint64_t min_free_bytes = 64u << 20;  // below this free space new jobs get 507
   double keep_days = 0;             // retention: ended jobs older than this go (0: kept)
   long long keep_jobs = 0;          // retention: ended jobs beyond the newest N go (0: kept)
+  std::uint64_t settled_cache_bytes = 4ull << 30;  // DATA/settled's size (0: no cache) [bytes]
   std::vector<std::string> allowed_hosts;  // --allow-host, besides the loopback names
   // Not on the command line (tests tune these):
   std::string token;                // used when token_file is empty

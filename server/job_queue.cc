@@ -292,6 +292,9 @@ void JobQueue::run_one(const std::string& id, std::shared_ptr<Running> run) {
   opts.checkpoint_interval_s = config_.checkpoint_interval_s;
   opts.cancel = &run->cancel;
   opts.packing = config_.packing;
+  opts.prepared_dir = config_.prepared_dir;
+  opts.prepared_max_bytes = config_.prepared_max_bytes;
+  opts.job_id = id;
 
   auto last_persist = std::chrono::steady_clock::now();
   api::RunCallbacks cb;
@@ -318,6 +321,7 @@ void JobQueue::run_one(const std::string& id, std::shared_ptr<Running> run) {
             x.particle_steps_per_s = ps;
             if (p.contains("K")) x.latest["K"] = p["K"];
             if (p.contains("contacts")) x.latest["contacts"] = p["contacts"];
+            if (p.contains("settled_packing")) x.latest["settled_packing"] = p["settled_packing"];
           },
           persist);
     } catch (const std::exception& e) {

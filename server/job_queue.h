@@ -9,6 +9,7 @@
 #pragma once
 #include <atomic>
 #include <condition_variable>
+#include <cstdint>
 #include <functional>
 #include <map>
 #include <memory>
@@ -40,6 +41,9 @@ struct QueueConfig {
   double checkpoint_interval_s = 30;
   double progress_persist_s = 2;   // how often live progress is written to the database
   api::PackingAccess packing = api::PackingAccess::none();  // what params.packing may name
+  // the settled-packing cache (api/prepared_cache.h): its folder ("": none) and size [bytes]
+  std::string prepared_dir;
+  std::uint64_t prepared_max_bytes = 0;
   // When set: no job starts while it says the data folder takes no writes, and a job that
   // fails then says so in its error.
   const StorageStatus* storage = nullptr;

@@ -295,6 +295,8 @@ export class JobView {
       ['elapsed', fmtDuration(elapsedOf(j))], ['ETA', eta == null ? '–' : fmtDuration(eta)],
       ['particle-steps/s', fmtNum(j.particle_steps_per_s)], ['attempts', String(j.attempts ?? '–')],
       ['created', j.created_at || '–'], ['finished', j.finished_at || '–'],
+      ['packing', packingOf(j)],
+      ['K_max, quasi-static', kErrorOf(j, 'K_max')], ['residual K, quasi-static', kErrorOf(j, 'K_residual')],
     ];
     const dl = $('#view-meta');
     if (dl.childElementCount !== meta.length) {
@@ -308,4 +310,26 @@ export class JobView {
       $('#view-summary').append(el('pre', { text: JSON.stringify(j.summary, null, 2) }));
     }
   }
+}
+
+// Where the job's settled packing came from (the summary's settled_packing, or while the job
+// runs the progress event that announced a reuse): 'reused from job ID', 'settled here'.
+function packingOf(j) {
+  const sp = (j.summary && j.summary.settled_packing) || (j.latest && j.latest.settled_packing);
+  if (!sp) return '–';
+  if (sp.reused) return `reused from job ${sp.from_job}`;
+  return sp.stored ? 'settled here (cached for reuse)' : 'settled here';
+}
+
+// A K of the summary with what is known of its error (the summary's K_error, api/k_error.h):
+// 'value → quasi-static estimate [95% interval] (bias, packing scatter)', or why none is known.
+function kErrorOf(j, metric) {
+  const ke = j.summary && j.summary.K_error;
+  if (!ke) return '–';
+  if (!ke.applies) return 'no measured error for this setting';
+  const m = ke[metric];
+  if (!m || m.value == null) return '–';
+  const iv = m.interval_95 || [];
+  return `${fmtNum(m.value)} → ${fmtNum(m.quasi_static)} [${fmtNum(iv[0])}, ${fmtNum(iv[1])}] ` +
+    `(bias ${m.bias_pct >= 0 ? "+" : ""}${m.bias_pct}%, packing scatter ${m.packing_scatter_pct}%)`;
 }

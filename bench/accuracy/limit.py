@@ -288,7 +288,10 @@ def main():
                     ff = f if form == "power" else fo
                     row.update({"p_lo": fit["p_lo"], "p_hi": fit["p_hi"], "sigma_rel_pct": 100.0 * fit["sigma_rel"],
                                 "limit_determined": "yes" if fit["determined"] else "no: " + fit["why"],
-                                "slowest_fit_dist_pct": 100.0 * ff["a"] * vmin ** fit["p"] / ff["K0"]})
+                                "slowest_fit_dist_pct": 100.0 * ff["a"] * vmin ** fit["p"] / ff["K0"],
+                                # K(v) = K0 + coef_a v^p [v in m/s]: the bias of any wall speed
+                                # in the fitted range (api/k_error.cc reads it)
+                                "coef_a": ff["a"]})
                 if form == "power":
                     for pname, _ in COMPARED:
                         if pname in preset_err:
@@ -403,7 +406,7 @@ def main():
         return 0
     cols = ["metric", "seed", "form", "limit_determined", "exponent_p", "p_lo", "p_hi", "K0", "K0_unc", "n_rungs", "v_fit_max",
             "rms_rel_pct", "sigma_rel_pct", "slowest_v", "slowest_value", "slowest_dist_pct",
-            "slowest_fit_dist_pct", "log_per_halving_pct"] + \
+            "slowest_fit_dist_pct", "coef_a", "log_per_halving_pct"] + \
            ["err_%s%s_pct" % (p, u) for p, _ in COMPARED for u in ("", "_unc", "_slowest")] + \
            ["scatter_std_pct", "scatter_range_pct"]
     with open(args.csv, "w", newline="") as f:

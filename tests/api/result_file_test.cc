@@ -1,5 +1,6 @@
 // result_file_test.cc: ResultWriter / readers: round trip, HDF5 layout (datasets, shapes, units),
 // XDMF well-formedness and consistency with the HDF5 file, atomic writes.
+#include "api/hdf5_io.h"
 #include "api/result_file.h"
 #include "tests/common/temp_dir.h"
 
@@ -692,6 +693,37 @@ TEST_F(ResultFileTest, XdmfIsWellFormedAndConsistentWithTheHdf5File) {
   }
   // per frame: grains 1 topology + 1 geometry + 10 attributes; contacts 1 + 1 + 5; grids 2
   EXPECT_EQ(hdf_items, static_cast<int>(frames.size()) * (12 + 7 + 2));
+}
+
+TEST_F(ResultFileTest, KAndItsErrorAreAttributesOfTheFile) {
+  const std::string path = dir_ + "/result.h5";
+  api::ResultWriter w;
+  std::string err;
+  ASSERT_TRUE(w.open(path, &err)) << err;
+  w.write_job(kJob);
+  w.write_summary(R"({"K_max": 12.5, "K_residual": 8.25, "K_error": {"applies": true,
+      "K_max": {"quasi_static": 8.5, "bias_pct": 47.1, "packing_scatter_pct": 29.4,
+                "interval_95": [3.6, 13.4]},
+      "K_residual": {"value": 8.25, "quasi_static": 5.8}}})");
+  ASSERT_TRUE(w.close(&err)) << err;
+  H5File f(path);
+  ASSERT_GE(f.id, 0);
+  auto attr = [&](const char* name) {
+    std::vector<double> v;
+    try {
+      v = api::h5::read_attr_values<double>(f.id, name);
+    } catch (const std::exception&) {
+    }
+    return v;
+  };
+  EXPECT_EQ(attr("K_max"), std::vector<double>{12.5});
+  EXPECT_EQ(attr("K_max_quasi_static"), std::vector<double>{8.5});
+  EXPECT_EQ(attr("K_max_bias_pct"), std::vector<double>{47.1});
+  EXPECT_EQ(attr("K_max_packing_scatter_pct"), std::vector<double>{29.4});
+  EXPECT_EQ(attr("K_max_interval_95"), (std::vector<double>{3.6, 13.4}));
+  EXPECT_EQ(attr("K_residual"), std::vector<double>{8.25});
+  EXPECT_EQ(attr("K_residual_quasi_static"), std::vector<double>{5.8});
+  EXPECT_TRUE(attr("K_residual_interval_95").empty());
 }
 
 TEST_F(ResultFileTest, FrameWithoutContactsOrGridsAndDefaultsForOptionalArrays) {

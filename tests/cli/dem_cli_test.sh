@@ -4,6 +4,7 @@
 dem="$1"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
+export DEMD_CACHE_DIR="$tmp/cache"  # the settled-packing cache of this test, not the user's
 pass=0; fail=0
 check() {  # description, command...
   d="$1"; shift
@@ -49,5 +50,16 @@ check "... and says how to continue" grep -q -- "--resume" "$tmp/long.err"
 "$dem" run "$tmp/long.json" --out "$tmp/long" --threads 1 --quiet --resume > "$tmp/long.out" 2>&1; rc=$?
 check "--resume finishes the run" test "$rc" -eq 0
 check "... from the checkpoint" grep -q '"resumed":true' "$tmp/long.out"
+# a second job of the same settling starts from the first one's settled packing
+ep='{"scene":"earth_pressure","params":{"d50":0.01,"count":150,"length":0.15,"height":0.1,"u_over_h_end":0.005,"settle_max_time":1.0,"wall_velocity":VEL},"output":{"frames_at":[],"frame_every":0}}'
+echo "$ep" | sed 's/VEL/0.2/' > "$tmp/ep1.json"
+echo "$ep" | sed 's/VEL/0.1/' > "$tmp/ep2.json"
+"$dem" run "$tmp/ep1.json" --out "$tmp/ep1" --threads 1 --quiet > "$tmp/ep1.out" 2> "$tmp/ep1.err"; rc=$?
+check "an earth-pressure run stores its settled packing" grep -q '"stored":true' "$tmp/ep1.out"
+"$dem" run "$tmp/ep2.json" --out "$tmp/ep2" --threads 1 --quiet > "$tmp/ep2.out" 2> "$tmp/ep2.err"; rc=$?
+check "... which the next run of the same settling reuses" grep -q '"reused":true' "$tmp/ep2.out"
+check "... saying so, and from which run" grep -q "settled packing of $tmp/ep1 is reused" "$tmp/ep2.err"
+"$dem" run "$tmp/ep2.json" --out "$tmp/ep3" --threads 1 --quiet --no-cache > "$tmp/ep3.out" 2>&1; rc=$?
+check "--no-cache settles again" grep -q '"cache":"off"' "$tmp/ep3.out"
 echo "$pass passed, $fail failed"
 test "$fail" -eq 0

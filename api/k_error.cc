@@ -1,0 +1,140 @@
+// k_error.cc: see k_error.h.
+#include "api/k_error.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "api/accuracy_tables.h"
+#include "api/csv_table.h"
+#include "api/job_schema.h"
+
+namespace api {
+
+using nlohmann::json;
+
+namespace {
+
+using Row = std::map<std::string, std::string>;
+
+double num(const Row& r, const std::string& key) {
+  auto it = r.find(key);
+  return it == r.end() || it->second.empty() ? std::nan("") : std::stod(it->second);
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// to one decimal, as the catalog states its %: x10, rounded, /10 (it then prints with one decimal)
+double round1(double x) { return std::round(x * 10) / 10; }
+
+// The fields in which the job differs from the scene the tables measured (see k_error.h).
+std::vector<std::string> differences(const json& job) {
+  static const json ref = default_job("earth_pressure").flatten();
+  const json mine = job.flatten();
+  auto ignored = [](const std::string& ptr) {
+    for (const char* p : {"/params/wall_velocity", "/params/seed", "/params/preset", "/numerics/threads",
+                          "/numerics/preset", "/numerics/reuse_packing", "/numerics/dt_safety",
+                          "/params/u_over_h_end", "/output/", "/priority", "/version"})
+      if (ptr.rfind(p, 0) == 0) return true;
+    return false;
+  };
+  std::vector<std::string> out;
+  for (auto it = ref.begin(); it != ref.end(); ++it) {
+    if (ignored(it.key())) continue;
+    auto m = mine.find(it.key());
+    if (m == mine.end() || *m != it.value()) out.push_back(it.key());
+  }
+  for (auto it = mine.begin(); it != mine.end(); ++it)
+    if (!ignored(it.key()) && !ref.contains(it.key())) out.push_back(it.key());
+  if (job["numerics"]["dt_safety"].get<double>() > 1.0) out.push_back("/numerics/dt_safety (above 1)");
+  if (job["params"]["u_over_h_end"].get<double>() < 0.15) out.push_back("/params/u_over_h_end (below 0.15)");
+  return out;
+}
+
+constexpr const char* kBasis =
+    "the seed scene at d50 = 5 mm (2,600 grains, its defaults, a constant wall), over the "
+    "packings of seeds 1-3: K(v) = K0 + a v^p fitted per packing on a ladder of wall speeds "
+    "(bench/accuracy/limit.py, docs/benchmarks_accuracy_limit.csv, docs/performance.md)";
+
+constexpr const char* kFormula =
+    "quasi_static = K / (1 + b); interval_95 = quasi_static * (1 -/+ 1.96 sqrt(s^2 + u_b^2)): b "
+    "the median over the packings of the wall speed's bias, u_b half the range of their biases "
+    "over 1 + b, s the packings' relative standard deviation of K0 (api/k_error.h)";
+
+}  // namespace
+
+json k_error(const json& job, double K_max, double K_residual) {
+  static const auto limit = csv_rows(kAccuracyLimitCsv);
+  json out = {{"basis", kBasis}};
+  if (job.value("scene", "") != "earth_pressure") {
+    out["applies"] = false;
+    out["why"] = "no measured error for this scene";
+    return out;
+  }
+  const std::vector<std::string> diff = differences(job);
+  if (!diff.empty()) {
+    out["applies"] = false;
+    std::string why = "no measured error for this setting: it differs from the measured scene in";
+    for (std::size_t k = 0; k < diff.size(); ++k) why += (k ? ", " : " ") + diff[k];
+    out["why"] = why;
+    return out;
+  }
+  const double v = job["params"]["wall_velocity"];
+  // a preset's wall speed: its runs measured the bias directly
+  std::string preset;
+  for (const AccuracyPreset& a : accuracy_presets())
+    if (std::abs(a.wall_velocity - v) <= 1e-12 * v) preset = a.name;
+  out["applies"] = true;
+  out["wall_velocity_m_s"] = v;
+  out["interval_formula"] = kFormula;
+  bool extrapolated = false;
+  for (const char* metric : {"K_max", "K_residual"}) {
+    const double x = std::string(metric) == "K_max" ? K_max : K_residual;
+    std::vector<double> bias;
+    double scatter = std::nan("");
+    for (const Row& r : limit) {
+      if (r.at("metric") != metric || r.at("form") != "power") continue;
+      if (r.at("seed") == "scatter") { scatter = num(r, "scatter_std_pct") / 100; continue; }
+      if (r.at("limit_determined") != "yes") continue;
+      const double measured = preset.empty() ? std::nan("") : num(r, "err_" + preset + "_pct");
+      if (std::isfinite(measured)) {
+        bias.push_back(measured / 100);
+        continue;
+      }
+      const double K0 = num(r, "K0"), a = num(r, "coef_a"), p = num(r, "exponent_p");
+      if (!(K0 > 0) || !std::isfinite(a) || !std::isfinite(p)) continue;
+      extrapolated = extrapolated || v > num(r, "v_fit_max") * (1 + 1e-9);
+      bias.push_back(a * std::pow(v, p) / K0);
+    }
+    if (bias.empty() || !std::isfinite(scatter)) continue;
+    const double b = median(bias);
+    const double lo = *std::min_element(bias.begin(), bias.end());
+    const double hi = *std::max_element(bias.begin(), bias.end());
+    const double u_b = 0.5 * (hi - lo) / (1 + b);
+    const double u = std::sqrt(scatter * scatter + u_b * u_b);
+    json m = {{"bias_pct", round1(100 * b)}, {"bias_pct_range", {round1(100 * lo), round1(100 * hi)}},
+              {"packing_scatter_pct", round1(100 * scatter)}, {"packings", bias.size()},
+              {"relative_uncertainty_pct", round1(100 * u)}};
+    if (std::isfinite(x)) {
+      const double qs = x / (1 + b);
+      m["value"] = x;
+      m["quasi_static"] = qs;
+      m["interval_95"] = {qs * std::max(0.0, 1 - 1.96 * u), qs * (1 + 1.96 * u)};
+    } else {
+      m["value"] = nullptr;
+    }
+    out[metric] = m;
+  }
+  out["bias_from"] = !preset.empty() ? "measured: the " + preset + " preset's runs against each packing's K0"
+                     : extrapolated ? std::string("the fitted K(v), extrapolated above its fastest fitted wall speed")
+                                    : std::string("the fitted K(v)");
+  return out;
+}
+
+}  // namespace api

@@ -1,0 +1,32 @@
+// k_error.h: what is known of the error of an earth-pressure job's K (the summary's "K_error",
+// also root attributes of result.h5): the bias of its wall speed against the quasi-static limit,
+// measured per packing, and the scatter of K between packings, both from the published
+// benchmark tables (docs/benchmarks_accuracy_limit.csv, written by bench/accuracy/limit.py and
+// embedded at build time).
+//
+// The limit: per packing, K(v) = K0 + a v^p fitted over a ladder of wall speeds v (p shared by
+// the packings; docs/performance.md, "The quasi-static limit"). The bias of a wall speed v is
+// b(v) = a v^p / K0: fitted where v lies in the ladder's fitted range, measured (the preset's
+// runs against K0) at a preset's wall speed, extrapolated (and said so) above the range.
+//
+// For a job's value x: the quasi-static estimate x / (1 + b), b the median bias over the
+// packings; and its 95% interval for the sand (the mean over packings), from this one packing,
+//   x / (1 + b) * (1 -/+ 1.96 sqrt(s^2 + u_b^2)),
+// s the packings' relative standard deviation of K0 and u_b half the range of the packings'
+// biases over 1 + b (the bias differs from packing to packing; that difference is the part of
+// the correction that is not known for a new packing). A normal spread between packings is
+// assumed; three packings measure s only roughly, and the interval says no more than that.
+//
+// The tables cover one scene: the seed scene at d50 = 5 mm with its defaults, under a constant
+// wall speed, with any seed and a time-step safety factor up to 1 (the time step's effect is
+// below the scatter there). Any other job gets "applies": false with the fields that differ.
+#pragma once
+#include <nlohmann/json.hpp>
+
+namespace api {
+
+// `job`: normalised (job_schema.h); K_max and K_residual as the summary has them (K_residual
+// NaN when the summary has none).
+nlohmann::json k_error(const nlohmann::json& job, double K_max, double K_residual);
+
+}  // namespace api
