@@ -607,3 +607,27 @@ TEST(EndToEnd, RealRunJobSmallScene) {
   EXPECT_EQ(h5->status, 200);
   EXPECT_GT(h5->body.size(), 0u);
 }
+
+// The second job of the same settling starts from the first one's settled packing (DATA/settled);
+// the API says so while it runs (latest) and in its summary, naming the first job.
+TEST(EndToEnd, ASecondJobOfTheSameSettlingReusesThePacking) {
+  TestDaemon t(nullptr);
+  auto job = [](double v) {
+    return json{{"scene", "earth_pressure"},
+                {"params", {{"d50", 0.01}, {"count", 150}, {"length", 0.15}, {"height", 0.1},
+                            {"wall_velocity", v}, {"u_over_h_end", 0.005}, {"settle_max_time", 1.0}}},
+                {"output", {{"frames_at", json::array()}, {"frame_every", 0.0}}}};
+  };
+  const std::string a = t.submit(job(0.2));
+  json ja = t.wait_state(a, "terminal", std::chrono::seconds(60));
+  ASSERT_EQ(ja["state"], "succeeded") << ja.dump();
+  EXPECT_EQ(ja["summary"]["settled_packing"]["stored"], true);
+  const std::string b = t.submit(job(0.1));
+  json jb = t.wait_state(b, "terminal", std::chrono::seconds(60));
+  ASSERT_EQ(jb["state"], "succeeded") << jb.dump();
+  EXPECT_EQ(jb["summary"]["settled_packing"]["reused"], true);
+  EXPECT_EQ(jb["summary"]["settled_packing"]["from_job"], a);
+  EXPECT_EQ(jb["latest"]["settled_packing"]["from_job"], a);
+  EXPECT_TRUE(fs::exists(fs::path(t.opt.data_dir) / "settled" /
+                         (jb["summary"]["settled_packing"]["key"].get<std::string>() + ".ckpt")));
+}
