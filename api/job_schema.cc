@@ -483,6 +483,87 @@ json default_job(const std::string& scene) {
   throw std::invalid_argument("unknown scene \"" + scene + "\"; one of earth_pressure, box_settle");
 }
 
+namespace {
+
+// One field's JSON Schema (draft 2020-12, the dialect of OpenAPI 3.1): its type, range, choices,
+// default, and its unit and help as the description (x-unit: the SI unit, "-" dimensionless).
+json field_schema(const Field& f) {
+  json s;
+  auto bounds = [&f](json& t) {
+    t[f.lo_open ? "exclusiveMinimum" : "minimum"] = f.lo;
+    if (std::isfinite(f.hi)) t[f.hi_open ? "exclusiveMaximum" : "maximum"] = f.hi;
+  };
+  switch (f.type) {
+    case Type::kNumber:
+    case Type::kInteger:
+      s["type"] = f.type == Type::kNumber ? "number" : "integer";
+      bounds(s);
+      break;
+    case Type::kBool:
+      s["type"] = "boolean";
+      break;
+    case Type::kString:
+      s["type"] = "string";
+      s["maxLength"] = 4096;
+      break;
+    case Type::kEnum:
+      s["type"] = "string";
+      s["enum"] = f.choices;
+      break;
+    case Type::kNumberArray: {
+      json item = {{"type", "number"}};
+      bounds(item);
+      s = {{"type", "array"}, {"maxItems", 1000}, {"items", item}};
+      break;
+    }
+  }
+  s["default"] = f.def;
+  s["description"] = std::string(f.help) + " (" + range_text(f) + ")";
+  s["x-unit"] = f.unit;
+  return s;
+}
+
+// A scene's job as one JSON Schema object: the fields' pointers become nested objects that
+// take no other members (validate_job reports those as unknown fields).
+json scene_job_schema(const std::string& scene) {
+  json s = {{"type", "object"},
+            {"title", scene + " job"},
+            {"required", {"scene"}},
+            {"additionalProperties", false},
+            {"properties", {{"scene", {{"const", scene}}}}}};
+  for (const Field& f : fields_of(scene)) {
+    json* obj = &s;
+    std::string rest = std::string(f.pointer).substr(1);
+    for (std::size_t slash; (slash = rest.find('/')) != std::string::npos; rest = rest.substr(slash + 1)) {
+      json& child = (*obj)["properties"][rest.substr(0, slash)];
+      if (child.is_null()) child = {{"type", "object"}, {"additionalProperties", false}, {"properties", json::object()}};
+      obj = &child;
+    }
+    (*obj)["properties"][rest] = field_schema(f);
+  }
+  return s;
+}
+
+}  // namespace
+
+json job_json_schema() {
+  json one_of = json::array();
+  for (auto& name : scene_names()) {
+    one_of.push_back(scene_job_schema(name));
+  }
+  return {{"$schema", "https://json-schema.org/draft/2020-12/schema"},
+          {"title", "demd job"},
+          {"description", "A job: the scene and its params, numerics and output; every member "
+                          "left out takes its default. validate_job also checks what a schema "
+                          "cannot: box_settle r_max >= r_min and a box of at least 2 r_max, "
+                          "earth_pressure height and length of at least 10 d50, a fixed "
+                          "numerics.dt below the P-wave estimate"},
+          {"type", "object"},
+          {"required", {"scene"}},
+          {"properties", {{"scene", {{"enum", scene_names()}}}}},
+          {"oneOf", one_of}};
+}
+
 json scenes_catalog() {
   json scenes = json::array();
   for (auto& name : scene_names()) {
@@ -525,7 +606,7 @@ json scenes_catalog() {
     sc["accuracy_presets"] = presets;
     scenes.push_back(sc);
   }
-  return {{"version", 1}, {"scenes", scenes}};
+  return {{"version", 1}, {"scenes", scenes}, {"schema", job_json_schema()}};
 }
 
 std::vector<FieldError> check_limits(const json& n, const JobLimits& lim) {

@@ -34,9 +34,14 @@ const AccuracyPreset& accuracy_preset(const std::string& name);  // "default" fo
 // The job with every default filled in. Precondition: validate_job(job) is empty.
 nlohmann::json normalize_job(const nlohmann::json& job);
 
-// Scene templates: {"scenes": [{"name", "description", "defaults": {...}, "presets": {...}}],
-// "schema": JSON Schema of a job}.
+// Scene templates: {"version", "scenes": [{"name", "description", "defaults": {...}, "fields",
+// "presets", "accuracy_presets"}], "schema": job_json_schema()}.
 nlohmann::json scenes_catalog();
+
+// The JSON Schema (draft 2020-12) of a job, from the same table of fields as validate_job: one
+// object schema per scene (oneOf, told apart by "scene"), each field with its type, range,
+// choices, default, unit ("x-unit") and help. Served in the catalog and in the OpenAPI document.
+nlohmann::json job_json_schema();
 
 // The complete default job of a scene (what `dem scene NAME` prints); throws on an unknown name.
 nlohmann::json default_job(const std::string& scene);

@@ -5,7 +5,9 @@ set -euo pipefail
 PKGS=(build-essential cmake pkg-config
       libeigen3-dev libcpp-httplib-dev nlohmann-json3-dev libhdf5-dev
       libgtest-dev libgmock-dev libsqlite3-dev
-      curl python3 python3-numpy python3-matplotlib python3-h5py)
+      curl python3 python3-numpy python3-matplotlib python3-h5py
+      python3-setuptools python3-pip python3-requests python3-pandas python3-xarray python3-tqdm
+      python3-pytest python3-jsonschema)
 # Web tests need a real browser (Debian chromium) and node.
 if [ "${DEMD_SKIP_BROWSER:-0}" != "1" ]; then
   PKGS+=(chromium)

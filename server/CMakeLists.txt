@@ -26,6 +26,15 @@ target_link_libraries(dem_server PUBLIC PkgConfig::HTTPLIB SQLite::SQLite3 nlohm
                       Threads::Threads)
 demd_warnings(dem_server)
 
+# GET /api/v1/openapi.json serves server/openapi.json (completed in openapi.cc), embedded at
+# configure time; editing it reconfigures.
+set(DEMD_OPENAPI ${CMAKE_CURRENT_SOURCE_DIR}/openapi.json)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${DEMD_OPENAPI})
+file(READ ${DEMD_OPENAPI} DEMD_OPENAPI_JSON)
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/openapi_json.h.in
+               ${CMAKE_CURRENT_BINARY_DIR}/generated/server/openapi_json.h @ONLY)
+target_include_directories(dem_server PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+
 add_executable(demd ${CMAKE_CURRENT_SOURCE_DIR}/demd_main.cc)
 target_link_libraries(demd PRIVATE dem_server)
 demd_warnings(demd)

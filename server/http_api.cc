@@ -10,6 +10,7 @@
 
 #include "api/file_io.h"
 #include "api/job_schema.h"
+#include "server/openapi.h"
 
 namespace server {
 
@@ -294,6 +295,7 @@ const std::vector<Api::Route>& Api::routes() {
       {"GET", "/api/v1/scenes", N::kNothing, &Api::scenes},
       {"GET", "/api/v1/health", N::kNothing, &Api::health},
       {"GET", "/api/v1/metrics", N::kNothing, &Api::metrics_text},
+      {"GET", "/api/v1/openapi.json", N::kNothing, &Api::openapi},
   };
   return kRoutes;
 }
@@ -399,6 +401,12 @@ HttpResponse Api::metrics_text(const HttpRequest&, const RouteMatch&) { return m
 
 HttpResponse Api::scenes(const HttpRequest&, const RouteMatch&) {
   return json_response(200, api::scenes_catalog());
+}
+
+HttpResponse Api::openapi(const HttpRequest&, const RouteMatch&) {
+  HttpResponse res;
+  res.body = openapi_text();
+  return res;
 }
 
 HttpResponse Api::all_events(const HttpRequest& req, const RouteMatch&) { return events(req, ""); }

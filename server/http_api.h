@@ -96,7 +96,9 @@ struct RouteMatch {
 
 class Api {
  public:
-  // One row per method and path of /api/v1 (docs/api.md's "Routes" table lists the same rows).
+  // One row per method and path of /api/v1 (docs/api.md's "Routes" table lists the same rows,
+  // and server/openapi.json describes each: tests/server/openapi_test.cc fails on a row that
+  // the document lacks).
   // A pattern's segments are literals or {name} parameters, each matching one segment. GET rows
   // answer HEAD too. A path that some row matches, asked with a method none of its rows has,
   // gets 405 with the Allow header listing those rows' methods in table order.
@@ -127,6 +129,7 @@ class Api {
   HttpResponse health(const HttpRequest& req, const RouteMatch& m);
   HttpResponse metrics_text(const HttpRequest& req, const RouteMatch& m);
   HttpResponse scenes(const HttpRequest& req, const RouteMatch& m);
+  HttpResponse openapi(const HttpRequest& req, const RouteMatch& m);
   HttpResponse all_events(const HttpRequest& req, const RouteMatch& m);
   HttpResponse submit(const HttpRequest& req, const RouteMatch& m);
   HttpResponse list_jobs(const HttpRequest& req, const RouteMatch& m);

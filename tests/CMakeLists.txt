@@ -23,6 +23,10 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/web/CMakeLists.txt AND TARGET demd)
   include(web/CMakeLists.txt)
 endif()
 
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/python/CMakeLists.txt AND TARGET demd)
+  include(python/CMakeLists.txt)
+endif()
+
 if(TARGET dem)
   add_test(NAME dem_cli COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/dem_cli_test.sh $<TARGET_FILE:dem>)
   set_tests_properties(dem_cli PROPERTIES TIMEOUT 120)

@@ -56,6 +56,8 @@ json scenes_catalog() {
           {"schema", json::object()}};
 }
 
+json job_json_schema() { return {{"type", "object"}, {"required", {"scene"}}}; }
+
 json default_job(const std::string& scene) {
   if (scene != "box_settle") throw std::runtime_error("unknown scene " + scene);
   return normalize_job({{"scene", scene}});
