@@ -17,7 +17,7 @@ import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Dict, Iterator, List, Mapping, Optional, Union
+from typing import TYPE_CHECKING, Any, Dict, Iterator, List, Mapping, Optional, Union
 
 import numpy as np
 import requests
@@ -25,6 +25,9 @@ import requests
 from . import validation
 from .errors import InvalidJob, JobFailed, ProblemError, StreamError
 from .events import Event, SseParser
+
+if TYPE_CHECKING:
+    import pandas
 
 JobRecord = Dict[str, Any]
 
@@ -199,7 +202,8 @@ class Client:
 
     def watch(self, job_id: Optional[str] = None, *, last_event_id: Optional[str] = None,
               progress: bool = False, max_reconnects: int = 100,
-              reconnect_delay: Optional[float] = None) -> Iterator[Event]:
+              reconnect_delay: Optional[float] = None,
+              timeout: Optional[float] = None) -> Iterator[Event]:
         """The events of a job (``/api/v1/jobs/{id}/events``), or of every job when ``job_id``
         is None (``/api/v1/events``, until the caller stops), as :class:`Event` objects.
 
@@ -216,8 +220,12 @@ class Client:
             max_reconnects: reconnections in a row without an event before giving up.
             reconnect_delay: seconds before reconnecting (default: the stream's ``retry``,
                 2 s).
+            timeout: raise TimeoutError once this many seconds have passed (looked at on
+                every chunk the stream sends, its keep-alive comments included: at least every
+                10 s).
 
         Raises:
+            TimeoutError: ``timeout`` passed.
             StreamError: the stream could not be opened again ``max_reconnects`` times.
             ProblemError: the daemon refused the stream (404 unknown job, 503 too many streams).
         """
@@ -227,8 +235,15 @@ class Client:
         pending: List[Event] = []
         parser = SseParser(pending.append)
         failures = 0
+        deadline = None if timeout is None else time.monotonic() + timeout
+
+        def check_time() -> None:
+            if deadline is not None and time.monotonic() > deadline:
+                raise TimeoutError(f"the stream {path} did not end within {timeout} s")
+
         try:
             while True:
+                check_time()
                 headers = {"Accept": "text/event-stream"}
                 if last is not None:
                     headers["Last-Event-ID"] = last
@@ -246,6 +261,7 @@ class Client:
                         raise err
                     with res:
                         for chunk in res.iter_content(chunk_size=None):
+                            check_time()
                             parser.feed(chunk)
                             while pending:
                                 ev = pending.pop(0)
@@ -279,13 +295,11 @@ class Client:
 
         Args:
             progress: show a tqdm progress bar while waiting.
-            timeout: give up after this many seconds (TimeoutError).
+            timeout: give up after this many seconds (TimeoutError; see :meth:`watch`).
             check: raise :class:`JobFailed` unless the job succeeded.
         """
-        deadline = None if timeout is None else time.monotonic() + timeout
-        for _ev in self.watch(job_id, progress=progress):
-            if deadline is not None and time.monotonic() > deadline:
-                raise TimeoutError(f"job {job_id} has not ended after {timeout} s")
+        for _ev in self.watch(job_id, progress=progress, timeout=timeout):
+            pass
         rec = self.job(job_id)
         if check and rec["state"] != "succeeded":
             raise JobFailed(rec)
@@ -293,7 +307,7 @@ class Client:
 
     # ---- results ----------------------------------------------------------------------------
 
-    def series(self, job_id: str) -> "pandas.DataFrame":  # noqa: F821
+    def series(self, job_id: str) -> "pandas.DataFrame":
         """``GET /api/v1/jobs/{id}/series``: the series as a pandas DataFrame, one column per
         series column (earth_pressure: ``u_over_h``, ``K``, ..., then ``contacts``, ...,
         ``time``); ``df.attrs["units"]`` maps each column to its unit. It grows while the job

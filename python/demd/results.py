@@ -10,9 +10,12 @@ from __future__ import annotations
 
 import json
 import os
-from typing import Any, Dict, List, Union
+from typing import TYPE_CHECKING, Any, Dict, List, Union
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import xarray
 
 
 def _text(v: Any) -> str:
@@ -28,7 +31,7 @@ def frame_names(f: Any) -> List[str]:
     return sorted(f["frames"]) if "frames" in f else []
 
 
-def open_dataset(path: Union[str, os.PathLike], frame: Union[int, str, None] = "last") -> "xarray.Dataset":  # noqa: F821
+def open_dataset(path: Union[str, os.PathLike], frame: Union[int, str, None] = "last") -> "xarray.Dataset":
     """The result file at ``path`` as an ``xarray.Dataset``.
 
     Args:
@@ -89,11 +92,11 @@ def open_dataset(path: Union[str, os.PathLike], frame: Union[int, str, None] = "
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
-def job_of(ds: "xarray.Dataset") -> Dict[str, Any]:  # noqa: F821
+def job_of(ds: "xarray.Dataset") -> Dict[str, Any]:
     """The normalised job stored in a Dataset from :func:`open_dataset`."""
     return json.loads(ds.attrs["job"])
 
 
-def summary_of(ds: "xarray.Dataset") -> Dict[str, Any]:  # noqa: F821
+def summary_of(ds: "xarray.Dataset") -> Dict[str, Any]:
     """The run's summary stored in a Dataset from :func:`open_dataset`."""
     return json.loads(ds.attrs["summary"])

@@ -141,7 +141,10 @@ def normalize_job(job: Mapping[str, Any], catalog: Catalog) -> Dict[str, Any]:
     for f in scene["fields"]:
         v = _get(job, f["pointer"])
         _set(out, f["pointer"], f["default"] if v is _MISSING else v)
-    given = lambda ptr: _get(job, ptr) is not _MISSING  # noqa: E731
+
+    def given(ptr: str) -> bool:
+        return _get(job, ptr) is not _MISSING
+
     if name == "earth_pressure" and "presets" in scene:
         preset = scene["presets"].get(out["params"]["preset"], {})
         for k in ("d50", "count"):

@@ -24,7 +24,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.collections import EllipseCollection  # noqa: E402
 
-import demd  # noqa: E402
+try:
+    import demd
+except ImportError:  # not installed: the package beside this folder
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    import demd
 
 ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
 ap.add_argument("--url", default=os.environ.get("DEMD_URL", "http://127.0.0.1:8080"))

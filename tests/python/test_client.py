@@ -124,6 +124,10 @@ def test_cancel_and_retry(client: demd.Client) -> None:
     while client.job(job["id"])["state"] != "running":
         assert time.monotonic() < deadline
         time.sleep(0.02)
+    t0 = time.monotonic()
+    with pytest.raises(TimeoutError):
+        client.wait(job["id"], timeout=0.5)
+    assert time.monotonic() - t0 < 5
     rec = client.cancel(job["id"])
     assert rec["state"] == "cancelled"
     with pytest.raises(demd.Conflict) as e:
@@ -236,3 +240,12 @@ def test_packings(client: demd.Client) -> None:
     with pytest.raises(demd.InvalidJob) as e:
         client.upload_packing("x,y\n1,2\n")
     assert e.value.type == "urn:demd:problem:invalid-packing"
+
+
+def test_normalising_here_gives_the_daemons_job(client: demd.Client, done: str) -> None:
+    cat = client.scenes()
+    assert demd.normalize_job(SMALL_EP, cat) == client.job(done)["job"]
+    for s in cat["scenes"]:
+        assert demd.normalize_job({"scene": s["name"]}, cat) == s["defaults"]
+    fast = demd.normalize_job({"scene": "earth_pressure", "numerics": {"preset": "fast"}}, cat)
+    assert fast["params"]["wall_velocity"] == cat["scenes"][0]["accuracy_presets"]["fast"]["wall_velocity"]
