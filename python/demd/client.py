@@ -32,6 +32,7 @@ if TYPE_CHECKING:
 JobRecord = Dict[str, Any]
 
 FIELD_NAMES = ("rotation", "void_ratio", "particles", "contacts", "vortices")
+PAGE_SIZE = 500  # jobs per request of Client.jobs (the daemon's largest page)
 
 
 @dataclass(frozen=True)
@@ -90,6 +91,20 @@ class Client:
 
     def _json(self, method: str, path: str, **kw: Any) -> Any:
         return self._request(method, path, **kw).json()
+
+    def request(self, method: str, path: str, **kw: Any) -> Any:
+        """Any route of the API (``path`` from ``/api/v1/...``; ``GET /api/v1/openapi.json``
+        lists them), for those this class has no method for: the parsed JSON of the answer,
+        its text when it is not JSON, None when it has no body. ``kw`` goes to
+        ``requests`` (``json=``, ``params=``, ``headers=``, ``data=``). Refusals raise their
+        ProblemError."""
+        res = self._request(method, path, **kw)
+        if not res.content:
+            return None
+        try:
+            return res.json()
+        except ValueError:
+            return res.text
 
     # ---- the daemon -------------------------------------------------------------------------
 
@@ -158,7 +173,7 @@ class Client:
         out: List[JobRecord] = []
         cursor: Optional[str] = None
         while True:
-            page = 500 if limit is None else max(1, min(500, limit - len(out)))
+            page = PAGE_SIZE if limit is None else max(1, min(PAGE_SIZE, limit - len(out)))
             params: Dict[str, Any] = {"limit": page}
             if state:
                 params["state"] = state

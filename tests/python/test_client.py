@@ -50,9 +50,21 @@ def test_submit_returns_the_normalised_job(client: demd.Client) -> None:
     with pytest.raises(demd.Conflict) as e:
         client.submit(SLOW, idempotency_key="py-1")
     assert e.value.type == "urn:demd:problem:idempotency-key-reused"
+    other = client.submit(TINY)  # (without the key: a second job)
     assert rec["id"] in [j["id"] for j in client.jobs()]
+    assert len(client.jobs(limit=1)) == 1
+    everything = [j["id"] for j in client.request("GET", "/api/v1/jobs", params={"limit": 500})["jobs"]]
+    saved, demd.client.PAGE_SIZE = demd.client.PAGE_SIZE, 1  # one job a page: the cursors followed
+    try:
+        assert [j["id"] for j in client.jobs()] == everything and len(everything) >= 2
+        assert [j["id"] for j in client.jobs(limit=2)] == everything[:2]
+    finally:
+        demd.client.PAGE_SIZE = saved
+    assert client.request("GET", "/api/v1/jobs", params={"limit": 1})["jobs"][0]["id"] == client.jobs(limit=1)[0]["id"]
+    assert client.request("GET", "/api/v1/metrics").startswith("# HELP")
     assert client.job(rec["id"])["id"] == rec["id"]
     client.wait(rec["id"], timeout=60, check=True)
+    client.wait(other["id"], timeout=60, check=True)
 
 
 def test_series_fields_and_result_file_agree(client: demd.Client, done: str, tmp_path: Path) -> None:
