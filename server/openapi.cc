@@ -21,10 +21,18 @@ json build() {
     for (auto& [method, op] : item.items()) {
       if (method == "parameters") continue;
       json& r = op["responses"];
-      if (!r.contains("401")) r["401"] = ref("Unauthorized");
-      if (!r.contains("421")) r["421"] = ref("Misdirected");
-      if (!r.contains("500")) r["500"] = ref("Internal");
-      if (method != "get" && !r.contains("403")) r["403"] = ref("Forbidden");
+      // the token check and the host and cross-site checks come before any route
+      // (Api::handle), the header's limits before the request reaches it (http_front.cc)
+      auto add = [&r, &ref](const char* code, const char* name) {
+        if (!r.contains(code)) r[code] = ref(name);
+      };
+      add("401", "Unauthorized");
+      add("408", "RequestTimeout");
+      add("421", "Misdirected");
+      add("431", "HeadersTooLarge");
+      add("500", "Internal");
+      if (method != "get") add("403", "Forbidden");
+      if (method == "post") add("411", "LengthRequired");
     }
   }
   return doc;

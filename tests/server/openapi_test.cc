@@ -15,6 +15,11 @@
 // does not know fails the test rather than passing unchecked).
 #include <gtest/gtest.h>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -570,8 +575,49 @@ TEST(OpenApi, ContractWalk) {
   }
 }
 
-TEST(OpenApi, TokenAndHostRefusalsAreDescribed) {
-  // the responses openapi.cc adds to every operation are what the daemon answers
+namespace {
+
+// The answer to one request sent as raw bytes (requests an HTTP client library would not send).
+struct RawAnswer {
+  int status = 0;
+  std::string content_type, body;
+};
+
+RawAnswer raw_request(int port, const std::string& bytes) {
+  RawAnswer out;
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) return out;
+  timeval tv{10, 0};
+  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(static_cast<uint16_t>(port));
+  inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
+  std::string in;
+  if (connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 &&
+      send(fd, bytes.data(), bytes.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(bytes.size())) {
+    char buf[4096];
+    for (ssize_t n; (n = recv(fd, buf, sizeof buf, 0)) > 0;) in.append(buf, static_cast<std::size_t>(n));
+  }
+  close(fd);
+  const auto head_end = in.find("\r\n\r\n");
+  if (in.rfind("HTTP/1.1 ", 0) != 0 || head_end == std::string::npos) return out;
+  out.status = std::atoi(in.c_str() + 9);
+  out.body = in.substr(head_end + 4);
+  const std::string head = lower(in.substr(0, head_end));
+  const auto ct = head.find("\r\ncontent-type: ");
+  if (ct != std::string::npos) {
+    const auto from = ct + 16;
+    out.content_type = head.substr(from, head.find("\r\n", from) - from);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(OpenApi, RefusalsBeforeTheRoutesAreDescribed) {
+  // what the token, host and cross-site checks (Api::handle) and the HTTP front (its header
+  // limits) answer, on any route, is what the document says every operation may answer
   TestDaemon t(nullptr, [](server::DaemonOptions& o) { o.token = "sesame"; });
   Walk w;
   httplib::Client bare("127.0.0.1", t.d->port());
@@ -583,4 +629,23 @@ TEST(OpenApi, TokenAndHostRefusalsAreDescribed) {
   ASSERT_TRUE(res2);
   EXPECT_EQ(res2->status, 403);
   w.answer("post /api/v1/jobs", res2->status, res2->get_header_value("Content-Type"), res2->body, "cross-site");
+  const std::string auth = "Authorization: Bearer sesame\r\n";
+  struct Case {
+    const char* op;
+    std::string request;
+    int status;
+  };
+  const std::vector<Case> cases = {
+      {"post /api/v1/jobs", "POST /api/v1/jobs HTTP/1.1\r\nHost: 127.0.0.1\r\n" + auth +
+                                "Content-Type: application/json\r\n\r\n", 411},
+      {"get /api/v1/health", "GET /api/v1/health HTTP/1.1\r\nHost: 127.0.0.1\r\n" + auth +
+                                 "X-Long: " + std::string(9000, 'a') + "\r\n\r\n", 431},
+      {"get /api/v1/health", "GET /api/v1/health HTTP/1.1\r\nHost: rebound.example\r\n" + auth +
+                                 "Connection: close\r\n\r\n", 421},
+  };
+  for (const Case& c : cases) {
+    const RawAnswer a = raw_request(t.d->port(), c.request);
+    EXPECT_EQ(a.status, c.status) << a.body;
+    w.answer(c.op, a.status, a.content_type, a.body, "raw " + std::to_string(c.status));
+  }
 }
