@@ -28,6 +28,7 @@
 #include <string>
 #include <vector>
 
+#include "server/client.h"
 #include "server/http_api.h"
 #include "server/openapi.h"
 #include "tests/server/test_daemon.h"
@@ -176,16 +177,16 @@ class SchemaChecker {
         }
       } else if (k == "oneOf" || k == "anyOf") {
         int matched = 0;
-        std::vector<std::string> why;
+        std::vector<std::string> closest;  // the problems of the branch that came closest
         for (const json& sub : x) {
           std::vector<std::string> e;
           run(v, sub, at, e, depth + 1);
           if (e.empty()) ++matched;
-          else why.push_back(e.front());
+          else if (closest.empty() || e.size() < closest.size()) closest = e;
         }
         if (k == "oneOf" ? matched != 1 : matched == 0) {
-          out.push_back(at + ": matches " + std::to_string(matched) + " of the " + k + " (" +
-                        (why.empty() ? "" : why.front()) + ")");
+          out.push_back(at + ": matches " + std::to_string(matched) + " of the " + k +
+                        (closest.empty() ? "" : " (closest: " + closest.front() + ")"));
         }
       } else if (k == "allOf") {
         for (const json& sub : x) run(v, sub, at, out, depth + 1);
@@ -419,39 +420,16 @@ struct Walk {
     }
   }
 
-  // {"id", "event", "data": parsed} of each message of an event stream's text.
+  // {"id", "event", "data": parsed} of each message of an event stream's text, as the CLI's
+  // parser (server/client.h) reads them
   static std::vector<json> sse_messages(const std::string& text) {
     std::vector<json> out;
-    json cur = json::object();
-    std::string data;
-    bool has_data = false;
-    std::size_t start = 0;
-    while (start < text.size()) {
-      std::size_t nl = text.find('\n', start);
-      if (nl == std::string::npos) break;
-      std::string line = text.substr(start, nl - start);
-      start = nl + 1;
-      if (line.empty()) {
-        if (has_data) {
-          cur["data"] = json::parse(data, nullptr, false);
-          out.push_back(cur);
-        }
-        cur = json::object();
-        data.clear();
-        has_data = false;
-        continue;
-      }
-      if (line[0] == ':') continue;
-      const auto colon = line.find(':');
-      std::string field = line.substr(0, colon), value = colon == std::string::npos ? "" : line.substr(colon + 1);
-      if (!value.empty() && value[0] == ' ') value.erase(0, 1);
-      if (field == "data") {
-        data += (has_data ? "\n" : "") + value;
-        has_data = true;
-      } else if (field == "id" || field == "event") {
-        cur[field] = value;
-      }
-    }
+    server::SseParser parser([&out](const server::SseParser::Message& m) {
+      json msg = {{"event", m.event}, {"data", json::parse(m.data, nullptr, false)}};
+      if (!m.id.empty()) msg["id"] = m.id;
+      out.push_back(std::move(msg));
+    });
+    parser.feed(text.data(), text.size());
     return out;
   }
 };
