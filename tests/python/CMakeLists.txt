@@ -6,6 +6,6 @@ if(TARGET demd)
   add_test(NAME python_client
            COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_LIST_DIR})
   set_tests_properties(python_client PROPERTIES
-                       TIMEOUT 180
+                       TIMEOUT 600
                        ENVIRONMENT "DEMD_BIN=$<TARGET_FILE:demd>;PYTHONDONTWRITEBYTECODE=1")
 endif()

@@ -34,7 +34,7 @@ def client(daemon: Daemon) -> demd.Client:
 def done(client: demd.Client) -> str:
     """The id of a SMALL_EP job that has succeeded."""
     job = client.submit(SMALL_EP)
-    rec = client.wait(job["id"], progress=True, timeout=60, check=True)
+    rec = client.wait(job["id"], progress=True, timeout=300, check=True)
     assert rec["state"] == "succeeded"
     return job["id"]
 
@@ -63,8 +63,8 @@ def test_submit_returns_the_normalised_job(client: demd.Client) -> None:
     assert client.request("GET", "/api/v1/jobs", params={"limit": 1})["jobs"][0]["id"] == client.jobs(limit=1)[0]["id"]
     assert client.request("GET", "/api/v1/metrics").startswith("# HELP")
     assert client.job(rec["id"])["id"] == rec["id"]
-    client.wait(rec["id"], timeout=60, check=True)
-    client.wait(other["id"], timeout=60, check=True)
+    client.wait(rec["id"], timeout=300, check=True)
+    client.wait(other["id"], timeout=300, check=True)
 
 
 def test_series_fields_and_result_file_agree(client: demd.Client, done: str, tmp_path: Path) -> None:

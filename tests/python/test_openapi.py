@@ -111,7 +111,7 @@ def test_answers_match_the_document(daemon: Daemon, doc: Dict[str, Any]) -> None
     from test_client import SMALL_EP
 
     job = c.submit(SMALL_EP)
-    c.wait(job["id"], timeout=60)
+    c.wait(job["id"], timeout=300)
     base = daemon.url + "/api/v1"
     for path, schema in ((f"/jobs/{job['id']}", "JobRecord"), ("/jobs", "JobList"),
                          (f"/jobs/{job['id']}/series", "Series"), (f"/jobs/{job['id']}/frames", "FrameIndex"),

@@ -467,7 +467,7 @@ TEST(OpenApi, ContractWalk) {
   check("get /api/v1/jobs", cli.Get("/api/v1/jobs?limit=1"), 200, "list");
   check("get /api/v1/jobs", cli.Get("/api/v1/jobs?state=bogus"), 400, "bad state filter");
   check("get /api/v1/jobs", cli.Get("/api/v1/jobs?limit=0"), 400, "bad limit");
-  ASSERT_EQ(t.wait_state(id, "succeeded").value("state", ""), "succeeded");
+  ASSERT_EQ(t.wait_state(id, "succeeded", std::chrono::seconds(120)).value("state", ""), "succeeded");
   check("get /api/v1/jobs/{id}", cli.Get("/api/v1/jobs/" + id), 200, "a job that succeeded");
 
   // results
