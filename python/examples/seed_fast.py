@@ -52,7 +52,9 @@ try:
 except demd.JobFailed as e:
     sys.exit(f"the job did not succeed: {e}")
 s = rec["summary"]
-print(f"K_max {s['K_max']:.3f} at u/h {s['u_over_h_at_K_max']:.4f}; residual K {s['K_residual']:.3f}; "
+params, numerics = rec["job"]["params"], rec["job"]["numerics"]
+residual = "none (the push ended before u/h = 0.10)" if s.get("K_residual") is None else f"{s['K_residual']:.3f}"
+print(f"K_max {s['K_max']:.3f} at u/h {s['u_over_h_at_K_max']:.4f}; residual K {residual}; "
       f"e0 {s['e0']:.3f}; {s['particles']} grains, {s['steps']} steps in {s['wall_s']:.1f} s")
 
 # %% K against u/h, from the series as a pandas DataFrame
@@ -67,7 +69,8 @@ ax.plot(df["u_over_h"], df["K"].rolling(n, center=True).mean(), lw=1.8, color="C
 ax.plot([s["u_over_h_at_K_max"]], [s["K_max"]], "o", color="C3", label=f"K_max = {s['K_max']:.2f}")
 ax.set_xlabel("wall displacement u/h [-]")
 ax.set_ylabel("earth pressure coefficient K [-]")
-ax.set_title(f"passive earth pressure, d50 = 5 mm, preset fast (job {job_id})", fontsize=9)
+ax.set_title(f"{params['mode']} earth pressure, d50 = {params['d50'] * 1000:g} mm, preset {numerics['preset']} "
+             f"(job {job_id})", fontsize=9)
 ax.grid(alpha=0.3)
 ax.legend(fontsize=8)
 fig.tight_layout()

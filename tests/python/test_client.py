@@ -4,6 +4,8 @@ wait, results as arrays, the event stream resumed after a cut connection, cancel
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -11,7 +13,7 @@ import numpy as np
 import pytest
 
 import demd
-from conftest import CuttingProxy, Daemon
+from conftest import ROOT, CuttingProxy, Daemon
 
 # tiny jobs on one thread: a box_settle of 60 grains that ends in a fraction of a second; an
 # earth_pressure of 150 grains pushed to u/h = 0.05 (about 1 s here) with three frames and their
@@ -261,3 +263,13 @@ def test_normalising_here_gives_the_daemons_job(client: demd.Client, done: str) 
         assert demd.normalize_job({"scene": s["name"]}, cat) == s["defaults"]
     fast = demd.normalize_job({"scene": "earth_pressure", "numerics": {"preset": "fast"}}, cat)
     assert fast["params"]["wall_velocity"] == cat["scenes"][0]["accuracy_presets"]["fast"]["wall_velocity"]
+
+
+def test_the_worked_example_plots_a_job(daemon: Daemon, done: str, tmp_path: Path) -> None:
+    # python/examples/seed_fast.py --job: the plotting half of the example, on the small job
+    r = subprocess.run([sys.executable, str(ROOT / "python" / "examples" / "seed_fast.py"), "--url", daemon.url,
+                        "--job", done, "--out", str(tmp_path)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert r.stdout.startswith("K_max ")
+    for name in ("seed_fast_K_vs_u_over_h.png", "seed_fast_rotation_last_frame.png"):
+        assert (tmp_path / name).stat().st_size > 10000
