@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <sstream>
 #include <string>
@@ -20,6 +21,63 @@ bool has_error(const std::vector<FieldError>& errs, const std::string& pointer) 
   for (auto& e : errs)
     if (e.pointer == pointer) return true;
   return false;
+}
+
+TEST(JobSchema, JsonSchemaStatesEveryFieldOfTheCatalog) {
+  // job_json_schema() and the catalog come from the same table: each scene's branch has each
+  // field at its pointer with the catalog's type, default, choices and bounds, and no other
+  const json schema = job_json_schema();
+  const json cat = scenes_catalog();
+  ASSERT_EQ(schema["oneOf"].size(), cat["scenes"].size());
+  EXPECT_EQ(cat["schema"], schema);
+  for (std::size_t k = 0; k < cat["scenes"].size(); ++k) {
+    const json& sc = cat["scenes"][k];
+    const json& branch = schema["oneOf"][k];
+    EXPECT_EQ(branch["properties"]["scene"]["const"], sc["name"]);
+    std::size_t leaves = 0;
+    for (const json& f : sc["fields"]) {
+      const std::string ptr = f["pointer"];
+      std::string path;  // /params/d50 -> /properties/params/properties/d50
+      for (std::size_t from = 1, to; from <= ptr.size(); from = to + 1) {
+        to = ptr.find('/', from);
+        if (to == std::string::npos) to = ptr.size();
+        path += "/properties/" + ptr.substr(from, to - from);
+      }
+      ASSERT_TRUE(branch.contains(json::json_pointer(path))) << sc["name"] << " " << ptr;
+      const json& p = branch.at(json::json_pointer(path));
+      ++leaves;
+      EXPECT_EQ(p["default"], f["default"]) << ptr;
+      EXPECT_EQ(p["x-unit"], f["unit"]) << ptr;
+      EXPECT_NE(p["description"].get<std::string>().find(f["range"].get<std::string>()), std::string::npos) << ptr;
+      if (f.contains("enum")) {
+        EXPECT_EQ(p["enum"], f["enum"]) << ptr;
+      }
+      if (f.contains("minimum")) {
+        const json& b = f["type"] == "array" ? p["items"] : p;
+        EXPECT_EQ(b[f["exclusive_minimum"].get<bool>() ? "exclusiveMinimum" : "minimum"], f["minimum"]) << ptr;
+        if (f.contains("maximum")) {
+          EXPECT_EQ(b[f["exclusive_maximum"].get<bool>() ? "exclusiveMaximum" : "maximum"], f["maximum"]) << ptr;
+        }
+      }
+      EXPECT_EQ(p["type"], f["type"] == "array" ? json("array") : f["type"]) << ptr;
+    }
+    // no member the table lacks: count the schema's leaves (objects without "properties")
+    std::size_t schema_leaves = 0;
+    std::function<void(const json&)> walk = [&](const json& o) {
+      for (auto& [name, sub] : o["properties"].items()) {
+        if (name == "scene" && &o == &branch) continue;
+        if (sub.contains("properties")) {
+          EXPECT_EQ(sub["additionalProperties"], false) << name;
+          walk(sub);
+        } else {
+          ++schema_leaves;
+        }
+      }
+    };
+    walk(branch);
+    EXPECT_EQ(schema_leaves, leaves) << sc["name"];
+    EXPECT_EQ(branch["additionalProperties"], false);
+  }
 }
 
 TEST(JobSchema, DefaultJobIsValidAndHasThePapersValues) {
