@@ -450,7 +450,9 @@ class _ProgressBar:
     def update(self, ev: Event) -> None:
         d = ev.data
         if ev.event == "progress":
-            at = int(round(1000 * float(d.get("progress", 0))))
+            # "overall": the whole run's fraction ("progress" is the phase's)
+            frac = d.get("overall", d.get("progress"))
+            at = int(round(1000 * float(frac or 0)))
             if at > self._at:
                 self._bar.update(at - self._at)
                 self._at = at

@@ -42,3 +42,15 @@ def test_a_message_cut_by_a_dropped_connection_is_not_dispatched() -> None:
     p.reset()
     p.feed(b"\n\n")
     assert len(p.got) == n  # type: ignore[attr-defined]
+
+
+def test_the_progress_bar_follows_the_whole_run_not_the_phase() -> None:
+    from demd.client import _ProgressBar
+
+    bar = _ProgressBar("j")
+    for phase, progress, overall in (("settle", 0.9, 0.27), ("push", 0.1, 0.37), ("push", 0.5, 0.65)):
+        bar.update(demd.Event("progress", {"job_id": "j", "phase": phase, "progress": progress, "overall": overall}, "1"))
+    assert bar._bar.n == 650
+    bar.update(demd.Event("state", {"id": "j", "state": "succeeded"}, "2"))
+    assert bar._bar.n == 1000
+    bar.close()
