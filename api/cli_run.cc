@@ -72,8 +72,10 @@ void draw_bar(const json& p) {
   bar.resize(width, '.');
   std::fprintf(stderr, "\r[%s] %5.1f%% %-6s", bar.c_str(), 100 * frac, p.value("phase", "").c_str());
   if (p.contains("u_over_h")) std::fprintf(stderr, " u/h %.4f K %7.2f", p["u_over_h"].get<double>(), p["K"].get<double>());
-  std::fprintf(stderr, " contacts %lld eta %4.0fs ", static_cast<long long>(p.value("contacts", 0LL)),
-               p.value("eta_s", 0.0));
+  const double eta = p.value("eta_s", -1.0);
+  std::fprintf(stderr, " contacts %lld", static_cast<long long>(p.value("contacts", 0LL)));
+  if (eta >= 0) std::fprintf(stderr, " eta %4.0fs ", eta);
+  else std::fprintf(stderr, " eta    ?  ");
   std::fflush(stderr);
 }
 

@@ -43,8 +43,11 @@ struct RunOptions {
 };
 
 // Progress event, called from the running thread about every 0.25 s of wall time:
-//   {"phase": "settle"|"push"|"run", "progress": 0..1, "step": N, "time_s": simulated,
-//    "u_over_h": .., "K": .., "contacts": .., "eta_s": .., "particle_steps_per_s": ..}
+//   {"phase": "settle"|"push"|"run", "progress": 0..1 (the phase's), "overall": 0..1 (the
+//    job's, every phase by its share), "step": N, "time_s": simulated, "u_over_h": .., "K": ..,
+//    "contacts": .., "eta_s": seconds left (-1 while not known), "particle_steps_per_s": ..}
+//   A job that reuses a settled packing starts with one event of the settling phase at 1 that
+//   carries "settled_packing" (prepared_cache.h).
 // Frame event, after each frame is written: {"frame": N, "u_over_h": .., "fields": [names]}
 struct RunCallbacks {
   std::function<void(const nlohmann::json&)> on_progress;

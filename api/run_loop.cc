@@ -42,12 +42,21 @@ void RunLoop::progress(double frac, bool force) {
             {"step", total_steps_}, {"time_s", fin(s.time)},
             {"contacts", s.contacts}, {"elapsed_s", fin(el)}};
   driver_->add_progress(p);
-  // ETA from the overall fraction: the phases before this one count in full
+  // the overall fraction: the phases before this one count in full
   double overall = 0;
   for (std::size_t j = 0; j < k; ++j) overall += phases[j].share;
-  overall += phases[k].share * frac;
+  overall += phases[k].share * std::min(1.0, std::max(0.0, frac));
   p["overall"] = fin(overall);
-  p["eta_s"] = overall > 1e-3 ? fin(el * (1 - overall) / overall) : 0.0;
+  // ETA from the rate of this attempt's progress since its phase began here: a phase skipped
+  // (a reused packing) or done in an earlier attempt (a resumed run) took none of this
+  // attempt's time; -1 (unknown) until the phase has moved 0.1% of the job
+  if (progress_phase_from_ != phase_from_) {
+    progress_phase_from_ = phase_from_;
+    overall_from_ = overall;
+    el_from_ = el;
+  }
+  const double moved = overall - overall_from_;
+  p["eta_s"] = moved > 1e-3 ? fin((el - el_from_) * (1 - overall) / moved) : -1.0;
   p["particle_steps_per_s"] = el > 0 ? fin(total_steps_ * double(driver_->model().size()) / el) : 0.0;
   cb_.on_progress(p);
 }

@@ -100,6 +100,9 @@ class RunLoop {
   double output_s_ = 0;
   double background_s_ = 0;  // the output thread's time in earlier attempts [s]
   double phase_from_ = -1;   // elapsed() when the running phase began [s]; -1: none runs
+  // the ETA's reference: the phase start it was taken at, the overall fraction and elapsed()
+  // [s] there
+  double progress_phase_from_ = -2, overall_from_ = 0, el_from_ = 0;
   RunClock::time_point t0_ = RunClock::now(), last_progress_{}, last_ckpt_ = RunClock::now();
   PreparedKey key_;            // the preparation's key (empty id: no cache for this run)
   nlohmann::json prepared_;    // the summary's settled_packing block

@@ -107,6 +107,18 @@ class EarthPressureDriver : public SceneDriver {
   // unbalanced-force ratio ub
   void adapt_speed(double ub);
   std::string rebuild_trimmed();
+  // Settling's progress [0, 1]: the deposition (stage 0) fills 70% and the equilibrium at 1 g
+  // (stage 1, with a trimmed body's second settling) the rest; within a stage, the further of
+  // the time against its cap and the unbalanced-force ratio ub against its target crit, on a
+  // log scale from 1 (a ratio of 1 is a body in free fall) to crit; never backwards.
+  double settle_progress(double time_frac, double ub, double crit) {
+    double f_ub = 0;
+    if (ub <= crit) f_ub = 1;
+    else if (ub < 1 && crit > 0 && crit < 1) f_ub = std::log(ub) / std::log(crit);
+    const double g = std::min(1.0, std::max(time_frac, f_ub));
+    settle_frac_ = std::max(settle_frac_, settle_stage_ == 0 ? 0.7 * g : 0.7 + 0.3 * g);
+    return settle_frac_;
+  }
   // K = 2 E_h / (gamma h^2 d50): E_h the horizontal force on the wall of a layer d50 deep
   double K() const {
     return 2.0 * std::abs(S_.state.wall_fx[S_.wall]) / (gamma_ * S_.h * S_.h * S_.layer_depth);
@@ -134,6 +146,7 @@ class EarthPressureDriver : public SceneDriver {
   dem::Rect region_;                  // the contact-count region [m]
   json settle_info_ = json::object();
   int settle_stage_ = 0;              // 0 deposition under increased gravity, 1 at 1 g
+  double settle_frac_ = 0;            // settling's progress so far (settle_progress)
   bool trimmed_ = false;
   int64_t removed_ = 0;               // grains removed above h
   std::vector<double> trim_x_, trim_y_, trim_z_, trim_r_;  // grains kept by the trim [m]
@@ -242,7 +255,7 @@ std::string EarthPressureDriver::settle(RunLoop& loop) {
     for (double f : s.wall_pairs.fn) wc += f > 0;
     const double z = 2.0 * double(s.contacts + wc) / std::max<std::size_t>(1, S_.free_grains.size());
     const bool eq = s.time > 0.05 && ub < crit && z >= 3.0;
-    loop.progress(s.time / tmax);
+    loop.progress(settle_progress(s.time / tmax, ub, crit));
     loop.checkpoint();
     if (settle_stage_ == 0 && (eq || s.time >= tmax)) {
       settle_stage_ = 1;  // deposited: now find the equilibrium under the real gravity

@@ -136,7 +136,9 @@ bool g_bar_drawn = false;  // a progress bar is on the current stderr line
 
 void progress_bar(const json& p) {
   g_bar_drawn = true;
-  double frac = p.value("progress", 0.0);
+  // the job's overall fraction (every phase), as the console shows it; the phase's own as a
+  // fallback for an event without it
+  double frac = p.value("overall", p.value("progress", 0.0));
   if (frac < 0) frac = 0;
   if (frac > 1) frac = 1;
   const int width = 30;
@@ -144,7 +146,7 @@ void progress_bar(const json& p) {
   std::string bar(static_cast<size_t>(fill), '#');
   bar.resize(width, ' ');
   std::string eta = "";
-  if (p.contains("eta_s") && p["eta_s"].is_number()) {
+  if (p.contains("eta_s") && p["eta_s"].is_number() && p["eta_s"].get<double>() >= 0) {
     char b[32];
     std::snprintf(b, sizeof b, " eta %.0fs", p["eta_s"].get<double>());
     eta = b;

@@ -19,7 +19,7 @@ export function elapsedOf(j) {
 }
 
 export function etaOf(j) {
-  if (j.state !== 'running' || j.eta_s == null) return null;
+  if (j.state !== 'running' || j.eta_s == null || j.eta_s < 0) return null;  // < 0: not known yet
   const since = (performance.now() - (received.get(j.id) || performance.now())) / 1000;
   return Math.max(0, j.eta_s - since);
 }

@@ -6,7 +6,7 @@ import { GrainView } from './grains.js';
 import { HeatMap } from './heatmap.js';
 import { FrameLoader } from './frame_loader.js';
 import { cancelJob, elapsedOf, etaOf, retryJob } from './job_list.js';
-import { TERMINAL, fetchJob, frameEntries, histories, jobs, progressOf } from './store.js';
+import { TERMINAL, fetchJob, frameEntries, histories, jobs, missing, progressOf } from './store.js';
 import { $, downloadWithToken, toast } from './ui.js';
 
 export class JobView {
@@ -66,6 +66,10 @@ export class JobView {
   open(id) {
     if (this.id === id) { this.render(); return; }
     this.id = id;
+    // a job opens at its top (its title, bar and charts), whatever the page showed before
+    window.scrollTo(0, 0);
+    $('#detail').scrollTop = 0;
+    this.clearHeader();
     this.series = null;
     this.latestFrame = -1;
     this.shownFrame = -1;
@@ -83,10 +87,56 @@ export class JobView {
     this.render();
   }
 
+  // The header as for a job not known yet: no state, no actions, no downloads, empty charts;
+  // nothing of the job shown before stays on screen.
+  clearHeader() {
+    const id = this.id;
+    $('#view-title').textContent = `Job ${id}`;
+    const st = $('#view-state');
+    st.textContent = '';
+    st.className = 'state';
+    delete $('#job-view').dataset.state;
+    $('#view-fill').style.width = '0%';
+    $('#view-bar').setAttribute('aria-valuenow', '0');
+    $('#view-pct').textContent = '';
+    $('#view-cancel').hidden = true;
+    $('#view-retry').hidden = true;
+    for (const sel of ['#dl-h5', '#dl-xdmf']) {
+      const a = $(sel);
+      a.removeAttribute('href');
+      a.classList.add('disabled');
+      a.setAttribute('aria-disabled', 'true');
+      a.tabIndex = -1;
+    }
+    $('#view-meta').replaceChildren();
+    $('#view-error').hidden = true;
+    $('#frame-label').textContent = '';
+    for (const c of [this.chartK, this.chartC, this.chartX]) c.setData([], [], 0, { message: 'loading…' });
+  }
+
+  // The daemon has no job of this id (404): said so, in place of the job's views.
+  showMissing(id) {
+    $('#view-title').textContent = `No job ${id}`;
+    const st = $('#view-state');
+    st.textContent = 'not found';
+    st.className = 'state state-missing';
+    $('#job-view').dataset.state = 'missing';
+    this.grains.p = null;
+    this.grains.message = 'no such job';
+    this.grains.request();
+    this.heatW.setGrid(null, 'no such job');
+    this.heatE.setGrid(null, 'no such job');
+    for (const c of [this.chartK, this.chartC, this.chartX]) c.setData([], [], 0, { message: 'no such job' });
+    $('#series-note').textContent = '';
+  }
+
   afterOpen(id) {
     if (this.id !== id) return;
     const j = jobs.get(id);
-    if (!j) { $('#view-title').textContent = `No job ${id}`; return; }
+    if (!j) {
+      if (missing.has(id)) this.showMissing(id);
+      return;
+    }
     if (TERMINAL.has(j.state)) this.loadSeries();
     this.loadFrame('latest');
     this.drawCharts();

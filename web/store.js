@@ -11,12 +11,27 @@ export const histories = new Map();     // id -> live series from progress event
 export const frameEntries = new Map();  // id -> Map(frame -> index entry from frame events)
 
 export const stats = { transport: 'connecting', events: 0, progressEvents: 0, polls: 0, listRenders: 0 };
-window.demdConsole = { stats, jobs, histories };
+window.demdConsole = { stats, jobs, histories };  // for the browser tests (upsert is added below)
+
+// How far a record has come: its attempt, then its state within the attempt (a job goes queued
+// -> running -> an end within one attempt; a retry or a restart starts the next attempt).
+const STATE_RANK = { queued: 0, running: 1, succeeded: 2, failed: 2, cancelled: 2 };
+function isOlder(rec, old) {
+  if (!old || rec.state == null) return false;
+  const ra = rec.attempts ?? old.attempts ?? 1, oa = old.attempts ?? 1;
+  if (ra !== oa) return ra < oa;
+  return (STATE_RANK[rec.state] ?? 0) < (STATE_RANK[old.state] ?? 0);
+}
 
 export function upsert(rec) {
   if (!rec || !rec.id) return null;
   const old = jobs.get(rec.id);
+  // a copy older than what is known (a submit response that arrives after the job's `running`
+  // event) never overwrites the newer state, nor its start time
+  if (isOlder(rec, old)) return old;
   const merged = old ? { ...old, ...rec } : { ...rec };
+  if (old && old.started_at && !rec.started_at && (rec.attempts ?? old.attempts) === old.attempts &&
+      merged.state !== 'queued') merged.started_at = old.started_at;
   // `overall` comes only with progress events: a record without it has a newer `progress`
   if (!('overall' in rec) && 'progress' in rec) delete merged.overall;
   // A running job's bar never moves backwards (settling may restart, e.g. after trimming
@@ -61,8 +76,19 @@ export function scheduleRender() {
 }
 
 const pendingFetch = new Set();
+export const missing = new Set();       // ids the daemon answered 404 for
+// Fetches one job's record; resolves to false when the daemon has no such job (404).
 export async function fetchJob(id) {
-  if (pendingFetch.has(id)) return;
+  if (pendingFetch.has(id)) return true;
   pendingFetch.add(id);
-  try { upsert(await getJSON(`/jobs/${id}`)); scheduleRender(); } catch { /* gone */ } finally { pendingFetch.delete(id); }
+  try {
+    upsert(await getJSON(`/jobs/${id}`));
+    missing.delete(id);
+    scheduleRender();
+    return true;
+  } catch (e) {
+    if (e.status === 404) { missing.add(id); return false; }
+    return true;  // another failure (the daemon down): the job may well exist
+  } finally { pendingFetch.delete(id); }
 }
+window.demdConsole.upsert = upsert;

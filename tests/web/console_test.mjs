@@ -179,6 +179,10 @@ await check('submit a small earth-pressure job through the form; its bar reaches
   await page.click('#submit-job');
   await page.waitForURL(/#\/job\/[0-9a-f]+/);
   quickId = page.url().split('/').pop();
+  // the job opens at its top: its title and bar on screen, not the form's scroll position
+  await page.waitForSelector('#view-title');
+  const top = await page.evaluate(() => ({ y: window.scrollY, t: document.querySelector('#view-title').getBoundingClientRect().top }));
+  assert(top.y === 0 && top.t >= 0 && top.t < 300, `the job view opened scrolled: scrollY ${top.y}, title at ${top.t} px`);
   const bar = `li.job[data-id="${quickId}"] .bar`;
   await page.waitForSelector(bar);
   const seen = new Set();
@@ -440,6 +444,54 @@ await check('with a token, the downloads send it and save as result.h5 and resul
   } finally {
     td.kill('SIGTERM');
   }
+});
+
+await check('a stale copy of a job never overwrites its newer state or start time', async () => {
+  const r = await page.evaluate(() => {
+    const u = window.demdConsole.upsert;
+    u({ id: 'stale0000000000', state: 'running', attempts: 1, started_at: '2026-01-01T00:00:00.000Z' });
+    // the submit response (queued, no start time) arriving after the running event
+    u({ id: 'stale0000000000', state: 'queued', attempts: 1, started_at: null });
+    const a = { ...window.demdConsole.jobs.get('stale0000000000') };
+    // a retry (a new attempt) does start afresh
+    u({ id: 'stale0000000000', state: 'queued', attempts: 2, started_at: null });
+    const b = { ...window.demdConsole.jobs.get('stale0000000000') };
+    window.demdConsole.jobs.delete('stale0000000000');
+    return { a, b };
+  });
+  assert(r.a.state === 'running' && r.a.started_at, `the stale queued copy won: ${JSON.stringify(r.a)}`);
+  assert(r.b.state === 'queued' && r.b.attempts === 2 && !r.b.started_at, `a new attempt was refused: ${JSON.stringify(r.b)}`);
+});
+
+await check('a job id that does not exist says so, and nothing of the job before stays on screen', async () => {
+  await page.goto(`${base}/#/job/${quickId}`);
+  await page.waitForSelector('#view-state.state-succeeded');
+  await page.waitForFunction(() => /grains/.test(document.querySelector('#grain-info').textContent));
+  await page.goto(`${base}/#/job/deadbeefdeadbeef`);
+  await page.waitForSelector('#view-state.state-missing', { timeout: 10_000 });
+  assert((await page.textContent('#view-title')).includes('No job deadbeefdeadbeef'), 'the title names the missing id');
+  assert(!(await page.isVisible('#view-cancel')) && !(await page.isVisible('#view-retry')), 'no cancel or retry for a missing job');
+  for (const sel of ['#dl-h5', '#dl-xdmf']) {
+    assert(await page.getAttribute(sel, 'aria-disabled') === 'true', `${sel} looks active`);
+    assert(await page.getAttribute(sel, 'href') === null, `${sel} still links the previous job`);
+  }
+  assert((await page.textContent('#view-meta')).trim() === '', 'the previous job\'s fields stay');
+  assert(await page.evaluate(() => window.demdConsole.view.grains.message) === 'no such job', 'the grain view does not say so');
+  assert(!(await page.textContent('#grain-info')).includes('grains'), 'the previous job\'s grains stay');
+});
+
+await check('a job that reuses a settled packing says from which job', async () => {
+  const job = (v) => ({ scene: 'earth_pressure', params: { count: 150, d50: 0.01, length: 0.15, height: 0.1, wall_velocity: v, u_over_h_end: 0.005, settle_max_time: 1.0 }, output: { frames_at: [], frame_every: 0 }, numerics: { threads: 1 } });
+  const a = await api('POST', '/jobs', job(0.2));
+  assert(a.status === 201, `submit ${a.status}`);
+  for (let i = 0; (await api('GET', `/jobs/${a.data.id}`)).data.state !== 'succeeded'; i++) {
+    assert(i < 300, 'the first job did not finish');
+    await page.waitForTimeout(100);
+  }
+  const b = await api('POST', '/jobs', job(0.1));
+  await page.goto(`${base}/#/job/${b.data.id}`);
+  await page.waitForSelector('#view-state.state-succeeded', { timeout: 30_000 });
+  await page.waitForFunction((id) => document.querySelector('#view-meta').textContent.includes(`reused from job ${id}`), a.data.id, { timeout: 10_000 });
 });
 
 await check('no uncaught errors in the page', async () => {
