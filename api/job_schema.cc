@@ -60,6 +60,11 @@ std::vector<Field> common_fields() {
        "start from the settled packing of an earlier job with the same generation and settling "
        "parameters when the cache holds one (the results are bitwise those of settling again; "
        "docs/physics.md, \"Settled packings are reused\")", {}},
+      {"/numerics/rolling_law", Type::kEnum, "incremental", 0, 0, false, false, "-",
+       "form of the contact moment law: incremental (paper eqs. 5-6: M <- M - K_r dtheta, capped "
+       "irreversibly), elastic (M = -K_r theta, no cap: YADE to November 2010) or total "
+       "(M = -K_r theta capped, not irreversible: YADE's total form); docs/physics.md",
+       {"incremental", "elastic", "total"}},
       {"/numerics/max_overlap_ratio", Type::kNumber, 0.5, 0, 1, true, false, "-",
        "stability guard: largest overlap / radius before the run is stopped", {}},
       {"/output/frames_at", Type::kNumberArray, json::array({0.02, 0.045, 0.06, 0.09, 0.15}), 0, 10,

@@ -14,6 +14,10 @@ dem::Numerics numerics_from(const nlohmann::json& n) {
   num.twisting = n["twisting"].get<bool>();
   num.rolling_limit_radius = n["rolling_limit_radius"] == "min" ? dem::RollingLimitRadius::kMin
                                                                 : dem::RollingLimitRadius::kMean;
+  const std::string law = n["rolling_law"].get<std::string>();
+  num.rolling_law = law == "elastic" ? dem::RollingLaw::kElastic
+                  : law == "total"   ? dem::RollingLaw::kTotal
+                                     : dem::RollingLaw::kIncremental;
   num.max_overlap_ratio = n["max_overlap_ratio"].get<double>();
   return num;
 }

@@ -18,11 +18,32 @@
 // avoidGranularRatcheting default); torques of the tangential force use the contact point at the
 // middle of the overlap, branch lengths Ra - U/2 and Rb - U/2 (YADE's ScGeom contact point).
 // Stiffnesses (eqs. 3 and 5): K_n = E_c 2RaRb/(Ra+Rb), K_s = v_c K_n, K_r = beta K_s Ra Rb.
+// The contact moment has three forms (RollingLaw, a template parameter of the kernels: the step
+// is compiled for each, docs/physics.md "Rolling-law variants"); the default is eqs. 5-6.
 #pragma once
 #include <algorithm>
 #include <cmath>
 
 namespace dem {
+
+// The form of the contact moment law, M on b, with theta the bending part of the relative
+// rotation of b with respect to a since the contact formed (in the layer: the integral of
+// (wb - wa) dt) and M_max = eta R_m |F_n| the cap of eq. 6:
+//   kIncremental  M <- clamp(R(M) - K_r dtheta, M_max)      eqs. 5-6 of the paper; YADE's
+//                 Law2_ScGeom6D_CohFrictPhys_CohesionMoment with useIncrementalForm (January
+//                 2011 on): the cap is irreversible, a moment that slid stays at the cap's
+//                 level until the rotation reverses.
+//   kElastic      M = -K_r theta, never capped               the moment law of YADE's
+//                 CohesiveFrictionalContactLaw up to November 2010 (no plastic limit).
+//   kTotal        M = clamp(-K_r theta, M_max)                YADE's total form with the cap
+//                 (December 2010 - January 2011, and useIncrementalForm = false since): capped
+//                 but not irreversible, M returns to zero when theta does; the history holds
+//                 the uncapped -K_r theta, which the cap is applied to at each step.
+// kElastic and kTotal store the same history, -K_r theta (K_r is constant over a contact's
+// life); in 3D theta is accumulated as the stored moment is, carried into the current tangent
+// plane by R() (YADE's total form took it from the orientations since contact: the same in the
+// layer, where rotations commute).
+enum class RollingLaw { kIncremental, kElastic, kTotal };
 
 struct LawParams {
   double E_c, nu_c, tan_mu, beta, eta;
@@ -43,7 +64,7 @@ inline double rolling_radius(const LawParams& p, double ra, double rb) {
 // Outputs the force on b (fx, fy) and the torques about z on a and b.
 // `kn` is the normal stiffness K_n = E_c 2RaRb/(Ra+Rb) of eq. 3, precomputed by the caller
 // (PairList::kn; E_c R for a wall).
-template <bool kRolling>
+template <bool kRolling, RollingLaw kLaw = RollingLaw::kIncremental>
 inline double planar_contact_kn(const LawParams& p, double tan_mu, double kn, double nx, double ny,
                                 double U, double ra, double rb, double dvx, double dvy, double wa,
                                 double wb, double dt, double& ft, double& mz, double& fx,
@@ -67,9 +88,18 @@ inline double planar_contact_kn(const LawParams& p, double tan_mu, double kn, do
     const double kr = p.beta * ks * ra * rb;                 // eq. 5
     mz -= kr * (wb - wa) * dt;                               // bending = whole z rotation
     const double mcap = p.eta * rolling_radius(p, ra, rb) * fn;  // eq. 6
-    mz = std::min(std::max(mz, -mcap), mcap);
-    tb += mz;
-    ta -= mz;
+    if constexpr (kLaw == RollingLaw::kIncremental) {
+      mz = std::min(std::max(mz, -mcap), mcap);              // the stored moment is capped
+      tb += mz;
+      ta -= mz;
+    } else if constexpr (kLaw == RollingLaw::kElastic) {
+      tb += mz;                                              // -K_r theta, no cap
+      ta -= mz;
+    } else {
+      const double m = std::min(std::max(mz, -mcap), mcap);  // the applied moment is capped,
+      tb += m;                                               // the stored -K_r theta is not
+      ta -= m;
+    }
   }
   return fn;
 }
@@ -80,14 +110,14 @@ inline double normal_stiffness(double E_c, double ra, double rb) {
 }
 
 // The same with K_n computed here from the radii (eq. 3).
-template <bool kRolling>
+template <bool kRolling, RollingLaw kLaw = RollingLaw::kIncremental>
 inline double planar_contact(const LawParams& p, double tan_mu, double nx, double ny, double U,
                              double ra, double rb, double dvx, double dvy, double wa, double wb,
                              double dt, double& ft, double& mz, double& fx, double& fy,
                              double& ta, double& tb) {
   const double kn = normal_stiffness(p.E_c, ra, rb);
-  return planar_contact_kn<kRolling>(p, tan_mu, kn, nx, ny, U, ra, rb, dvx, dvy, wa, wb, dt, ft,
-                                     mz, fx, fy, ta, tb);
+  return planar_contact_kn<kRolling, kLaw>(p, tan_mu, kn, nx, ny, U, ra, rb, dvx, dvy, wa, wb, dt,
+                                           ft, mz, fx, fy, ta, tb);
 }
 
 #if defined(__GNUC__)
@@ -153,7 +183,8 @@ struct SpatialForces {
 // in the loop would keep the compiler from vectorising it). Without kRolling the moments of
 // the history are left as they are. Always inlined: GCC would otherwise call it from the
 // vectorised loop one lane at a time.
-template <bool kRolling, bool kTwisting, class Branch>
+template <bool kRolling, bool kTwisting, class Branch,
+          RollingLaw kLaw = RollingLaw::kIncremental>
 DEMD_ALWAYS_INLINE double spatial_contact(const LawParams& p, double tan_mu, double kn,
                                           const Vec3& n, double U, double ra, double rb,
                                           const Vec3& dv, const Vec3& wa, const Vec3& wb,
@@ -197,14 +228,30 @@ DEMD_ALWAYS_INLINE double spatial_contact(const LawParams& p, double tan_mu, dou
     h.mb = h.mb - kr * (th - tw * n);                             // bending part (eq. 5)
     const double mcap = p.eta * rolling_radius(p, ra, rb) * fn;  // eq. 6
     const double mn2 = dot(h.mb, h.mb);
-    Branch::when(mn2 > mcap * mcap, h.mb, [&](Vec3& v) { v = v * (mcap / std::sqrt(mn2)); });
-    out.tb = out.tb + h.mb;
-    out.ta = out.ta - h.mb;
+    auto cap_moment = [&](Vec3& v) { v = v * (mcap / std::sqrt(mn2)); };
+    if constexpr (kLaw == RollingLaw::kIncremental) {
+      Branch::when(mn2 > mcap * mcap, h.mb, cap_moment);  // the stored moment is capped
+      out.tb = out.tb + h.mb;
+      out.ta = out.ta - h.mb;
+    } else {
+      Vec3 m = h.mb;  // kElastic: -K_r theta as it is; kTotal: capped, the stored one not
+      if constexpr (kLaw == RollingLaw::kTotal) Branch::when(mn2 > mcap * mcap, m, cap_moment);
+      out.tb = out.tb + m;
+      out.ta = out.ta - m;
+    }
     if (kTwisting) {
       const double t = h.mtw - kr * tw;
-      h.mtw = t > mcap ? mcap : (t < -mcap ? -mcap : t);
-      out.tb = out.tb + h.mtw * n;
-      out.ta = out.ta - h.mtw * n;
+      const double tc = t > mcap ? mcap : (t < -mcap ? -mcap : t);
+      double ma;  // the applied twisting moment; the stored one as the bending one
+      if constexpr (kLaw == RollingLaw::kIncremental) {
+        h.mtw = tc;
+        ma = tc;
+      } else {
+        h.mtw = t;
+        ma = kLaw == RollingLaw::kTotal ? tc : t;
+      }
+      out.tb = out.tb + ma * n;
+      out.ta = out.ta - ma * n;
     }
   }
   h.np = n;

@@ -73,8 +73,8 @@ void wall_contact(const StepViews& v, uint32_t k, uint32_t i, Vec3& f, Vec3& t, 
   const double dt = v.prm.dt;
   if constexpr (kPlanar) {
     double bx, by, ta, tb;
-    W.fn[k] = planar_contact_kn<V::kRolling>(lp, tmu, lp.E_c * ra, -wl.normal[0], -wl.normal[1],
-                                             U, ra, ra, W.vx[w] - g.vx[i], W.vy[w] - g.vy[i],
+    W.fn[k] = planar_contact_kn<V::kRolling, V::kLaw>(lp, tmu, lp.E_c * ra, -wl.normal[0],
+                                             -wl.normal[1], U, ra, ra, W.vx[w] - g.vx[i], W.vy[w] - g.vy[i],
                                              g.wz[i], 0.0, dt, W.fs_x[k], W.m_z[k], bx, by, ta, tb);
     W.f_x[k] = -bx; W.f_y[k] = -by;
     f.x -= bx; f.y -= by; t.z += ta;
@@ -82,7 +82,7 @@ void wall_contact(const StepViews& v, uint32_t k, uint32_t i, Vec3& f, Vec3& t, 
     SpatialHistory h{{W.fs_x[k], W.fs_y[k], W.fs_z[k]}, {W.m_x[k], W.m_y[k], W.m_z[k]}, W.m_tw[k],
                      {W.n_x[k], W.n_y[k], W.n_z[k]}};
     SpatialForces o;
-    W.fn[k] = spatial_contact_branches<V::kRolling>(
+    W.fn[k] = spatial_contact_branches<V::kRolling, V::kLaw>(
         lp, tmu, normal_stiffness(lp.E_c, ra, ra), {-wl.normal[0], -wl.normal[1], -wl.normal[2]},
         U, ra, ra, {W.vx[w] - g.vx[i], W.vy[w] - g.vy[i], W.vz[w] - g.vz[i]},
         {g.wx[i], g.wy[i], g.wz[i]}, {0.0, 0.0, 0.0}, dt, h, o);

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "core/contact_law.h"
+
 namespace dem {
 
 // Degrees of freedom a particle may have blocked (bit set = blocked, as YADE's blockedDOFs).
@@ -70,6 +72,9 @@ struct Numerics {
   double mass_scaling = 1;
   int threads = 1;               // worker threads for this simulation (>= 1)
   RollingLimitRadius rolling_limit_radius = RollingLimitRadius::kMean;
+  // form of the contact moment law (core/contact_law.h): incremental with an irreversible cap
+  // (eqs. 5-6, the default), elastic without a cap, or total (capped, reversible)
+  RollingLaw rolling_law = RollingLaw::kIncremental;
   bool rolling = true;           // contact moments (eqs. 5-6); false = pure spheres
   bool twisting = false;         // twisting moment about the normal (off in the paper)
   int guard_interval = 100;      // steps between stability-guard scans (stability.h)

@@ -80,7 +80,7 @@ struct SpatialBlock {
 // zero force and torques: eq. 1's "no tension" and the loss of its history. Stores fn, the force
 // on j (f_x, f_y) and the torques about z on i and j (ti_z, tj_z); returns whether the pair
 // touches, and its overlap ratio U / min(Ra, Rb) in `ratio`.
-template <bool kRolling, bool kMinRadius_>
+template <bool kRolling, bool kMinRadius_, RollingLaw kLaw = RollingLaw::kIncremental>
 struct PlanarPassPair {
   using Block = PairBlock;
   static constexpr bool kMinRadius = kMinRadius_;
@@ -98,9 +98,9 @@ struct PlanarPassPair {
     const double ft0 = p.fs_x[k], mz0 = p.m_z[k];
     double t = c ? ft0 : 0.0, mm = c ? mz0 : 0.0;
     double fxk, fyk, ta, tb;
-    p.fn[k] = planar_contact_kn<kRolling>(lp, lp.tan_mu, p.kn[k], dx * inv, dy * inv, U, ra, rb,
-                                          blk.dvx[q], blk.dvy[q], blk.wa[q], blk.wb[q], dt, t,
-                                          mm, fxk, fyk, ta, tb);
+    p.fn[k] = planar_contact_kn<kRolling, kLaw>(lp, lp.tan_mu, p.kn[k], dx * inv, dy * inv, U, ra,
+                                                rb, blk.dvx[q], blk.dvy[q], blk.wa[q], blk.wb[q],
+                                                dt, t, mm, fxk, fyk, ta, tb);
     // a pair apart stores exact zeros (the clamp to [-0, 0] may leave -0.0), so that its history
     // is byte for byte that of the per-pair loop
     p.fs_x[k] = c ? t : 0.0;
@@ -117,7 +117,8 @@ struct PlanarPassPair {
 // The pair k (q of its block) of the 3D step's vectorised pass, as PlanarPassPair: the general
 // law (spatial_contact with Selects). Stores fn, the force on j, the torques on i and j, and the
 // history as the per-pair loop leaves it, to the bit.
-template <bool kRolling, bool kMinRadius_, bool kTwisting>
+template <bool kRolling, bool kMinRadius_, bool kTwisting,
+          RollingLaw kLaw = RollingLaw::kIncremental>
 struct SpatialPassPair {
   using Block = SpatialBlock;
   static constexpr bool kMinRadius = kMinRadius_;
@@ -143,7 +144,7 @@ struct SpatialPassPair {
     h.mtw = kTwisting && c ? mtw0 : 0.0;
     h.np = {c ? np0.x : 0.0, c ? np0.y : 0.0, c ? np0.z : 0.0};
     SpatialForces o;
-    const double fnk = spatial_contact<kRolling, kTwisting, Selects>(
+    const double fnk = spatial_contact<kRolling, kTwisting, Selects, kLaw>(
         lp, lp.tan_mu, p.kn[k], {dx * inv, dy * inv, dz * inv}, U, ra, rb,
         {blk.dvx[q], blk.dvy[q], blk.dvz[q]}, {blk.wax[q], blk.way[q], blk.waz[q]},
         {blk.wbx[q], blk.wby[q], blk.wbz[q]}, dt, h, o);
@@ -199,35 +200,38 @@ void vectorised_pair_pass(const StepParams prm, const GrainArrays g, const PairA
 }
 
 // The vectorised pass of the step's variant for the pairs [k0, k1), for the law's switches
-// (eq. 6's radius, twisting) known only at run time.
+// (eq. 6's radius, twisting) known only at run time; the moment law's form is the variant's.
 template <class V>
 void pair_pass(const StepViews& v, std::size_t k0, std::size_t k1, StepSums& sums) {
   constexpr bool kR = V::kRolling;
+  constexpr RollingLaw kL = V::kLaw;
   const LawParams& lp = v.prm.law;
   if constexpr (V::kPlanar) {
-    auto pass = lp.rolling_min_radius ? &vectorised_pair_pass<PlanarPassPair<kR, true>>
-                                      : &vectorised_pair_pass<PlanarPassPair<kR, false>>;
+    auto pass = lp.rolling_min_radius ? &vectorised_pair_pass<PlanarPassPair<kR, true, kL>>
+                                      : &vectorised_pair_pass<PlanarPassPair<kR, false, kL>>;
     pass(v.prm, v.g, v.p, k0, k1, sums);
   } else {
     auto pass = lp.rolling_min_radius
-                    ? (lp.twisting ? &vectorised_pair_pass<SpatialPassPair<kR, true, true>>
-                                   : &vectorised_pair_pass<SpatialPassPair<kR, true, false>>)
-                    : (lp.twisting ? &vectorised_pair_pass<SpatialPassPair<kR, false, true>>
-                                   : &vectorised_pair_pass<SpatialPassPair<kR, false, false>>);
+                    ? (lp.twisting ? &vectorised_pair_pass<SpatialPassPair<kR, true, true, kL>>
+                                   : &vectorised_pair_pass<SpatialPassPair<kR, true, false, kL>>)
+                    : (lp.twisting ? &vectorised_pair_pass<SpatialPassPair<kR, false, true, kL>>
+                                   : &vectorised_pair_pass<SpatialPassPair<kR, false, false, kL>>);
     pass(v.prm, v.g, v.p, k0, k1, sums);
   }
 }
 
 // The general law with branches (the per-pair loops and the 3D wall contacts), with the
 // twisting moment as the model chose it.
-template <bool kRolling>
+template <bool kRolling, RollingLaw kLaw = RollingLaw::kIncremental>
 inline double spatial_contact_branches(const LawParams& lp, double tan_mu, double kn,
                                        const Vec3& n, double U, double ra, double rb,
                                        const Vec3& dv, const Vec3& wa, const Vec3& wb, double dt,
                                        SpatialHistory& h, SpatialForces& o) {
   if (kRolling && lp.twisting)
-    return spatial_contact<kRolling, true, Branches>(lp, tan_mu, kn, n, U, ra, rb, dv, wa, wb, dt, h, o);
-  return spatial_contact<kRolling, false, Branches>(lp, tan_mu, kn, n, U, ra, rb, dv, wa, wb, dt, h, o);
+    return spatial_contact<kRolling, true, Branches, kLaw>(lp, tan_mu, kn, n, U, ra, rb, dv, wa,
+                                                           wb, dt, h, o);
+  return spatial_contact<kRolling, false, Branches, kLaw>(lp, tan_mu, kn, n, U, ra, rb, dv, wa,
+                                                          wb, dt, h, o);
 }
 
 // The per-pair loop's law for pair k (a = i, b = j): the history updated and the force on b
@@ -264,16 +268,16 @@ bool pair_contact(const StepViews& v, std::size_t k, SpatialForces& o, StepSums&
   ++sums.contacts;
   const double dt = v.prm.dt;
   if constexpr (V::kPlanar) {
-    p.fn[k] = planar_contact_kn<V::kRolling>(lp, lp.tan_mu, p.kn[k], dx * inv, dy * inv, U, ra, rb,
-                                             g.vx[b] - g.vx[a], g.vy[b] - g.vy[a], g.wz[a],
-                                             g.wz[b], dt, p.fs_x[k], p.m_z[k], o.f.x, o.f.y,
-                                             o.ta.z, o.tb.z);
+    p.fn[k] = planar_contact_kn<V::kRolling, V::kLaw>(
+        lp, lp.tan_mu, p.kn[k], dx * inv, dy * inv, U, ra, rb, g.vx[b] - g.vx[a],
+        g.vy[b] - g.vy[a], g.wz[a], g.wz[b], dt, p.fs_x[k], p.m_z[k], o.f.x, o.f.y, o.ta.z,
+        o.tb.z);
     p.f_x[k] = o.f.x; p.f_y[k] = o.f.y;
     if (kStore) { p.ti_z[k] = o.ta.z; p.tj_z[k] = o.tb.z; }
   } else {
     SpatialHistory h{{p.fs_x[k], p.fs_y[k], p.fs_z[k]}, {p.m_x[k], p.m_y[k], p.m_z[k]}, p.m_tw[k],
                      {p.n_x[k], p.n_y[k], p.n_z[k]}};
-    p.fn[k] = spatial_contact_branches<V::kRolling>(
+    p.fn[k] = spatial_contact_branches<V::kRolling, V::kLaw>(
         lp, lp.tan_mu, p.kn[k], {dx * inv, dy * inv, dz * inv}, U, ra, rb,
         {g.vx[b] - g.vx[a], g.vy[b] - g.vy[a], g.vz[b] - g.vz[a]}, {g.wx[a], g.wy[a], g.wz[a]},
         {g.wx[b], g.wy[b], g.wz[b]}, dt, h, o);

@@ -266,6 +266,25 @@ void steps_impl(const Model& m, State& s, int64_t n, const StepHook* before_step
 
 using StepFn = void (*)(const Model&, State&, int64_t, const StepHook*);
 
+// The step of a variant, with the vectorised passes or the per-pair loops.
+template <bool P, bool R, bool D, RollingLaw L>
+StepFn variant_step(bool vec) {
+  return vec ? &steps_impl<StepVariant<P, R, D, true, L>> : &steps_impl<StepVariant<P, R, D, false, L>>;
+}
+
+// With rolling resistance, the moment law's form is part of the variant (a template parameter,
+// no branch per contact); its name is added to the variant's (the default's adds none).
+template <bool P, bool D>
+StepFn rolling_step(bool vec, RollingLaw law, const char** suffix) {
+  switch (law) {
+    case RollingLaw::kElastic: *suffix = "+elastic_moment"; return variant_step<P, true, D, RollingLaw::kElastic>(vec);
+    case RollingLaw::kTotal: *suffix = "+total_moment"; return variant_step<P, true, D, RollingLaw::kTotal>(vec);
+    case RollingLaw::kIncremental: break;
+  }
+  *suffix = "";
+  return variant_step<P, true, D, RollingLaw::kIncremental>(vec);
+}
+
 // The step for the model's features; *name its variant, *vector_loops whether it runs the
 // vectorised passes.
 StepFn select(const Model& m, const char** name, bool* vector_loops = nullptr) {
@@ -273,11 +292,20 @@ StepFn select(const Model& m, const char** name, bool* vector_loops = nullptr) {
   const bool rolling = m.numerics.rolling;
   const bool damping = m.numerics.damping > 0;
   const bool vec = kVectorLoops && !g_scalar_loops;
+  const RollingLaw law = m.numerics.rolling_law;
   if (vector_loops) *vector_loops = vec;
+  static thread_local std::string named;  // the name with the moment law's form
+  const char* suffix = "";
 #define DEM_SEL(P, R, D, NAME)                                                   \
   if (planar == P && rolling == R && damping == D) {                             \
-    if (name) *name = NAME;                                                      \
-    return vec ? &steps_impl<StepVariant<P, R, D, true>> : &steps_impl<StepVariant<P, R, D, false>>; \
+    StepFn f;                                                                    \
+    if constexpr (R) f = rolling_step<P, D>(vec, law, &suffix);                  \
+    else f = variant_step<P, R, D, RollingLaw::kIncremental>(vec);               \
+    if (name) {                                                                  \
+      named = std::string(NAME) + suffix;                                        \
+      *name = named.c_str();                                                     \
+    }                                                                            \
+    return f;                                                                    \
   }
   DEM_SEL(true, true, true, "planar+rolling+damping")
   DEM_SEL(true, true, false, "planar+rolling")

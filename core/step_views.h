@@ -74,11 +74,14 @@ struct WallArrays : ContactArrays {
 };
 
 // The features a step is compiled for: the layer (planar) or 3D, rolling resistance (eqs. 5-6),
-// damping (eq. 7), and the vectorised branch-free loops (kVec) or the per-pair loops.
-template <bool kPlanar_, bool kRolling_, bool kDamping_, bool kVec_>
+// damping (eq. 7), the vectorised branch-free loops (kVec) or the per-pair loops, and the form
+// of the contact moment law (RollingLaw, core/contact_law.h; only read with kRolling).
+template <bool kPlanar_, bool kRolling_, bool kDamping_, bool kVec_,
+          RollingLaw kLaw_ = RollingLaw::kIncremental>
 struct StepVariant {
   static constexpr bool kPlanar = kPlanar_, kRolling = kRolling_, kDamping = kDamping_,
                         kVec = kVec_;
+  static constexpr RollingLaw kLaw = kLaw_;
 };
 
 // What a stage needs besides the arrays: the law's constants and the step's numbers.

@@ -92,10 +92,11 @@ TEST(ContactLaw, SignsOfNormalAndTangentialForce) {
   EXPECT_DOUBLE_EQ(fx, 1e7 * 0.01 * 1e-4);
 }
 
-TEST(ContactLaw, SpatialKernelBranchesAndSelectsAgreeToTheBit) {
-  // the one 3D law, taken through its two branch policies (the per-pair loops and the wall
-  // contacts use Branches, the vectorised pass Selects), on random contacts that stick or slide,
-  // roll or reach the rolling cap, twist, start from zero history or carry one
+// The one 3D law of moment form L, taken through its two branch policies (the per-pair loops and
+// the wall contacts use Branches, the vectorised pass Selects), on random contacts that stick or
+// slide, roll or reach the rolling cap, twist, start from zero history or carry one.
+template <RollingLaw L>
+void branches_and_selects_agree() {
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> u(-1, 1);
   auto unit = [&] {
@@ -130,8 +131,8 @@ TEST(ContactLaw, SpatialKernelBranchesAndSelectsAgreeToTheBit) {
       const double kn = normal_stiffness(p.E_c, ra, rb);
       SpatialHistory hb = h0, hs = h0;
       SpatialForces ob, os;
-      const double fb = spatial_contact<true, true, Branches>(p, p.tan_mu, kn, n, U, ra, rb, dv, wa, wb, dt, hb, ob);
-      const double fs = spatial_contact<true, true, Selects>(p, p.tan_mu, kn, n, U, ra, rb, dv, wa, wb, dt, hs, os);
+      const double fb = spatial_contact<true, true, Branches, L>(p, p.tan_mu, kn, n, U, ra, rb, dv, wa, wb, dt, hb, ob);
+      const double fs = spatial_contact<true, true, Selects, L>(p, p.tan_mu, kn, n, U, ra, rb, dv, wa, wb, dt, hs, os);
       ASSERT_EQ(std::memcmp(&fb, &fs, sizeof(double)), 0) << k;
       ASSERT_TRUE(same(hb.fs, hs.fs) && same(hb.mb, hs.mb) && same(hb.np, hs.np)) << k;
       ASSERT_EQ(std::memcmp(&hb.mtw, &hs.mtw, sizeof(double)), 0) << k;
@@ -144,6 +145,12 @@ TEST(ContactLaw, SpatialKernelBranchesAndSelectsAgreeToTheBit) {
     EXPECT_GT(rolling_capped, 100);
     EXPECT_GT(fresh, 100);
   }
+}
+
+TEST(ContactLaw, SpatialKernelBranchesAndSelectsAgreeToTheBit) {
+  branches_and_selects_agree<RollingLaw::kIncremental>();
+  branches_and_selects_agree<RollingLaw::kElastic>();
+  branches_and_selects_agree<RollingLaw::kTotal>();
 }
 
 TEST(Coulomb, TangentialPushSaturatesAtFnTanMu) {
@@ -251,6 +258,114 @@ TEST(Rolling, MomentGrowsAsKrThetaAndSaturates) {
     }
     EXPECT_TRUE(saturated);
     set_force_general_kernel(false);
+  }
+}
+
+// Two grains of radius R stacked along y with a fixed overlap, turned against each other without
+// slip (a at -w/2, b at +w/2 about z: the relative velocity at the contact is zero, so the
+// tangential force stays zero and the torque on b is the contact moment alone): the relative
+// rotation theta = int (wb - wa) dt goes from 0 to 3 theta_c (theta_c = M_max / K_r, the
+// rotation at the cap of eq. 6), back to 0 and on to -1.5 theta_c. The moment on b, M (the
+// torque s.tz[b]; a gets -M), against the closed form of each law (core/contact_law.h):
+//   elastic      M = -K_r theta: it grows without bound (3 M_max at the turn);
+//   total        M = clamp(-K_r theta, M_max): back to zero where theta is;
+//   incremental  dM = -K_r dtheta, clamped at each step: -M_max at the turn, then it unloads
+//                elastically by 2 M_max to +M_max and stays there: +M_max with theta back at 0.
+// Through every loop of the step: the layer's and the general kernel, vectorised and per pair.
+// Tolerance 1e-9 M_max (the rounding of the 17,000 summed increments is about 1e-12 of it).
+TEST(Rolling, MomentLawVariantsUnderAnImposedRelativeRotation) {
+  const double R = 0.01, U0 = 1e-5, w = 0.1, dt = 1e-5, E = 1e7;
+  const double kn = E * R, kr = 0.7 * 0.3 * kn * R * R, mcap = 0.4 * R * kn * U0;
+  const double theta_c = mcap / kr;
+  const int n_turn = static_cast<int>(std::ceil(3 * theta_c / (w * dt)));
+  const int n_back = n_turn, n_on = n_turn / 2;
+  for (RollingLaw law : {RollingLaw::kIncremental, RollingLaw::kElastic, RollingLaw::kTotal}) {
+    for (bool general : {false, true}) {
+      for (bool scalar : {false, true}) {
+        Model m = empty_model(E, 30, true);
+        m.numerics.rolling_law = law;
+        add_sphere(m, R, kDofAll);
+        add_sphere(m, R, kDofAll & ~kDofX);  // not fixed, so the pair is in the list
+        ASSERT_EQ(finalize_model(m), "");
+        set_force_general_kernel(general);
+        set_scalar_loops(scalar);
+        const std::string what = step_variant(m) + (scalar ? " per pair" : "") +
+                                 " law " + std::to_string(static_cast<int>(law));
+        State s;
+        init_state(m, s);
+        s.y[1] = 2 * R - U0;
+        s.dt = dt;
+        double theta = 0, m_inc = 0, worst = 0, m_turn = 0, m_back = 0, m_end = 0;
+        for (int k = 1; k <= n_turn + n_back + n_on; ++k) {
+          const double sign = k <= n_turn ? 1.0 : -1.0;
+          s.wz[0] = -0.5 * sign * w;
+          s.wz[1] = 0.5 * sign * w;
+          step(m, s);
+          theta += sign * w * dt;
+          m_inc = std::min(std::max(m_inc - kr * sign * w * dt, -mcap), mcap);
+          const double expect = law == RollingLaw::kElastic ? -kr * theta
+                              : law == RollingLaw::kTotal   ? std::min(std::max(-kr * theta, -mcap), mcap)
+                                                            : m_inc;
+          ASSERT_EQ(s.contacts, 1) << what;
+          worst = std::max(worst, std::abs(s.tz[1] - expect));
+          EXPECT_EQ(s.tz[0], -s.tz[1]) << what << " step " << k;
+          if (k == n_turn) m_turn = s.tz[1];
+          if (k == n_turn + n_back) m_back = s.tz[1];
+          if (k == n_turn + n_back + n_on) m_end = s.tz[1];
+        }
+        set_force_general_kernel(false);
+        set_scalar_loops(false);
+        EXPECT_LT(worst, 1e-9 * mcap) << what;
+        EXPECT_EQ(s.x[1], 0.0) << what << ": no tangential force, b does not move";
+        if (law == RollingLaw::kElastic) {
+          EXPECT_NEAR(m_turn / mcap, -3, 0.01) << what;
+          EXPECT_NEAR(m_back / mcap, 0, 1e-9) << what;
+          EXPECT_NEAR(m_end / mcap, 1.5, 0.01) << what;
+        } else if (law == RollingLaw::kTotal) {
+          EXPECT_NEAR(m_turn / mcap, -1, 1e-9) << what;
+          EXPECT_NEAR(m_back / mcap, 0, 1e-9) << what;
+          EXPECT_NEAR(m_end / mcap, 1, 1e-9) << what;
+        } else {
+          EXPECT_NEAR(m_turn / mcap, -1, 1e-9) << what;
+          EXPECT_NEAR(m_back / mcap, 1, 1e-9) << what;
+          EXPECT_NEAR(m_end / mcap, 1, 1e-9) << what;
+        }
+      }
+    }
+  }
+}
+
+// The moment law of a grain-wall contact is the variant's too (the wall acts as a grain of the
+// same radius, wb = 0): a grain spun on a frictionless wall with a fixed overlap, one way to
+// 2 theta_c and back to 0; frictionless, so the torque on the grain is the moment alone: zero
+// again with the elastic and the total law, the reversed cap with the incremental one.
+TEST(Rolling, WallContactsFollowTheMomentLaw) {
+  const double R = 0.01, U0 = 1e-5, w = 0.1, dt = 1e-5, E = 1e7;
+  const double kn = E * R, kr = 0.7 * 0.3 * kn * R * R, mcap = 0.4 * R * kn * U0;
+  const int n = static_cast<int>(std::ceil(2 * (mcap / kr) / (w * dt)));
+  for (RollingLaw law : {RollingLaw::kIncremental, RollingLaw::kElastic, RollingLaw::kTotal}) {
+    for (bool general : {false, true}) {
+      Model m = empty_model(E, 0, true);
+      m.numerics.rolling_law = law;
+      add_sphere(m, R, kDofAll);
+      m.walls.push_back(plane(0, 0, 0, 0, 1, 0, 0));
+      ASSERT_EQ(finalize_model(m), "");
+      set_force_general_kernel(general);
+      State s;
+      init_state(m, s);
+      s.y[0] = R - U0;
+      s.dt = dt;
+      for (int k = 0; k < 2 * n; ++k) {
+        s.wz[0] = k < n ? w : -w;
+        step(m, s);
+      }
+      set_force_general_kernel(false);
+      // the grain's relative rotation against the wall is back to 0 (within one step's turn)
+      const double m_end = s.tz[0];
+      const double turn = kr * w * dt;
+      if (law == RollingLaw::kIncremental) EXPECT_NEAR(m_end, mcap, turn) << general;  // the cap, reversed
+      else EXPECT_NEAR(m_end, 0, turn) << general;
+    }
   }
 }
 

@@ -234,12 +234,15 @@ TEST(Specialisation, VectorLoopsMatchScalarLoopsToTheBit) {
     State s0;
     ASSERT_NO_FATAL_FAILURE(dense_box(m0, s0, planar ? 300 : 250, planar));
     // variants: 0 rolling, 1 none, 2 rolling and twisting, 3 rolling with the smaller radius in
-    // eq. 6 and no damping, 4 twisting with the smaller radius
-    for (int variant = 0; variant < 5; ++variant) {
+    // eq. 6 and no damping, 4 twisting with the smaller radius, 5 the elastic moment law with
+    // twisting, 6 the total moment law with twisting
+    for (int variant = 0; variant < 7; ++variant) {
       for (int threads : {1, 2}) {
         Model m = m0;
         m.numerics.rolling = variant != 1;
-        m.numerics.twisting = variant == 2 || variant == 4;
+        m.numerics.twisting = variant == 2 || variant >= 4;
+        if (variant == 5) m.numerics.rolling_law = RollingLaw::kElastic;
+        if (variant == 6) m.numerics.rolling_law = RollingLaw::kTotal;
         m.numerics.damping = variant == 3 ? 0.0 : 0.2;
         m.numerics.threads = threads;
         const bool min_radius = variant == 3 || variant == 4;
