@@ -12,6 +12,7 @@
 #include "core/analysis_chains.h"
 #include "core/analysis_shear.h"
 #include "core/analysis_vortex.h"
+#include "core/analysis_zones.h"
 #include "core/scene_earth_pressure.h"
 
 namespace api {
@@ -49,6 +50,30 @@ json shear_json(const dem::ShearZones& z, double d50) {
                       {"score_deg", fin(z.curved.score)}}},
           {"radial", {{"found", z.radial.found},
                       {"inclination_to_vertical_deg", fin(z.radial.inclination_to_vertical_deg)}}}};
+}
+
+// The zones found wherever they form (core/analysis_zones.h), highest significance first.
+json zones_json(const dem::RidgeZones& rz, double d50) {
+  json zs = json::array();
+  for (const dem::RidgeZone& z : rz.zones) {
+    json pts = json::array();
+    for (std::size_t k = 0; k < z.x.size(); ++k) pts.push_back({fin(z.x[k]), fin(z.y[k])});
+    zs.push_back({{"sign", z.sign},
+                  {"start", {fin(z.start_x), fin(z.start_y)}},
+                  {"end", {fin(z.end_x), fin(z.end_y)}},
+                  {"length_m", fin(z.length)},
+                  {"inclination_deg", fin(z.inclination_deg)},
+                  {"chord_inclination_deg", fin(z.chord_inclination_deg)},
+                  {"thickness_fwhm_m", fin(z.thickness_fwhm)},
+                  {"thickness_fwhm_d50", fin(z.thickness_fwhm / d50)},
+                  {"thickness_m", fin(z.thickness)},
+                  {"thickness_d50", fin(z.thickness / d50)},
+                  {"mean_deg", fin(z.mean_deg)},
+                  {"peak_deg", fin(z.peak_deg)},
+                  {"significance", fin(z.significance)},
+                  {"points", pts}});
+  }
+  return zs;
 }
 
 }  // namespace
@@ -102,6 +127,7 @@ Analysis analyse_frame(const dem::Frame& f, const dem::Rect& body, const FrameSe
   vp.bounds = body;
   vp.d50 = d50;
   dem::ShearZones z;
+  dem::RidgeZones rz;
   dem::ForceChains chains;
   dem::VortexField vf;
   // the analyses are independent of each other: on the job's threads (the engine's, idle while
@@ -110,6 +136,7 @@ Analysis analyse_frame(const dem::Frame& f, const dem::Rect& body, const FrameSe
                             [&] {
                               a.w = dem::rotation_grid(f, spec);
                               z = dem::find_shear_zones(a.w, sp);
+                              rz = dem::find_ridge_zones(a.w);
                             },
                             [&] {
                               // force chains (Peters et al. 2005) and contacts above the mean
@@ -125,6 +152,7 @@ Analysis analyse_frame(const dem::Frame& f, const dem::Rect& body, const FrameSe
   a.extras.grids.push_back(grid_field(a.e, "void_ratio", "-"));
   a.shear = shear_json(z, d50);
   a.shear["grains_in_shear"] = dem::count_in_shear(f, 5.0);
+  a.shear["zones"] = zones_json(rz, d50);
   a.extras.shear_json = a.shear.dump();
   a.extras.chain_id.assign(chains.chain_of.begin(), chains.chain_of.end());
   json vort = json::array();

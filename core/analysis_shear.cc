@@ -7,15 +7,6 @@
 #include <limits>
 
 namespace dem {
-namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = 180.0 / kPi;
-
-double node_abs(const Grid& g, int i, int j) {
-  if (i < 0 || j < 0 || i >= g.nx || j >= g.ny) return 0;
-  return g.count(i, j) > 0 ? std::fabs(g.at(i, j)) : 0.0;
-}
 
 double median_of(std::vector<double> v) {
   if (v.empty()) return 0;
@@ -24,6 +15,43 @@ double median_of(std::vector<double> v) {
   double med = v[m];
   if (v.size() % 2 == 0) med = 0.5 * (med + *std::max_element(v.begin(), v.begin() + m));
   return med;
+}
+
+double width_above(const std::vector<double>& P, double d0, double dd, double near, double level,
+                   double* peak_out) {
+  const int n = static_cast<int>(P.size());
+  int kp = -1;
+  for (int k = 0; k < n; ++k) {
+    const double d = d0 + k * dd;
+    if (std::fabs(d) > near || std::isnan(P[k])) continue;
+    if (kp < 0 || P[k] > P[kp]) kp = k;
+  }
+  if (kp < 0) return -1;
+  if (peak_out) *peak_out = P[kp];
+  if (!(P[kp] > level)) return -1;
+  auto edge = [&](int dir) {
+    int k = kp;
+    while (true) {
+      const int k2 = k + dir;
+      if (k2 < 0 || k2 >= n || std::isnan(P[k2])) return (k - kp) * dd;
+      if (P[k2] <= level) {
+        const double f = (P[k] - level) / (P[k] - P[k2]);
+        return (k - kp + dir * f) * dd;
+      }
+      k = k2;
+    }
+  };
+  return edge(+1) - edge(-1);
+}
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = 180.0 / kPi;
+
+double node_abs(const Grid& g, int i, int j) {
+  if (i < 0 || j < 0 || i >= g.nx || j >= g.ny) return 0;
+  return g.count(i, j) > 0 ? std::fabs(g.at(i, j)) : 0.0;
 }
 
 // Lengths derived from the grid and the parameters.
@@ -147,36 +175,6 @@ double peak_centroid(const std::vector<double>& f, int k) {
       swi += (f[i] - level) * i;
     }
   return sw > 0 ? swi / sw : k;
-}
-
-// Width of the part of profile P (offsets d0 + k dd) around its peak near 0 (|d| <= near) that
-// lies above `level`; crossings interpolated linearly; the profile's ends (or undefined values,
-// NaN) count as crossings. Returns -1 when the peak is not above the level.
-double width_above(const std::vector<double>& P, double d0, double dd, double near, double level,
-                   double* peak_out = nullptr) {
-  const int n = static_cast<int>(P.size());
-  int kp = -1;
-  for (int k = 0; k < n; ++k) {
-    const double d = d0 + k * dd;
-    if (std::fabs(d) > near || std::isnan(P[k])) continue;
-    if (kp < 0 || P[k] > P[kp]) kp = k;
-  }
-  if (kp < 0) return -1;
-  if (peak_out) *peak_out = P[kp];
-  if (!(P[kp] > level)) return -1;
-  auto edge = [&](int dir) {
-    int k = kp;
-    while (true) {
-      const int k2 = k + dir;
-      if (k2 < 0 || k2 >= n || std::isnan(P[k2])) return (k - kp) * dd;
-      if (P[k2] <= level) {
-        const double f = (P[k] - level) / (P[k] - P[k2]);
-        return (k - kp + dir * f) * dd;
-      }
-      k = k2;
-    }
-  };
-  return edge(+1) - edge(-1);
 }
 
 struct Thickness {

@@ -138,6 +138,16 @@ double sample_abs(const Grid& g, double x, double y);
 // around it lie in the grid and have counts > 0.
 bool sample_valid(const Grid& g, double x, double y, double& v);
 
+// Median of v (the mean of the two middle values for an even count); 0 for none.
+double median_of(std::vector<double> v);
+
+// Width of the part of profile P (offsets d0 + k dd [m]) around its peak near 0 (|d| <= near)
+// that lies above `level`; crossings interpolated linearly; the profile's ends (or undefined
+// values, NaN) count as crossings. -1 when the peak is not above the level; *peak_out (if given)
+// gets the peak.
+double width_above(const std::vector<double>& P, double d0, double dd, double near, double level,
+                   double* peak_out = nullptr);
+
 CurvedZone find_curved_zone(const Grid& omega_c, const ShearZoneParams& p);
 // The radial scan stops at `curved` when it was found (pass a default CurvedZone for none).
 RadialZone find_radial_zone(const Grid& omega_c, const ShearZoneParams& p,

@@ -99,6 +99,17 @@ TEST(JobRunner, TinyEarthPressureRunCompletesWithResultFile) {
   EXPECT_GT(s["contacts_start"].get<double>(), 100);
   EXPECT_GT(s["e0"].get<double>(), 0);
   EXPECT_TRUE(s["settle"]["reached_equilibrium"].get<bool>()) << s.dump();
+  // the last frame's zones wherever they form (core/analysis_zones.h): a list, each zone with
+  // its ends, inclination, thickness and mean rotation; the scans from the wall stay beside it
+  const json& sh = s["shear_final"];
+  ASSERT_TRUE(sh["zones"].is_array()) << sh.dump();
+  for (const json& z : sh["zones"]) {
+    for (const char* k : {"sign", "start", "end", "length_m", "inclination_deg", "thickness_fwhm_m",
+                          "thickness_m", "mean_deg", "significance", "points"})
+      EXPECT_TRUE(z.contains(k)) << k << " " << z.dump();
+    EXPECT_EQ(z["start"].size(), 2u);
+  }
+  EXPECT_TRUE(sh["curved"].contains("inclination_deg"));
   // where the wall time went: both phases took time, frames and series were timed as output,
   // and the parts fit in the total
   const json& tm = s["timing_s"];

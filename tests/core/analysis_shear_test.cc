@@ -1,6 +1,8 @@
-// analysis_shear_test.cc: shear-zone geometry recovered from synthetic omega^c fields (the
-// estimates on the real validation runs are printed by bench/shear_real_frames.cc).
+// analysis_shear_test.cc: shear-zone geometry recovered from synthetic omega^c fields, by the
+// scans from the wall (analysis_shear.h) and by the ridge finder (analysis_zones.h); the
+// estimates on the real validation runs are printed by bench/shear_real_frames.cc.
 #include "core/analysis_shear.h"
+#include "core/analysis_zones.h"
 
 #include <gtest/gtest.h>
 
@@ -248,6 +250,143 @@ TEST(AnalysisShear, CountInShear) {
   f.omega_deg = {0, 4.9, 5.1, -6, 70, -3};
   EXPECT_EQ(count_in_shear(f), 3);
   EXPECT_EQ(count_in_shear(f, 50), 1);
+}
+
+// ---- Zones wherever they form: ridges of the omega^c field (core/analysis_zones.h) ----
+
+// The zone of `zs` of sign sgn whose inclination is nearest `deg`; null if none.
+const RidgeZone* zone_near(const RidgeZones& zs, int sgn, double deg) {
+  const RidgeZone* best = nullptr;
+  for (const RidgeZone& z : zs.zones)
+    if (z.sign == sgn && (!best || std::fabs(z.inclination_deg - deg) < std::fabs(best->inclination_deg - deg)))
+      best = &z;
+  return best;
+}
+
+// The width at half height of the parabolic band (band()) of peak A whose part above 5 deg is t.
+double band_fwhm(double t, double A) { return t / std::sqrt(1 - 5.0 / A) / std::sqrt(2.0); }
+
+// A straight band that starts on the bottom 0.12 m from the wall and rises at 35 deg to the
+// surface, 10 d50 thick above 5 deg (peak 15 deg), with noise of sd 3 deg (the real 5 mm runs'),
+// five noise seeds: one zone; its inclination within 2 deg; it starts within 1.5 windows of the
+// bottom and ends within 1.5 windows of the top (the ridge is not looked for within about 1.65
+// smoothing lengths of the body's edge), each end within half a window of the band's line;
+// thickness above 5 deg within 15% and at half height within 20% (one noisy field: the median of
+// the five is within 6%); mean rotation within 2 deg of the peak.
+TEST(RidgeZones, StraightBandAwayFromTheWallFoot) {
+  const double beta = 35 * kRad, x0 = 0.12, t = 10 * kD, w = 5 * kD;
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    const Grid g = synthetic5([&](double x, double y) { return band(dist(x, y, x0, 0, beta), t, 15); },
+                              15.0, seed);
+    const RidgeZones zs = find_ridge_zones(g);
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    ASSERT_EQ(zs.zones.size(), 1u);
+    const RidgeZone& z = zs.zones[0];
+    EXPECT_EQ(z.sign, 1);
+    EXPECT_NEAR(z.inclination_deg, 35, 2);
+    EXPECT_NEAR(z.chord_inclination_deg, 35, 2);
+    EXPECT_LT(z.start_y, g.y(0) + 1.5 * w);
+    EXPECT_GT(z.end_y, g.y(g.ny - 1) - 1.5 * w);
+    EXPECT_LT(std::fabs(dist(z.start_x, z.start_y, x0, 0, beta)), 0.5 * w);
+    EXPECT_LT(std::fabs(dist(z.end_x, z.end_y, x0, 0, beta)), 0.5 * w);
+    EXPECT_NEAR(z.thickness, t, 0.15 * t);
+    EXPECT_NEAR(z.thickness_fwhm, band_fwhm(t, 15), 0.2 * band_fwhm(t, 15));
+    EXPECT_NEAR(z.mean_deg, 15, 2);
+    EXPECT_GT(z.significance, 6);
+    EXPECT_NEAR(z.length, (g.y(g.ny - 1) - g.y(0)) / std::sin(beta), 3 * w / std::sin(beta));
+  }
+}
+
+// Two bands apart, 30 deg from the wall foot (8 d50) and 60 deg from 0.3 m along the bottom
+// (6 d50), of the same sign and of opposite signs: two zones, each with its sign, inclination
+// within 2 deg and thickness within 15%.
+TEST(RidgeZones, TwoBands) {
+  const double a = 30 * kRad, b = 60 * kRad, ta = 8 * kD, tb = 6 * kD;
+  for (double sb : {+1.0, -1.0}) {
+    const Grid g = synthetic5(
+        [&](double x, double y) {
+          return band(dist(x, y, 0.0, 0, a), ta, 15) + sb * band(dist(x, y, 0.3, 0, b), tb, 15);
+        },
+        15.0, 7);
+    const RidgeZones zs = find_ridge_zones(g);
+    SCOPED_TRACE("second band's sign " + std::to_string(sb));
+    ASSERT_EQ(zs.zones.size(), 2u);
+    const RidgeZone* za = zone_near(zs, 1, 30);
+    const RidgeZone* zb = zone_near(zs, static_cast<int>(sb), 60);
+    ASSERT_TRUE(za && zb && za != zb);
+    EXPECT_NEAR(za->inclination_deg, 30, 2);
+    EXPECT_NEAR(zb->inclination_deg, 60, 2);
+    EXPECT_NEAR(za->thickness, ta, 0.15 * ta);
+    EXPECT_NEAR(zb->thickness, tb, 0.15 * tb);
+    EXPECT_LT(std::fabs(dist(zb->start_x, zb->start_y, 0.3, 0, b)), 0.5 * 5 * kD);
+    EXPECT_LT(zb->start_y, g.y(0) + 1.5 * 5 * kD);
+  }
+}
+
+// A curved band (a circular arc from 0.1 m along the bottom, leaving it at 20 deg and steepening
+// to about 50 deg at the surface), 8 d50 thick: one zone whose points lie within 1 d50 of the arc,
+// its chord within 2 deg of the arc's chord between the same heights, thickness within 15%, a
+// least-squares inclination between the arc's end angles, and steeper at its end than at its
+// start.
+TEST(RidgeZones, CurvedBand) {
+  const double theta0 = 20 * kRad, R = 2 * kH, t = 8 * kD, x0 = 0.1;
+  const double cx = x0 - R * std::sin(theta0), cy = R * std::cos(theta0);
+  const Grid g = synthetic5([&](double x, double y) { return band(R - std::hypot(x - cx, y - cy), t, 15); },
+                            15.0, 21);
+  const RidgeZones zs = find_ridge_zones(g);
+  ASSERT_EQ(zs.zones.size(), 1u);
+  const RidgeZone& z = zs.zones[0];
+  // the arc's chord between the heights where the zone starts and ends, which lie within 1.5
+  // windows of the bottom and top rows
+  const double yb = z.start_y, yt = z.end_y;
+  EXPECT_LT(yb, g.y(0) + 1.5 * 5 * kD);
+  EXPECT_GT(yt, g.y(g.ny - 1) - 1.5 * 5 * kD);
+  const double xb = cx + std::sqrt(R * R - (yb - cy) * (yb - cy));
+  const double xt = cx + std::sqrt(R * R - (yt - cy) * (yt - cy));
+  const double chord = std::atan2(yt - yb, xt - xb) / kRad;
+  EXPECT_NEAR(z.chord_inclination_deg, chord, 2);
+  EXPECT_GT(z.inclination_deg, 20);
+  EXPECT_LT(z.inclination_deg, 55);
+  EXPECT_NEAR(z.thickness, t, 0.15 * t);
+  for (std::size_t k = 0; k < z.x.size(); ++k)
+    EXPECT_LT(std::fabs(std::hypot(z.x[k] - cx, z.y[k] - cy) - R), kD) << k;
+  // the local direction steepens along it: the first third flatter than the last
+  const std::size_t n = z.x.size(), m = n / 3;
+  const double first = std::atan2(z.y[m] - z.y[0], z.x[m] - z.x[0]) / kRad;
+  const double last = std::atan2(z.y[n - 1] - z.y[n - 1 - m], z.x[n - 1] - z.x[n - 1 - m]) / kRad;
+  EXPECT_GT(last - first, 10);
+}
+
+// Noise alone (sd 3 deg, 100 seeds: the highest significance of a polyline long and high enough
+// is 4.3, below the bar of 5), a uniform field and a uniform field with noise: no zone.
+// A band below the paper's 5 deg (peak 4 deg) is no zone either, although it is a ridge.
+TEST(RidgeZones, NoiseAloneGivesNoZone) {
+  for (unsigned seed = 1; seed <= 100; ++seed) {
+    const RidgeZones zs = find_ridge_zones(synthetic5([](double, double) { return 0.0; }, 15.0, seed));
+    EXPECT_TRUE(zs.zones.empty()) << "seed " << seed << ": " << zs.zones.size() << " zones, first "
+                                  << (zs.zones.empty() ? 0.0 : zs.zones[0].significance);
+    EXPECT_NEAR(zs.noise, 3, 0.6) << seed;
+  }
+  EXPECT_TRUE(find_ridge_zones(synthetic5([](double, double) { return 10.0; }, 0.0, 1)).zones.empty());
+  EXPECT_TRUE(find_ridge_zones(synthetic5([](double, double) { return 10.0; }, 15.0, 3)).zones.empty());
+  const Grid weak = synthetic5([&](double x, double y) { return band(dist(x, y, 0.1, 0, 40 * kRad), 10 * kD, 4.999); },
+                               0.0, 1);
+  EXPECT_TRUE(find_ridge_zones(weak).zones.empty());
+}
+
+// Windows without grains (the body's free surface, an empty corner) are never in a zone: a band
+// whose upper part lies in empty windows (above y = 0.14 m) ends within two windows below them.
+TEST(RidgeZones, EmptyWindowsEndAZone) {
+  Grid g = synthetic5([&](double x, double y) { return band(dist(x, y, 0.1, 0, 40 * kRad), 10 * kD, 15); },
+                      0.0, 1);
+  for (int j = 0; j < g.ny; ++j)
+    for (int i = 0; i < g.nx; ++i)
+      if (g.y(j) > 0.14) { g.at(i, j) = 0; g.counts[static_cast<std::size_t>(j) * g.nx + i] = 0; }
+  const RidgeZones zs = find_ridge_zones(g);
+  ASSERT_EQ(zs.zones.size(), 1u);
+  EXPECT_NEAR(zs.zones[0].inclination_deg, 40, 2);
+  EXPECT_LT(zs.zones[0].end_y, 0.14);
+  EXPECT_GT(zs.zones[0].end_y, 0.14 - 2 * 5 * kD);
 }
 
 }  // namespace
