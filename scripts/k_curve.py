@@ -5,7 +5,7 @@
 
 For each run folder (summary.json, series.json, job.json; a run the stability guard stopped has
 series.json and a NAME.err beside its folder, whose last line is printed instead) the columns
-are: the job parameters named by --params (params.<name>, or params.material.<name>), e0, K at
+are: the job parameters named by --params (params.<name>, numerics.<name> or params.material.<name>), e0, K at
 rest (the first sample, u = 0), the u/h where the raw K first reaches 80% of its mean over u/h
 0.02-0.15 (how fast K is mobilised; the paper's K hardens up to its peak at u/h = 0.03), the
 largest K averaged over windows of 0.005 in u/h and its u/h, the residual K (mean over u/h
@@ -21,6 +21,8 @@ def param(job, name):
     p = job.get("params", {})
     if name in p:
         return p[name]
+    if name in job.get("numerics", {}):
+        return job["numerics"][name]
     return p.get("material", {}).get(name, "")
 
 
