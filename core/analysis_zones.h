@@ -16,7 +16,7 @@
 //      neighbours hold grains, and where at least min_coverage (95%) of the smoothing kernel's
 //      weight falls on windows with grains (about 1.65 smoothing lengths inside a straight edge
 //      of the body), are tested: nearer the edge the smoothing sees one side of a band only and
-//      moves its ridge (by up to 1.5 deg of a zone's inclination with 90%).
+//      moves its ridge.
 //   3. Ridge points are linked into polylines: from the highest unused one, each step goes to the
 //      nearest unused ridge point within link_radius that lies ahead (within max_turn_deg of the
 //      current direction) and runs the same way (its own direction within max_turn_deg), first
@@ -31,8 +31,8 @@
 //      the candidates, the polylines at least min_length long and half as high as a zone (where
 //      a quarter of the body at least is left: the bands would raise it), l_c the window size
 //      (the field's correlation length), L the zone's length, as in analysis_shear.h;
-//      min_significance is 5
-//      (on noise alone like the real 5 mm fields', sd 3 deg, the highest in 100 fields was 4.3).
+//      min_significance is 5 (on noise alone like the real 5 mm fields', sd 3 deg, the highest
+//      in 100 fields was 4.3).
 // Each zone's thickness comes from profiles of sigma omega^c (unsmoothed) across the polyline at
 // every grid spacing of its middle part (10-90% of its length), combined by their median at each
 // offset: `thickness_fwhm` is the width at half the profile's height over the field's median (the

@@ -8,6 +8,7 @@
 # largest row by row and how the bottom layer rotates (scripts/omega_rows.py), the K curves, and
 # the classical passive wedge's reach against the body's length (scripts/passive_wedge.py), with
 # the d50 = 2 and 1 mm runs' figures of docs/validation.md's table (runs 6 and 7).
+# DEMD_ZONES_D2=1 adds the default job at d50 = 2 mm (seed 1, two engine threads, about 9 minutes).
 #   scripts/zones_study.sh   (5 jobs: about 5 minutes; finished runs in out/zones/ are reused)
 set -euo pipefail
 . "$(dirname "$0")/lib/study_run.sh"
@@ -21,6 +22,10 @@ done
 study_run "$out" L0.6_s1 '{"scene": "earth_pressure", "params": {"seed": 1, "length": 0.6, "count": 3900}}'
 study_run "$out" L0.8_s1 '{"scene": "earth_pressure", "params": {"seed": 1, "length": 0.8, "count": 5200}}'
 runs+=("L0.6_s1=$out/L0.6_s1" "L0.8_s1=$out/L0.8_s1")
+if [ "${DEMD_ZONES_D2:-0}" = 1 ]; then
+  study_run "$out" d2_L0.4_s1 '{"scene": "earth_pressure", "params": {"preset": "d50_2mm", "seed": 1}}' 2
+  runs+=("d2_L0.4_s1=$out/d2_L0.4_s1")
+fi
 dirs=()
 for r in "${runs[@]}"; do dirs+=("${r#*=}"); done
 build/bench/dem_shear_real_frames --zones "${dirs[@]}"

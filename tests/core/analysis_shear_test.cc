@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -271,8 +272,8 @@ double band_fwhm(double t, double A) { return t / std::sqrt(1 - 5.0 / A) / std::
 // five noise seeds: one zone; its inclination within 2 deg; it starts within 1.5 windows of the
 // bottom and ends within 1.5 windows of the top (the ridge is not looked for within about 1.65
 // smoothing lengths of the body's edge), each end within half a window of the band's line;
-// thickness above 5 deg within 15% and at half height within 20% (one noisy field: the median of
-// the five is within 6%); mean rotation within 2 deg of the peak.
+// thickness above 5 deg within 15% and at half height within 20% (noise narrows a single field's
+// profile by up to 18% here); mean rotation within 2 deg of the peak.
 TEST(RidgeZones, StraightBandAwayFromTheWallFoot) {
   const double beta = 35 * kRad, x0 = 0.12, t = 10 * kD, w = 5 * kD;
   for (unsigned seed = 1; seed <= 5; ++seed) {
@@ -361,12 +362,20 @@ TEST(RidgeZones, CurvedBand) {
 // is 4.3, below the bar of 5), a uniform field and a uniform field with noise: no zone.
 // A band below the paper's 5 deg (peak 4 deg) is no zone either, although it is a ridge.
 TEST(RidgeZones, NoiseAloneGivesNoZone) {
+  RidgeZoneParams all;  // every candidate, whatever its significance
+  all.min_significance = -1e9;
+  double worst = 0;
   for (unsigned seed = 1; seed <= 100; ++seed) {
-    const RidgeZones zs = find_ridge_zones(synthetic5([](double, double) { return 0.0; }, 15.0, seed));
+    const Grid g = synthetic5([](double, double) { return 0.0; }, 15.0, seed);
+    const RidgeZones zs = find_ridge_zones(g);
     EXPECT_TRUE(zs.zones.empty()) << "seed " << seed << ": " << zs.zones.size() << " zones, first "
                                   << (zs.zones.empty() ? 0.0 : zs.zones[0].significance);
     EXPECT_NEAR(zs.noise, 3, 0.6) << seed;
+    for (const RidgeZone& z : find_ridge_zones(g, all).zones) worst = std::max(worst, z.significance);
   }
+  std::printf("highest significance of a candidate on noise alone, 100 fields: %.2f\n", worst);
+  EXPECT_LT(worst, 5);
+  EXPECT_GT(worst, 2);  // candidates there are: the bar is what keeps them out
   EXPECT_TRUE(find_ridge_zones(synthetic5([](double, double) { return 10.0; }, 0.0, 1)).zones.empty());
   EXPECT_TRUE(find_ridge_zones(synthetic5([](double, double) { return 10.0; }, 15.0, 3)).zones.empty());
   const Grid weak = synthetic5([&](double x, double y) { return band(dist(x, y, 0.1, 0, 40 * kRad), 10 * kD, 4.999); },
