@@ -36,7 +36,18 @@ function init() {
     onReconnect: () => loadJobs(),
   });
   $('#more').addEventListener('click', () => loadJobs(true));
-  $('#state-filter').addEventListener('change', (e) => { setFilter(e.target.value); scheduleRender(); });
+  // the list's filter lives in the location (#/?state=failed): a reload or a shared link keeps it
+  const wanted = new URLSearchParams(location.hash.split('?')[1] || '').get('state') || '';
+  if ([...$('#state-filter').options].some((o) => o.value === wanted)) {
+    $('#state-filter').value = wanted;
+    setFilter(wanted);
+  }
+  $('#state-filter').addEventListener('change', (e) => {
+    setFilter(e.target.value);
+    if (!selectedJob() && !location.hash.startsWith('#/submit'))
+      history.replaceState(null, '', e.target.value ? `#/?state=${e.target.value}` : '#/');
+    scheduleRender();
+  });
   startRouter(jobView);
   loadScenes(form);
   loadJobs().then(() => feed.start());

@@ -107,6 +107,9 @@ export class Feed {
 
 function setTransport(t) {
   stats.transport = t;
+  // when the daemon was last heard of, while it cannot be reached (job_list.js: elapsedOf)
+  if (t === 'offline') stats.offlineSince = stats.offlineSince || Date.now();
+  else stats.offlineSince = 0;
   const c = $('#conn');
   c.dataset.state = t;
   c.textContent = t === 'sse' ? 'live' : t === 'polling' ? 'polling (stream lost)' : t === 'offline' ? 'offline' : 'connecting…';

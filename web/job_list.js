@@ -9,9 +9,12 @@ let filter = '';
 let nextCursor = null;
 
 export function setFilter(state) { filter = state; }
+export function currentFilter() { return filter; }
 
+// While the daemon cannot be reached (stats.offlineSince, feed.js) nothing is known of a running
+// job: its elapsed time stops where the daemon was last heard of, and it has no ETA.
 export function elapsedOf(j) {
-  const now = Date.now() / 1000;
+  const now = (stats.offlineSince || Date.now()) / 1000;
   const st = parseTime(j.started_at), fin = parseTime(j.finished_at);
   if (j.state === 'queued') return null;
   if (!st) return null;
@@ -20,6 +23,7 @@ export function elapsedOf(j) {
 
 export function etaOf(j) {
   if (j.state !== 'running' || j.eta_s == null || j.eta_s < 0) return null;  // < 0: not known yet
+  if (stats.offlineSince) return null;
   const since = (performance.now() - (received.get(j.id) || performance.now())) / 1000;
   return Math.max(0, j.eta_s - since);
 }
@@ -42,10 +46,12 @@ function makeRow(id) {
   refs.k = el('span', { class: 'k', title: 'earth-pressure coefficient K so far' });
   refs.cancel = el('button', { type: 'button', class: 'cancel small', text: 'Cancel', onclick: () => cancelJob(id) });
   refs.retry = el('button', { type: 'button', class: 'retry small', text: 'Retry', onclick: () => retryJob(id) });
+  refs.error = el('div', { class: 'job-error' });
   const li = el('li', { class: 'job', 'data-id': id },
     el('div', { class: 'job-line' }, refs.link, refs.scene, refs.state),
     refs.bar,
-    el('div', { class: 'job-line meta' }, refs.elapsed, refs.eta, refs.k, el('span', { class: 'spacer' }), refs.cancel, refs.retry));
+    el('div', { class: 'job-line meta' }, refs.elapsed, refs.eta, refs.k, el('span', { class: 'spacer' }), refs.cancel, refs.retry),
+    refs.error);
   return { li, refs, last: {} };
 }
 
@@ -69,7 +75,9 @@ export function renderList(selected) {
       refs.state.className = `state state-${j.state}`;
       r.li.dataset.state = j.state;
     }
-    setText(refs.state, last, 'state', j.state);
+    // a running job of a daemon that cannot be reached: its state is not known now
+    setText(refs.state, last, 'state', j.state === 'running' && stats.offlineSince ? 'running?' : j.state);
+    refs.state.title = j.state === 'running' && stats.offlineSince ? 'the daemon cannot be reached: last known running' : '';
     const pct = Math.round(progressOf(j) * 1000) / 10;
     if (last.pct !== pct) {
       last.pct = pct;
@@ -84,7 +92,8 @@ export function renderList(selected) {
     setText(refs.k, last, 'k', K != null ? `K ${fmtNum(K)}` : '');
     if (last.actions !== j.state) { last.actions = j.state; actionButtons(j, refs); }
     r.li.classList.toggle('selected', j.id === selected);
-    r.li.title = j.error ? `error: ${j.error}` : '';
+    setText(refs.error, last, 'error', j.error ? `Error: ${j.error}` : '');
+    refs.error.hidden = !j.error;
     // keep DOM order without moving nodes that are already in place
     const want = prev ? prev.nextSibling : list.firstChild;
     if (want !== r.li) list.insertBefore(r.li, want);
@@ -95,7 +104,8 @@ export function renderList(selected) {
   for (const [id, r] of rows) if (!keep.has(id) && r.li.parentNode) r.li.remove();
   $('#jobs-empty').hidden = sorted.length > 0;
   $('#more').hidden = !nextCursor;
-  $('#job-count').textContent = `${jobs.size}`;
+  // the count of the rows shown, and of all jobs when a filter hides some
+  $('#job-count').textContent = filter ? `${sorted.length} of ${jobs.size}` : `${jobs.size}`;
 }
 
 export async function loadJobs(more = false) {

@@ -341,9 +341,9 @@ export class JobView {
     const eta = etaOf(j);
     const meta = [
       ['scene', j.scene], ['phase', j.phase || '–'], ['step', j.step != null ? j.step.toLocaleString() : '–'],
-      ['u/h', fmtNum(j.u_over_h)], ['K', fmtNum(j.latest && j.latest.K)], ['contacts', j.latest && j.latest.contacts != null ? String(j.latest.contacts) : '–'],
+      ['u/h', fmtNum(j.u_over_h)], ['K', fmtNum(j.latest && j.latest.K)], ['contacts', j.latest && j.latest.contacts != null ? Number(j.latest.contacts).toLocaleString() : '–'],
       ['elapsed', fmtDuration(elapsedOf(j))], ['ETA', eta == null ? '–' : fmtDuration(eta)],
-      ['particle-steps/s', fmtNum(j.particle_steps_per_s)], ['attempts', String(j.attempts ?? '–')],
+      ['particle-steps/s', pstepsOf(j)], ['attempts', String(j.attempts ?? '–')],
       ['created', j.created_at || '–'], ['finished', j.finished_at || '–'],
       ['packing', packingOf(j)],
       ['K_max, quasi-static', kErrorOf(j, 'K_max')], ['residual K, quasi-static', kErrorOf(j, 'K_residual')],
@@ -382,4 +382,11 @@ function kErrorOf(j, metric) {
   const iv = m.interval_95 || [];
   return `${fmtNum(m.value)} → ${fmtNum(m.quasi_static)} [${fmtNum(iv[0])}, ${fmtNum(iv[1])}] ` +
     `(bias ${m.bias_pct >= 0 ? "+" : ""}${m.bias_pct}%, packing scatter ${m.packing_scatter_pct}%)`;
+}
+
+// The throughput: live while the job runs, the run's own (its summary) once it has ended.
+function pstepsOf(j) {
+  const v = TERMINAL.has(j.state) && j.summary && j.summary.particle_steps_per_s != null
+    ? j.summary.particle_steps_per_s : j.particle_steps_per_s;
+  return v ? Math.round(v).toLocaleString() : '–';
 }

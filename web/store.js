@@ -10,7 +10,7 @@ export const received = new Map();      // id -> performance.now() of the last r
 export const histories = new Map();     // id -> live series from progress events {n, u, K, C}
 export const frameEntries = new Map();  // id -> Map(frame -> index entry from frame events)
 
-export const stats = { transport: 'connecting', events: 0, progressEvents: 0, polls: 0, listRenders: 0 };
+export const stats = { transport: 'connecting', offlineSince: 0, events: 0, progressEvents: 0, polls: 0, listRenders: 0 };
 window.demdConsole = { stats, jobs, histories };  // for the browser tests (upsert is added below)
 
 // How far a record has come: its attempt, then its state within the attempt (a job goes queued
@@ -92,3 +92,4 @@ export async function fetchJob(id) {
   } finally { pendingFetch.delete(id); }
 }
 window.demdConsole.upsert = upsert;
+window.demdConsole.scheduleRender = scheduleRender;

@@ -494,6 +494,54 @@ await check('a job that reuses a settled packing says from which job', async () 
   await page.waitForFunction((id) => document.querySelector('#view-meta').textContent.includes(`reused from job ${id}`), a.data.id, { timeout: 10_000 });
 });
 
+await check('the list filter counts what it shows and lives in the URL', async () => {
+  await page.goto(`${base}/#/`);
+  await page.waitForSelector(`li.job[data-id="${quickId}"]`);
+  await page.selectOption('#state-filter', 'succeeded');
+  await page.waitForFunction(() => / of /.test(document.querySelector('#job-count').textContent));
+  const shown = await page.locator('#job-list li.job').count();
+  const count = await page.textContent('#job-count');
+  assert(count.startsWith(`${shown} of `), `count "${count}" with ${shown} rows shown`);
+  assert(page.url().includes('state=succeeded'), `the filter is not in the URL: ${page.url()}`);
+  await page.reload();
+  await page.waitForSelector(`li.job[data-id="${quickId}"]`);
+  assert(await page.inputValue('#state-filter') === 'succeeded', 'the filter is lost on reload');
+  const states = await page.$$eval('#job-list li.job', (ls) => ls.map((l) => l.dataset.state));
+  assert(states.length > 0 && states.every((x) => x === 'succeeded'), `rows shown: ${states.join(',')}`);
+  await page.selectOption('#state-filter', '');
+  await page.waitForFunction(() => !/ of /.test(document.querySelector('#job-count').textContent));
+});
+
+await check('a failed job shows its error in the list; an unreachable daemon stops a running job\'s clock', async () => {
+  await page.goto(`${base}/#/`);
+  await page.evaluate(() => window.demdConsole.upsert({ id: 'failed0000000000', scene: 'earth_pressure', state: 'failed', attempts: 1,
+    error: 'push: the simulation became unstable', created_at: new Date().toISOString() }) && window.demdConsole.scheduleRender());
+  const err = 'li.job[data-id="failed0000000000"] .job-error';
+  await page.waitForSelector(err);
+  assert(await page.isVisible(err) && (await page.textContent(err)).includes('unstable'), 'the error is not on the row');
+  await page.evaluate(() => { window.demdConsole.jobs.delete('failed0000000000'); window.demdConsole.scheduleRender(); });
+  // a page whose event stream and then whose polls fail: the daemon is unreachable
+  const p2 = await context.newPage();
+  p2.on('pageerror', (e) => pageErrors.push(e.message));
+  await p2.route('**/api/v1/events**', (route) => route.abort());
+  await p2.goto(base + '/');
+  await p2.waitForSelector('#conn[data-state="polling"]', { timeout: 10_000 });
+  await p2.evaluate(() => window.demdConsole.upsert({ id: 'running000000000', scene: 'earth_pressure', state: 'running', attempts: 1,
+    started_at: new Date(Date.now() - 60_000).toISOString(), created_at: new Date().toISOString(), eta_s: 100 }) && window.demdConsole.scheduleRender());
+  const row = 'li.job[data-id="running000000000"]';
+  await p2.waitForSelector(row);
+  await p2.route('**/api/v1/jobs**', (route) => route.abort());
+  await p2.waitForSelector('#conn[data-state="offline"]', { timeout: 10_000 });
+  await p2.waitForTimeout(300);
+  const a = await p2.textContent(`${row} .elapsed`);
+  await p2.waitForTimeout(2200);
+  const b = await p2.textContent(`${row} .elapsed`);
+  assert(a === b, `the elapsed time ticks on while the daemon is unreachable: ${a} -> ${b}`);
+  assert((await p2.textContent(`${row} .eta`)).trim() === '', 'an ETA counts down while the daemon is unreachable');
+  assert((await p2.textContent(`${row} .state`)) === 'running?', 'the state reads as known');
+  await p2.close();
+});
+
 await check('no uncaught errors in the page', async () => {
   assert(pageErrors.length === 0, pageErrors.join(' | '));
 });
