@@ -2,6 +2,7 @@
 #include "api/cli_run.h"
 
 #include <atomic>
+#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <cstdint>
@@ -13,6 +14,7 @@
 #include <string>
 #include <thread>
 
+#include "api/file_io.h"
 #include "api/job_runner.h"
 #include "api/job_schema.h"
 
@@ -119,13 +121,21 @@ int cmd_run(int argc, char** argv) {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   RunCallbacks cb;
-  cb.on_progress = [quiet](const json& p) {
+  // DIR/progress.json: the latest progress event, replaced atomically about every 0.5 s, for a
+  // daemon that follows a run it does not host (the Slurm executor, server/slurm_executor.h)
+  const std::string progress_path = out + "/progress.json";
+  auto last_write = std::chrono::steady_clock::now() - std::chrono::seconds(1);
+  cb.on_progress = [&](const json& p) {
     if (p.contains("settled_packing")) {
       std::fprintf(stderr, "dem: the settled packing of %s is reused (cache entry %s)\n",
                    p["settled_packing"].value("from_job", "").c_str(),
                    p["settled_packing"].value("key", "").c_str());
     }
     if (!quiet) draw_bar(p);
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_write < std::chrono::milliseconds(500)) return;
+    last_write = now;
+    write_atomic(progress_path, p.dump(), false);  // a lost update is replaced by the next
   };
   RunResult r = run_job(job, opt, cb);
   if (!quiet) std::fprintf(stderr, "\n");

@@ -7,7 +7,8 @@ PKGS=(build-essential cmake pkg-config
       libgtest-dev libgmock-dev libsqlite3-dev
       curl python3 python3-numpy python3-matplotlib python3-h5py
       python3-setuptools python3-pip python3-requests python3-pandas python3-xarray python3-tqdm
-      python3-pytest python3-jsonschema)
+      python3-pytest python3-jsonschema
+      slurmctld slurmd slurm-client munge)   # the Slurm executor's test cluster (tests/slurm/)
 # Web tests need a real browser (Debian chromium) and node.
 if [ "${DEMD_SKIP_BROWSER:-0}" != "1" ]; then
   PKGS+=(chromium)

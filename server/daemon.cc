@@ -13,6 +13,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 
 #include "api/job_runner.h"
@@ -29,6 +30,9 @@ std::string daemon_usage() {
          "            [--max-packing-bytes BYTES] [--max-streams N] [--allow-host NAME]\n"
          "            [--min-free-bytes BYTES] [--keep-days D] [--keep-jobs N]\n"
          "            [--settled-cache-bytes BYTES]\n"
+         "            [--executor local|slurm] [--slurm-partition P] [--slurm-account A]\n"
+         "            [--slurm-time S] [--slurm-cpus N] [--slurm-max-jobs N]\n"
+         "            [--slurm-bin-dir DIR] [--dem-bin FILE]\n"
          "  --listen HOST:PORT   address to serve (default 127.0.0.1:8080; a non-loopback\n"
          "                       address needs --token-file)\n"
          "  --data DIR           job database and job outputs (default ./data)\n"
@@ -56,7 +60,20 @@ std::string daemon_usage() {
          "                       0: no cache, every job settles)\n"
          "  --allow-host NAME    a host name the daemon answers to besides the loopback\n"
          "                       names (repeatable; against DNS rebinding, a loopback daemon\n"
-         "                       answers only to localhost, 127.x.x.x and ::1)\n";
+         "                       answers only to localhost, 127.x.x.x and ::1)\n"
+         "  --executor local|slurm  run jobs on this machine's worker threads (default) or\n"
+         "                       hand each to Slurm as a batch job (docs/cluster.md; the data\n"
+         "                       folder must be shared with the compute nodes)\n"
+         "  --slurm-partition P  sbatch --partition (default: the cluster's default)\n"
+         "  --slurm-account A    sbatch --account (default: the user's default)\n"
+         "  --slurm-time S       time limit of each Slurm job in seconds (default 0: the\n"
+         "                       partition's)\n"
+         "  --slurm-cpus N       cpus per Slurm job, the run's threads (default 1)\n"
+         "  --slurm-max-jobs N   Slurm jobs submitted at once; the others wait in demd's\n"
+         "                       queue (default 8)\n"
+         "  --slurm-bin-dir DIR  folder of sbatch, squeue and scancel (default: PATH)\n"
+         "  --dem-bin FILE       the dem binary the Slurm jobs run, as the nodes see it\n"
+         "                       (default: the dem beside this demd)\n";
 }
 
 bool is_loopback(const std::string& host) {
@@ -149,6 +166,27 @@ std::string parse_daemon_args(int argc, char** argv, DaemonOptions* o) {
       if (a == "--max-packing-bytes") o->max_packing_bytes = static_cast<size_t>(n);
       if (a == "--max-streams") o->max_streams = static_cast<int>(n);
       if (a == "--min-free-bytes") o->min_free_bytes = static_cast<std::uint64_t>(n);
+    } else if (a == "--executor") {
+      if (!next(&v) || (v != "local" && v != "slurm")) return "--executor needs local or slurm";
+      o->executor = v;
+    } else if (a == "--slurm-partition" || a == "--slurm-account") {
+      static const std::regex name("[A-Za-z0-9_.-]{1,64}");
+      if (!next(&v) || !std::regex_match(v, name))
+        return a + " needs a name of letters, digits, '_', '.' or '-'";
+      (a == "--slurm-partition" ? o->slurm.partition : o->slurm.account) = v;
+    } else if (a == "--slurm-time") {
+      if (!next(&v) || !to_ll(v, &n) || n < 0 || n > 31'536'000)
+        return "--slurm-time needs seconds from 0 (the partition's limit) to 31536000";
+      o->slurm.time_limit_s = n;
+    } else if (a == "--slurm-cpus" || a == "--slurm-max-jobs") {
+      if (!next(&v) || !to_ll(v, &n) || n < 1 || n > 100000) return a + " needs a positive integer";
+      (a == "--slurm-cpus" ? o->slurm.cpus : o->slurm.max_jobs) = static_cast<int>(n);
+    } else if (a == "--slurm-bin-dir") {
+      if (!next(&v) || v.empty()) return "--slurm-bin-dir needs a folder";
+      o->slurm.bin_dir = v;
+    } else if (a == "--dem-bin") {
+      if (!next(&v) || v.empty()) return "--dem-bin needs a file";
+      o->slurm.dem_bin = v;
     } else if (a == "--keep-days") {
       if (!next(&v) || !to_double(v, &d) || d < 0) return "--keep-days needs days >= 0";
       o->keep_days = d;
@@ -379,7 +417,24 @@ bool Daemon::start(std::string* error) {
     packing.import_dir = fs::absolute(opt_.packing_dir, ec).string();
   }
   check_storage();  // before the queue starts: no job starts on a full disk
+  if (opt_.executor == "slurm") {
+    SlurmConfig sc = opt_.slurm;
+    if (sc.dem_bin.empty()) {
+      std::error_code ec;
+      sc.dem_bin = (fs::read_symlink("/proc/self/exe", ec).parent_path() / "dem").string();
+    }
+    slurm_ = std::make_unique<SlurmExecutor>(sc, *store_);
+    if (std::string why = slurm_->check(); !why.empty()) {
+      *error = "--executor slurm: " + why;
+      return false;
+    }
+    // the Slurm jobs are the workers, each running on its own cpus
+    opt_.workers = sc.max_jobs;
+    opt_.threads_per_job = sc.cpus;
+    run_ = slurm_->run_fn();
+  }
   QueueConfig qc;
+  if (slurm_) qc.goes_first = &SlurmExecutor::holds_slurm_job;
   qc.packing = packing;
   qc.storage = &storage_;
   qc.data_dir = opt_.data_dir;
@@ -400,6 +455,7 @@ bool Daemon::start(std::string* error) {
   ac.limits.max_particles = opt_.max_particles;
   ac.packing = packing;
   ac.storage = &storage_;
+  ac.slurm_options = slurm_ != nullptr;
   ac.max_streams = opt_.max_streams;
   if (is_loopback(opt_.host)) {
     // against DNS rebinding: a page of another site resolved to 127.0.0.1 sends its own name
@@ -493,8 +549,9 @@ bool Daemon::start(std::string* error) {
   for (int i = 0; i < 5000 && !http_->is_running(); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   started_ = true;
-  std::fprintf(stderr, "demd: listening on %s (data %s, %d workers x %d threads%s)\n",
-               base_url().c_str(), opt_.data_dir.c_str(), opt_.workers, opt_.threads_per_job,
+  std::fprintf(stderr, "demd: listening on %s (data %s, %d %s x %d threads%s)\n",
+               base_url().c_str(), opt_.data_dir.c_str(), opt_.workers,
+               slurm_ ? "Slurm jobs" : "workers", opt_.threads_per_job,
                token.empty() ? "" : ", bearer token required");
   return true;
 }
@@ -505,7 +562,9 @@ void Daemon::stop() {
   bus_->close();     // event streams end
   http_->stop();     // no new connections; in-flight requests finish
   if (listen_thread_.joinable()) listen_thread_.join();
-  queue_->shutdown();  // running jobs checkpoint and go back to "queued"
+  // Slurm jobs keep running (the next start re-attaches to them); local ones checkpoint
+  if (slurm_) slurm_->detach();
+  queue_->shutdown();  // running jobs go back to "queued"
   monitor_stop_ = true;
   if (monitor_.joinable()) monitor_.join();
   store_->flush();  // what the disk refused while the daemon ran, if it takes it now

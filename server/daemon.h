@@ -15,6 +15,7 @@
 #include "server/http_api.h"
 #include "server/job_queue.h"
 #include "server/job_store.h"
+#include "server/slurm_executor.h"
 #include "server/storage_status.h"
 
 #ifndef DEMD_WEB_DIR
@@ -47,6 +48,11 @@ struct DaemonOptions {
   long long keep_jobs = 0;          // retention: ended jobs beyond the newest N go (0: kept)
   std::uint64_t settled_cache_bytes = 4ull << 30;  // DATA/settled's size (0: no cache) [bytes]
   std::vector<std::string> allowed_hosts;  // --allow-host, besides the loopback names
+  // Where jobs run: "local" (the worker threads) or "slurm" (server/slurm_executor.h, with the
+  // options below; --workers and --threads-per-job then come from --slurm-max-jobs and
+  // --slurm-cpus).
+  std::string executor = "local";
+  SlurmConfig slurm;                // dem_bin "": the dem next to demd
   // Not on the command line (tests tune these):
   std::string token;                // used when token_file is empty
   int sse_keepalive_ms = 10000;
@@ -93,6 +99,7 @@ class Daemon {
   RunFn run_;
   std::unique_ptr<JobStore> store_;
   std::unique_ptr<EventBus> bus_;
+  std::unique_ptr<SlurmExecutor> slurm_;  // --executor slurm; outlives the queue that calls it
   std::unique_ptr<JobQueue> queue_;
   std::unique_ptr<Api> api_;
   std::unique_ptr<httplib::Server> http_;

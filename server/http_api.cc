@@ -11,6 +11,7 @@
 #include "api/file_io.h"
 #include "api/job_schema.h"
 #include "server/openapi.h"
+#include "server/slurm_executor.h"
 
 namespace server {
 
@@ -537,6 +538,23 @@ HttpResponse Api::submit(const HttpRequest& req, const RouteMatch&) {
     priority = p.get<int>();
     job.erase("priority");
   }
+  // "slurm" (per-job sbatch options) is the Slurm executor's field, not the engine's either
+  json slurm_block;
+  if (job.contains("slurm")) {
+    std::vector<api::FieldError> serrs =
+        config_.slurm_options
+            ? check_slurm_block(job["slurm"])
+            : std::vector<api::FieldError>{{"/slurm", "this daemon runs jobs on its own worker "
+                                                      "threads (demd --executor local); a slurm "
+                                                      "block needs demd --executor slurm"}};
+    if (!serrs.empty())
+      return problem(422, "invalid-job", "Invalid Job",
+                     "the job has " + std::to_string(serrs.size()) +
+                         (serrs.size() == 1 ? " problem" : " problems"),
+                     errors_json(serrs));
+    slurm_block = job["slurm"];
+    job.erase("slurm");
+  }
   std::vector<api::FieldError> errs;
   json normalized;
   try {
@@ -575,6 +593,7 @@ HttpResponse Api::submit(const HttpRequest& req, const RouteMatch&) {
                        (errs.size() == 1 ? " problem" : " problems"),
                    errors_json(errs));
   }
+  if (!slurm_block.is_null()) normalized["slurm"] = slurm_block;  // the executor reads it
   auto res = queue_.submit(normalized, priority, key, api::fnv1a_hex(body.dump()));
   switch (res.status) {
     case JobQueue::Status::kOk: {

@@ -83,6 +83,9 @@ struct ApiConfig {
   // Host names a request's Host header may carry (lower case, no port; empty: any). The daemon
   // sets the loopback names when it listens on a loopback address, against DNS rebinding.
   std::vector<std::string> allowed_hosts;
+  // Whether a job may carry a "slurm" block of per-job sbatch options (demd --executor slurm;
+  // server/slurm_executor.h checks it). Without it such a job gets 422.
+  bool slurm_options = false;
 };
 
 // What a route's path named: its {parameters}, and the job or packing upload they resolve to.

@@ -31,6 +31,12 @@ void JobQueue::publish_state(const JobRecord& r) {
   bus_.publish("state", r.id, std::move(data));
 }
 
+JobQueue::Key JobQueue::start_key(const JobRecord& r) const {
+  // priorities lie in [-1000, 1000]: one below -1000 sorts ahead of all of them
+  const bool first = config_.goes_first && config_.goes_first(r);
+  return Key{first ? -1'000'000 - r.priority : -r.priority, r.seq, r.id};
+}
+
 void JobQueue::start() {
   std::lock_guard<std::mutex> lock(mu_);
   if (started_) return;
@@ -43,9 +49,9 @@ void JobQueue::start() {
         x.attempts += 1;
       });
       log_state(*rec, "recovered after an unclean stop, will resume");
-      pending_.insert(Key{-rec->priority, rec->seq, rec->id});
+      pending_.insert(start_key(*rec));
     } else if (r.state == JobState::kQueued) {
-      pending_.insert(Key{-r.priority, r.seq, r.id});
+      pending_.insert(start_key(r));
     }
   }
   int n = std::max(1, config_.workers);
@@ -132,8 +138,11 @@ JobQueue::Result JobQueue::cancel(const std::string& id, std::chrono::millisecon
     done_cv_.wait_for(lock, wait, [&] { return running_.count(id) == 0; });
     return {Status::kOk, *store_.get(id)};
   }
-  Key key{-rec->priority, rec->seq, rec->id};
-  if (pending_.erase(key)) {
+  // by id: a job that went first at start() waits under another key than its priority's
+  auto pit = std::find_if(pending_.begin(), pending_.end(),
+                          [&](const Key& k) { return std::get<2>(k) == id; });
+  if (pit != pending_.end()) {
+    pending_.erase(pit);
     auto r = store_.modify(id, [](JobRecord& x) {
       x.state = JobState::kCancelled;
       x.finished_at = now_unix();
@@ -171,6 +180,7 @@ JobQueue::Result JobQueue::retry(const std::string& id) {
     x.particle_steps_per_s = 0;
     x.started_at = 0;
     x.finished_at = 0;
+    x.executor = nullptr;  // a retry is a new Slurm job, not the old one re-attached
   });
   pending_.insert(Key{-r->priority, r->seq, r->id});
   publish_state(*r);  // before a worker can take it, as in submit
@@ -280,7 +290,10 @@ void JobQueue::run_one(const std::string& id, std::shared_ptr<Running> run) {
   // a job requeued before it wrote a checkpoint (or whose checkpoint was removed) starts over
   std::error_code ec;
   const bool has_checkpoint = fs::exists(fs::path(job_dir(id)) / "checkpoint.bin", ec);
+  // a job whose run the executor still holds (a Slurm job) is followed again, not rerun
+  const bool held = config_.goes_first && config_.goes_first(*rec);
   log_state(*rec, !rec->resume ? ""
+                  : held       ? "following its run on the executor again"
                   : has_checkpoint ? "resuming from its checkpoint"
                                    : "starting over: no checkpoint was written");
   publish_state(*rec);

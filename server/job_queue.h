@@ -47,6 +47,10 @@ struct QueueConfig {
   // When set: no job starts while it says the data folder takes no writes, and a job that
   // fails then says so in its error.
   const StorageStatus* storage = nullptr;
+  // When set: at start(), the unfinished jobs it says yes to wait ahead of every other job,
+  // whatever their priority (the Slurm executor: jobs whose Slurm job may still run, so that a
+  // worker re-attaches to each before any new job is handed to Slurm).
+  std::function<bool(const JobRecord&)> goes_first;
 };
 
 class JobQueue {
@@ -105,6 +109,7 @@ class JobQueue {
   };
   using Key = std::tuple<int, long long, std::string>;  // (-priority, seq, id)
 
+  Key start_key(const JobRecord& r) const;  // the pending key of a job found at start()
   void worker_loop();
   void watchdog_loop();
   void run_one(const std::string& id, std::shared_ptr<Running> run);

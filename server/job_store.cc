@@ -79,7 +79,8 @@ json JobRecord::to_storage_json() const {
               {"latest", latest},
               {"summary", summary},
               {"error", error},
-              {"files_deleted", files_deleted}};
+              {"files_deleted", files_deleted},
+              {"executor", executor}};
 }
 
 JobRecord JobRecord::from_storage_json(const json& j) {
@@ -106,6 +107,7 @@ JobRecord JobRecord::from_storage_json(const json& j) {
   if (j.contains("summary")) r.summary = j["summary"];
   r.error = j.value("error", "");
   r.files_deleted = j.value("files_deleted", false);
+  if (j.contains("executor")) r.executor = j["executor"];
   return r;
 }
 
@@ -129,6 +131,7 @@ json JobRecord::to_api_json() const {
          {"attempts", attempts},
          {"resume", resume},
          {"files_deleted", files_deleted},
+         {"executor", executor},
          {"job", job}};
   return j;
 }

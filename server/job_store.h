@@ -59,6 +59,10 @@ struct JobRecord {
   nlohmann::json summary;          // the final summary (null until the run ends)
   std::string error;
   bool files_deleted = false;      // the job's folder was removed (DELETE .../files)
+  // Where the current attempt runs: null for the local worker threads; the Slurm executor's
+  // {"kind": "slurm", "slurm_job_id": N, ...} (server/slurm_executor.h), recorded before it
+  // follows the Slurm job so that a restarted daemon re-attaches to it. Cleared by a retry.
+  nlohmann::json executor;
 
   nlohmann::json to_storage_json() const;  // every field, for the database
   static JobRecord from_storage_json(const nlohmann::json& j);

@@ -31,3 +31,13 @@ if(TARGET dem)
   add_test(NAME dem_cli COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/dem_cli_test.sh $<TARGET_FILE:dem>)
   set_tests_properties(dem_cli PROPERTIES TIMEOUT 120)
 endif()
+
+# The Slurm executor against a real one-node Slurm cluster (tests/slurm/cluster.sh; the packages
+# come from scripts/setup.sh). It fails, saying so, where Slurm is not installed.
+if(TARGET demd AND TARGET dem)
+  add_test(NAME slurm_executor
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm_executor_test.py
+                   $<TARGET_FILE:demd> $<TARGET_FILE:dem>)
+  # its jobs need the cores: alone, the kill -9 and the cancel land while they run
+  set_tests_properties(slurm_executor PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
+endif()

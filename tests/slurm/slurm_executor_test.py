@@ -1,0 +1,341 @@
+#!/usr/bin/python3
+"""slurm_executor_test.py DEMD DEM: demd --executor slurm against a real one-node Slurm cluster.
+
+Starts the cluster (tests/slurm/cluster.sh) in a temporary folder and demd on a free loopback
+port with the Slurm executor, submits four small earth_pressure jobs (seeds 1-4), follows one's
+progress events over SSE, kills demd with SIGKILL while they run and restarts it, cancels one
+through the restarted demd: the others must be re-attached (the same Slurm job ids, no second
+sbatch) and end succeeded with the K_max and step count of the same job run here by `dem run` (the engine is
+deterministic). A fifth job cancelled with scancel by hand must fail saying so, and a bad "slurm"
+block gets 422. Fails, saying why, when Slurm is not installed or the cluster does not start.
+Prints one line per check; exits 1 on any failure.
+"""
+import http.client
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+DEMD, DEM = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
+failures = []
+
+
+def check(desc, ok, detail=""):
+    print(("ok - " if ok else "not ok - ") + desc + ("" if ok or not detail else ": " + str(detail)),
+          flush=True)
+    if not ok:
+        failures.append(desc)
+    return ok
+
+
+def free_port():
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+class Demd:
+    """One demd process serving DATA on PORT, its stderr in LOG."""
+
+    def __init__(self, data, port, log, bin_dir):
+        self.port = port
+        self.log = open(log, "ab")
+        self.proc = subprocess.Popen(
+            [DEMD, "--executor", "slurm", "--data", data, "--listen", "127.0.0.1:%d" % port,
+             "--slurm-bin-dir", bin_dir, "--slurm-cpus", "1", "--slurm-max-jobs", "4",
+             "--dem-bin", DEM], stdout=self.log, stderr=self.log)
+        deadline = time.time() + 15
+        while time.time() < deadline:
+            try:
+                if self.call("GET", "/api/v1/health")[0] == 200:
+                    return
+            except OSError:
+                pass
+            if self.proc.poll() is not None:
+                raise RuntimeError("demd exited with %d (see %s)" % (self.proc.returncode, log))
+            time.sleep(0.05)
+        raise RuntimeError("demd did not answer within 15 s")
+
+    def call(self, method, path, body=None):
+        c = http.client.HTTPConnection("127.0.0.1", self.port, timeout=10)
+        c.request(method, path, body=None if body is None else json.dumps(body),
+                  headers={"Content-Type": "application/json"})
+        r = c.getresponse()
+        data = r.read()
+        c.close()
+        ctype = r.getheader("Content-Type", "")
+        return r.status, (json.loads(data) if "json" in ctype and data else data)
+
+    def job(self, jid):
+        return self.call("GET", "/api/v1/jobs/" + jid)[1]
+
+    def wait(self, jid, pred, timeout):
+        deadline = time.time() + timeout
+        j = self.job(jid)
+        while not pred(j) and time.time() < deadline:
+            time.sleep(0.1)
+            j = self.job(jid)
+        return j
+
+    def kill9(self):
+        self.proc.send_signal(signal.SIGKILL)
+        self.proc.wait()
+
+    def stop(self):
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+
+
+class Events(threading.Thread):
+    """The SSE stream of one job, as (time, event, data) in self.events."""
+
+    def __init__(self, port, jid):
+        super().__init__(daemon=True)
+        self.port, self.jid, self.events = port, jid, []
+        self.opened = time.time()
+        self.start()
+
+    def run(self):
+        try:
+            c = http.client.HTTPConnection("127.0.0.1", self.port, timeout=60)
+            c.request("GET", "/api/v1/jobs/%s/events" % self.jid)
+            r = c.getresponse()
+            event, data = "", ""
+            while True:
+                line = r.fp.readline()
+                if not line:
+                    return
+                line = line.decode().rstrip("\n")
+                if line.startswith("event:"):
+                    event = line[6:].strip()
+                elif line.startswith("data:"):
+                    data += line[5:].strip()
+                elif line == "":
+                    if event:
+                        self.events.append((time.time(), event, json.loads(data) if data else None))
+                    event, data = "", ""
+        except (OSError, ValueError, http.client.HTTPException):
+            return
+
+    def first(self, name, timeout):
+        deadline = time.time() + timeout
+        while time.time() < deadline:
+            for e in self.events:
+                if e[1] == name:
+                    return e
+            time.sleep(0.05)
+        return None
+
+
+def job_body(seed):
+    # ~4 s on one core: 150 grains of d50 = 1 cm pushed slowly to u/h = 0.03
+    return {"scene": "earth_pressure",
+            "params": {"d50": 0.01, "count": 150, "length": 0.15, "height": 0.1,
+                       "wall_velocity": 0.002, "u_over_h_end": 0.03, "settle_max_time": 1.0,
+                       "seed": seed},
+            "output": {"frames_at": [0.01, 0.03], "frame_every": 0.0, "series_every": 0.001}}
+
+
+def squeue_state(env, sid):
+    r = subprocess.run(["squeue", "-h", "-t", "all", "-j", str(sid), "-o", "%T"], env=env,
+                       capture_output=True, text=True)
+    return r.stdout.strip()
+
+
+def main():
+    tmp = tempfile.mkdtemp(prefix="demd_slurm_")
+    cluster = os.path.join(tmp, "cluster")
+    os.makedirs(cluster)
+    started = subprocess.run([os.path.join(HERE, "cluster.sh"), "start", cluster],
+                             capture_output=True, text=True)
+    if started.returncode != 0:
+        print(started.stderr, end="")
+        check("the Slurm test cluster starts (tests/slurm/cluster.sh)", False,
+              started.stderr.strip().splitlines()[-1] if started.stderr.strip() else "")
+        return
+    check("the Slurm test cluster starts", True)
+    env = dict(os.environ, SLURM_CONF=os.path.join(cluster, "slurm.conf"))
+    os.environ["SLURM_CONF"] = env["SLURM_CONF"]
+    daemons = []
+    try:
+        run(tmp, env, daemons)
+    finally:
+        for d in daemons:
+            d.stop()
+        # no job of the test outlives it: cancel what is left, then stop the daemons
+        left = subprocess.run(["squeue", "-h", "-o", "%i"], env=env, capture_output=True,
+                              text=True).stdout.split()
+        if left:
+            subprocess.run(["scancel"] + left, env=env)
+            deadline = time.time() + 15
+            while time.time() < deadline and subprocess.run(
+                    ["squeue", "-h", "-o", "%i"], env=env, capture_output=True,
+                    text=True).stdout.strip():
+                time.sleep(0.2)
+        subprocess.run([os.path.join(HERE, "cluster.sh"), "stop", cluster])
+        if not failures:
+            shutil.rmtree(tmp, ignore_errors=True)
+        else:
+            print("# kept for inspection: " + tmp)
+
+
+def run(tmp, env, daemons):
+    data = os.path.join(tmp, "data")
+    log = os.path.join(tmp, "demd.log")
+    # sbatch, squeue and scancel through a folder of our own, whose sbatch logs each call
+    bins = os.path.join(tmp, "bin")
+    os.makedirs(bins)
+    sbatch_log = os.path.join(tmp, "sbatch.log")
+    real = {c: shutil.which(c) for c in ("sbatch", "squeue", "scancel")}
+    with open(os.path.join(bins, "sbatch"), "w") as f:
+        f.write('#!/bin/sh\necho "$@" >> %s\nexec %s "$@"\n' % (sbatch_log, real["sbatch"]))
+    os.chmod(os.path.join(bins, "sbatch"), 0o755)
+    for c in ("squeue", "scancel"):
+        os.symlink(real[c], os.path.join(bins, c))
+
+    port = free_port()
+    d = Demd(data, port, log, bins)
+    daemons.append(d)
+    st, body = d.call("POST", "/api/v1/jobs", dict(job_body(1), slurm={"cpus": 0, "queue": "x"}))
+    check("a bad slurm block gets 422 naming each field",
+          st == 422 and {e["pointer"] for e in body.get("errors", [])} == {"/slurm/cpus", "/slurm/queue"},
+          body)
+
+    ids = []
+    t_submit = {}
+    for seed in (1, 2, 3, 4):
+        b = job_body(seed)
+        if seed == 1:
+            b["slurm"] = {"time_limit_s": 600}
+        if seed == 4:
+            b["params"]["wall_velocity"] = 0.0005  # the one to cancel runs ~4x longer
+        t_submit[seed] = time.time()
+        st, rec = d.call("POST", "/api/v1/jobs", b)
+        if not check("job %d is accepted (201)" % seed, st == 201, rec):
+            return
+        ids.append(rec["id"])
+        if seed == 1:
+            ev = Events(port, rec["id"])
+    a, b_, c, x = ids
+
+    first = ev.first("progress", 30)
+    check("a progress event of a Slurm job arrives over SSE", first is not None)
+    if first:
+        print("# submission to first progress event: %.2f s" % (first[0] - t_submit[1]))
+        check("... with the local job's fields", all(k in first[2] for k in
+                                                      ("phase", "progress", "step", "eta_s")), first[2])
+    recs = {j: d.wait(j, lambda r: r["state"] == "running" and r.get("executor"), 20) for j in ids}
+    sids = {j: (recs[j].get("executor") or {}).get("slurm_job_id") for j in ids}
+    check("each job records its Slurm job id", all(isinstance(s, int) and s > 0 for s in sids.values()),
+          sids)
+    check("the per-job time limit reaches sbatch", "--time=0-00:10:00" in open(
+        os.path.join(data, "jobs", a, "slurm.sh")).read())
+
+    # kill -9 demd while the jobs run; they go on in Slurm
+    check("the jobs run when demd is killed",
+          all(d.job(j)["state"] == "running" for j in ids), [d.job(j)["state"] for j in ids])
+    d.kill9()
+    daemons.remove(d)
+    check("their Slurm jobs keep running without demd",
+          all(squeue_state(env, sids[j]) in ("RUNNING", "COMPLETED") for j in ids),
+          [squeue_state(env, sids[j]) for j in ids])
+
+    # meanwhile the same jobs here, with dem run
+    local = {}
+    procs = []
+    for seed, j in zip((1, 2, 3), (a, b_, c)):
+        out = os.path.join(tmp, "local%d" % seed)
+        path = os.path.join(tmp, "job%d.json" % seed)
+        with open(path, "w") as f:
+            json.dump(job_body(seed), f)
+        procs.append((j, subprocess.Popen([DEM, "run", path, "--out", out, "--threads", "1",
+                                           "--quiet"], stdout=subprocess.PIPE, text=True)))
+
+    d = Demd(data, port, log, bins)
+    daemons.append(d)
+    ev2 = [Events(port, j) for j in (a, b_, c)]
+
+    # cancel one through the restarted demd: scancel, and the job ends cancelled
+    st, _ = d.call("DELETE", "/api/v1/jobs/" + x)
+    rx = d.wait(x, lambda r: r["state"] not in ("queued", "running"), 20)
+    check("a re-attached job cancelled through demd ends cancelled", rx["state"] == "cancelled", rx)
+    check("... and its Slurm job was cancelled", squeue_state(env, sids[x]) == "CANCELLED",
+          squeue_state(env, sids[x]))
+
+    done = {j: d.wait(j, lambda r: r["state"] not in ("queued", "running"), 60) for j in (a, b_, c)}
+    for j, p in procs:
+        out, _ = p.communicate(timeout=60)
+        local[j] = json.loads(out.strip().splitlines()[-1])
+    check("after the restart the three jobs end succeeded",
+          all(done[j]["state"] == "succeeded" for j in done),
+          {j: (done[j]["state"], done[j]["error"]) for j in done})
+    check("... re-attached to the same Slurm jobs",
+          all((done[j].get("executor") or {}).get("slurm_job_id") == sids[j] for j in done),
+          {j: done[j].get("executor") for j in done})
+    with open(sbatch_log) as f:
+        n_sbatch = sum(1 for line in f if line.startswith("--parsable"))
+    check("... with no second sbatch (one submission a job)", n_sbatch == 4, n_sbatch)
+    time.sleep(0.3)  # the streams' last events
+    check("the restarted demd streams the re-attached jobs' progress",
+          any(e[1] == "progress" for s in ev2 for e in s.events), [len(s.events) for s in ev2])
+    check("... and their end",
+          all(any(e[1] == "state" and e[2].get("state") == "succeeded" for e in s.events)
+              for s in ev2), [[e[1] for e in s.events] for s in ev2])
+    for seed, j in zip((1, 2, 3), (a, b_, c)):
+        s = done[j].get("summary") or {}
+        check("job %d's K_max and steps are those of dem run here" % seed,
+              s.get("K_max") == local[j].get("K_max") and s.get("steps") == local[j].get("steps"),
+              (s.get("K_max"), local[j].get("K_max"), s.get("steps"), local[j].get("steps")))
+    st, h5 = d.call("GET", "/api/v1/jobs/%s/result" % a)
+    check("the result file is served", st == 200 and h5[:8] == b"\x89HDF\r\n\x1a\n", st)
+    st, frames = d.call("GET", "/api/v1/jobs/%s/frames" % a)
+    check("its frames are served", st == 200 and len(frames) >= 2, frames)
+
+    # a job cancelled with scancel by hand fails, saying so
+    st, rec = d.call("POST", "/api/v1/jobs", job_body(5))
+    r5 = d.wait(rec["id"], lambda r: r["state"] == "running" and r.get("executor"), 20)
+    sid5 = (r5.get("executor") or {}).get("slurm_job_id")
+    subprocess.run(["scancel", str(sid5)], env=env)
+    r5 = d.wait(rec["id"], lambda r: r["state"] not in ("queued", "running"), 20)
+    check("a job cancelled outside demd fails, saying so",
+          r5["state"] == "failed" and "cancelled outside demd" in (r5["error"] or ""), r5)
+
+    # a run that fails on the node fails the job with Slurm's state and the run's message
+    b = job_body(6)
+    b["numerics"] = {"max_overlap_ratio": 1e-9}  # the stability guard stops it at once
+    st, rec = d.call("POST", "/api/v1/jobs", b)
+    r6 = d.wait(rec["id"], lambda r: r["state"] not in ("queued", "running"), 30)
+    check("a run that fails in Slurm fails the job with Slurm's state and the run's message",
+          r6["state"] == "failed" and "ended FAILED (exit code 1:0" in (r6["error"] or "")
+          and "unstable at step" in (r6["error"] or ""), r6["error"])
+    # a job sbatch refuses fails with sbatch's reason
+    st, rec = d.call("POST", "/api/v1/jobs", dict(job_body(7), slurm={"partition": "nope"}))
+    r7 = d.wait(rec["id"], lambda r: r["state"] not in ("queued", "running"), 20)
+    check("a job sbatch refuses fails with sbatch's reason",
+          r7["state"] == "failed" and "sbatch refused the job" in (r7["error"] or "")
+          and "partition" in (r7["error"] or ""), r7["error"])
+
+
+if __name__ == "__main__":
+    t0 = time.time()
+    try:
+        main()
+    except Exception as e:  # a broken step fails the test with its message
+        check("the test ran to its end", False, repr(e))
+    print("# %.1f s" % (time.time() - t0))
+    print("%d failed" % len(failures))
+    sys.exit(1 if failures else 0)
