@@ -30,8 +30,10 @@ int usage() {
   std::fprintf(stderr,
                "usage: dem run JOB.json --out DIR [--threads N] [--quiet] [--resume]\n"
                "               [--cache DIR | --no-cache]\n"
+               "               [--packing-uploads DIR] [--packing-jobs DIR] [--packing-dir DIR]\n"
                "         --cache DIR: settled packings are kept in and reused from DIR (default:\n"
                "         $DEMD_CACHE_DIR, else $XDG_CACHE_HOME/demd/settled, else ~/.cache/demd/settled)\n"
+               "         --packing-*: a daemon's folders; params.packing is read as it reads it\n"
                "       dem scene NAME            (earth_pressure | box_settle)\n"
                "       dem validate JOB.json\n");
   return 2;
@@ -97,6 +99,7 @@ int cmd_run(int argc, char** argv) {
   std::string job_path, out, cache = default_cache_dir();
   int threads = 0;
   bool quiet = false, resume = false;
+  PackingAccess daemon_packing = PackingAccess::none();
   for (int i = 2; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--out" && i + 1 < argc) out = argv[++i];
@@ -105,6 +108,11 @@ int cmd_run(int argc, char** argv) {
     else if (a == "--quiet") quiet = true;
     else if (a == "--cache" && i + 1 < argc) cache = argv[++i];
     else if (a == "--no-cache") cache.clear();
+    // a daemon's packing folders, for a run it hands to another machine (the Slurm executor):
+    // params.packing is then read as that daemon reads it (api/packing_source.h)
+    else if (a == "--packing-uploads" && i + 1 < argc) daemon_packing.upload_dir = argv[++i];
+    else if (a == "--packing-jobs" && i + 1 < argc) daemon_packing.jobs_dir = argv[++i];
+    else if (a == "--packing-dir" && i + 1 < argc) daemon_packing.import_dir = argv[++i];
     else if (!a.empty() && a[0] != '-' && job_path.empty()) job_path = a;
     else return usage();
   }
@@ -118,6 +126,9 @@ int cmd_run(int argc, char** argv) {
   opt.resume = resume;  // continue from DIR/checkpoint.bin when there is one
   opt.prepared_dir = cache;
   opt.prepared_max_bytes = kCliCacheBytes;
+  if (!daemon_packing.upload_dir.empty() || !daemon_packing.jobs_dir.empty() ||
+      !daemon_packing.import_dir.empty())
+    opt.packing = daemon_packing;
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   RunCallbacks cb;

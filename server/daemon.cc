@@ -13,7 +13,6 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <sstream>
 
 #include "api/job_runner.h"
@@ -170,9 +169,8 @@ std::string parse_daemon_args(int argc, char** argv, DaemonOptions* o) {
       if (!next(&v) || (v != "local" && v != "slurm")) return "--executor needs local or slurm";
       o->executor = v;
     } else if (a == "--slurm-partition" || a == "--slurm-account") {
-      static const std::regex name("[A-Za-z0-9_.-]{1,64}");
-      if (!next(&v) || !std::regex_match(v, name))
-        return a + " needs a name of letters, digits, '_', '.' or '-'";
+      if (!next(&v) || !is_slurm_name(v))
+        return a + " needs a name of up to 64 letters, digits, '_', '.' or '-' (not first)";
       (a == "--slurm-partition" ? o->slurm.partition : o->slurm.account) = v;
     } else if (a == "--slurm-time") {
       if (!next(&v) || !to_ll(v, &n) || n < 0 || n > 31'536'000)
@@ -419,6 +417,7 @@ bool Daemon::start(std::string* error) {
   check_storage();  // before the queue starts: no job starts on a full disk
   if (opt_.executor == "slurm") {
     SlurmConfig sc = opt_.slurm;
+    sc.packing = packing;
     if (sc.dem_bin.empty()) {
       std::error_code ec;
       sc.dem_bin = (fs::read_symlink("/proc/self/exe", ec).parent_path() / "dem").string();

@@ -23,15 +23,20 @@ namespace server {
 using nlohmann::json;
 namespace fs = std::filesystem;
 
+bool is_slurm_name(const std::string& s) {
+  static const std::regex name("[A-Za-z0-9_.][A-Za-z0-9_.-]{0,63}");
+  return std::regex_match(s, name);
+}
+
 std::vector<api::FieldError> check_slurm_block(const json& block) {
   std::vector<api::FieldError> errs;
   if (!block.is_object()) return {{"/slurm", "must be an object of per-job Slurm options"}};
   for (const auto& [k, v] : block.items()) {
     const std::string p = "/slurm/" + k;
     if (k == "partition") {
-      static const std::regex name("[A-Za-z0-9_.-]{1,64}");
-      if (!v.is_string() || !std::regex_match(v.get<std::string>(), name))
-        errs.push_back({p, "must be a partition name: 1 to 64 letters, digits, '_', '.' or '-'"});
+      if (!v.is_string() || !is_slurm_name(v.get<std::string>()))
+        errs.push_back({p, "must be a partition name: 1 to 64 letters, digits, '_', '.' or '-', "
+                           "not starting with '-'"});
     } else if (k == "time_limit_s") {
       if (!v.is_number_integer() || v.get<long long>() < 1 || v.get<long long>() > 31'536'000)
         errs.push_back({p, "must be an integer number of seconds from 1 to 31536000 (365 days)"});
@@ -320,7 +325,13 @@ api::RunResult SlurmExecutor::run(const json& job, const api::RunOptions& opts,
     return res;
   }
   const json block = job.is_object() && job.contains("slurm") ? job["slurm"] : json::object();
-  const int cpus = block.value("cpus", config_.cpus);
+  // the cpus asked of Slurm: the job's slurm.cpus, else its numerics.threads when it sets them,
+  // else the daemon's --slurm-cpus; the run uses as many threads (any count gives the same
+  // result to the bit)
+  const int threads = job.is_object() && job.contains("numerics") && job["numerics"].is_object()
+                          ? job["numerics"].value("threads", 0)
+                          : 0;
+  const int cpus = block.value("cpus", threads > 0 ? threads : config_.cpus);
   const std::string partition = block.value("partition", config_.partition);
   const long long time_limit_s = block.value("time_limit_s", config_.time_limit_s);
   const std::string summary_path = dir + "/summary.json";
@@ -344,9 +355,13 @@ api::RunResult SlurmExecutor::run(const json& job, const api::RunOptions& opts,
     follow(sid);
     Tracked t;
     {
-      // squeue's first answer about it (the controller may take a while to answer)
+      // squeue's first answer about it (the controller may take a while to answer); a cancel
+      // or a shutdown meanwhile goes on below
       std::unique_lock<std::mutex> lock(mu_);
-      cv_.wait_for(lock, std::chrono::seconds(30), [&] { return stop_ || tracked_[sid].answers > 0; });
+      for (int k = 0; k < 120 && !stop_ && tracked_[sid].answers == 0; ++k) {
+        if (opts.cancel && *opts.cancel) break;
+        cv_.wait_for(lock, std::chrono::milliseconds(250));
+      }
       t = tracked_[sid];
     }
     if (t.unknown) {
@@ -376,6 +391,7 @@ api::RunResult SlurmExecutor::run(const json& job, const api::RunOptions& opts,
     // submit: the job (without its Slurm options, which are not the engine's) and the script
     json engine_job = job;
     engine_job.erase("slurm");
+    if (threads > 0) engine_job["numerics"]["threads"] = cpus;
     const bool resume = opts.resume && fs::exists(dir + "/checkpoint.bin", ec);
     std::ostringstream sh;
     sh << "#!/bin/sh\n"
@@ -392,7 +408,14 @@ api::RunResult SlurmExecutor::run(const json& job, const api::RunOptions& opts,
     if (time_limit_s > 0) sh << "#SBATCH --time=" << slurm_time(time_limit_s) << "\n";
     sh << "exec " << shell_quote(config_.dem_bin) << " run " << shell_quote(dir + "/job.json")
        << " --out " << shell_quote(dir) << " --threads " << cpus << " --quiet"
-       << (resume ? " --resume" : "") << "\n";
+       << (resume ? " --resume" : "");
+    const std::pair<const char*, const std::string*> folders[] = {
+        {"--packing-uploads", &config_.packing.upload_dir},
+        {"--packing-jobs", &config_.packing.jobs_dir},
+        {"--packing-dir", &config_.packing.import_dir}};
+    for (const auto& [flag, folder] : folders)
+      if (!folder->empty()) sh << " " << flag << " " << shell_quote(fs::absolute(*folder, ec).string());
+    sh << "\n";
     if (!api::make_dirs(dir) || !api::write_atomic(dir + "/job.json", engine_job.dump(2)) ||
         !api::write_atomic(dir + "/slurm.sh", sh.str())) {
       res.error = "cannot write the job's files in " + dir + ": " + std::strerror(errno);

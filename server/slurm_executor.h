@@ -47,7 +47,15 @@ struct SlurmConfig {
   int cpus = 1;                 // sbatch --cpus-per-task, and dem run --threads
   int max_jobs = 8;             // Slurm jobs submitted and followed at once
   double poll_s = 1.0;          // interval between squeue calls [s]
+  // The daemon's packing folders (QueueConfig::packing), passed to dem run so that a job's
+  // params.packing ("upload:ID", "job:ID", a --packing-dir path) is read on the node as the
+  // daemon would read it. Set by the daemon.
+  api::PackingAccess packing = api::PackingAccess::none();
 };
+
+// A partition or account name demd passes to sbatch: 1 to 64 letters, digits, '_', '.' or '-',
+// not starting with '-'.
+bool is_slurm_name(const std::string& s);
 
 // Problems of a job's optional "slurm" block (per-job sbatch options), each with its JSON pointer
 // under /slurm: {"partition": NAME, "time_limit_s": 1..31536000, "cpus": 1..1024}.

@@ -5,24 +5,23 @@ Starts the cluster (tests/slurm/cluster.sh) in a temporary folder and demd on a 
 port with the Slurm executor, submits four small earth_pressure jobs (seeds 1-4), follows one's
 progress events over SSE, kills demd with SIGKILL while they run and restarts it, cancels one
 through the restarted demd: the others must be re-attached (the same Slurm job ids, no second
-sbatch) and end succeeded with the K_max and step count of the same job run here by `dem run` (the engine is
-deterministic). A fifth job cancelled with scancel by hand must fail saying so, and a bad "slurm"
-block gets 422. Fails, saying why, when Slurm is not installed or the cluster does not start.
+sbatch) and end succeeded with the K_max and step count of the same job run here by `dem run`
+(the engine is deterministic). Then: a job cancelled with scancel by hand fails saying so, a run
+that fails on the node fails with Slurm's state and the run's message, a partition sbatch refuses
+fails with sbatch's reason, a job from an earlier job's packing runs, and a bad "slurm" block
+gets 422. Fails, saying why, when Slurm is not installed or the cluster does not start.
 Prints one line per check; exits 1 on any failure.
 """
-import http.client
 import json
 import os
 import shutil
-import signal
-import socket
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 
-HERE = os.path.dirname(os.path.abspath(__file__))
+from demd_slurm import Demd, Events, cluster, free_port, job_body
+
 DEMD, DEM = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
 failures = []
 
@@ -35,119 +34,9 @@ def check(desc, ok, detail=""):
     return ok
 
 
-def free_port():
-    s = socket.socket()
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
-
-
-class Demd:
-    """One demd process serving DATA on PORT, its stderr in LOG."""
-
-    def __init__(self, data, port, log, bin_dir):
-        self.port = port
-        self.log = open(log, "ab")
-        self.proc = subprocess.Popen(
-            [DEMD, "--executor", "slurm", "--data", data, "--listen", "127.0.0.1:%d" % port,
-             "--slurm-bin-dir", bin_dir, "--slurm-cpus", "1", "--slurm-max-jobs", "4",
-             "--dem-bin", DEM], stdout=self.log, stderr=self.log)
-        deadline = time.time() + 15
-        while time.time() < deadline:
-            try:
-                if self.call("GET", "/api/v1/health")[0] == 200:
-                    return
-            except OSError:
-                pass
-            if self.proc.poll() is not None:
-                raise RuntimeError("demd exited with %d (see %s)" % (self.proc.returncode, log))
-            time.sleep(0.05)
-        raise RuntimeError("demd did not answer within 15 s")
-
-    def call(self, method, path, body=None):
-        c = http.client.HTTPConnection("127.0.0.1", self.port, timeout=10)
-        c.request(method, path, body=None if body is None else json.dumps(body),
-                  headers={"Content-Type": "application/json"})
-        r = c.getresponse()
-        data = r.read()
-        c.close()
-        ctype = r.getheader("Content-Type", "")
-        return r.status, (json.loads(data) if "json" in ctype and data else data)
-
-    def job(self, jid):
-        return self.call("GET", "/api/v1/jobs/" + jid)[1]
-
-    def wait(self, jid, pred, timeout):
-        deadline = time.time() + timeout
-        j = self.job(jid)
-        while not pred(j) and time.time() < deadline:
-            time.sleep(0.1)
-            j = self.job(jid)
-        return j
-
-    def kill9(self):
-        self.proc.send_signal(signal.SIGKILL)
-        self.proc.wait()
-
-    def stop(self):
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGTERM)
-            try:
-                self.proc.wait(10)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
-
-
-class Events(threading.Thread):
-    """The SSE stream of one job, as (time, event, data) in self.events."""
-
-    def __init__(self, port, jid):
-        super().__init__(daemon=True)
-        self.port, self.jid, self.events = port, jid, []
-        self.opened = time.time()
-        self.start()
-
-    def run(self):
-        try:
-            c = http.client.HTTPConnection("127.0.0.1", self.port, timeout=60)
-            c.request("GET", "/api/v1/jobs/%s/events" % self.jid)
-            r = c.getresponse()
-            event, data = "", ""
-            while True:
-                line = r.fp.readline()
-                if not line:
-                    return
-                line = line.decode().rstrip("\n")
-                if line.startswith("event:"):
-                    event = line[6:].strip()
-                elif line.startswith("data:"):
-                    data += line[5:].strip()
-                elif line == "":
-                    if event:
-                        self.events.append((time.time(), event, json.loads(data) if data else None))
-                    event, data = "", ""
-        except (OSError, ValueError, http.client.HTTPException):
-            return
-
-    def first(self, name, timeout):
-        deadline = time.time() + timeout
-        while time.time() < deadline:
-            for e in self.events:
-                if e[1] == name:
-                    return e
-            time.sleep(0.05)
-        return None
-
-
-def job_body(seed):
-    # ~4 s on one core: 150 grains of d50 = 1 cm pushed slowly to u/h = 0.03
-    return {"scene": "earth_pressure",
-            "params": {"d50": 0.01, "count": 150, "length": 0.15, "height": 0.1,
-                       "wall_velocity": 0.002, "u_over_h_end": 0.03, "settle_max_time": 1.0,
-                       "seed": seed},
-            "output": {"frames_at": [0.01, 0.03], "frame_every": 0.0, "series_every": 0.001}}
+def slurm_args(bin_dir):
+    return ["--executor", "slurm", "--slurm-bin-dir", bin_dir, "--slurm-cpus", "1",
+            "--slurm-max-jobs", "4", "--dem-bin", DEM]
 
 
 def squeue_state(env, sid):
@@ -158,17 +47,16 @@ def squeue_state(env, sid):
 
 def main():
     tmp = tempfile.mkdtemp(prefix="demd_slurm_")
-    cluster = os.path.join(tmp, "cluster")
-    os.makedirs(cluster)
-    started = subprocess.run([os.path.join(HERE, "cluster.sh"), "start", cluster],
-                             capture_output=True, text=True)
-    if started.returncode != 0:
-        print(started.stderr, end="")
+    cluster_dir = os.path.join(tmp, "cluster")
+    os.makedirs(cluster_dir)
+    rc, err = cluster("start", cluster_dir)
+    if rc != 0:
+        print(err, end="")
         check("the Slurm test cluster starts (tests/slurm/cluster.sh)", False,
-              started.stderr.strip().splitlines()[-1] if started.stderr.strip() else "")
+              err.strip().splitlines()[-1] if err.strip() else "")
         return
     check("the Slurm test cluster starts", True)
-    env = dict(os.environ, SLURM_CONF=os.path.join(cluster, "slurm.conf"))
+    env = dict(os.environ, SLURM_CONF=os.path.join(cluster_dir, "slurm.conf"))
     os.environ["SLURM_CONF"] = env["SLURM_CONF"]
     daemons = []
     try:
@@ -186,7 +74,7 @@ def main():
                     ["squeue", "-h", "-o", "%i"], env=env, capture_output=True,
                     text=True).stdout.strip():
                 time.sleep(0.2)
-        subprocess.run([os.path.join(HERE, "cluster.sh"), "stop", cluster])
+        cluster("stop", cluster_dir)
         if not failures:
             shutil.rmtree(tmp, ignore_errors=True)
         else:
@@ -208,7 +96,7 @@ def run(tmp, env, daemons):
         os.symlink(real[c], os.path.join(bins, c))
 
     port = free_port()
-    d = Demd(data, port, log, bins)
+    d = Demd(DEMD, data, port, log, slurm_args(bins))
     daemons.append(d)
     st, body = d.call("POST", "/api/v1/jobs", dict(job_body(1), slurm={"cpus": 0, "queue": "x"}))
     check("a bad slurm block gets 422 naming each field",
@@ -265,7 +153,7 @@ def run(tmp, env, daemons):
         procs.append((j, subprocess.Popen([DEM, "run", path, "--out", out, "--threads", "1",
                                            "--quiet"], stdout=subprocess.PIPE, text=True)))
 
-    d = Demd(data, port, log, bins)
+    d = Demd(DEMD, data, port, log, slurm_args(bins))
     daemons.append(d)
     ev2 = [Events(port, j) for j in (a, b_, c)]
 
@@ -328,6 +216,13 @@ def run(tmp, env, daemons):
     check("a job sbatch refuses fails with sbatch's reason",
           r7["state"] == "failed" and "sbatch refused the job" in (r7["error"] or "")
           and "partition" in (r7["error"] or ""), r7["error"])
+    # a job from an earlier job's settled packing reads it on the node as demd would
+    b = job_body(8)
+    b["params"].update(packing="job:" + a, wall_velocity=0.2, u_over_h_end=0.01)
+    st, rec = d.call("POST", "/api/v1/jobs", b)
+    r8 = d.wait(rec["id"], lambda r: r["state"] not in ("queued", "running"), 30)
+    check("a job from an earlier job's packing (job:ID) runs in Slurm", r8["state"] == "succeeded",
+          r8["error"])
 
 
 if __name__ == "__main__":
