@@ -1,10 +1,11 @@
 #!/bin/sh
 # cluster.sh start|stop DIR: a one-node Slurm cluster (munged, slurmctld, slurmd) in DIR, as root
 # and without systemd, from tests/slurm/slurm.conf.in. `start` writes DIR/slurm.conf (free ports
-# of its own, so that two clusters on one machine do not meet), starts the daemons in the
-# foreground of background shells (their PIDs in DIR/*.pid.own), waits until the node is idle and
-# prints the line to export SLURM_CONF. `stop` ends what `start` started, by those PIDs. Exits 1,
-# saying why, when Slurm is not installed (scripts/setup.sh installs it) or does not start.
+# of its own, so that two clusters on one machine do not meet), starts slurmctld and slurmd in the
+# foreground (-D) as background jobs (their PIDs in DIR/*.pid.own), waits until the node is up
+# and prints the line to export SLURM_CONF. `stop` ends slurmctld and slurmd by those PIDs.
+# munged, one per machine, is started when none runs and left running. Exits 1, saying why, when
+# Slurm is not installed (scripts/setup.sh installs it) or does not start.
 set -u
 cmd="${1:-}"; dir="${2:-}"
 here="$(cd "$(dirname "$0")" && pwd)"
@@ -26,7 +27,6 @@ case "$cmd" in
 stop)
   stop_pid slurmd
   stop_pid slurmctld
-  stop_pid munged
   exit 0
   ;;
 start) ;;
@@ -54,7 +54,8 @@ sed -e "s|@DIR@|$dir|g" -e "s|@CTLD_PORT@|$ctld_port|" -e "s|@D_PORT@|$d_port|" 
   "$here/slurm.conf.in" > "$dir/slurm.conf"
 SLURM_CONF="$dir/slurm.conf"; export SLURM_CONF
 
-# munged: one per machine (its socket is /run/munge); started only when none runs
+# munged: one per machine (its socket is /run/munge), shared by every cluster on it; started when
+# none runs and left running (another cluster may use it)
 if ! munge -n >/dev/null 2>&1; then
   if [ ! -f /etc/munge/munge.key ]; then
     echo "cluster.sh: /etc/munge/munge.key is missing (the munge package makes it)" >&2; exit 1
@@ -66,7 +67,6 @@ if ! munge -n >/dev/null 2>&1; then
     sleep 0.1; i=$((i + 1))
     [ $i -lt 50 ] || { echo "cluster.sh: munged does not answer" >&2; exit 1; }
   done
-  cat /run/munge/munged.pid > "$dir/munged.pid.own"
 fi
 # await TENTHS WHY LOG1 LOG2 COMMAND...: until COMMAND succeeds; past TENTHS tenths of a second
 # says WHY with the logs' ends, stops what was started and exits 1

@@ -8,8 +8,9 @@ through the restarted demd: the others must be re-attached (the same Slurm job i
 sbatch) and end succeeded with the K_max and step count of the same job run here by `dem run`
 (the engine is deterministic). Then: a job cancelled with scancel by hand fails saying so, a run
 that fails on the node fails with Slurm's state and the run's message, a partition sbatch refuses
-fails with sbatch's reason, a job from an earlier job's packing runs, and a bad "slurm" block
-gets 422. Fails, saying why, when Slurm is not installed or the cluster does not start.
+fails with sbatch's reason, a job from an earlier job's packing runs, a job outlives a stop of
+demd (SIGTERM) and is re-attached, and a bad "slurm" block gets 422. Fails, saying why, when
+Slurm is not installed or the cluster does not start.
 Prints one line per check; exits 1 on any failure.
 """
 import json
@@ -223,6 +224,27 @@ def run(tmp, env, daemons):
     r8 = d.wait(rec["id"], lambda r: r["state"] not in ("queued", "running"), 30)
     check("a job from an earlier job's packing (job:ID) runs in Slurm", r8["state"] == "succeeded",
           r8["error"])
+
+    # a stop of demd (SIGTERM) leaves the Slurm job running; the next start re-attaches
+    st, rec = d.call("POST", "/api/v1/jobs", job_body(9))
+    r9 = d.wait(rec["id"], lambda r: r["state"] == "running" and r.get("executor"), 20)
+    sid9 = (r9.get("executor") or {}).get("slurm_job_id")
+    deadline = time.time() + 15
+    while squeue_state(env, sid9) == "PENDING" and time.time() < deadline:
+        time.sleep(0.1)
+    d.stop()
+    daemons.remove(d)
+    check("demd's SIGTERM leaves the running Slurm job running",
+          squeue_state(env, sid9) == "RUNNING",
+          squeue_state(env, sid9))
+    d = Demd(DEMD, data, port, log, slurm_args(bins))
+    daemons.append(d)
+    r9 = d.wait(rec["id"], lambda r: r["state"] not in ("queued", "running"), 60)
+    check("... and the next start re-attaches to it until it succeeds",
+          r9["state"] == "succeeded" and r9["executor"]["slurm_job_id"] == sid9, r9["error"])
+    with open(sbatch_log) as f:
+        n_sbatch = sum(1 for line in f if line.startswith("--parsable"))
+    check("... without a second sbatch", n_sbatch == 9, n_sbatch)
 
 
 if __name__ == "__main__":
