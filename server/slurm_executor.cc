@@ -132,6 +132,9 @@ std::string shell_quote(const std::string& s) {
   return q + "'";
 }
 
+// Slurm keeps a time limit in whole minutes: seconds rounded up to the next minute.
+long long whole_minutes_s(long long s) { return (s + 59) / 60 * 60; }
+
 // Slurm's time format, days-hours:minutes:seconds.
 std::string slurm_time(long long s) {
   char buf[64];
@@ -333,7 +336,7 @@ api::RunResult SlurmExecutor::run(const json& job, const api::RunOptions& opts,
                           : 0;
   const int cpus = block.value("cpus", threads > 0 ? threads : config_.cpus);
   const std::string partition = block.value("partition", config_.partition);
-  const long long time_limit_s = block.value("time_limit_s", config_.time_limit_s);
+  const long long time_limit_s = whole_minutes_s(block.value("time_limit_s", config_.time_limit_s));
   const std::string summary_path = dir + "/summary.json";
 
   // Re-attach to the Slurm job of this attempt, when the record holds one (or, after a crash

@@ -110,6 +110,8 @@ def run(tmp, env, daemons):
         b = job_body(seed)
         if seed == 1:
             b["slurm"] = {"time_limit_s": 600}
+        if seed == 2:
+            b["slurm"] = {"time_limit_s": 61}  # Slurm's whole minutes: 2 min
         if seed == 4:
             b["params"]["wall_velocity"] = 0.0005  # the one to cancel runs ~4x longer
         t_submit[seed] = time.time()
@@ -133,6 +135,9 @@ def run(tmp, env, daemons):
           sids)
     check("the per-job time limit reaches sbatch", "--time=0-00:10:00" in open(
         os.path.join(data, "jobs", a, "slurm.sh")).read())
+    check("... rounded up to whole minutes", "--time=0-00:02:00" in open(
+        os.path.join(data, "jobs", b_, "slurm.sh")).read()
+        and recs[b_]["executor"].get("time_limit_s") == 120, recs[b_].get("executor"))
 
     # kill -9 demd while the jobs run; they go on in Slurm
     check("the jobs run when demd is killed",
