@@ -419,6 +419,7 @@ api::RunResult SlurmExecutor::run(const json& job, const api::RunOptions& opts,
     for (const auto& [flag, folder] : folders)
       if (!folder->empty()) sh << " " << flag << " " << shell_quote(fs::absolute(*folder, ec).string());
     sh << "\n";
+    fs::remove(dir + "/progress.json", ec);  // an earlier attempt's, not this run's
     if (!api::make_dirs(dir) || !api::write_atomic(dir + "/job.json", engine_job.dump(2)) ||
         !api::write_atomic(dir + "/slurm.sh", sh.str())) {
       res.error = "cannot write the job's files in " + dir + ": " + std::strerror(errno);

@@ -169,6 +169,11 @@ def run(tmp, env, daemons):
     check("a re-attached job cancelled through demd ends cancelled", rx["state"] == "cancelled", rx)
     check("... and its Slurm job was cancelled", squeue_state(env, sids[x]) == "CANCELLED",
           squeue_state(env, sids[x]))
+    ckpt = os.path.join(data, "jobs", x, "checkpoint.bin")
+    deadline = time.time() + 10
+    while not os.path.exists(ckpt) and time.time() < deadline:
+        time.sleep(0.1)
+    check("... the run stopped on its SIGTERM, keeping a checkpoint", os.path.exists(ckpt))
 
     done = {j: d.wait(j, lambda r: r["state"] not in ("queued", "running"), 60) for j in (a, b_, c)}
     for j, p in procs:
