@@ -506,8 +506,9 @@ api::RunResult SlurmExecutor::run(const json& job, const api::RunOptions& opts,
   std::snprintf(code, sizeof code, "exit code %d:%d", (t.exit_raw >> 8) & 0xff, t.exit_raw & 0x7f);
   const std::string slurm_job = "Slurm job " + std::to_string(sid);
   // a shared file system may show the node's last files a little later than Slurm's end (an
-  // NFS client's cached look-ups): a completed job's summary is waited for up to 10 s
-  for (int k = 0; k < 40 && t.state == "COMPLETED" && !fs::exists(summary_path, ec); ++k) {
+  // NFS client's cached look-ups): a completed job's summary is waited for a while
+  for (int k = 0; k < config_.summary_wait_s * 4 && t.state == "COMPLETED" &&
+                  !fs::exists(summary_path, ec); ++k) {
     fs::directory_iterator(dir, ec);  // reading the folder refreshes a cached look-up
     std::this_thread::sleep_for(std::chrono::milliseconds(250));
   }

@@ -47,6 +47,7 @@ struct SlurmConfig {
   int cpus = 1;                 // sbatch --cpus-per-task, and dem run --threads
   int max_jobs = 8;             // Slurm jobs submitted and followed at once
   double poll_s = 1.0;          // interval between squeue calls [s]
+  double summary_wait_s = 10;   // how long a COMPLETED job's summary.json is waited for [s]
   // The daemon's packing folders (QueueConfig::packing), passed to dem run so that a job's
   // params.packing ("upload:ID", "job:ID", a --packing-dir path) is read on the node as the
   // daemon would read it. Set by the daemon.
