@@ -418,6 +418,7 @@ bool Daemon::start(std::string* error) {
   if (opt_.executor == "slurm") {
     SlurmConfig sc = opt_.slurm;
     sc.packing = packing;
+    if (opt_.settled_cache_bytes > 0) sc.prepared_dir = (fs::path(opt_.data_dir) / "settled").string();
     if (sc.dem_bin.empty()) {
       std::error_code ec;
       sc.dem_bin = (fs::read_symlink("/proc/self/exe", ec).parent_path() / "dem").string();

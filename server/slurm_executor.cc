@@ -418,6 +418,8 @@ api::RunResult SlurmExecutor::run(const json& job, const api::RunOptions& opts,
         {"--packing-dir", &config_.packing.import_dir}};
     for (const auto& [flag, folder] : folders)
       if (!folder->empty()) sh << " " << flag << " " << shell_quote(fs::absolute(*folder, ec).string());
+    if (config_.prepared_dir.empty()) sh << " --no-cache";
+    else sh << " --cache " << shell_quote(fs::absolute(config_.prepared_dir, ec).string());
     sh << "\n";
     fs::remove(dir + "/progress.json", ec);  // an earlier attempt's, not this run's
     if (!api::make_dirs(dir) || !api::write_atomic(dir + "/job.json", engine_job.dump(2)) ||

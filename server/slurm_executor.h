@@ -52,6 +52,10 @@ struct SlurmConfig {
   // params.packing ("upload:ID", "job:ID", a --packing-dir path) is read on the node as the
   // daemon would read it. Set by the daemon.
   api::PackingAccess packing = api::PackingAccess::none();
+  // The daemon's settled-packing cache (QueueConfig::prepared_dir), passed to dem run as its
+  // --cache so that a run on a node reuses and fills the same one ("": --no-cache). Set by the
+  // daemon.
+  std::string prepared_dir;
 };
 
 // A partition or account name demd passes to sbatch: 1 to 64 letters, digits, '_', '.' or '-',

@@ -157,7 +157,8 @@ def run(tmp, env, daemons):
         with open(path, "w") as f:
             json.dump(job_body(seed), f)
         procs.append((j, subprocess.Popen([DEM, "run", path, "--out", out, "--threads", "1",
-                                           "--quiet"], stdout=subprocess.PIPE, text=True)))
+                                           "--no-cache", "--quiet"], stdout=subprocess.PIPE,
+                                          text=True)))
 
     d = Demd(DEMD, data, port, log, slurm_args(bins))
     daemons.append(d)
