@@ -205,10 +205,11 @@ std::string SlurmExecutor::check() const {
            ") is not an executable file given by an absolute path (--dem-bin)";
   for (const char* cmd : {"sbatch", "scancel", "squeue"}) {
     CommandResult r = run_command({bin(cmd), "--version"});
+    if (r.status < 0)
+      return r.error + "; install Slurm's client commands or give their folder with --slurm-bin-dir";
     if (r.status != 0)
-      return std::string("cannot run ") + bin(cmd) + " (" +
-             (r.error.empty() ? trim(r.err) : r.error) +
-             "); install Slurm's client commands or give their folder with --slurm-bin-dir";
+      return bin(cmd) + " --version failed (" + trim(r.err) +
+             "): the cluster's configuration is not found (SLURM_CONF, /etc/slurm/slurm.conf)";
   }
   CommandResult r = run_command({bin("squeue"), "-h", "-o", "%i", "-u", std::to_string(getuid())});
   if (r.status != 0)
