@@ -71,13 +71,18 @@ std::string client_usage() {
          "  dem cancel ID\n"
          "  dem fetch ID --out DIR   result.h5, result.xdmf and series.json into DIR\n"
          "  dem list [--state S] [--limit N]\n"
+         "  dem study submit STUDY.json   prints the study id (a study: docs/api.md, \"Studies\")\n"
+         "  dem study watch ID [--interval S]  one line per change of the members' states,\n"
+         "                           until every member has ended (exit 0: all succeeded)\n"
+         "  dem study fetch ID [--out DIR]  table.csv, table.h5 and study.json (with the\n"
+         "                           aggregates) into DIR (default .)\n"
          "  every one takes --server URL (default $DEMD_URL or http://127.0.0.1:8080);\n"
          "  $DEMD_TOKEN is sent as the bearer token\n";
 }
 
 bool is_client_command(const std::string& cmd) {
   return cmd == "submit" || cmd == "status" || cmd == "watch" || cmd == "cancel" ||
-         cmd == "fetch" || cmd == "list";
+         cmd == "fetch" || cmd == "list" || cmd == "study";
 }
 
 namespace {
@@ -107,6 +112,8 @@ int report(const httplib::Result& res, const std::string& what, const ClientOpti
     if (p.contains("errors") && p["errors"].is_array()) {
       for (const auto& e : p["errors"]) {
         std::string where = e.value("pointer", e.value("parameter", ""));
+        // a study's problem names its member first
+        if (e.contains("where") && e["where"].is_string()) where = e["where"].get<std::string>() + " " + where;
         std::fprintf(stderr, "  %s: %s\n", where.c_str(), e.value("message", "").c_str());
       }
     }
@@ -276,6 +283,131 @@ int upload_local_packing(Conn& c, const std::string& ref, std::string* id) {
   return 0;
 }
 
+// The body of a JSON file; false (with a message) when it cannot be read.
+bool read_json_file(const std::string& path, json* out) {
+  std::string text;
+  if (!api::read_file(path, &text)) {
+    std::fprintf(stderr, "dem: cannot read %s\n", path.c_str());
+    return false;
+  }
+  *out = json::parse(text, nullptr, false);
+  if (out->is_discarded()) {
+    std::fprintf(stderr, "dem: %s is not valid JSON\n", path.c_str());
+    return false;
+  }
+  return true;
+}
+
+// A job's params.packing that names a file of this machine goes up first (the daemon reads no
+// path a client names, api/packing_source.h); the job then names the upload. 0 or the exit status.
+int upload_job_packing(Conn& c, json& job) {
+  // looked up without operator[], which would add a null "packing" to the job
+  const auto params = job.is_object() ? job.find("params") : job.end();
+  if (!job.is_object() || params == job.end() || !params->is_object() || !params->contains("packing") ||
+      !(*params)["packing"].is_string())
+    return 0;
+  std::string id;
+  int rc = upload_local_packing(c, job["params"]["packing"].get<std::string>(), &id);
+  if (rc == 0 && !id.empty()) job["params"]["packing"] = id;
+  return rc;
+}
+
+std::string counts_line(const json& s) {
+  const json& n = s["counts"];
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "%s %s: %lld queued, %lld running, %lld succeeded, %lld failed, %lld cancelled (of %lld)",
+                s.value("id", "").c_str(), s.value("state", "").c_str(), n.value("queued", 0LL),
+                n.value("running", 0LL), n.value("succeeded", 0LL), n.value("failed", 0LL),
+                n.value("cancelled", 0LL), n.value("total", 0LL));
+  return buf;
+}
+
+int cmd_study(Conn& c, std::vector<std::string> args) {
+  const std::string usage = "usage: dem study submit STUDY.json | watch ID [--interval S] | fetch ID [--out DIR]\n";
+  if (args.size() < 2) {
+    std::fprintf(stderr, "%s", usage.c_str());
+    return 2;
+  }
+  const std::string sub = args[0];
+  args.erase(args.begin());
+  if (sub == "submit") {
+    json body;
+    if (!read_json_file(args[0], &body)) return 2;
+    if (body.is_object() && body.contains("base")) {
+      if (int rc = upload_job_packing(c, body["base"]); rc != 0) return rc;
+    }
+    auto res = c.cli->Post("/api/v1/studies", body.dump(), "application/json");
+    if (!res || res->status != 201) return report(res, "study submit", c.opt);
+    json s = json::parse(res->body, nullptr, false);
+    std::fprintf(stderr, "dem: study %s: %lld members queued\n", s.value("id", "").c_str(),
+                 s["counts"].value("total", 0LL));
+    std::printf("%s\n", s.value("id", "").c_str());
+    return 0;
+  }
+  const std::string id = args[0];
+  if (sub == "watch") {
+    std::string iv = "1";
+    take_option(args, "--interval", &iv);
+    double interval = 1;
+    try {
+      interval = std::max(0.05, std::stod(iv));
+    } catch (...) {
+      std::fprintf(stderr, "dem: --interval needs seconds\n");
+      return 2;
+    }
+    std::string last;
+    int failures = 0;
+    for (;;) {
+      auto res = c.cli->Get("/api/v1/studies/" + id + "?table=false");
+      if (!res) {
+        // the daemon restarting: try again for a while
+        if (++failures > 30) return report(res, "study watch " + id, c.opt);
+      } else if (res->status != 200) {
+        return report(res, "study watch " + id, c.opt);
+      } else {
+        failures = 0;
+        json s = json::parse(res->body, nullptr, false);
+        const std::string line = counts_line(s);
+        if (line != last) std::fprintf(stderr, "%s\n", line.c_str());
+        last = line;
+        const std::string st = s.value("state", "");
+        if (st == "succeeded") return 0;
+        if (st == "failed" || st == "cancelled") {
+          for (const auto& m : s["members"]) {
+            if (m["error"].is_string())
+              std::fprintf(stderr, "  member %lld (%s): %s\n", m.value("index", 0LL),
+                           m.value("job_id", "").c_str(), m["error"].get<std::string>().c_str());
+          }
+          return 1;
+        }
+      }
+      std::this_thread::sleep_for(std::chrono::duration<double>(interval));
+    }
+  }
+  if (sub == "fetch") {
+    std::string out = ".";
+    take_option(args, "--out", &out);
+    std::error_code ec;
+    fs::create_directories(out, ec);
+    const std::string base = "/api/v1/studies/" + id;
+    int rc = download(c, base + "/table.csv", fs::path(out) / "table.csv");
+    if (rc == 0) rc = download(c, base + "/table.h5", fs::path(out) / "table.h5");
+    if (rc == 0) rc = download(c, base, fs::path(out) / "study.json");
+    json s;
+    if (rc == 0 && read_json_file((fs::path(out) / "study.json").string(), &s)) {
+      const fs::path agg = fs::path(out) / "aggregates.json";
+      if (!api::write_atomic(agg.string(), s["aggregates"].dump(2) + "\n")) {
+        std::fprintf(stderr, "dem: cannot write %s\n", agg.string().c_str());
+        return 1;
+      }
+      std::fprintf(stderr, "%s\n", agg.string().c_str());
+    }
+    return rc;
+  }
+  std::fprintf(stderr, "dem study: unknown subcommand %s\n%s", sub.c_str(), usage.c_str());
+  return 2;
+}
+
 }  // namespace
 
 int run_client_command(const std::string& cmd, std::vector<std::string> args) {
@@ -310,6 +442,7 @@ int run_client_command(const std::string& cmd, std::vector<std::string> args) {
     std::fprintf(stderr, "dem %s: missing argument\n%s", cmd.c_str(), client_usage().c_str());
     return 2;
   }
+  if (cmd == "study") return cmd_study(c, args);
   if (cmd == "submit") {
     std::string prio, key;
     bool has_prio = take_option(args, "--priority", &prio);
@@ -335,13 +468,8 @@ int run_client_command(const std::string& cmd, std::vector<std::string> args) {
     // A local packing file goes up first: the daemon reads no path a client names
     // (api/packing_source.h), so the job then names the upload.
     if (j.is_object() && j["params"].is_object() && j["params"]["packing"].is_string()) {
-      std::string id;
-      int rc = upload_local_packing(c, j["params"]["packing"].get<std::string>(), &id);
-      if (rc != 0) return rc;
-      if (!id.empty()) {
-        j["params"]["packing"] = id;
-        body = j.dump();
-      }
+      if (int rc = upload_job_packing(c, j); rc != 0) return rc;
+      body = j.dump();
     }
     httplib::Headers h;
     if (!key.empty()) h.emplace("Idempotency-Key", key);

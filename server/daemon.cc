@@ -28,7 +28,7 @@ std::string daemon_usage() {
          "            [--max-particles N] [--job-timeout-s S] [--packing-dir DIR]\n"
          "            [--max-packing-bytes BYTES] [--max-streams N] [--allow-host NAME]\n"
          "            [--min-free-bytes BYTES] [--keep-days D] [--keep-jobs N]\n"
-         "            [--settled-cache-bytes BYTES]\n"
+         "            [--settled-cache-bytes BYTES] [--max-study-members N]\n"
          "            [--executor local|slurm] [--slurm-partition P] [--slurm-account A]\n"
          "            [--slurm-time S] [--slurm-cpus N] [--slurm-max-jobs N]\n"
          "            [--slurm-bin-dir DIR] [--dem-bin FILE]\n"
@@ -41,6 +41,7 @@ std::string daemon_usage() {
          "  --token-file FILE    require \"Authorization: Bearer TOKEN\" on every /api call\n"
          "  --max-body BYTES     largest accepted request body (default 1048576)\n"
          "  --max-queue N        most waiting jobs before submissions get 503 (default 1000)\n"
+         "  --max-study-members N  most member jobs of one study (422 above; default 1000)\n"
          "  --max-particles N    largest job accepted (default 2000000)\n"
          "  --job-timeout-s S    stop and fail a job running longer than S (default 0: none)\n"
          "  --packing-dir DIR    a job's params.packing may name a file inside DIR by its\n"
@@ -155,12 +156,13 @@ std::string parse_daemon_args(int argc, char** argv, DaemonOptions* o) {
       o->token_file = v;
     } else if (a == "--workers" || a == "--threads-per-job" || a == "--max-body" ||
                a == "--max-queue" || a == "--max-particles" || a == "--max-packing-bytes" ||
-               a == "--max-streams" || a == "--min-free-bytes") {
+               a == "--max-streams" || a == "--min-free-bytes" || a == "--max-study-members") {
       if (!next(&v) || !to_ll(v, &n) || n < 1) return a + " needs a positive integer";
       if (a == "--workers") o->workers = static_cast<int>(n);
       if (a == "--threads-per-job") o->threads_per_job = static_cast<int>(n);
       if (a == "--max-body") o->max_body = static_cast<size_t>(n);
       if (a == "--max-queue") o->max_queue = static_cast<size_t>(n);
+      if (a == "--max-study-members") o->max_study_members = static_cast<size_t>(n);
       if (a == "--max-particles") o->max_particles = n;
       if (a == "--max-packing-bytes") o->max_packing_bytes = static_cast<size_t>(n);
       if (a == "--max-streams") o->max_streams = static_cast<int>(n);
@@ -447,11 +449,13 @@ bool Daemon::start(std::string* error) {
   qc.max_queue = opt_.max_queue;
   qc.job_timeout_s = opt_.job_timeout_s;
   qc.checkpoint_interval_s = opt_.checkpoint_interval_s;
+  qc.on_state = [this](const JobRecord& r) { publish_study_event(*store_, *bus_, r); };
   queue_ = std::make_unique<JobQueue>(qc, *store_, *bus_, run_);
   ApiConfig ac;
   ac.web_dir = opt_.web_dir;
   ac.token = token;
   ac.max_body = opt_.max_body;
+  ac.max_study_members = opt_.max_study_members;
   ac.limits.max_particles = opt_.max_particles;
   ac.packing = packing;
   ac.storage = &storage_;

@@ -38,6 +38,7 @@ struct DaemonOptions {
   std::string token_file;
   size_t max_body = 1 << 20;
   size_t max_queue = 1000;
+  size_t max_study_members = 1000;  // most member jobs of one study
   long long max_particles = 2'000'000;
   double job_timeout_s = 0;         // 0: none
   std::string packing_dir;          // folder a job's params.packing path may name (empty: none)

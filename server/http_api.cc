@@ -60,8 +60,7 @@ HttpResponse problem(int status, const std::string& type, const std::string& tit
   return res;
 }
 
-// 503 for a full queue (submit and retry), stating the limit.
-static HttpResponse queue_full(std::size_t max_queue) {
+HttpResponse queue_full(std::size_t max_queue) {
   HttpResponse r = problem(503, "queue-full", "Queue Full",
                            "the queue already holds its limit of " + std::to_string(max_queue) +
                                " waiting jobs (demd --max-queue); retry later");
@@ -69,14 +68,46 @@ static HttpResponse queue_full(std::size_t max_queue) {
   return r;
 }
 
-namespace {
-
 HttpResponse json_response(int status, const json& j) {
   HttpResponse res;
   res.status = status;
   res.body = safe_dump(j);
   return res;
 }
+
+bool parse_ll(const std::string& s, long long* out) {
+  if (s.empty() || s.size() > 18) return false;
+  for (char c : s) {
+    if (!std::isdigit(static_cast<unsigned char>(c))) return false;
+  }
+  *out = std::stoll(s);
+  return true;
+}
+
+bool page_params(const HttpRequest& req, long long* limit, long long* cursor,
+                 HttpResponse* refusal) {
+  *limit = 50;
+  *cursor = 0;
+  if (req.has_param("limit")) {
+    if (!parse_ll(req.param("limit"), limit) || *limit < 1 || *limit > 500) {
+      *refusal = problem(400, "bad-parameter", "Bad Request", "bad limit",
+                         json::array({{{"parameter", "limit"},
+                                       {"message", "an integer from 1 to 500 (default 50)"}}}));
+      return false;
+    }
+  }
+  if (req.has_param("cursor") && !req.param("cursor").empty()) {
+    if (!parse_ll(req.param("cursor"), cursor) || *cursor < 1) {
+      *refusal = problem(400, "bad-parameter", "Bad Request", "bad cursor",
+                         json::array({{{"parameter", "cursor"},
+                                       {"message", "pass the next_cursor of the previous page"}}}));
+      return false;
+    }
+  }
+  return true;
+}
+
+namespace {
 
 HttpResponse not_found(const std::string& detail) {
   return problem(404, "", "Not Found", detail);
@@ -108,15 +139,6 @@ bool constant_time_equal(const std::string& a, const std::string& b) {
   unsigned char d = 0;
   for (size_t i = 0; i < a.size(); ++i) d |= static_cast<unsigned char>(a[i] ^ b[i]);
   return d == 0;
-}
-
-bool parse_ll(const std::string& s, long long* out) {
-  if (s.empty() || s.size() > 18) return false;
-  for (char c : s) {
-    if (!std::isdigit(static_cast<unsigned char>(c))) return false;
-  }
-  *out = std::stoll(s);
-  return true;
 }
 
 json errors_json(const std::vector<api::FieldError>& errs) {
@@ -288,6 +310,13 @@ const std::vector<Api::Route>& Api::routes() {
       {"GET", "/api/v1/jobs/{id}/result", N::kJob, &Api::job_result},
       {"GET", "/api/v1/jobs/{id}/events", N::kJob, &Api::job_events},
       {"GET", "/api/v1/events", N::kNothing, &Api::all_events},
+      {"GET", "/api/v1/studies", N::kNothing, &Api::list_studies},
+      {"POST", "/api/v1/studies", N::kNothing, &Api::submit_study},
+      {"GET", "/api/v1/studies/{id}", N::kStudy, &Api::get_study},
+      {"DELETE", "/api/v1/studies/{id}", N::kStudy, &Api::cancel_study},
+      {"POST", "/api/v1/studies/{id}/retry", N::kStudy, &Api::retry_study},
+      {"GET", "/api/v1/studies/{id}/table.csv", N::kStudy, &Api::study_table_csv},
+      {"GET", "/api/v1/studies/{id}/table.h5", N::kStudy, &Api::study_table_h5},
       {"GET", "/api/v1/packings", N::kUploads, &Api::list_packings},
       {"POST", "/api/v1/packings", N::kUploads, &Api::upload_packing},
       {"GET", "/api/v1/packings/{id}", N::kUpload, &Api::get_packing},
@@ -334,6 +363,12 @@ bool Api::resolve(Route::Needs needs, RouteMatch* m, HttpResponse* refusal) cons
       m->job = store_.get(id);
       if (!m->job) *refusal = not_found("no job with id " + id);
       return m->job.has_value();
+    }
+    case Route::Needs::kStudy: {
+      const std::string& id = m->param("id");
+      m->study = store_.get_study(id);
+      if (!m->study) *refusal = not_found("no study with id " + id);
+      return m->study.has_value();
     }
     case Route::Needs::kUploads:
     case Route::Needs::kUpload:
@@ -465,18 +500,20 @@ HttpResponse Api::delete_job_files(const HttpRequest&, const RouteMatch& m) {
   return json_response(200, res.record.to_api_json());
 }
 
-HttpResponse Api::submit(const HttpRequest& req, const RouteMatch&) {
+bool Api::read_json_body(const HttpRequest& req, json* body, HttpResponse* refusal) const {
   // A JSON body only: a cross-site form or a fetch without a preflight can send text/plain,
   // urlencoded or multipart, never application/json.
   if (!is_json_type(media_type(req))) {
-    return problem(415, "unsupported-media-type", "Unsupported Media Type",
-                   "a job is sent as \"Content-Type: application/json\"");
+    *refusal = problem(415, "unsupported-media-type", "Unsupported Media Type",
+                       "a job or study is sent as \"Content-Type: application/json\"");
+    return false;
   }
   if (req.body.size() > config_.max_body) {
-    return problem(413, "body-too-large", "Payload Too Large",
-                   "the request body has " + std::to_string(req.body.size()) +
-                       " bytes; this daemon accepts at most " + std::to_string(config_.max_body) +
-                       " bytes (demd --max-body)");
+    *refusal = problem(413, "body-too-large", "Payload Too Large",
+                       "the request body has " + std::to_string(req.body.size()) +
+                           " bytes; this daemon accepts at most " + std::to_string(config_.max_body) +
+                           " bytes (demd --max-body)");
+    return false;
   }
   // Nesting depth, counted outside strings: nlohmann's copy and dump recurse, so a body of
   // 100000 nested [ would overflow a thread's stack. No valid job nests deeper than 4.
@@ -497,13 +534,14 @@ HttpResponse Api::submit(const HttpRequest& req, const RouteMatch&) {
       }
     }
     if (max_depth > 64) {
-      return problem(400, "malformed-json", "Bad Request",
-                     "the request body nests arrays or objects " + std::to_string(max_depth) +
-                         " deep; this daemon accepts at most 64 levels");
+      *refusal = problem(400, "malformed-json", "Bad Request",
+                         "the request body nests arrays or objects " + std::to_string(max_depth) +
+                             " deep; this daemon accepts at most 64 levels");
+      return false;
     }
   }
-  json body = json::parse(req.body, nullptr, false);
-  if (body.is_discarded()) {
+  *body = json::parse(req.body, nullptr, false);
+  if (body->is_discarded()) {
     std::string detail;
     try {
       json ignored = json::parse(req.body);
@@ -511,9 +549,42 @@ HttpResponse Api::submit(const HttpRequest& req, const RouteMatch&) {
     } catch (const std::exception& e) {
       detail = e.what();
     }
-    return problem(400, "malformed-json", "Bad Request",
-                   "the request body is not valid JSON: " + detail);
+    *refusal = problem(400, "malformed-json", "Bad Request",
+                       "the request body is not valid JSON: " + detail);
+    return false;
   }
+  return true;
+}
+
+std::vector<api::FieldError> Api::job_problems(const json& job, json* normalized,
+                                               bool* limits) const {
+  *limits = false;
+  std::vector<api::FieldError> errs;
+  try {
+    errs = api::validate_job(job);
+    if (!errs.empty()) return errs;
+    *normalized = api::normalize_job(job);
+    errs = api::check_limits(*normalized, config_.limits);
+    if (!errs.empty()) {
+      *limits = true;
+      return errs;
+    }
+    // the file a job names must be one this daemon lets a job read (packing_source.h)
+    const json& params = normalized->at("params");
+    const auto pk = params.find("packing");
+    if (pk != params.end() && pk->is_string() && !pk->get<std::string>().empty()) {
+      std::string perr = api::resolve_packing(pk->get<std::string>(), config_.packing, nullptr);
+      if (!perr.empty()) errs.push_back({"/params/packing", perr});
+    }
+  } catch (const std::exception& e) {
+    errs.push_back({"", e.what()});
+  }
+  return errs;
+}
+
+HttpResponse Api::submit(const HttpRequest& req, const RouteMatch&) {
+  json body;
+  if (HttpResponse refusal; !read_json_body(req, &body, &refusal)) return refusal;
   if (!body.is_object()) {
     return problem(422, "invalid-job", "Invalid Job", "the job has 1 problem",
                    json::array({{{"pointer", ""}, {"message", "a job must be a JSON object"}}}));
@@ -555,37 +626,14 @@ HttpResponse Api::submit(const HttpRequest& req, const RouteMatch&) {
     slurm_block = job["slurm"];
     job.erase("slurm");
   }
-  std::vector<api::FieldError> errs;
   json normalized;
-  try {
-    errs = api::validate_job(job);
-    if (errs.empty()) {
-      normalized = api::normalize_job(job);
-      if (normalized.is_object() && (normalized.contains("priority") || body.contains("priority"))) {
-        normalized["priority"] = priority;  // the normalised job shows the priority it runs with
-      }
-      errs = api::check_limits(normalized, config_.limits);
-      if (errs.empty()) {
-        // the file a job names must be one this daemon lets a job read (packing_source.h)
-        const json& params = normalized.at("params");
-        const auto pk = params.find("packing");
-        if (pk != params.end() && pk->is_string() && !pk->get<std::string>().empty()) {
-          std::string perr = api::resolve_packing(pk->get<std::string>(), config_.packing, nullptr);
-          if (!perr.empty()) {
-            return problem(422, "invalid-job", "Invalid Job", "the job has 1 problem",
-                           json::array({{{"pointer", "/params/packing"}, {"message", perr}}}));
-          }
-        }
-      }
-      if (!errs.empty()) {
-        return problem(422, "limits-exceeded", "Job Exceeds Limits",
-                       "the job exceeds this daemon's limits (demd --max-particles; max steps " +
-                           std::to_string(config_.limits.max_steps) + ")",
-                       errors_json(errs));
-      }
-    }
-  } catch (const std::exception& e) {
-    errs.push_back({"", e.what()});
+  bool limits = false;
+  std::vector<api::FieldError> errs = job_problems(job, &normalized, &limits);
+  if (limits) {
+    return problem(422, "limits-exceeded", "Job Exceeds Limits",
+                   "the job exceeds this daemon's limits (demd --max-particles; max steps " +
+                       std::to_string(config_.limits.max_steps) + ")",
+                   errors_json(errs));
   }
   if (!errs.empty()) {
     return problem(422, "invalid-job", "Invalid Job",
@@ -594,6 +642,9 @@ HttpResponse Api::submit(const HttpRequest& req, const RouteMatch&) {
                    errors_json(errs));
   }
   if (!slurm_block.is_null()) normalized["slurm"] = slurm_block;  // the executor reads it
+  if (normalized.is_object() && (normalized.contains("priority") || body.contains("priority"))) {
+    normalized["priority"] = priority;  // the normalised job shows the priority it runs with
+  }
   auto res = queue_.submit(normalized, priority, key, api::fnv1a_hex(body.dump()));
   switch (res.status) {
     case JobQueue::Status::kOk: {
@@ -679,22 +730,8 @@ HttpResponse Api::list_jobs(const HttpRequest& req, const RouteMatch&) {
                                                "cancelled"}}}));
     }
   }
-  long long limit = 50;
-  if (req.has_param("limit")) {
-    if (!parse_ll(req.param("limit"), &limit) || limit < 1 || limit > 500) {
-      return problem(400, "bad-parameter", "Bad Request", "bad limit",
-                     json::array({{{"parameter", "limit"},
-                                   {"message", "an integer from 1 to 500 (default 50)"}}}));
-    }
-  }
-  long long cursor = 0;
-  if (req.has_param("cursor") && !req.param("cursor").empty()) {
-    if (!parse_ll(req.param("cursor"), &cursor) || cursor < 1) {
-      return problem(400, "bad-parameter", "Bad Request", "bad cursor",
-                     json::array({{{"parameter", "cursor"},
-                                   {"message", "pass the next_cursor of the previous page"}}}));
-    }
-  }
+  long long limit = 50, cursor = 0;
+  if (HttpResponse refusal; !page_params(req, &limit, &cursor, &refusal)) return refusal;
   bool more = false;
   auto recs = store_.list(state, cursor, static_cast<size_t>(limit), &more);
   json jobs = json::array();

@@ -67,10 +67,25 @@ struct HttpResponse {
 HttpResponse problem(int status, const std::string& type, const std::string& title,
                      const std::string& detail, nlohmann::json errors = nullptr);
 
+// A JSON body with this status.
+HttpResponse json_response(int status, const nlohmann::json& j);
+// 503 for a full queue (submit and retry), stating the limit (demd --max-queue).
+HttpResponse queue_full(std::size_t max_queue);
+// A decimal integer without a sign, of at most 18 digits.
+bool parse_ll(const std::string& s, long long* out);
+// A listing's ?limit= (1..500, default 50) and ?cursor= (a next_cursor; 0 when absent); 400
+// otherwise.
+bool page_params(const HttpRequest& req, long long* limit, long long* cursor, HttpResponse* refusal);
+
+// Publishes a "study" event (the study's state and counts of its members by state) when `r` is
+// a member of a study; the daemon calls it on every state change of a job (QueueConfig::on_state).
+void publish_study_event(const JobStore& store, EventBus& bus, const JobRecord& r);
+
 struct ApiConfig {
   std::string web_dir;              // static files served at / (empty: none)
   std::string token;                // when non-empty every /api call needs "Bearer TOKEN"
   size_t max_body = 1 << 20;        // bytes
+  size_t max_study_members = 1000;  // most member jobs one study may have (422 above)
   api::JobLimits limits;
   std::chrono::milliseconds sse_keepalive{10000};
   std::chrono::milliseconds cancel_wait{3000};  // DELETE waits this long for a running job
@@ -94,6 +109,7 @@ struct RouteMatch {
   std::optional<JobRecord> job;               // for Route::Needs::kJob
   std::string upload_id;                      // for Route::Needs::kUpload: {id} less "upload:"
   std::optional<nlohmann::json> upload;       // that upload's metadata
+  std::optional<StudyRecord> study;           // for Route::Needs::kStudy
   const std::string& param(const std::string& name) const { return params.at(name); }
 };
 
@@ -108,7 +124,7 @@ class Api {
   struct Route {
     // What the path must name before the method is looked at (404 otherwise); the rows of one
     // path need the same.
-    enum class Needs { kNothing, kJob, kUploads, kUpload };
+    enum class Needs { kNothing, kJob, kUploads, kUpload, kStudy };
     const char* method;
     const char* pattern;
     Needs needs;
@@ -150,6 +166,22 @@ class Api {
   HttpResponse get_packing(const HttpRequest& req, const RouteMatch& m);
   HttpResponse packing_csv(const HttpRequest& req, const RouteMatch& m);
   HttpResponse delete_packing(const HttpRequest& req, const RouteMatch& m);
+  // the studies' routes (http_api_studies.cc)
+  HttpResponse submit_study(const HttpRequest& req, const RouteMatch& m);
+  HttpResponse list_studies(const HttpRequest& req, const RouteMatch& m);
+  HttpResponse get_study(const HttpRequest& req, const RouteMatch& m);
+  HttpResponse cancel_study(const HttpRequest& req, const RouteMatch& m);
+  HttpResponse retry_study(const HttpRequest& req, const RouteMatch& m);
+  HttpResponse study_table_csv(const HttpRequest& req, const RouteMatch& m);
+  HttpResponse study_table_h5(const HttpRequest& req, const RouteMatch& m);
+
+  // A request's JSON body (415, 413, 400 for nesting or malformed JSON otherwise).
+  bool read_json_body(const HttpRequest& req, nlohmann::json* body, HttpResponse* refusal) const;
+  // A job's problems (its "priority" taken off): the schema's, then the daemon's limits (with
+  // *limits set), then a params.packing this daemon does not let a job read. *normalized is the
+  // normalised job when there are none.
+  std::vector<api::FieldError> job_problems(const nlohmann::json& job, nlohmann::json* normalized,
+                                            bool* limits) const;
 
   HttpResponse job_json_file(const JobRecord& r, const std::string& what);
   HttpResponse events(const HttpRequest& req, const std::string& job_id);

@@ -29,6 +29,7 @@ void JobQueue::publish_state(const JobRecord& r) {
   json data = r.to_api_json();
   data.erase("job");
   bus_.publish("state", r.id, std::move(data));
+  if (config_.on_state) config_.on_state(r);
 }
 
 JobQueue::Key JobQueue::start_key(const JobRecord& r) const {
@@ -119,6 +120,46 @@ JobQueue::Result JobQueue::submit(const json& normalized_job, int priority,
   cv_.notify_all();
   log_state(r);
   return {Status::kOk, r};
+}
+
+JobQueue::StudyResult JobQueue::submit_study(StudyRecord study,
+                                             const std::vector<json>& normalized_jobs) {
+  std::unique_lock<std::mutex> lock(mu_);
+  if (stopping_) return {Status::kStopping, {}, ""};
+  if (pending_.size() + normalized_jobs.size() > config_.max_queue) return {Status::kFull, {}, ""};
+  do {
+    study.id = random_job_id();
+  } while (store_.get_study(study.id));
+  study.seq = store_.next_study_seq();
+  study.created_at = now_unix();
+  std::vector<JobRecord> recs;
+  std::set<std::string> ids;
+  for (size_t k = 0; k < normalized_jobs.size(); ++k) {
+    JobRecord r;
+    do {
+      r.id = random_job_id();
+    } while (store_.get(r.id) || !ids.insert(r.id).second);
+    r.seq = store_.next_seq();
+    r.priority = study.priority;
+    r.job = normalized_jobs[k];
+    r.created_at = study.created_at;
+    r.study_id = study.id;
+    study.members.at(k).job_id = r.id;
+    recs.push_back(std::move(r));
+  }
+  try {
+    store_.insert_study(study, recs);  // durable before anyone hears of the study
+  } catch (const StorageError& e) {
+    return {Status::kStorage, {}, e.what()};
+  }
+  for (const JobRecord& r : recs) {
+    pending_.insert(Key{-r.priority, r.seq, r.id});
+    publish_state(r);  // before a worker can take it, as in submit
+  }
+  lock.unlock();
+  cv_.notify_all();
+  std::fprintf(stderr, "demd: study %s queued with %zu members\n", study.id.c_str(), recs.size());
+  return {Status::kOk, study, ""};
 }
 
 JobQueue::Result JobQueue::cancel(const std::string& id, std::chrono::milliseconds wait) {

@@ -51,6 +51,9 @@ struct QueueConfig {
   // whatever their priority (the Slurm executor: jobs whose Slurm job may still run, so that a
   // worker re-attaches to each before any new job is handed to Slurm).
   std::function<bool(const JobRecord&)> goes_first;
+  // When set: called after each state event is published, on the thread that published it
+  // (a worker or an HTTP thread, possibly under the queue's lock: it must not call the queue).
+  std::function<void(const JobRecord&)> on_state;
 };
 
 class JobQueue {
@@ -79,6 +82,17 @@ class JobQueue {
   // and kConflict otherwise. kFull when max_queue jobs are already waiting.
   Result submit(const nlohmann::json& normalized_job, int priority,
                 const std::string& idempotency_key, const std::string& body_hash);
+
+  // Accepts a study's validated, normalised member jobs (in member order; study.members holds
+  // their varied values): the job ids are drawn here, and the study and every member are
+  // inserted in one transaction, all queued, or nothing is (kFull when the queue has no room
+  // for all of them, kStorage with the message in record.error when the database refuses).
+  struct StudyResult {
+    Status status = Status::kOk;
+    StudyRecord study;
+    std::string error;
+  };
+  StudyResult submit_study(StudyRecord study, const std::vector<nlohmann::json>& normalized_jobs);
 
   // Cancels a queued job at once, or a running one through its flag, waiting up to `wait` for it
   // to stop. kConflict when the job is already terminal.

@@ -80,7 +80,8 @@ json JobRecord::to_storage_json() const {
               {"summary", summary},
               {"error", error},
               {"files_deleted", files_deleted},
-              {"executor", executor}};
+              {"executor", executor},
+              {"study_id", study_id}};
 }
 
 JobRecord JobRecord::from_storage_json(const json& j) {
@@ -108,6 +109,7 @@ JobRecord JobRecord::from_storage_json(const json& j) {
   r.error = j.value("error", "");
   r.files_deleted = j.value("files_deleted", false);
   if (j.contains("executor")) r.executor = j["executor"];
+  r.study_id = j.value("study_id", "");
   return r;
 }
 
@@ -132,8 +134,32 @@ json JobRecord::to_api_json() const {
          {"resume", resume},
          {"files_deleted", files_deleted},
          {"executor", executor},
+         {"study_id", study_id.empty() ? json(nullptr) : json(study_id)},
          {"job", job}};
   return j;
+}
+
+json StudyRecord::to_storage_json() const {
+  json m = json::array();
+  for (const auto& x : members) m.push_back({{"job_id", x.job_id}, {"varied", x.varied}});
+  return json{{"id", id}, {"seq", seq}, {"name", name}, {"created_at", created_at},
+              {"priority", priority}, {"varied", varied}, {"replica_pointer", replica_pointer},
+              {"members", m}, {"spec", spec}};
+}
+
+StudyRecord StudyRecord::from_storage_json(const json& j) {
+  StudyRecord s;
+  s.id = j.value("id", "");
+  s.seq = j.value("seq", 0LL);
+  s.name = j.value("name", "");
+  s.created_at = j.value("created_at", 0.0);
+  s.priority = j.value("priority", 0);
+  s.varied = j.value("varied", std::vector<std::string>{});
+  s.replica_pointer = j.value("replica_pointer", "");
+  for (const auto& m : j.value("members", json::array()))
+    s.members.push_back({m.value("job_id", ""), m.value("varied", json::object())});
+  s.spec = j.value("spec", json::object());
+  return s;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -177,6 +203,11 @@ void JobStore::open_locked(bool read_only, bool immutable) {
           " idem_key TEXT,"
           " data TEXT NOT NULL)");
       exec_locked("CREATE UNIQUE INDEX IF NOT EXISTS jobs_idem ON jobs(idem_key) WHERE idem_key IS NOT NULL");
+      exec_locked(
+          "CREATE TABLE IF NOT EXISTS studies ("
+          " id TEXT PRIMARY KEY,"
+          " seq INTEGER NOT NULL UNIQUE,"
+          " data TEXT NOT NULL)");
     }
   } catch (...) {
     sqlite3_close(db_);
@@ -223,6 +254,26 @@ void JobStore::load_locked() {
     if (!r.idempotency_key.empty()) by_key_[r.idempotency_key] = r.id;
     jobs_[r.id] = std::move(r);
   }
+  studies_.clear();
+  study_by_seq_.clear();
+  // a database of a daemon without studies (or opened read-only before it had them) has no
+  // studies table: there are no studies then
+  sqlite3_stmt* raw = nullptr;
+  if (sqlite3_prepare_v2(db_, "SELECT data FROM studies ORDER BY seq", -1, &raw, nullptr) != SQLITE_OK) {
+    sqlite3_finalize(raw);
+    return;
+  }
+  while (sqlite3_step(raw) == SQLITE_ROW) {
+    const char* txt = reinterpret_cast<const char*>(sqlite3_column_text(raw, 0));
+    json j = json::parse(txt ? txt : "{}", nullptr, false);
+    if (j.is_discarded()) continue;
+    StudyRecord s = StudyRecord::from_storage_json(j);
+    if (s.id.empty()) continue;
+    max_study_seq_ = std::max(max_study_seq_, s.seq);
+    study_by_seq_[s.seq] = s.id;
+    studies_[s.id] = std::move(s);
+  }
+  sqlite3_finalize(raw);
 }
 
 JobStore::~JobStore() {
@@ -298,6 +349,11 @@ long long JobStore::next_seq() {
   return ++max_seq_;
 }
 
+long long JobStore::next_study_seq() {
+  std::lock_guard<std::mutex> lock(mu_);
+  return ++max_study_seq_;
+}
+
 void JobStore::write_locked(const JobRecord& r, bool insert) {
   const char* sql = insert
       ? "INSERT INTO jobs (id, seq, state, idem_key, data) VALUES (?1, ?2, ?3, ?4, ?5)"
@@ -330,6 +386,12 @@ void JobStore::insert(const JobRecord& r) {
     fault_locked(e);
     throw;
   }
+  inserted_locked(r);
+}
+
+// A record the database took: the fault goes once nothing waits for flush(), and the record is
+// indexed.
+void JobStore::inserted_locked(const JobRecord& r) {
   if (unsaved_.empty()) {
     fault_.clear();
     disk_full_ = false;
@@ -338,6 +400,77 @@ void JobStore::insert(const JobRecord& r) {
   by_seq_[r.seq] = r.id;
   if (!r.idempotency_key.empty()) by_key_[r.idempotency_key] = r.id;
   jobs_[r.id] = r;
+}
+
+void JobStore::write_study_locked(const StudyRecord& s) {
+  Stmt st(db_, "INSERT INTO studies (id, seq, data) VALUES (?1, ?2, ?3)");
+  std::string data = s.to_storage_json().dump();
+  sqlite3_bind_text(st.s, 1, s.id.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_int64(st.s, 2, s.seq);
+  sqlite3_bind_text(st.s, 3, data.c_str(), -1, SQLITE_TRANSIENT);
+  if (sqlite3_step(st.s) != SQLITE_DONE) {
+    const int code = sqlite3_extended_errcode(db_) & 0xff;
+    throw StorageError(std::string("sqlite write: ") + sqlite3_errmsg(db_), code == SQLITE_FULL);
+  }
+}
+
+void JobStore::insert_study(const StudyRecord& study, const std::vector<JobRecord>& jobs) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (studies_.count(study.id)) throw std::runtime_error("duplicate study id " + study.id);
+  for (const JobRecord& r : jobs)
+    if (jobs_.count(r.id)) throw std::runtime_error("duplicate job id " + r.id);
+  auto step = [this](const char* sql) {
+    char* err = nullptr;
+    if (sqlite3_exec(db_, sql, nullptr, nullptr, &err) != SQLITE_OK) {
+      std::string msg = err ? err : "unknown error";
+      sqlite3_free(err);
+      throw StorageError(std::string("sqlite write: ") + msg,
+                         (sqlite3_extended_errcode(db_) & 0xff) == SQLITE_FULL);
+    }
+  };
+  try {
+    if (read_only_) throw StorageError("sqlite write: " + fault_, disk_full_);
+    step("BEGIN IMMEDIATE");
+    try {
+      for (const JobRecord& r : jobs) write_locked(r, true);
+      write_study_locked(study);
+      step("COMMIT");  // synchronous=FULL: every row is durable on return
+    } catch (...) {
+      sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+      throw;
+    }
+  } catch (const StorageError& e) {
+    fault_locked(e);
+    throw;
+  }
+  for (const JobRecord& r : jobs) inserted_locked(r);
+  max_study_seq_ = std::max(max_study_seq_, study.seq);
+  study_by_seq_[study.seq] = study.id;
+  studies_[study.id] = study;
+}
+
+std::optional<StudyRecord> JobStore::get_study(const std::string& id) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = studies_.find(id);
+  if (it == studies_.end()) return std::nullopt;
+  return it->second;
+}
+
+std::vector<StudyRecord> JobStore::list_studies(long long before_seq, size_t limit,
+                                                bool* more) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::vector<StudyRecord> out;
+  if (more) *more = false;
+  auto it = before_seq > 0 ? study_by_seq_.lower_bound(before_seq) : study_by_seq_.end();
+  while (it != study_by_seq_.begin()) {
+    --it;
+    if (out.size() == limit) {
+      if (more) *more = true;
+      break;
+    }
+    out.push_back(studies_.at(it->second));
+  }
+  return out;
 }
 
 std::optional<JobRecord> JobStore::modify(const std::string& id,
@@ -421,6 +554,17 @@ std::vector<JobRecord> JobStore::all() const {
   std::vector<JobRecord> out;
   out.reserve(jobs_.size());
   for (const auto& [seq, id] : by_seq_) out.push_back(jobs_.at(id));
+  return out;
+}
+
+std::vector<std::optional<JobState>> JobStore::states(const std::vector<StudyMember>& members) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::vector<std::optional<JobState>> out;
+  out.reserve(members.size());
+  for (const auto& m : members) {
+    auto it = jobs_.find(m.job_id);
+    out.push_back(it == jobs_.end() ? std::nullopt : std::optional<JobState>(it->second.state));
+  }
   return out;
 }
 

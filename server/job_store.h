@@ -63,10 +63,33 @@ struct JobRecord {
   // {"kind": "slurm", "slurm_job_id": N, ...} (server/slurm_executor.h), recorded before it
   // follows the Slurm job so that a restarted daemon re-attaches to it. Cleared by a retry.
   nlohmann::json executor;
+  std::string study_id;            // the study this job is a member of ("" when none)
 
   nlohmann::json to_storage_json() const;  // every field, for the database
   static JobRecord from_storage_json(const nlohmann::json& j);
   nlohmann::json to_api_json() const;      // the object the HTTP API returns
+};
+
+// A study (POST /api/v1/studies): its members are jobs of the store, created with it in one
+// transaction; the record itself does not change afterwards.
+struct StudyMember {
+  std::string job_id;
+  nlohmann::json varied = nlohmann::json::object();  // pointer -> the member's value there
+};
+
+struct StudyRecord {
+  std::string id;                  // 16 hex characters, like a job's
+  long long seq = 0;               // insertion order among studies, strictly increasing
+  std::string name;
+  double created_at = 0;           // unix seconds
+  int priority = 0;                // the members' priority
+  std::vector<std::string> varied;   // the pointers the members differ in, in column order
+  std::string replica_pointer;       // the pointer replicas differ in ("" when no replicas)
+  std::vector<StudyMember> members;  // in member index order
+  nlohmann::json spec;               // the submitted study body
+
+  nlohmann::json to_storage_json() const;
+  static StudyRecord from_storage_json(const nlohmann::json& j);
 };
 
 // A write the database refused (a full disk, an I/O error). Thrown by insert(); modify() keeps
@@ -88,10 +111,18 @@ class JobStore {
 
   // The next sequence number (strictly increasing, also across restarts).
   long long next_seq();
+  long long next_study_seq();  // the same for studies
 
   // Inserts and commits; returns only once the row is durable. Throws StorageError when the
   // database refuses the write (the record is then not stored, in memory either).
   void insert(const JobRecord& r);
+
+  // Inserts a study and its member jobs in one transaction: all of them are durable on return,
+  // or none is stored (StorageError, as insert()).
+  void insert_study(const StudyRecord& study, const std::vector<JobRecord>& jobs);
+  std::optional<StudyRecord> get_study(const std::string& id) const;
+  // Newest first; `before_seq` > 0 starts after that study; at most `limit`, *more as list().
+  std::vector<StudyRecord> list_studies(long long before_seq, size_t limit, bool* more) const;
 
   // Applies `fn` to the record under the store's lock; when `persist`, writes it to disk
   // (committed on return). A write the database refuses leaves the change in memory, counted
@@ -115,6 +146,9 @@ class JobStore {
   // StorageError when the database refuses.
   bool remove(const std::string& id);
   std::map<JobState, size_t> count_by_state() const;
+  // The states of these jobs, in order (nullopt for an id the store does not hold), without
+  // copying their records.
+  std::vector<std::optional<JobState>> states(const std::vector<StudyMember>& members) const;
 
   // Storage health: the last refused write's message ("" while writes succeed), whether it was
   // a full disk, whether the database is open read-only, and how many records wait for
@@ -130,6 +164,8 @@ class JobStore {
   void open_locked(bool read_only, bool immutable = false);
   void load_locked();
   void write_locked(const JobRecord& r, bool insert);
+  void write_study_locked(const StudyRecord& s);
+  void inserted_locked(const JobRecord& r);
   void exec_locked(const char* sql);
   void fault_locked(const StorageError& e);
 
@@ -139,6 +175,9 @@ class JobStore {
   std::map<long long, std::string> by_seq_;     // seq -> id
   std::map<std::string, std::string> by_key_;   // idempotency key -> id
   long long max_seq_ = 0;
+  std::map<std::string, StudyRecord> studies_;  // by id
+  std::map<long long, std::string> study_by_seq_;
+  long long max_study_seq_ = 0;
   std::string path_;
   std::string fault_;
   bool disk_full_ = false;
