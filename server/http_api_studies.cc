@@ -4,11 +4,13 @@
 // the table's CSV and HDF5 exports (study_export.h).
 //
 // Threads: as http_api.h: every handler may run on any number of HTTP threads at once; each
-// reads the store through its own locked calls and holds no lock of its own.
+// reads the store through its own locked calls; the members' curves are cached under one lock
+// (read_curve).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <mutex>
 #include <thread>
 
 #include "api/file_io.h"
@@ -88,9 +90,9 @@ json study_brief(const StudyRecord& s, const JobStore& store) {
 
 // A succeeded member's K(u/h) from its series.json (columns "u_over_h" and "K": the
 // earth_pressure scene's), or nothing.
-std::optional<study::Curve> read_curve(const std::string& dir) {
+std::optional<study::Curve> parse_curve(const std::string& path) {
   std::string text;
-  if (!api::read_file((fs::path(dir) / "series.json").string(), &text)) return std::nullopt;
+  if (!api::read_file(path, &text)) return std::nullopt;
   const json s = json::parse(text, nullptr, false);
   if (!s.is_object() || !s["columns"].is_array() || !s["rows"].is_array()) return std::nullopt;
   const auto& cols = s["columns"];
@@ -107,6 +109,33 @@ std::optional<study::Curve> read_curve(const std::string& dir) {
   }
   study::Curve c = study::monotone_curve(x, y);
   if (c.x.size() < 2) return std::nullopt;
+  return c;
+}
+
+// The curves read so far, by series file, its size and its modification time: a study's GET
+// reads each member's series once, not at every poll (a retried member writes a new file).
+// Shared by every Api of the process; emptied when it holds kMaxCachedCurves.
+constexpr size_t kMaxCachedCurves = 4096;
+
+std::optional<study::Curve> read_curve(const std::string& dir) {
+  static std::mutex mu;
+  static std::map<std::string, std::pair<std::string, std::optional<study::Curve>>> cache;
+  const std::string path = (fs::path(dir) / "series.json").string();
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (ec) return std::nullopt;
+  const auto mtime = fs::last_write_time(path, ec);
+  if (ec) return std::nullopt;
+  const std::string stamp = std::to_string(size) + ":" + std::to_string(mtime.time_since_epoch().count());
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    auto it = cache.find(path);
+    if (it != cache.end() && it->second.first == stamp) return it->second.second;
+  }
+  std::optional<study::Curve> c = parse_curve(path);
+  std::lock_guard<std::mutex> lock(mu);
+  if (cache.size() >= kMaxCachedCurves) cache.clear();
+  cache[path] = {stamp, c};
   return c;
 }
 
