@@ -1,11 +1,13 @@
 // app.js: the demd browser console's entry: it wires the store (store.js), the event feed
-// (feed.js), the job list (job_list.js), the job view (job_view.js) and the router (router.js).
+// (feed.js), the job list (job_list.js), the job view (job_view.js), the studies
+// (study_view.js) and the router (router.js).
 import { request, getJSON, newIdempotencyKey } from './api.js';
 import { Feed } from './feed.js';
 import { JobForm } from './form.js';
 import { loadJobs, renderList, setFilter } from './job_list.js';
 import { JobView } from './job_view.js';
 import { selectedJob, startRouter } from './router.js';
+import { StudyView } from './study_view.js';
 import { jobs, scheduleRender, setRenderer, upsert } from './store.js';
 import { $, toast } from './ui.js';
 
@@ -44,11 +46,12 @@ function init() {
   }
   $('#state-filter').addEventListener('change', (e) => {
     setFilter(e.target.value);
-    if (!selectedJob() && !location.hash.startsWith('#/submit'))
+    const onList = /^(#\/?)?(\?.*)?$/.test(location.hash);  // #/, #/?state=..., or none
+    if (onList)
       history.replaceState(null, '', e.target.value ? `#/?state=${e.target.value}` : '#/');
     scheduleRender();
   });
-  startRouter(jobView);
+  startRouter(jobView, new StudyView());
   loadScenes(form);
   loadJobs().then(() => feed.start());
   // elapsed and ETA tick once a second

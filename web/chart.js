@@ -1,5 +1,5 @@
-// chart.js: a small line chart on a Canvas 2D (x against y, axes with ticks), redrawn at most
-// once per animation frame and on resize.
+// chart.js: a small line chart on a Canvas 2D (x against y, axes with ticks; one line, or
+// several with setSeries), redrawn at most once per animation frame and on resize.
 import { fmtNum } from './api.js';
 
 export function niceTicks(lo, hi, n = 5) {
@@ -36,6 +36,17 @@ export class LineChart {
     this.xs = xs;
     this.ys = ys;
     this.n = n;
+    this.series = null;
+    this.setLabels(labels);
+  }
+
+  // Several lines on the same axes: [{xs, ys, n?, color?, width?}], drawn in order.
+  setSeries(list, labels = {}) {
+    this.series = list.map((s) => ({ ...s, n: s.n ?? Math.min(s.xs.length, s.ys.length) }));
+    this.setLabels(labels);
+  }
+
+  setLabels(labels) {
     if (labels.xLabel != null) this.xLabel = labels.xLabel;
     if (labels.yLabel != null) this.yLabel = labels.yLabel;
     if (labels.message != null) this.message = labels.message;
@@ -61,12 +72,14 @@ export class LineChart {
     const pw = W - L - R, ph = H - T - B;
     if (pw < 20 || ph < 20) return;
     let x0 = Infinity, x1 = -Infinity, y0 = Infinity, y1 = -Infinity;
-    const { xs, ys, n } = this;
-    for (let i = 0; i < n; i++) {
-      const x = xs[i], y = ys[i];
-      if (!isFinite(x) || !isFinite(y)) continue;
-      if (x < x0) x0 = x; if (x > x1) x1 = x;
-      if (y < y0) y0 = y; if (y > y1) y1 = y;
+    const lines = this.series || [{ xs: this.xs, ys: this.ys, n: this.n, color: this.color }];
+    for (const { xs, ys, n } of lines) {
+      for (let i = 0; i < n; i++) {
+        const x = xs[i], y = ys[i];
+        if (!isFinite(x) || !isFinite(y)) continue;
+        if (x < x0) x0 = x; if (x > x1) x1 = x;
+        if (y < y0) y0 = y; if (y > y1) y1 = y;
+      }
     }
     const empty = !(x1 >= x0);
     if (empty) { x0 = 0; x1 = 1; y0 = 0; y1 = 1; }
@@ -120,8 +133,13 @@ export class LineChart {
     ctx.beginPath();
     ctx.rect(L, T, pw, ph);
     ctx.clip();
-    ctx.strokeStyle = this.color;
-    ctx.lineWidth = 1.6;
+    for (const line of lines) this.drawLine(ctx, line, X, Y, pw);
+    ctx.restore();
+  }
+
+  drawLine(ctx, { xs, ys, n, color, width }, X, Y, pw) {
+    ctx.strokeStyle = color || this.color;
+    ctx.lineWidth = width || 1.6;
     ctx.lineJoin = 'round';
     ctx.beginPath();
     let pen = false;
@@ -142,6 +160,5 @@ export class LineChart {
     }
     if (decimate && col >= 0 && pen) { ctx.lineTo(col, cmin); ctx.lineTo(col, cmax); }
     ctx.stroke();
-    ctx.restore();
   }
 }

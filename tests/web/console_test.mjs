@@ -542,6 +542,37 @@ await check('a failed job shows its error in the list; an unreachable daemon sto
   await p2.close();
 });
 
+await check('a study: the members\' states, the table sorted by a column, every member\'s K curve on one chart', async () => {
+  const base_job = { scene: 'earth_pressure',
+    params: { d50: 0.01, count: 150, length: 0.15, height: 0.1, wall_velocity: 0.2, u_over_h_end: 0.01, settle_max_time: 1.0 },
+    output: { frames_at: [], frame_every: 0.0 } };
+  const sub = await api('POST', '/studies', { name: 'web speeds', base: base_job, grid: { '/params/wall_velocity': [0.1, 0.2] }, replicas: 2 });
+  assert(sub.status === 201, `study submitted: ${sub.status}`);
+  const sid = sub.data.id;
+  await page.goto(`${base}/#/studies`);
+  await page.waitForSelector(`#studies-table tr[data-id="${sid}"]`);
+  await page.click(`#studies-table tr[data-id="${sid}"] a`);
+  await page.waitForURL(new RegExp(`#/study/${sid}`));
+  await page.waitForSelector('#study-state.state-succeeded', { timeout: 60_000 });
+  await page.waitForFunction(() => document.querySelectorAll('#study-legend .legend-item').length === 2);
+  assert(await page.locator('#study-table tbody tr').count() === 4, 'one row per member');
+  const col = await page.$$eval('#study-table th', (ths) => ths.findIndex((th) => th.firstChild.textContent === 'K_max'));
+  assert(col >= 0, 'a K_max column');
+  const kmax = () => page.$$eval(`#study-table tbody tr td:nth-child(${col + 1})`, (tds) => tds.map((td) => Number(td.textContent)));
+  await page.click(`#study-table th[data-col="${col}"]`);
+  const up = await kmax();
+  assert(up.every((v, k) => k === 0 || v >= up[k - 1]), `ascending: ${up.join(' ')}`);
+  await page.click(`#study-table th[data-col="${col}"]`);
+  const down = await kmax();
+  assert(down.every((v, k) => k === 0 || v <= down[k - 1]), `descending: ${down.join(' ')}`);
+  await page.waitForTimeout(300);
+  const red = await colourPixels('#study-chart', [192, 57, 43]), blue = await colourPixels('#study-chart', [31, 95, 191]);
+  assert(red > 100 && blue > 100, `both groups' curves drawn (${red}, ${blue} px)`);
+  assert((await page.getAttribute('#study-csv', 'href')).endsWith(`/studies/${sid}/table.csv`), 'the CSV link');
+  assert(await page.isHidden('#study-cancel') && await page.isHidden('#study-retry'), 'nothing to cancel or retry');
+  await shot('study.png');
+});
+
 await check('no uncaught errors in the page', async () => {
   assert(pageErrors.length === 0, pageErrors.join(' | '));
 });
