@@ -354,3 +354,14 @@ TEST(StudiesApi, RealEarthPressureReplicas) {
   EXPECT_EQ(c["u_over_h"].size(), 101u);
   EXPECT_GT(c["u_over_h"].back().get<double>(), 0.005);
 }
+
+TEST(StudiesApi, MaxStudyMembersOption) {
+  const char* argv[] = {"demd", "--max-study-members", "12"};
+  server::DaemonOptions o;
+  EXPECT_EQ(o.max_study_members, 1000u);
+  EXPECT_EQ(server::parse_daemon_args(3, const_cast<char**>(argv), &o), "");
+  EXPECT_EQ(o.max_study_members, 12u);
+  const char* zero[] = {"demd", "--max-study-members", "0"};
+  EXPECT_NE(server::parse_daemon_args(3, const_cast<char**>(zero), &o), "");
+  EXPECT_NE(server::daemon_usage().find("--max-study-members"), std::string::npos);
+}
