@@ -189,11 +189,11 @@ json problems_json(const std::vector<StudyProblem>& probs) {
 
 void publish_study_event(const JobStore& store, EventBus& bus, const JobRecord& r) {
   if (r.study_id.empty()) return;
-  const auto s = store.get_study(r.study_id);
-  if (!s) return;
-  const Progress p = progress_of(store.states(s->members));
-  bus.publish("study", s->id,
-              {{"study_id", s->id}, {"state", p.state}, {"counts", p.counts},
+  const auto states = store.study_states(r.study_id);  // a study of 1000 is not copied per event
+  if (!states) return;
+  const Progress p = progress_of(*states);
+  bus.publish("study", r.study_id,
+              {{"study_id", r.study_id}, {"state", p.state}, {"counts", p.counts},
                {"member", r.id}, {"member_state", to_string(r.state)}});
 }
 
@@ -318,9 +318,12 @@ HttpResponse Api::get_study(const HttpRequest& req, const RouteMatch& m) {
 HttpResponse Api::cancel_study(const HttpRequest&, const RouteMatch& m) {
   const StudyRecord& s = *m.study;
   size_t changed = 0;
-  for (const auto& mem : s.members) {
-    auto res = queue_.cancel(mem.job_id, std::chrono::milliseconds(0));
-    if (res.status == JobQueue::Status::kOk) ++changed;
+  {
+    JobStore::Batch batch(store_);  // one wait for the disk for all the members' records
+    for (const auto& mem : s.members) {
+      auto res = queue_.cancel(mem.job_id, std::chrono::milliseconds(0));
+      if (res.status == JobQueue::Status::kOk) ++changed;
+    }
   }
   if (changed == 0) {
     return problem(409, "study-terminal", "Conflict",
@@ -346,6 +349,7 @@ HttpResponse Api::retry_study(const HttpRequest&, const RouteMatch& m) {
   const StudyRecord& s = *m.study;
   if (HttpResponse refusal; !storage_ok(&refusal)) return refusal;
   size_t changed = 0;
+  JobStore::Batch batch(store_);  // one wait for the disk for all the members' records
   for (const auto& mem : s.members) {
     auto res = queue_.retry(mem.job_id);
     if (res.status == JobQueue::Status::kOk) ++changed;

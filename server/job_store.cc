@@ -377,10 +377,36 @@ void JobStore::write_locked(const JobRecord& r, bool insert) {
   }
 }
 
+void JobStore::synchronous_locked(bool full) {
+  if (db_ && !read_only_)
+    sqlite3_exec(db_, full ? "PRAGMA synchronous=FULL" : "PRAGMA synchronous=NORMAL", nullptr, nullptr, nullptr);
+}
+
+JobStore::Durable::Durable(JobStore& st) : s(st) {
+  if (s.batch_depth_ > 0) s.synchronous_locked(true);
+}
+
+JobStore::Durable::~Durable() {
+  if (s.batch_depth_ > 0) s.synchronous_locked(false);
+}
+
+void JobStore::batch(int delta) {
+  std::lock_guard<std::mutex> lock(mu_);
+  const int before = batch_depth_;
+  batch_depth_ += delta;
+  if (before == 0 && batch_depth_ > 0) synchronous_locked(false);
+  if (before > 0 && batch_depth_ == 0 && db_) {
+    synchronous_locked(true);
+    // the checkpoint syncs the WAL before it copies it back: every batched commit is durable
+    sqlite3_wal_checkpoint_v2(db_, nullptr, SQLITE_CHECKPOINT_FULL, nullptr, nullptr);
+  }
+}
+
 void JobStore::insert(const JobRecord& r) {
   std::lock_guard<std::mutex> lock(mu_);
   if (jobs_.count(r.id)) throw std::runtime_error("duplicate job id " + r.id);
   try {
+    Durable durable(*this);
     write_locked(r, true);  // autocommit: durable on return (synchronous=FULL)
   } catch (const StorageError& e) {
     fault_locked(e);
@@ -428,6 +454,7 @@ void JobStore::insert_study(const StudyRecord& study, const std::vector<JobRecor
                          (sqlite3_extended_errcode(db_) & 0xff) == SQLITE_FULL);
     }
   };
+  Durable durable(*this);  // a Batch may be open: this commit waits for the disk all the same
   try {
     if (read_only_) throw StorageError("sqlite write: " + fault_, disk_full_);
     step("BEGIN IMMEDIATE");
@@ -559,6 +586,19 @@ std::vector<JobRecord> JobStore::all() const {
 
 std::vector<std::optional<JobState>> JobStore::states(const std::vector<StudyMember>& members) const {
   std::lock_guard<std::mutex> lock(mu_);
+  return states_locked(members);
+}
+
+std::optional<std::vector<std::optional<JobState>>> JobStore::study_states(
+    const std::string& study_id) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = studies_.find(study_id);
+  if (it == studies_.end()) return std::nullopt;
+  return states_locked(it->second.members);
+}
+
+std::vector<std::optional<JobState>> JobStore::states_locked(
+    const std::vector<StudyMember>& members) const {
   std::vector<std::optional<JobState>> out;
   out.reserve(members.size());
   for (const auto& m : members) {

@@ -131,6 +131,23 @@ class JobStore {
   std::optional<JobRecord> modify(const std::string& id, const std::function<void(JobRecord&)>& fn,
                                   bool persist = true);
 
+  // Many modify() calls at once (a study's cancel or retry): while a Batch lives, modify()
+  // commits without waiting for the disk (synchronous=NORMAL), and the end of the last Batch
+  // makes every such write durable at once (synchronous=FULL and a checkpoint of the WAL, which
+  // syncs it first): one wait for the disk instead of one per record. modify() calls of other
+  // threads in the meantime are batched alike; insert() and insert_study() stay durable on
+  // return (their commit syncs the WAL, the batched writes before them with it). Batches nest.
+  class Batch {
+   public:
+    explicit Batch(JobStore& s) : s_(s) { s_.batch(+1); }
+    ~Batch() { s_.batch(-1); }
+    Batch(const Batch&) = delete;
+    Batch& operator=(const Batch&) = delete;
+
+   private:
+    JobStore& s_;
+  };
+
   std::optional<JobRecord> get(const std::string& id) const;
   std::optional<JobRecord> find_by_idempotency_key(const std::string& key) const;
 
@@ -149,6 +166,8 @@ class JobStore {
   // The states of these jobs, in order (nullopt for an id the store does not hold), without
   // copying their records.
   std::vector<std::optional<JobState>> states(const std::vector<StudyMember>& members) const;
+  // The same for the members of a study, without copying the study (nullopt: no such study).
+  std::optional<std::vector<std::optional<JobState>>> study_states(const std::string& study_id) const;
 
   // Storage health: the last refused write's message ("" while writes succeed), whether it was
   // a full disk, whether the database is open read-only, and how many records wait for
@@ -166,6 +185,15 @@ class JobStore {
   void write_locked(const JobRecord& r, bool insert);
   void write_study_locked(const StudyRecord& s);
   void inserted_locked(const JobRecord& r);
+  void batch(int delta);
+  std::vector<std::optional<JobState>> states_locked(const std::vector<StudyMember>& members) const;
+  void synchronous_locked(bool full);  // PRAGMA synchronous=FULL or NORMAL (errors ignored)
+  // The scope of a write that must be durable on return while a Batch is open (under mu_).
+  struct Durable {
+    JobStore& s;
+    explicit Durable(JobStore& st);
+    ~Durable();
+  };
   void exec_locked(const char* sql);
   void fault_locked(const StorageError& e);
 
@@ -178,6 +206,7 @@ class JobStore {
   std::map<std::string, StudyRecord> studies_;  // by id
   std::map<long long, std::string> study_by_seq_;
   long long max_study_seq_ = 0;
+  int batch_depth_ = 0;                         // Batches alive
   std::string path_;
   std::string fault_;
   bool disk_full_ = false;

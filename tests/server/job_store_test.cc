@@ -95,3 +95,26 @@ TEST(JobStoreStudies, ARefusedMemberStoresNothing) {
   EXPECT_EQ(st.all().size(), 2u);  // x and d
   demd_test::remove_temp_dir(dir);
 }
+
+// Writes inside a Batch (modify without waiting for the disk, an insert that does wait) are all
+// in the database once the batch has ended, and the database is back to synchronous=FULL.
+TEST(JobStoreStudies, BatchedWritesAreStored) {
+  const auto dir = demd_test::make_temp_dir("store_batch");
+  const std::string db = (dir / "demd.sqlite").string();
+  {
+    server::JobStore st(db);
+    for (int k = 0; k < 50; ++k) st.insert(job("j" + std::to_string(k), k + 1, ""));
+    {
+      server::JobStore::Batch outer(st);
+      server::JobStore::Batch inner(st);  // nested
+      for (int k = 0; k < 50; ++k)
+        st.modify("j" + std::to_string(k), [](server::JobRecord& r) { r.state = server::JobState::kCancelled; });
+      st.insert(job("late", 100, ""));
+    }
+    EXPECT_TRUE(st.fault().empty()) << st.fault();
+  }
+  server::JobStore st(db);
+  EXPECT_EQ(st.count_by_state()[server::JobState::kCancelled], 50u);
+  EXPECT_TRUE(st.get("late"));
+  demd_test::remove_temp_dir(dir);
+}
