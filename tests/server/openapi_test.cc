@@ -536,6 +536,55 @@ TEST(OpenApi, ContractWalk) {
   check("get /api/v1/packings/{id}/csv", cli.Get("/api/v1/packings/" + pid + "/csv"), 404, "deleted CSV");
   check("delete /api/v1/packings/{id}", cli.Delete("/api/v1/packings/" + pid), 404, "delete again");
 
+  // studies: two replicas of the small job, then a study of the slow one to cancel and retry
+  auto poll_study = [&](const std::string& sid, const std::string& state) {
+    for (int i = 0; i < 1200; ++i) {
+      auto r = cli.Get("/api/v1/studies/" + sid + "?table=false");
+      if (r && r->status == 200 && json::parse(r->body).value("state", "") == state) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    return false;
+  };
+  const json study = {{"name", "contract"}, {"base", small}, {"replicas", 2}};
+  auto ss = cli.Post("/api/v1/studies", study.dump(), "application/json");
+  check("post /api/v1/studies", ss, 201, "a study");
+  const std::string sid = json::parse(ss->body).value("id", "");
+  const json bad_study = {{"base", small}, {"grid", {{"/params/d50", {0.01, -1.0}}}}};
+  check("post /api/v1/studies", cli.Post("/api/v1/studies", bad_study.dump(), "application/json"), 422, "a bad member");
+  check("post /api/v1/studies", cli.Post("/api/v1/studies", json{{"base", small}, {"grid", {{"d50", {1}}}}}.dump(), "application/json"), 422, "a bad pointer");
+  check("post /api/v1/studies", cli.Post("/api/v1/studies", json{{"base", small}, {"replicas", 5000}}.dump(), "application/json"), 422, "too many members");
+  check("post /api/v1/studies", cli.Post("/api/v1/studies", "{", "application/json"), 400, "malformed study");
+  check("post /api/v1/studies", cli.Post("/api/v1/studies", study.dump(), "text/plain"), 415, "a study not as JSON");
+  check("get /api/v1/studies", cli.Get("/api/v1/studies"), 200, "list studies");
+  check("get /api/v1/studies", cli.Get("/api/v1/studies?limit=0"), 400, "bad limit");
+  check("get /api/v1/studies/{id}", cli.Get("/api/v1/studies/0123456789abcdef"), 404, "no such study");
+  check("get /api/v1/studies/{id}", cli.Get("/api/v1/studies/" + sid + "?points=1"), 400, "bad points");
+  ASSERT_TRUE(poll_study(sid, "succeeded"));
+  check("get /api/v1/studies/{id}", cli.Get("/api/v1/studies/" + sid), 200, "a study that succeeded");
+  check("get /api/v1/studies/{id}", cli.Get("/api/v1/studies/" + sid + "?table=false"), 200, "without its table");
+  check("get /api/v1/studies/{id}/table.csv", cli.Get("/api/v1/studies/" + sid + "/table.csv"), 200, "table.csv");
+  check("get /api/v1/studies/{id}/table.csv", cli.Get("/api/v1/studies/0123456789abcdef/table.csv"), 404, "no such study's CSV");
+  check("get /api/v1/studies/{id}/table.h5", cli.Get("/api/v1/studies/" + sid + "/table.h5"), 200, "table.h5");
+  check("get /api/v1/studies/{id}/table.h5", cli.Get("/api/v1/studies/0123456789abcdef/table.h5"), 404, "no such study's HDF5");
+  check("delete /api/v1/studies/{id}", cli.Delete("/api/v1/studies/" + sid), 409, "cancel an ended study");
+  check("post /api/v1/studies/{id}/retry", cli.Post("/api/v1/studies/" + sid + "/retry"), 409, "nothing to retry");
+  check("post /api/v1/studies/{id}/retry", cli.Post("/api/v1/studies/0123456789abcdef/retry"), 404, "retry no such study");
+  check("delete /api/v1/studies/{id}", cli.Delete("/api/v1/studies/0123456789abcdef"), 404, "cancel no such study");
+  auto ss2 = cli.Post("/api/v1/studies", json{{"base", slow}, {"replicas", 2}}.dump(), "application/json");
+  check("post /api/v1/studies", ss2, 201, "a slow study");
+  const std::string sid2 = json::parse(ss2->body).value("id", "");
+  ASSERT_TRUE(poll_study(sid2, "running"));
+  auto sc = cli.Delete("/api/v1/studies/" + sid2);
+  ASSERT_TRUE(sc);
+  EXPECT_TRUE(sc->status == 200 || sc->status == 202) << sc->body;
+  w.answer("delete /api/v1/studies/{id}", sc->status, sc->get_header_value("Content-Type"), sc->body, "cancel a study");
+  ASSERT_TRUE(poll_study(sid2, "cancelled"));
+  check("post /api/v1/studies/{id}/retry", cli.Post("/api/v1/studies/" + sid2 + "/retry"), 200, "retry a study");
+  auto sc2 = cli.Delete("/api/v1/studies/" + sid2);
+  ASSERT_TRUE(sc2);
+  w.answer("delete /api/v1/studies/{id}", sc2->status, sc2->get_header_value("Content-Type"), sc2->body, "cancel it again");
+  ASSERT_TRUE(poll_study(sid2, "cancelled"));
+
   // meta
   check("get /api/v1/scenes", cli.Get("/api/v1/scenes"), 200, "scenes");
   check("get /api/v1/health", cli.Get("/api/v1/health"), 200, "health");
