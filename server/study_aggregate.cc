@@ -240,6 +240,44 @@ Table build_table(const std::vector<std::string>& varied,
   return t;
 }
 
+// The error bar of a group's mean K (api/k_error.h for one job): the replicas are packings of
+// one setting, so their summaries' K_error give the same wall-speed bias b (median over the
+// benchmark's packings) with the range of the packings' biases [b_lo, b_hi]. The quasi-static
+// estimate of the sand's K is mean / (1 + b); its 95% interval combines the replicas' own
+// Student-t interval of the mean, half-width w (the packing scatter as this group measured it),
+// and the bias's uncertainty u_b = (b_hi - b_lo) / 2 / (1 + b):
+//   mean / (1 + b) -/+ sqrt((w / (1 + b))^2 + (1.96 u_b mean / (1 + b))^2).
+// Null when the members' setting has no measured error (K_error.applies false) or none ended.
+static json mean_k_error(const std::vector<const MemberData*>& ok, const json& values) {
+  const json* ke = nullptr;
+  for (const MemberData* m : ok)
+    if (m->summary.is_object() && m->summary.contains("K_error")) { ke = &m->summary["K_error"]; break; }
+  if (!ke || !ke->is_object() || !ke->value("applies", false)) return nullptr;
+  json out = {{"formula", "quasi_static_mean = mean / (1 + b); interval_95 = quasi_static_mean -/+ "
+                          "sqrt((w / (1 + b))^2 + (1.96 u_b quasi_static_mean)^2), w the half-width "
+                          "of the replicas' interval of the mean, u_b half the range of the "
+                          "packings' biases over 1 + b (server/study_aggregate.cc)"}};
+  for (const char* metric : {"K_max", "K_residual"}) {
+    if (!values.contains(metric) || !ke->contains(metric)) continue;
+    const json& v = values[metric];
+    const json& e = (*ke)[metric];
+    if (!v.is_object() || !v["mean"].is_number() || !e.is_object() || !e["bias_pct"].is_number()) continue;
+    const double b = e["bias_pct"].get<double>() / 100;
+    const double mean = v["mean"].get<double>(), qs = mean / (1 + b);
+    const json& range = e["bias_pct_range"];
+    const double u_b = range.is_array() && range.size() == 2
+                           ? 0.5 * (range[1].get<double>() - range[0].get<double>()) / 100 / (1 + b) : 0.0;
+    json r = {{"n", v["n"]}, {"bias_pct", e["bias_pct"]}, {"quasi_static_mean", qs}, {"interval_95", nullptr}};
+    if (v["ci95_lo"].is_number() && v["ci95_hi"].is_number()) {
+      const double w = 0.5 * (v["ci95_hi"].get<double>() - v["ci95_lo"].get<double>()) / (1 + b);
+      const double half = std::sqrt(w * w + std::pow(1.96 * u_b * qs, 2));
+      r["interval_95"] = {qs - half, qs + half};
+    }
+    out[metric] = r;
+  }
+  return out;
+}
+
 json aggregate(const std::vector<std::string>& varied, const std::string& replica_pointer,
                const std::vector<MemberData>& members, int curve_points) {
   // the groups: members with the same values at every varied pointer but the replicas'
@@ -281,7 +319,8 @@ json aggregate(const std::vector<std::string>& varied, const std::string& replic
     }
     out_groups.push_back({{"varied", key}, {"members", idx}, {"succeeded", ok.size()},
                           {"values", values},
-                          {"K_curve", to_json(aggregate_curves(curves, curve_points))}});
+                          {"K_curve", to_json(aggregate_curves(curves, curve_points))},
+                          {"K_error", mean_k_error(ok, values)}});
   }
   return {{"replica_pointer", replica_pointer.empty() ? json(nullptr) : json(replica_pointer)},
           {"confidence", 0.95}, {"groups", out_groups}};

@@ -51,7 +51,9 @@ function init() {
       history.replaceState(null, '', e.target.value ? `#/?state=${e.target.value}` : '#/');
     scheduleRender();
   });
-  startRouter(jobView, new StudyView());
+  const studyView = new StudyView();
+  window.demdConsole.studyView = studyView;
+  startRouter(jobView, studyView);
   loadScenes(form);
   loadJobs().then(() => feed.start());
   // elapsed and ETA tick once a second

@@ -41,8 +41,9 @@ export class LineChart {
   }
 
   // Several lines on the same axes: [{xs, ys, n?, color?, width?}], drawn in order.
+  // list: lines {xs, ys, color, width} and bands {xs, lo, hi, color}, drawn bands first
   setSeries(list, labels = {}) {
-    this.series = list.map((s) => ({ ...s, n: s.n ?? Math.min(s.xs.length, s.ys.length) }));
+    this.series = list.map((s) => ({ ...s, n: s.n ?? Math.min(s.xs.length, (s.ys || s.lo).length) }));
     this.setLabels(labels);
   }
 
@@ -73,12 +74,15 @@ export class LineChart {
     if (pw < 20 || ph < 20) return;
     let x0 = Infinity, x1 = -Infinity, y0 = Infinity, y1 = -Infinity;
     const lines = this.series || [{ xs: this.xs, ys: this.ys, n: this.n, color: this.color }];
-    for (const { xs, ys, n } of lines) {
+    for (const { xs, ys, n, lo, hi } of lines) {
       for (let i = 0; i < n; i++) {
-        const x = xs[i], y = ys[i];
-        if (!isFinite(x) || !isFinite(y)) continue;
-        if (x < x0) x0 = x; if (x > x1) x1 = x;
-        if (y < y0) y0 = y; if (y > y1) y1 = y;
+        const x = xs[i];
+        // a band ({xs, lo, hi}) spans its limits; a line its values
+        for (const y of lo ? [lo[i], hi[i]] : [ys[i]]) {
+          if (!isFinite(x) || !isFinite(y)) continue;
+          if (x < x0) x0 = x; if (x > x1) x1 = x;
+          if (y < y0) y0 = y; if (y > y1) y1 = y;
+        }
       }
     }
     const empty = !(x1 >= x0);
@@ -133,8 +137,32 @@ export class LineChart {
     ctx.beginPath();
     ctx.rect(L, T, pw, ph);
     ctx.clip();
-    for (const line of lines) this.drawLine(ctx, line, X, Y, pw);
+    this.lastBands = 0;
+    for (const line of lines) if (line.lo) this.drawBand(ctx, line, X, Y);  // bands under the lines
+    for (const line of lines) if (!line.lo) this.drawLine(ctx, line, X, Y, pw);
     ctx.restore();
+  }
+
+  // A band between lo[i] and hi[i] at xs[i] (an interval about a curve), filled translucent;
+  // points where either limit is not finite break it.
+  drawBand(ctx, { xs, lo, hi, n, color }, X, Y) {
+    ctx.fillStyle = color || this.color;
+    ctx.globalAlpha = 0.2;
+    let i = 0;
+    while (i < n) {
+      while (i < n && !(isFinite(lo[i]) && isFinite(hi[i]) && isFinite(xs[i]))) i++;
+      const from = i;
+      while (i < n && isFinite(lo[i]) && isFinite(hi[i]) && isFinite(xs[i])) i++;
+      if (i - from < 2) continue;
+      ctx.beginPath();
+      ctx.moveTo(X(xs[from]), Y(hi[from]));
+      for (let k = from + 1; k < i; k++) ctx.lineTo(X(xs[k]), Y(hi[k]));
+      for (let k = i - 1; k >= from; k--) ctx.lineTo(X(xs[k]), Y(lo[k]));
+      ctx.closePath();
+      ctx.fill();
+      this.lastBands++;
+    }
+    ctx.globalAlpha = 1;
   }
 
   drawLine(ctx, { xs, ys, n, color, width }, X, Y, pw) {

@@ -118,13 +118,18 @@ export class StudyView {
     }
     groups.forEach((gr, k) => {
       const c = gr.K_curve;
-      if (c && c.n > 1) lines.push({ xs: c.u_over_h, ys: c.mean, color: GROUP_COLOURS[k % GROUP_COLOURS.length], width: 3 });
+      const colour = GROUP_COLOURS[k % GROUP_COLOURS.length];
+      if (c && c.n > 1) {
+        // the replicas' mean curve over its 95% interval of the mean (Student t), as a band
+        if (c.ci95_lo && c.ci95_hi) lines.push({ xs: c.u_over_h, lo: c.ci95_lo.map(nullToNaN), hi: c.ci95_hi.map(nullToNaN), color: colour });
+        lines.push({ xs: c.u_over_h, ys: c.mean, color: colour, width: 3 });
+      }
     });
     this.chart.setSeries(lines);
     $('#study-legend').replaceChildren(...groups.map((gr, k) => el('span', { class: 'legend-item' },
       el('i', { style: `background:${GROUP_COLOURS[k % GROUP_COLOURS.length]}` }),
       Object.entries(gr.varied).map(([p, v]) => `${p} = ${cellText(v)}`).join(', ') || 'all members',
-      ` (${gr.succeeded} of ${gr.members.length})`)));
+      ` (${gr.succeeded} of ${gr.members.length})`, quasiStatic(gr))));
   }
 
   render() {
@@ -185,4 +190,16 @@ export class StudyView {
       toast(`Studies: ${e.message}`);
     }
   }
+}
+
+function nullToNaN(v) { return v == null ? NaN : v; }
+
+// The group's mean K_max with its error bar (aggregates' K_error, server/study_aggregate.h):
+// ' · K_max 12.3 → quasi-static 8.2 [6.1, 10.3]', or nothing where the setting has none.
+function quasiStatic(gr) {
+  const e = gr.K_error && gr.K_error.K_max;
+  const v = gr.values && gr.values.K_max;
+  if (!e || !v || v.mean == null) return '';
+  const iv = e.interval_95 ? ` [${fmtNum(e.interval_95[0])}, ${fmtNum(e.interval_95[1])}]` : '';
+  return ` · K_max ${fmtNum(v.mean)} → quasi-static ${fmtNum(e.quasi_static_mean)}${iv}`;
 }

@@ -184,6 +184,40 @@ TEST(StudyAggregate, ReplicaGroupsOfASyntheticStudy) {
   EXPECT_TRUE(single["groups"][0]["K_curve"]["sd"][0].is_null());
 }
 
+// The error bar of a group's mean K: mean / (1 + b), and the replicas' interval combined with the
+// bias's uncertainty (study_aggregate.h); none for a setting without a measured error.
+TEST(StudyAggregate, TheGroupsMeanKCarriesItsErrorBar) {
+  const json ke = {{"applies", true},
+                   {"K_max", {{"bias_pct", 50.0}, {"bias_pct_range", {40.0, 60.0}}}},
+                   {"K_residual", {{"bias_pct", 20.0}, {"bias_pct_range", {20.0, 20.0}}}}};
+  std::vector<MemberData> ms;
+  const double kmax[3] = {10, 12, 14};
+  for (int s = 0; s < 3; ++s)
+    ms.push_back(member(s, "succeeded", 0.05, s + 1, {{"K_max", kmax[s]}, {"K_residual", 6.0}, {"K_error", ke}}));
+  const json g = aggregate({"/params/wall_velocity", "/params/seed"}, "/params/seed", ms, 3)["groups"][0];
+  const json& e = g["K_error"]["K_max"];
+  ASSERT_TRUE(e.is_object()) << g.dump(1);
+  EXPECT_EQ(e["n"], 3);
+  const double qs = 12.0 / 1.5;                               // mean 12, b = 0.5
+  EXPECT_NEAR(e["quasi_static_mean"].get<double>(), qs, 1e-12);
+  const double w = t975(2) * 2.0 / std::sqrt(3.0) / 1.5;      // sd 2, n 3
+  const double u_b = 0.5 * 0.2 / 1.5;                         // biases 40-60%
+  const double half = std::sqrt(w * w + std::pow(1.96 * u_b * qs, 2));
+  EXPECT_NEAR(e["interval_95"][0].get<double>(), qs - half, 1e-9);
+  EXPECT_NEAR(e["interval_95"][1].get<double>(), qs + half, 1e-9);
+  // equal residuals and one bias: an interval of zero width around 6 / 1.2
+  const json& r = g["K_error"]["K_residual"];
+  EXPECT_NEAR(r["quasi_static_mean"].get<double>(), 5.0, 1e-12);
+  EXPECT_NEAR(r["interval_95"][1].get<double>() - r["interval_95"][0].get<double>(), 0.0, 1e-12);
+  // one replica: an estimate, no interval
+  const json one = aggregate({"/params/seed"}, "/params/seed", {ms[0]}, 3)["groups"][0]["K_error"]["K_max"];
+  EXPECT_NEAR(one["quasi_static_mean"].get<double>(), 10.0 / 1.5, 1e-12);
+  EXPECT_TRUE(one["interval_95"].is_null());
+  // a setting with no measured error: null
+  for (auto& m : ms) m.summary["K_error"] = {{"applies", false}, {"why", "differs"}};
+  EXPECT_TRUE(aggregate({"/params/seed"}, "/params/seed", ms, 3)["groups"][0]["K_error"].is_null());
+}
+
 TEST(StudyAggregate, TableColumnsAndExports) {
   const std::vector<std::string> varied = {"/params/wall_velocity", "/params/seed"};
   std::vector<MemberData> ms = {

@@ -568,6 +568,9 @@ await check('a study: the members\' states, the table sorted by a column, every 
   await page.waitForTimeout(300);
   const red = await colourPixels('#study-chart', [192, 57, 43]), blue = await colourPixels('#study-chart', [31, 95, 191]);
   assert(red > 100 && blue > 100, `both groups' curves drawn (${red}, ${blue} px)`);
+  // each group's two replicas: its mean over the band of its 95% interval
+  const bands = await page.evaluate(() => window.demdConsole.studyView.chart.lastBands);
+  assert(bands === 2, `${bands} interval bands drawn for two groups`);
   assert((await page.getAttribute('#study-csv', 'href')).endsWith(`/studies/${sid}/table.csv`), 'the CSV link');
   assert(await page.isHidden('#study-cancel') && await page.isHidden('#study-retry'), 'nothing to cancel or retry');
   await shot('study.png');
