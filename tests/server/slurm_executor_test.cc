@@ -67,7 +67,8 @@ class SlurmExecutorFake : public ::testing::Test {
           "  echo 'slurm_load_jobs error: Invalid job id specified' >&2; exit 1; fi\n"
           "cat " + d + "/state\n");
     write(bin / "scancel", "#!/bin/sh\necho scancel \"$@\" >> " + d + "/calls\n"
-                           "echo \"$1|CANCELLED|None|0|\" > " + d + "/state\n");
+                           "echo \"$1|CANCELLED|None|0|\" > " + d + "/state.scancel && mv " + d +
+                           "/state.scancel " + d + "/state\n");
     for (const char* c : {"sbatch", "squeue", "scancel"})
       fs::permissions(bin / c, fs::perms::owner_all);
     write(dir / "submit_id", "123\n");
@@ -98,7 +99,12 @@ class SlurmExecutorFake : public ::testing::Test {
     c.time_limit_s = 90;
     return c;
   }
-  void set_state(const std::string& line) { write(dir / "state", line + "\n"); }
+  // written to a temporary name and renamed, as Slurm answers whole: the stand-in squeue must
+  // never read the file half-written (an empty answer reads as a job Slurm no longer knows)
+  void set_state(const std::string& line) {
+    write(dir / "state.tmp", line + "\n");
+    fs::rename(dir / "state.tmp", dir / "state");
+  }
   std::string calls() const { return read(dir / "calls"); }
 
   // Runs the job on a thread; the test changes the stand-ins' answers meanwhile.
