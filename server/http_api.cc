@@ -556,6 +556,22 @@ bool Api::read_json_body(const HttpRequest& req, json* body, HttpResponse* refus
   return true;
 }
 
+std::vector<api::FieldError> Api::take_slurm_block(json* job, json* block) const {
+  *block = json();
+  if (!job->is_object() || !job->contains("slurm")) return {};
+  std::vector<api::FieldError> errs =
+      config_.slurm_options
+          ? check_slurm_block((*job)["slurm"])
+          : std::vector<api::FieldError>{{"/slurm", "this daemon runs jobs on its own worker "
+                                                    "threads (demd --executor local); a slurm "
+                                                    "block needs demd --executor slurm"}};
+  if (errs.empty()) {
+    *block = (*job)["slurm"];
+    job->erase("slurm");
+  }
+  return errs;
+}
+
 std::vector<api::FieldError> Api::job_problems(const json& job, json* normalized,
                                                bool* limits) const {
   *limits = false;
@@ -609,23 +625,12 @@ HttpResponse Api::submit(const HttpRequest& req, const RouteMatch&) {
     priority = p.get<int>();
     job.erase("priority");
   }
-  // "slurm" (per-job sbatch options) is the Slurm executor's field, not the engine's either
   json slurm_block;
-  if (job.contains("slurm")) {
-    std::vector<api::FieldError> serrs =
-        config_.slurm_options
-            ? check_slurm_block(job["slurm"])
-            : std::vector<api::FieldError>{{"/slurm", "this daemon runs jobs on its own worker "
-                                                      "threads (demd --executor local); a slurm "
-                                                      "block needs demd --executor slurm"}};
-    if (!serrs.empty())
-      return problem(422, "invalid-job", "Invalid Job",
-                     "the job has " + std::to_string(serrs.size()) +
-                         (serrs.size() == 1 ? " problem" : " problems"),
-                     errors_json(serrs));
-    slurm_block = job["slurm"];
-    job.erase("slurm");
-  }
+  if (std::vector<api::FieldError> serrs = take_slurm_block(&job, &slurm_block); !serrs.empty())
+    return problem(422, "invalid-job", "Invalid Job",
+                   "the job has " + std::to_string(serrs.size()) +
+                       (serrs.size() == 1 ? " problem" : " problems"),
+                   errors_json(serrs));
   json normalized;
   bool limits = false;
   std::vector<api::FieldError> errs = job_problems(job, &normalized, &limits);

@@ -182,6 +182,10 @@ class Api {
   // normalised job when there are none.
   std::vector<api::FieldError> job_problems(const nlohmann::json& job, nlohmann::json* normalized,
                                             bool* limits) const;
+  // A job's "slurm" block (per-job sbatch options, the Slurm executor's field, not the engine's)
+  // moved from *job to *block (null when it has none), and its problems: check_slurm_block's, or
+  // that this daemon's executor is not Slurm's.
+  std::vector<api::FieldError> take_slurm_block(nlohmann::json* job, nlohmann::json* block) const;
 
   HttpResponse job_json_file(const JobRecord& r, const std::string& what);
   HttpResponse events(const HttpRequest& req, const std::string& job_id);

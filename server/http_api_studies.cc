@@ -218,7 +218,13 @@ HttpResponse Api::submit_study(const HttpRequest& req, const RouteMatch&) {
   if (probs.empty()) {
     for (size_t k = 0; k < plan.members.size(); ++k) {
       bool limits = false;
-      const auto errs = job_problems(plan.members[k].job, &normalized[k], &limits);
+      // a member's "slurm" block is checked as POST /api/v1/jobs checks a job's, and kept
+      json slurm_block;
+      auto errs = take_slurm_block(&plan.members[k].job, &slurm_block);
+      if (errs.empty()) {
+        errs = job_problems(plan.members[k].job, &normalized[k], &limits);
+        if (errs.empty() && !slurm_block.is_null()) normalized[k]["slurm"] = slurm_block;
+      }
       for (const auto& e : errs)
         probs.push_back({static_cast<int>(k), plan.members[k].given, e.pointer, e.message});
       if (!errs.empty()) bad_members.push_back(static_cast<int>(k));

@@ -1,5 +1,5 @@
 // The parts of the Slurm executor that need no Slurm: the per-job slurm block's checks, demd's
-// --executor and --slurm-* arguments, the 422 of a slurm block on a local daemon, the executor
+// --executor and --slurm-* arguments, the 422 of a slurm block on a local daemon (in a job or a study), the executor
 // field of a record (stored, served, cleared by a retry) and the queue's re-attach order (jobs
 // held by Slurm go first at start, whatever their priority). The executor against a real Slurm
 // is tests/slurm/slurm_executor_test.py.
@@ -86,6 +86,31 @@ TEST(SlurmOptions, SlurmBlockOnALocalDaemonGets422) {
   ASSERT_EQ(p["errors"].size(), 1u);
   EXPECT_EQ(p["errors"][0]["pointer"], "/slurm");
   EXPECT_NE(p["errors"][0]["message"].get<std::string>().find("--executor slurm"), std::string::npos);
+}
+
+// A study's members are checked as jobs are: a slurm block in the base on a local daemon is a
+// problem of every member, and nothing is queued.
+TEST(SlurmOptions, StudyWithSlurmBlockOnALocalDaemonGets422) {
+  FakeRunner fake;
+  testing_server::TestDaemon t(fake.fn());
+  json base = testing_server::tiny_job();
+  base["slurm"] = {{"cpus", 2}};
+  const json study = {{"base", base}, {"replicas", 2}};
+  auto r = t.cli->Post("/api/v1/studies", study.dump(), "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 422);
+  const json p = json::parse(r->body);
+  EXPECT_EQ(p["type"], "urn:demd:problem:invalid-study");
+  ASSERT_EQ(p["errors"].size(), 2u);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_EQ(p["errors"][k]["member"], k);
+    EXPECT_EQ(p["errors"][k]["pointer"], "/slurm");
+    EXPECT_NE(p["errors"][k]["message"].get<std::string>().find("--executor slurm"),
+              std::string::npos);
+  }
+  auto jobs = t.cli->Get("/api/v1/jobs");
+  ASSERT_TRUE(jobs);
+  EXPECT_TRUE(json::parse(jobs->body)["jobs"].empty());
 }
 
 // The executor field survives the store's round trip and the API shows it; a retry clears it

@@ -2,17 +2,23 @@
 """slurm_executor_test.py DEMD DEM: demd --executor slurm against a real one-node Slurm cluster.
 
 Starts the cluster (tests/slurm/cluster.sh) in a temporary folder and demd on a free loopback
-port with the Slurm executor, submits four small earth_pressure jobs (seeds 1-4), follows one's
-progress events over SSE, kills demd with SIGKILL while they run and restarts it, cancels one
-through the restarted demd: the others must be re-attached (the same Slurm job ids, no second
-sbatch) and end succeeded with the K_max and step count of the same job run here by `dem run`
-(the engine is deterministic). Then: a job cancelled with scancel by hand fails saying so, a run
-that fails on the node fails with Slurm's state and the run's message, a partition sbatch refuses
-fails with sbatch's reason, a job from an earlier job's packing runs, a job outlives a stop of
-demd (SIGTERM) and is re-attached, and a bad "slurm" block gets 422. Fails, saying why, when
-Slurm is not installed or the cluster does not start.
+port with the Slurm executor, and submits one study (POST /api/v1/studies) of four small
+earth_pressure members: two wall speeds x two seeds, with a slurm block in its base. Follows a
+member's progress events over SSE and the study's counts and members' states
+(GET /api/v1/studies/ID), kills demd with SIGKILL while the members run and restarts it, cancels
+one member (DELETE /api/v1/jobs/ID) through the restarted demd: the study shows it (and a study
+event says so), the others are re-attached (the same Slurm job ids, no second sbatch) and end
+succeeded, the study ends cancelled, and table.csv gives each succeeded member the K_max (and the
+job its step count) of the member's own job run here by `dem run` (the engine is deterministic).
+Then, with single jobs: a job cancelled with scancel by hand fails saying so, a run that fails on
+the node fails with Slurm's state and the run's message, a partition sbatch refuses fails with
+sbatch's reason, a job from an earlier job's packing runs, a job outlives a stop of demd
+(SIGTERM) and is re-attached, and a bad "slurm" block gets 422, in a job and in a study's base.
+Fails, saying why, when Slurm is not installed or the cluster does not start.
 Prints one line per check; exits 1 on any failure.
 """
+import csv
+import io
 import json
 import os
 import shutil
@@ -104,43 +110,59 @@ def run(tmp, env, daemons):
           st == 422 and {e["pointer"] for e in body.get("errors", [])} == {"/slurm/cpus", "/slurm/queue"},
           body)
 
-    ids = []
-    t_submit = {}
-    for seed in (1, 2, 3, 4):
-        b = job_body(seed)
-        if seed == 1:
-            b["slurm"] = {"time_limit_s": 600}
-        if seed == 2:
-            b["slurm"] = {"time_limit_s": 61}  # Slurm's whole minutes: 2 min
-        if seed == 4:
-            b["params"]["wall_velocity"] = 0.0005  # the one to cancel runs ~4x longer
-        t_submit[seed] = time.time()
-        st, rec = d.call("POST", "/api/v1/jobs", b)
-        if not check("job %d is accepted (201)" % seed, st == 201, rec):
-            return
-        ids.append(rec["id"])
-        if seed == 1:
-            ev = Events(port, rec["id"])
-    a, b_, c, x = ids
+    st, body = d.call("POST", "/api/v1/studies", {"base": dict(job_body(1), slurm={"cpus": 0}),
+                                                  "grid": {"/params/wall_velocity": [0.1, 0.2]}})
+    check("a study whose base has a bad slurm block gets 422 naming it in each member",
+          st == 422 and [(e.get("member"), e["pointer"]) for e in body.get("errors", [])]
+          == [(0, "/slurm/cpus"), (1, "/slurm/cpus")], body)
+
+    # one study of four members: two wall speeds x two seeds; the slow ones run ~2x longer
+    base = job_body(1)
+    del base["params"]["seed"]
+    base["slurm"] = {"time_limit_s": 61}  # Slurm's whole minutes: 2 min
+    spec = {"name": "slurm study", "base": base,
+            "grid": {"/params/wall_velocity": [0.002, 0.001]}, "replicas": 2}
+    ev_all = Events(port)
+    time.sleep(0.2)  # the stream is open before the POST
+    t_submit = time.time()
+    st, study = d.call("POST", "/api/v1/studies", spec)
+    if not check("the study is accepted (201)", st == 201, study):
+        return
+    sid_ = study["id"]
+    ids = [m["job_id"] for m in sorted(study["members"], key=lambda m: m["index"])]
+    check("... with its four members in order (speed, then seed)",
+          [(m["varied"]["/params/wall_velocity"], m["varied"]["/params/seed"])
+           for m in sorted(study["members"], key=lambda m: m["index"])]
+          == [(0.002, 1), (0.002, 2), (0.001, 1), (0.001, 2)], study["members"])
+    a, b_, c, x = ids  # x: a slow one, to cancel
+    ev = Events(port, a)
 
     first = ev.first("progress", 30)
-    check("a progress event of a Slurm job arrives over SSE", first is not None)
+    check("a progress event of a member run in Slurm arrives over SSE", first is not None)
     if first:
-        print("# submission to first progress event: %.2f s" % (first[0] - t_submit[1]))
+        print("# study submission to the first member's first progress event: %.2f s"
+              % (first[0] - t_submit))
         check("... with the local job's fields", all(k in first[2] for k in
                                                       ("phase", "progress", "step", "eta_s")), first[2])
     recs = {j: d.wait(j, lambda r: r["state"] == "running" and r.get("executor"), 20) for j in ids}
     sids = {j: (recs[j].get("executor") or {}).get("slurm_job_id") for j in ids}
-    check("each job records its Slurm job id", all(isinstance(s, int) and s > 0 for s in sids.values()),
-          sids)
-    check("the per-job time limit reaches sbatch", "--time=0-00:10:00" in open(
-        os.path.join(data, "jobs", a, "slurm.sh")).read())
-    check("... rounded up to whole minutes", "--time=0-00:02:00" in open(
-        os.path.join(data, "jobs", b_, "slurm.sh")).read()
-        and recs[b_]["executor"].get("time_limit_s") == 120, recs[b_].get("executor"))
+    check("each member records its Slurm job id",
+          all(isinstance(s, int) and s > 0 for s in sids.values()), sids)
+    check("the study's time limit reaches each member's sbatch, rounded up to whole minutes",
+          all("--time=0-00:02:00" in open(os.path.join(data, "jobs", j, "slurm.sh")).read()
+              for j in ids) and recs[a]["executor"].get("time_limit_s") == 120,
+          recs[a].get("executor"))
+    st, s_run = d.call("GET", "/api/v1/studies/" + sid_)
+    check("GET /studies/ID: the study runs, its counts say four running",
+          st == 200 and s_run["state"] == "running"
+          and s_run["counts"]["running"] == 4 and s_run["counts"]["total"] == 4,
+          (st, s_run.get("state"), s_run.get("counts")))
+    check("... and each member's state is running",
+          [m["state"] for m in s_run.get("members", [])] == ["running"] * 4,
+          [m["state"] for m in s_run.get("members", [])])
 
-    # kill -9 demd while the jobs run; they go on in Slurm
-    check("the jobs run when demd is killed",
+    # kill -9 demd while the members run; they go on in Slurm
+    check("the members run when demd is killed",
           all(d.job(j)["state"] == "running" for j in ids), [d.job(j)["state"] for j in ids])
     d.kill9()
     daemons.remove(d)
@@ -148,14 +170,16 @@ def run(tmp, env, daemons):
           all(squeue_state(env, sids[j]) in ("RUNNING", "COMPLETED") for j in ids),
           [squeue_state(env, sids[j]) for j in ids])
 
-    # meanwhile the same jobs here, with dem run
+    # meanwhile the succeeded-to-be members here, with dem run: each member's own job
     local = {}
     procs = []
-    for seed, j in zip((1, 2, 3), (a, b_, c)):
-        out = os.path.join(tmp, "local%d" % seed)
-        path = os.path.join(tmp, "job%d.json" % seed)
+    for k, j in enumerate((a, b_, c)):
+        job = dict(recs[j]["job"])
+        job.pop("slurm", None)
+        out = os.path.join(tmp, "local%d" % k)
+        path = os.path.join(tmp, "member%d.json" % k)
         with open(path, "w") as f:
-            json.dump(job_body(seed), f)
+            json.dump(job, f)
         procs.append((j, subprocess.Popen([DEM, "run", path, "--out", out, "--threads", "1",
                                            "--no-cache", "--quiet"], stdout=subprocess.PIPE,
                                           text=True)))
@@ -163,11 +187,13 @@ def run(tmp, env, daemons):
     d = Demd(DEMD, data, port, log, slurm_args(bins))
     daemons.append(d)
     ev2 = [Events(port, j) for j in (a, b_, c)]
+    ev_all = Events(port)
+    time.sleep(0.2)
 
-    # cancel one through the restarted demd: scancel, and the job ends cancelled
+    # cancel one member through the restarted demd: scancel, and the member ends cancelled
     st, _ = d.call("DELETE", "/api/v1/jobs/" + x)
     rx = d.wait(x, lambda r: r["state"] not in ("queued", "running"), 20)
-    check("a re-attached job cancelled through demd ends cancelled", rx["state"] == "cancelled", rx)
+    check("a re-attached member cancelled through demd ends cancelled", rx["state"] == "cancelled", rx)
     check("... and its Slurm job was cancelled", squeue_state(env, sids[x]) == "CANCELLED",
           squeue_state(env, sids[x]))
     ckpt = os.path.join(data, "jobs", x, "checkpoint.bin")
@@ -175,12 +201,28 @@ def run(tmp, env, daemons):
     while not os.path.exists(ckpt) and time.time() < deadline:
         time.sleep(0.1)
     check("... the run stopped on its SIGTERM, keeping a checkpoint", os.path.exists(ckpt))
+    st, s_c = d.call("GET", "/api/v1/studies/%s?table=false" % sid_)
+    check("the study shows the cancelled member and goes on running",
+          s_c["state"] == "running" and s_c["counts"]["cancelled"] == 1
+          and [m["state"] for m in s_c["members"]][3] == "cancelled",
+          (s_c.get("state"), s_c.get("counts")))
+    e = ev_all.first("study", 5)
+    deadline = time.time() + 5
+    while time.time() < deadline and not any(
+            ev_[1] == "study" and ev_[2].get("member") == x
+            and ev_[2].get("member_state") == "cancelled" for ev_ in ev_all.events):
+        time.sleep(0.05)
+    check("... and a study event says so on the event stream",
+          any(ev_[1] == "study" and ev_[2].get("study_id") == sid_ and ev_[2].get("member") == x
+              and ev_[2].get("member_state") == "cancelled"
+              and ev_[2].get("counts", {}).get("cancelled") == 1 for ev_ in ev_all.events),
+          [ev_[2] for ev_ in ev_all.events if ev_[1] == "study"] or e)
 
     done = {j: d.wait(j, lambda r: r["state"] not in ("queued", "running"), 60) for j in (a, b_, c)}
     for j, p in procs:
         out, _ = p.communicate(timeout=60)
         local[j] = json.loads(out.strip().splitlines()[-1])
-    check("after the restart the three jobs end succeeded",
+    check("after the restart the three other members end succeeded",
           all(done[j]["state"] == "succeeded" for j in done),
           {j: (done[j]["state"], done[j]["error"]) for j in done})
     check("... re-attached to the same Slurm jobs",
@@ -188,18 +230,34 @@ def run(tmp, env, daemons):
           {j: done[j].get("executor") for j in done})
     with open(sbatch_log) as f:
         n_sbatch = sum(1 for line in f if line.startswith("--parsable"))
-    check("... with no second sbatch (one submission a job)", n_sbatch == 4, n_sbatch)
+    check("... with no second sbatch (one submission a member)", n_sbatch == 4, n_sbatch)
     time.sleep(0.3)  # the streams' last events
-    check("the restarted demd streams the re-attached jobs' progress",
+    check("the restarted demd streams the re-attached members' progress",
           any(e[1] == "progress" for s in ev2 for e in s.events), [len(s.events) for s in ev2])
     check("... and their end",
           all(any(e[1] == "state" and e[2].get("state") == "succeeded" for e in s.events)
               for s in ev2), [[e[1] for e in s.events] for s in ev2])
-    for seed, j in zip((1, 2, 3), (a, b_, c)):
+    st, s_end = d.call("GET", "/api/v1/studies/%s?table=false" % sid_)
+    check("the study ends cancelled (three succeeded, one cancelled; docs/api.md)",
+          s_end["state"] == "cancelled" and s_end["counts"]["succeeded"] == 3
+          and s_end["counts"]["cancelled"] == 1 and s_end["counts"]["running"] == 0,
+          (s_end.get("state"), s_end.get("counts")))
+    st, csv_text = d.call("GET", "/api/v1/studies/%s/table.csv" % sid_)
+    rows = list(csv.DictReader(io.StringIO(csv_text.decode() if st == 200 else "")))
+    check("table.csv is served, one row a member", st == 200 and len(rows) == 4, (st, csv_text[:200]))
+    by_job = {r["job_id"]: r for r in rows}
+    for k, j in enumerate((a, b_, c)):
+        r = by_job.get(j, {})
+        kcsv = float(r["K_max [-]"]) if r.get("K_max [-]") else None
+        check("member %d's K_max in table.csv is that of dem run here" % k,
+              kcsv == local[j].get("K_max") and r.get("state") == "succeeded",
+              (kcsv, local[j].get("K_max")))
         s = done[j].get("summary") or {}
-        check("job %d's K_max and steps are those of dem run here" % seed,
+        check("... and so are its job's K_max and steps",
               s.get("K_max") == local[j].get("K_max") and s.get("steps") == local[j].get("steps"),
               (s.get("K_max"), local[j].get("K_max"), s.get("steps"), local[j].get("steps")))
+    check("the cancelled member's row has no K_max", by_job.get(x, {}).get("K_max [-]") == "",
+          by_job.get(x))
     st, h5 = d.call("GET", "/api/v1/jobs/%s/result" % a)
     check("the result file is served", st == 200 and h5[:8] == b"\x89HDF\r\n\x1a\n", st)
     st, frames = d.call("GET", "/api/v1/jobs/%s/frames" % a)
