@@ -19,7 +19,7 @@ import time
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(REPO, "tests", "slurm"))
-from demd_slurm import Demd, Events, cluster, free_port, job_body  # noqa: E402
+from demd_slurm import Demd, Events, free_port, job_body, on_test_cluster  # noqa: E402
 
 DEMD = os.path.join(REPO, "build", "server", "demd")
 DEM = os.path.join(REPO, "build", "server", "dem")
@@ -53,17 +53,9 @@ def main():
     tmp = tempfile.mkdtemp(prefix="demd_slurm_bench_")
     try:
         local = times(tmp, "local", ["--workers", "1", "--threads-per-job", "1"], n)
-        cdir = os.path.join(tmp, "cluster")
-        os.makedirs(cdir)
-        rc, err = cluster("start", cdir)
-        if rc != 0:
-            sys.exit("slurm_overhead: the test cluster did not start: " + err.strip())
-        os.environ["SLURM_CONF"] = os.path.join(cdir, "slurm.conf")
-        try:
-            slurm = times(tmp, "slurm", ["--executor", "slurm", "--slurm-cpus", "1",
-                                         "--slurm-max-jobs", "1", "--dem-bin", DEM], n)
-        finally:
-            cluster("stop", cdir)
+        slurm = on_test_cluster(tmp, "slurm_overhead", lambda: times(
+            tmp, "slurm", ["--executor", "slurm", "--slurm-cpus", "1", "--slurm-max-jobs", "1",
+                           "--dem-bin", DEM], n))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     print("submission to first progress event [s], %d jobs each, one at a time" % n)

@@ -1,6 +1,6 @@
 """demd_slurm.py: helpers of the Slurm executor's test and benchmark (tests/slurm/
 slurm_executor_test.py, bench/slurm_overhead.py): a demd process, an event stream, a small
-earth_pressure job, the one-node test cluster. Threads: Events reads its stream on a thread of its
+earth_pressure job, the one-node test cluster (and a call on it). Threads: Events reads its stream on a thread of its
 own; the rest runs on the caller's."""
 import http.client
 import json
@@ -136,3 +136,18 @@ def cluster(cmd, folder):
     r = subprocess.run([os.path.join(HERE, "cluster.sh"), cmd, folder], capture_output=True,
                        text=True)
     return r.returncode, r.stderr
+
+
+def on_test_cluster(tmp, what, fn):
+    """FN() on the test cluster, started in TMP/cluster with SLURM_CONF set, stopped after; exits
+    naming WHAT when the cluster does not start."""
+    cdir = os.path.join(tmp, "cluster")
+    os.makedirs(cdir)
+    rc, err = cluster("start", cdir)
+    if rc != 0:
+        raise SystemExit(what + ": the test cluster did not start: " + err.strip())
+    os.environ["SLURM_CONF"] = os.path.join(cdir, "slurm.conf")
+    try:
+        return fn()
+    finally:
+        cluster("stop", cdir)
