@@ -346,6 +346,10 @@ export class JobView {
       ['particle-steps/s', pstepsOf(j)], ['attempts', String(j.attempts ?? '–')],
       ['created', j.created_at || '–'], ['finished', j.finished_at || '–'],
       ['packing', packingOf(j)],
+      // the paper's results, once the job has them (its summary)
+      ['K_max', summaryNum(j, 'K_max')], ['u/h at K_max', summaryNum(j, 'u_over_h_at_K_max')],
+      ['residual K', summaryNum(j, 'K_residual')], ['e0', summaryNum(j, 'e0')],
+      ['contact fall', contactFall(j)],
       ['K_max, quasi-static', kErrorOf(j, 'K_max')], ['residual K, quasi-static', kErrorOf(j, 'K_residual')],
     ];
     const dl = $('#view-meta');
@@ -357,7 +361,10 @@ export class JobView {
     err.hidden = !j.error;
     err.textContent = j.error ? `Error: ${j.error}` : '';
     if (j.summary && !$('#view-summary').childElementCount) {
-      $('#view-summary').append(el('pre', { text: JSON.stringify(j.summary, null, 2) }));
+      // every value of the summary, nested names dotted, as a table; the JSON below it
+      const rows = flatten(j.summary).map(([k, v]) => el('tr', {}, el('th', { text: k }), el('td', { text: v })));
+      $('#view-summary').append(el('table', { class: 'summary-table' }, el('tbody', {}, ...rows)),
+        el('details', {}, el('summary', { text: 'JSON' }), el('pre', { text: JSON.stringify(j.summary, null, 2) })));
     }
   }
 }
@@ -389,4 +396,29 @@ function pstepsOf(j) {
   const v = TERMINAL.has(j.state) && j.summary && j.summary.particle_steps_per_s != null
     ? j.summary.particle_steps_per_s : j.particle_steps_per_s;
   return v ? Math.round(v).toLocaleString() : '–';
+}
+
+// A number of the summary, or '–' before the job has one.
+function summaryNum(j, key) {
+  const v = j.summary && j.summary[key];
+  return typeof v === 'number' ? fmtNum(v) : '–';
+}
+
+// The fall of the grain contacts over the push, (start - end) / start, as the paper reports it.
+function contactFall(j) {
+  const s = j.summary;
+  if (!s || !(s.contacts_start > 0) || typeof s.contacts_end !== 'number') return '–';
+  return `${fmtNum(100 * (s.contacts_start - s.contacts_end) / s.contacts_start)}% (${Number(s.contacts_start).toLocaleString()} → ${Number(s.contacts_end).toLocaleString()})`;
+}
+
+// [name, text] for every leaf of a summary, nested objects' names joined by dots: counts with
+// thousands separators, other numbers to 5 significant digits, arrays and strings as text.
+function flatten(obj, prefix = '', out = []) {
+  for (const [k, v] of Object.entries(obj || {})) {
+    const name = prefix ? `${prefix}.${k}` : k;
+    if (v && typeof v === 'object' && !Array.isArray(v)) flatten(v, name, out);
+    else if (typeof v === 'number') out.push([name, Number.isInteger(v) ? v.toLocaleString() : fmtNum(v, 5)]);
+    else out.push([name, Array.isArray(v) ? JSON.stringify(v) : String(v)]);
+  }
+  return out;
 }

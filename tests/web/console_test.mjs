@@ -246,6 +246,13 @@ await check('the finished job shows K and contacts against u/h, the grains and t
   await page.click('#frame-prev');
   await page.waitForFunction((m) => document.querySelector('#frame-label').textContent.startsWith(`frame ${m - 1} `), max);
   await shot('job.png');
+  // the paper's results as numbers in the header, the summary as a table
+  const sum = (await api('GET', `/jobs/${quickId}`)).data.summary;
+  const meta = await page.textContent('#view-meta');
+  assert(meta.includes('K_max') && /contact fall\s*-?\d/.test(meta), `the header lacks K_max or the contact fall: ${meta}`);
+  const kRow = await page.$$eval('#view-summary table.summary-table tr', (trs) =>
+    trs.map((tr) => [tr.firstChild.textContent, tr.lastChild.textContent]).find(([k]) => k === 'K_max'));
+  assert(kRow && Math.abs(Number(kRow[1]) - sum.K_max) <= 0.01 * Math.abs(sum.K_max), `the summary table's K_max: ${kRow}`);
 });
 
 await check('colour modes, force network, fluctuation arrows, zoom and pan redraw the grain view', async () => {
