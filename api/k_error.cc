@@ -97,16 +97,20 @@ json k_error(const json& job, double K_max, double K_residual) {
   for (const char* metric : {"K_max", "K_residual"}) {
     const double x = std::string(metric) == "K_max" ? K_max : K_residual;
     std::vector<double> bias;
+    // at a preset's speed: its runs against each packing's K0, as GET /scenes states them
+    const json* measured = nullptr;
+    if (!preset.empty()) {
+      const json& lim = accuracy_preset(preset).error["against_limit"];
+      const auto it = lim.find(std::string(metric) + "_pct_per_packing");
+      if (it != lim.end() && it->is_array()) measured = &*it;
+    }
+    if (measured)
+      for (const json& e : *measured) bias.push_back(e.get<double>() / 100);
     double scatter = std::nan("");
     for (const Row& r : limit) {
       if (r.at("metric") != metric || r.at("form") != "power") continue;
       if (r.at("seed") == "scatter") { scatter = num(r, "scatter_std_pct") / 100; continue; }
-      if (r.at("limit_determined") != "yes") continue;
-      const double measured = preset.empty() ? std::nan("") : num(r, "err_" + preset + "_pct");
-      if (std::isfinite(measured)) {
-        bias.push_back(measured / 100);
-        continue;
-      }
+      if (measured || r.at("limit_determined") != "yes") continue;
       const double K0 = num(r, "K0"), a = num(r, "coef_a"), p = num(r, "exponent_p");
       if (!(K0 > 0) || !std::isfinite(a) || !std::isfinite(p)) continue;
       extrapolated = extrapolated || v > num(r, "v_fit_max") * (1 + 1e-9);

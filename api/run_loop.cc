@@ -42,6 +42,7 @@ void RunLoop::progress(double frac, bool force) {
             {"step", total_steps_}, {"time_s", fin(s.time)},
             {"contacts", s.contacts}, {"elapsed_s", fin(el)}};
   driver_->add_progress(p);
+  if (progress_note_.is_object()) p.update(progress_note_);
   // the overall fraction: the phases before this one count in full
   double overall = 0;
   for (std::size_t j = 0; j < k; ++j) overall += phases[j].share;
@@ -323,16 +324,13 @@ RunResult RunLoop::run() {
   const bool resumed = opt_.resume && restore();
   const auto& phases = driver_->phases();
   phase_s_.resize(phases.size(), 0.0);
-  if (!resumed && reuse_prepared() && cb_.on_progress) {
+  if (!resumed && reuse_prepared()) {
     // one event that says so, at the end of the phases skipped
-    const std::size_t k = phase_ - 1;
-    json p = {{"phase", phases[k].name}, {"progress", 1.0}, {"step", total_steps_},
-              {"time_s", fin(driver_->state().time)}, {"contacts", driver_->state().contacts},
-              {"elapsed_s", fin(elapsed())}, {"settled_packing", prepared_}};
-    double overall = 0;
-    for (std::size_t j = 0; j < phase_; ++j) overall += phases[j].share;
-    p["overall"] = fin(overall);
-    cb_.on_progress(p);
+    --phase_;
+    progress_note_ = {{"settled_packing", prepared_}};
+    progress(1.0, true);
+    progress_note_ = nullptr;
+    ++phase_;
   }
   const std::size_t prepared_end = static_cast<std::size_t>(std::max(0, driver_->prepared_phases()));
   try {

@@ -106,6 +106,7 @@ class RunLoop {
   RunClock::time_point t0_ = RunClock::now(), last_progress_{}, last_ckpt_ = RunClock::now();
   PreparedKey key_;            // the preparation's key (empty id: no cache for this run)
   nlohmann::json prepared_;    // the summary's settled_packing block
+  nlohmann::json progress_note_;  // fields the next progress event carries besides its own
   // last: destroyed first, so that a frame task still queued finds the members above
   FrameOutput frames_;
 };

@@ -8,7 +8,7 @@
     rot = c.field(job["id"], "rotation")    # a Grid: values (ny, nx) numpy array, x, y [m]
     f = c.result(job["id"])                 # result.h5 opened with h5py
 
-Threads: a Client holds one requests.Session; use one Client per thread (or guard it).
+Threads: a Client holds one pooled HTTP connection (requests' client); use one Client per thread (or guard it).
 """
 from __future__ import annotations
 
@@ -74,9 +74,9 @@ class Client:
         self.url = (url or os.environ.get("DEMD_URL") or "http://127.0.0.1:8080").rstrip("/")
         self.token = token if token is not None else os.environ.get("DEMD_TOKEN") or None
         self.timeout = timeout
-        self._session = requests.Session()
+        self._http = requests.Session()
         if self.token:
-            self._session.headers["Authorization"] = f"Bearer {self.token}"
+            self._http.headers["Authorization"] = f"Bearer {self.token}"
         self._catalog: Optional[Dict[str, Any]] = None
 
     # ---- plumbing ---------------------------------------------------------------------------
@@ -84,7 +84,7 @@ class Client:
     def _request(self, method: str, path: str, **kw: Any) -> requests.Response:
         """The response to one request; a status of 300 or more raises its ProblemError."""
         kw.setdefault("timeout", self.timeout)
-        res = self._session.request(method, self.url + path, **kw)
+        res = self._http.request(method, self.url + path, **kw)
         if res.status_code >= 300:
             raise _problem(res)
         return res
@@ -264,7 +264,7 @@ class Client:
                     headers["Last-Event-ID"] = last
                 ended = False
                 try:
-                    res = self._session.get(self.url + path, headers=headers, stream=True,
+                    res = self._http.get(self.url + path, headers=headers, stream=True,
                                             timeout=(self.timeout, max(self.timeout, 30.0)))
                     if res.status_code != 200:
                         err = _problem(res)
