@@ -103,7 +103,8 @@ std::vector<Field> material_fields() {
 std::vector<Field> earth_pressure_fields() {
   std::vector<Field> f = {
       {"/params/preset", Type::kEnum, "d50_5mm", 0, 0, false, false, "-",
-       "grain-size preset of the paper: sets d50 and count unless they are given",
+       "grain-size preset of the paper: sets d50 and count (d50_1mm: also the settling's "
+       "gravity factor, release time and generation fraction) unless they are given",
        {"d50_5mm", "d50_2mm", "d50_1mm"}},
       {"/params/d50", Type::kNumber, 0.005, 1e-4, 0.05, false, false, "m",
        "mean grain diameter; diameters uniform in [0.5, 1.5] d50", {}},
@@ -161,13 +162,20 @@ std::vector<Field> earth_pressure_fields() {
       {"/params/settle_damping", Type::kNumber, 0.3, 0, 1, false, true, "-",
        "Cundall damping while settling (the push uses numerics.damping)", {}},
       {"/params/settle_gravity_factor", Type::kNumber, 10.0, 1, 100, false, false, "-",
-       "gravity multiplier during deposition (then equilibrium is found at 1 g)", {}},
+       "gravity multiplier during deposition (then equilibrium is found at 1 g); d50_1mm: 30 "
+       "unless given", {}},
+      {"/params/settle_release_time", Type::kNumber, 0.0, 0, 1, false, false, "s",
+       "after the deposition, gravity falls from settle_gravity_factor g to g linearly over this "
+       "time (0: at once); d50_1mm: 0.01 unless given", {}},
+      {"/params/generation_area_fraction", Type::kNumber, 0.40, 0.05, 0.6, false, false, "-",
+       "area fraction at which the grains are generated at random (the box above the bottom is "
+       "as tall as that needs; discs jam near 0.55); d50_1mm: 0.55 unless given", {}},
       {"/params/trim_to_height", Type::kBool, true, 0, 0, false, false, "-",
        "after settling, remove grains whose centres lie above the wall height h", {}},
       {"/params/settle_max_unbalanced", Type::kNumber, 0.01, 0, 1, true, false, "-",
        "settling ends when the unbalanced force ratio falls below this", {}},
       {"/params/settle_max_time", Type::kNumber, 2.0, 0, 100, true, false, "s",
-       "simulated time limit of settling", {}},
+       "simulated time limit of settling (a release, settle_release_time, still runs to its end)", {}},
       {"/params/packing", Type::kString, "", 0, 0, false, false, "-",
        "start from given grains instead of generating: \"upload:ID\" (a CSV x,y,z,r uploaded "
        "with POST /api/v1/packings; dem submit uploads a local file itself), \"job:ID\" (an "
@@ -453,6 +461,21 @@ const AccuracyPreset& accuracy_preset(const std::string& name) {
   return name == "default" ? accuracy_presets()[1] : accuracy_preset("default");
 }
 
+// The earth-pressure scene's grain-size presets (params.preset): the fields each sets unless the
+// job gives them. d50 = 1 mm also settles the quick way: deposition at 30 g into a denser start,
+// released to 1 g over 10 ms, 0.39 of the standard settling's steps for the same e0,
+// coordination and height within the scatter between packings (docs/physics.md, "Settling";
+// bench/accuracy/settle_alternatives.sh). The others keep the standard settling, with which
+// their errors (accuracy_presets) and the quasi-static limit were measured.
+const json& grain_size_presets() {
+  static const json kPresets = {
+      {"d50_5mm", {{"d50", 0.005}, {"count", 2600}}},
+      {"d50_2mm", {{"d50", 0.002}, {"count", 15600}}},
+      {"d50_1mm", {{"d50", 0.001}, {"count", 62600}, {"settle_gravity_factor", 30.0},
+                   {"settle_release_time", 0.01}, {"generation_area_fraction", 0.55}}}};
+  return kPresets;
+}
+
 json normalize_job(const json& job) {
   const std::string scene = job.at("scene").get<std::string>();
   json out = {{"scene", scene}};
@@ -461,12 +484,10 @@ json normalize_job(const json& job) {
     out[ptr] = job.contains(ptr) ? job.at(ptr) : f.def;
   }
   if (scene == "earth_pressure") {
-    // the paper's grain-size presets fill d50 and count unless they are given
-    const std::string preset = out["params"]["preset"].get<std::string>();
-    const double d50 = preset == "d50_1mm" ? 0.001 : preset == "d50_2mm" ? 0.002 : 0.005;
-    const int count = preset == "d50_1mm" ? 62600 : preset == "d50_2mm" ? 15600 : 2600;
-    if (!job.contains(json::json_pointer("/params/d50"))) out["params"]["d50"] = d50;
-    if (!job.contains(json::json_pointer("/params/count"))) out["params"]["count"] = count;
+    // the paper's grain-size presets fill their fields unless the job gives them
+    const json& preset = grain_size_presets().at(out["params"]["preset"].get<std::string>());
+    for (const auto& [f, v] : preset.items())
+      if (!job.contains(json::json_pointer("/params/" + f))) out["params"][f] = v;
   }
   // accuracy presets (their error is measured in docs/performance.md): the time-step safety
   // factor and, for earth_pressure, the wall velocity and the mass scaling, each only where the
@@ -592,9 +613,7 @@ json scenes_catalog() {
     if (name == "earth_pressure") {
       sc["description"] = "Passive (or active) earth pressure behind a very rough translating wall, "
                           "one-grain layer (Widulinski, Kozicki, Tejchman, seed paper)";
-      sc["presets"] = {{"d50_5mm", {{"d50", 0.005}, {"count", 2600}}},
-                       {"d50_2mm", {{"d50", 0.002}, {"count", 15600}}},
-                       {"d50_1mm", {{"d50", 0.001}, {"count", 62600}}}};
+      sc["presets"] = grain_size_presets();
     } else {
       sc["description"] = "N spheres generated at random in a box and settled under gravity";
     }

@@ -28,6 +28,9 @@ struct AccuracyPreset {
   double mass_scaling;   // earth_pressure inertial density scaling [-]
   nlohmann::json error;  // measured error and push time, with the command that measured it
 };
+// The earth-pressure scene's grain-size presets (params.preset) by name: the params each fills
+// unless the job gives them (d50, count; at d50_1mm the settling too).
+const nlohmann::json& grain_size_presets();
 const std::vector<AccuracyPreset>& accuracy_presets();
 const AccuracyPreset& accuracy_preset(const std::string& name);  // "default" for an unknown name
 

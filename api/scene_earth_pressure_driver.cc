@@ -147,6 +147,16 @@ class EarthPressureDriver : public SceneDriver {
   json settle_info_ = json::object();
   int settle_stage_ = 0;              // 0 deposition under increased gravity, 1 at 1 g
   double settle_frac_ = 0;            // settling's progress so far (settle_progress)
+  // where the settling's stages ended: [{stage, time_s, steps}] (the summary's settle.stages)
+  json settle_stages_ = json::array();
+  // (time_s: since the settling began; a trim restarts the state's clock, so its mark's time is
+  // added after it)
+  void mark_stage(const char* name, const dem::State& s, const RunLoop& loop) {
+    double t = s.time;
+    for (const json& st : settle_stages_)
+      if (trimmed_ && st["stage"] == "equilibrium before the trim") t += st["time_s"].get<double>();
+    settle_stages_.push_back({{"stage", name}, {"time_s", t}, {"steps", loop.total_steps()}});
+  }
   bool trimmed_ = false;
   int64_t removed_ = 0;               // grains removed above h
   std::vector<double> trim_x_, trim_y_, trim_z_, trim_r_;  // grains kept by the trim [m]
@@ -197,6 +207,7 @@ std::string EarthPressureDriver::build(const json& job, const PackingAccess& acc
   ep.wall_friction_deg = p["wall_friction_deg"];
   ep.settle_friction_deg = p["settle_friction_deg"];
   ep.settle_damping = p["settle_damping"];
+  ep.generation_area_fraction = p["generation_area_fraction"];
   ep.wall_grain_clearance = p["wall_grain_clearance"];
   ep.side_walls_depth = p.value("layer", std::string("planar")) == "walls"
                             ? p.value("layer_depth", 1.5) * ep.d50 : 0.0;
@@ -231,16 +242,35 @@ std::string EarthPressureDriver::settle(RunLoop& loop) {
   dem::State& s = S_.state;
   const json& p = params_;
   const double tmax = p["settle_max_time"], crit = p["settle_max_unbalanced"];
-  const double gfac = p["settle_gravity_factor"];
+  const double gfac = p["settle_gravity_factor"], release = p["settle_release_time"];
   // stage 0: deposition under gravity x settle_gravity_factor (time scales as 1/sqrt(g), the
-  // packing geometry hardly depends on g for such stiff contacts); stage 1: equilibrium at 1 g
+  // packing geometry hardly depends on g for such stiff contacts); stage 1: equilibrium at 1 g.
+  // With settle_release_time T > 0, stage 1 takes gravity down from gfac g to g linearly over
+  // T: a sudden drop releases the elastic energy of the contacts' extra overlap (gfac - 1) m g /
+  // K_n at once, the body rebounds and rings, and the equilibrium at 1 g then takes as long as
+  // the deposition (bench/accuracy/settle_alternatives.sh). A release over many of the body's
+  // wave transits is quasi-static: a chain of grains carries a wave at about sqrt(K_n / m) d
+  // (330 m/s for the paper's E_c and density), 0.6 ms up a 0.2 m body, so T = 10 ms is some 15
+  // transits. The same T serves every d50: with K_n = E_c R (eq. 3) that speed does not depend
+  // on the grain size.
   dem::Model heavy = S_.settle;
   for (double& g : heavy.gravity) g *= gfac;
   if (gfac == 1.0 && settle_stage_ == 0) settle_stage_ = 1;
   const int gi = S_.settle.numerics.guard_interval;
   if (s.step == 0) dem::choose_time_step(settle_stage_ == 0 ? heavy : S_.settle, s);
+  // the release started where the deposition ended (a stage mark, so a resumed run follows it)
+  auto released_for = [&] {
+    for (const json& st : settle_stages_)
+      if (st["stage"] == "deposition") return s.time - st["time_s"].get<double>();
+    return 0.0;
+  };
   while (true) {
-    dem::Model& m = settle_stage_ == 0 ? heavy : S_.settle;
+    // (a trim comes after the release: the body it keeps settles at 1 g)
+    const double t_rel = settle_stage_ == 1 && release > 0 && !trimmed_ ? released_for() : release;
+    if (t_rel < release)  // releasing: the deposition's model under the ramp's gravity
+      for (int a = 0; a < 3; ++a)
+        heavy.gravity[a] = S_.settle.gravity[a] * (1 + (gfac - 1) * (1 - t_rel / release));
+    dem::Model& m = settle_stage_ == 0 || t_rel < release ? heavy : S_.settle;
     std::string err = loop.chunk(m, gi);
     if (!err.empty()) return "settling: " + err;
     if (loop.cancelled()) return "";
@@ -254,14 +284,17 @@ std::string EarthPressureDriver::settle(RunLoop& loop) {
     int64_t wc = 0;
     for (double f : s.wall_pairs.fn) wc += f > 0;
     const double z = 2.0 * double(s.contacts + wc) / std::max<std::size_t>(1, S_.free_grains.size());
-    const bool eq = s.time > 0.05 && ub < crit && z >= 3.0;
+    // the release runs to its end: neither the equilibrium nor the time cap cuts it short
+    const bool released = settle_stage_ == 0 || t_rel >= release;
+    const bool eq = s.time > 0.05 && ub < crit && z >= 3.0 && released;
     loop.progress(settle_progress(s.time / tmax, ub, crit));
     loop.checkpoint();
     if (settle_stage_ == 0 && (eq || s.time >= tmax)) {
       settle_stage_ = 1;  // deposited: now find the equilibrium under the real gravity
+      mark_stage("deposition", s, loop);
       continue;
     }
-    if (!(eq || s.time >= tmax)) continue;
+    if (!(eq || (s.time >= tmax && released))) continue;
     const dem::BodyMeasure b = dem::measure_body(S_, m, s);
     if (!trimmed_ && p["trim_to_height"].get<bool>() && b.top > S_.h + 0.25 * S_.d50) {
       // the body must not stand higher than the wall: remove the grains whose centres lie
@@ -273,19 +306,23 @@ std::string EarthPressureDriver::settle(RunLoop& loop) {
           trim_r_.push_back(S_.push.radius[i]);
         }
       trimmed_ = true;
+      mark_stage("equilibrium before the trim", s, loop);
       removed_ = static_cast<int64_t>(S_.free_grains.size() - trim_r_.size());
       const std::string e = rebuild_trimmed();
       if (!e.empty()) return e;
+      heavy = S_.settle;  // the deposition's model, of the grains kept
       dem::choose_time_step(m, s);
       loop.reset_guard();
       continue;
     }
     const double ke = dem::kinetic_energy(m, s);
+    mark_stage(trimmed_ ? "equilibrium after the trim" : "equilibrium", s, loop);
     settle_info_ = {{"time_s", fin(s.time)}, {"steps", loop.total_steps()}, {"unbalanced", fin(ub)},
                     {"kinetic_energy_J", fin(ke)}, {"coordination", fin(z)},
                     {"reached_equilibrium", eq}, {"height_m", fin(b.top)}, {"e0_3d", fin(b.e3d)},
                     {"e0_2d", fin(b.e2d)}, {"contacts", s.contacts},
-                    {"grains", S_.free_grains.size()}, {"grains_removed_above_h", removed_}};
+                    {"grains", S_.free_grains.size()}, {"grains_removed_above_h", removed_},
+                    {"stages", settle_stages_}};
     return "";
   }
 }
@@ -480,6 +517,7 @@ void EarthPressureDriver::add_summary(json& sum, const Series& series,
 void EarthPressureDriver::save(json& meta) const {
   meta["settle"] = settle_info_;
   meta["settle_stage"] = settle_stage_;
+  meta["settle_stages"] = settle_stages_;
   meta["trimmed"] = trimmed_;
   meta["removed"] = removed_;
   meta["trim_x"] = trim_x_;
@@ -494,6 +532,7 @@ void EarthPressureDriver::save(json& meta) const {
 
 bool EarthPressureDriver::restore(const json& meta) {
   settle_stage_ = meta.value("settle_stage", 0);
+  settle_stages_ = meta.value("settle_stages", json::array());
   if (meta.contains("loading")) {
     const json& l = meta.at("loading");
     speed_ = l.at("speed");

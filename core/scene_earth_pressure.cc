@@ -136,7 +136,7 @@ std::string build_earth_pressure(const EarthPressureParams& p, EarthPressureScen
   } else {
     const double mean_area = kPi / 4 * p.d50 * p.d50 * (1.0 + 1.0 / 12.0);  // E[d^2] for d ~ U[.5,1.5] d50
     const double width = p.length - S.x_inner;
-    const double gen_height = p.count * mean_area / (0.40 * width) + p.d50;  // RSA at 40% area
+    const double gen_height = p.count * mean_area / (p.generation_area_fraction * width) + p.d50;
     GenerateParams gp;
     gp.count = p.count;
     gp.r_lo = 0.25 * p.d50;

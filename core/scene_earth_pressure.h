@@ -37,6 +37,9 @@ struct EarthPressureParams {
   double wall_friction_deg = 18;  // planes' friction (kFrictional) [deg]
   double settle_friction_deg = 9; // friction while settling [deg]
   double settle_damping = 0.3;    // Cundall damping while settling [-]
+  // area fraction of the generated grains' random sequential addition (RSA) [-]: the box they
+  // are generated in is as tall as that fraction needs; RSA of discs jams near 0.55
+  double generation_area_fraction = 0.40;
   double wall_grain_clearance = 0.1;  // gap between the bottom row and the wall's lowest grain [d50]
   double bottom_grain_diameter = 0.5; // diameter of the bottom row's fixed grains [d50]
   double side_walls_depth = 0;    // 0: a planar layer; > 0: 3D grains between side walls this far

@@ -132,8 +132,9 @@ def _check_unknown(obj: Mapping[str, Any], prefix: str, pointers: List[str],
 
 def normalize_job(job: Mapping[str, Any], catalog: Catalog) -> Dict[str, Any]:
     """The job with every default filled in, as the daemon normalises it (``normalize_job``):
-    the fields' defaults, the grain-size preset's d50 and count, the accuracy preset's dt_safety
-    and (earth_pressure) wall velocity and mass scaling where the job leaves them out.
+    the fields' defaults, the grain-size preset's fields (d50, count, the settling), the
+    accuracy preset's dt_safety and (earth_pressure) wall velocity and mass scaling where the job
+    leaves them out.
     Precondition: :func:`validate_job` found no problem."""
     name = job["scene"]
     scene = _scene(catalog, name)
@@ -147,9 +148,9 @@ def normalize_job(job: Mapping[str, Any], catalog: Catalog) -> Dict[str, Any]:
 
     if name == "earth_pressure" and "presets" in scene:
         preset = scene["presets"].get(out["params"]["preset"], {})
-        for k in ("d50", "count"):
-            if not given("/params/" + k) and k in preset:
-                out["params"][k] = preset[k]
+        for k, v in preset.items():
+            if not given("/params/" + k):
+                out["params"][k] = v
     acc = scene["accuracy_presets"].get(out["numerics"]["preset"], scene["accuracy_presets"]["default"])
     if out["numerics"]["dt_safety"] == 0:
         out["numerics"]["dt_safety"] = acc["dt_safety"]

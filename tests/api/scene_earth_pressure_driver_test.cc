@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <atomic>
+
 #include <filesystem>
 #include <cmath>
 #include <fstream>
@@ -118,6 +120,98 @@ TEST(Loading, BadSettingsAreNamed) {
   errs = api::validate_job(small_job({{"mode", "adaptive"}, {"min_speed", 1.5}}));
   ASSERT_FALSE(errs.empty());
   EXPECT_EQ(errs[0].pointer, "/params/loading/min_speed");
+}
+
+}  // namespace
+
+namespace {
+
+// The settling (params.settle_*): its stages, the gravity's release and a resume inside it.
+json settling_job(double release) {
+  json j = small_job({{"mode", "constant"}});
+  j["params"]["u_over_h_end"] = 0.001;
+  j["params"]["settle_gravity_factor"] = 30.0;
+  j["params"]["settle_release_time"] = release;
+  j["output"] = {{"frames_at", json::array()}, {"frame_every", 0.0}};
+  return j;
+}
+
+const json* stage(const json& settle, const std::string& name) {
+  for (const json& s : settle["stages"])
+    if (s["stage"] == name) return &s;
+  return nullptr;
+}
+
+TEST(Settling, ReleaseTakesGravityDownBeforeTheEquilibriumIsJudged) {
+  const double T = 0.05;
+  for (bool trim : {false, true}) {
+    json job = settling_job(T);
+    job["params"]["trim_to_height"] = trim;
+    api::RunOptions opt;
+    opt.out_dir = out_dir("release");
+    api::RunResult r = api::run_job(api::normalize_job(job), opt);
+    fs::remove_all(opt.out_dir);
+    ASSERT_EQ(r.status, api::RunResult::Status::kSucceeded) << r.error;
+    const json& st = r.summary["settle"];
+    EXPECT_TRUE(st["reached_equilibrium"].get<bool>()) << trim;
+    const json* dep = stage(st, "deposition");
+    const json* eq = stage(st, trim ? "equilibrium before the trim" : "equilibrium");
+    ASSERT_TRUE(dep && eq) << st.dump();
+    // the deposition ends first; the equilibrium is judged only once gravity is back at 1 g
+    EXPECT_LT((*dep)["steps"].get<int64_t>(), (*eq)["steps"].get<int64_t>());
+    EXPECT_GE((*eq)["time_s"].get<double>() - (*dep)["time_s"].get<double>(), T);
+    const json& last = st["stages"].back();
+    EXPECT_EQ(last["steps"], st["steps"]);
+    if (trim) {  // this body stands above h: it is trimmed and settles again, at 1 g, later on
+      EXPECT_GT(st["grains_removed_above_h"].get<int>(), 0);
+      EXPECT_EQ(last["stage"], "equilibrium after the trim");
+      EXPECT_GT(last["time_s"].get<double>(), (*eq)["time_s"].get<double>());
+    }
+  }
+}
+
+TEST(Settling, ARunResumedDuringTheReleaseSettlesTheSamePacking) {
+  // a release long enough that a progress event comes while it lasts (events: 4 a second)
+  const json job = api::normalize_job(settling_job(0.5));
+  api::RunOptions oa;
+  oa.out_dir = out_dir("release_full");
+  api::RunResult ra = api::run_job(job, oa);
+  fs::remove_all(oa.out_dir);
+  ASSERT_EQ(ra.status, api::RunResult::Status::kSucceeded) << ra.error;
+  const double t_dep = (*stage(ra.summary["settle"], "deposition"))["time_s"];
+
+  std::atomic<bool> cancel{false};
+  api::RunOptions ob;
+  ob.out_dir = out_dir("release_resumed");
+  ob.cancel = &cancel;
+  api::RunCallbacks cb;
+  double cancelled_at = -1;
+  cb.on_progress = [&](const json& e) {
+    const double t = e["time_s"];
+    if (e["phase"] == "settle" && t > t_dep && t < t_dep + 0.4 && !cancel) {
+      cancelled_at = t;
+      cancel = true;
+    }
+  };
+  bool inside = false;
+  for (int attempt = 0; attempt < 5 && !inside; ++attempt) {
+    fs::remove_all(ob.out_dir);
+    cancel = false;
+    cancelled_at = -1;
+    api::RunResult rb = api::run_job(job, ob, cb);
+    ASSERT_NE(rb.status, api::RunResult::Status::kFailed) << rb.error;
+    inside = rb.status == api::RunResult::Status::kCancelled && cancelled_at > 0 &&
+             fs::exists(ob.out_dir + "/checkpoint.bin");
+  }
+  ASSERT_TRUE(inside) << "in five tries no progress event came during the release";
+  cancel = false;
+  ob.resume = true;
+  api::RunResult rc = api::run_job(job, ob);
+  fs::remove_all(ob.out_dir);
+  ASSERT_EQ(rc.status, api::RunResult::Status::kSucceeded) << rc.error;
+  EXPECT_TRUE(rc.summary["resumed"].get<bool>());
+  EXPECT_EQ(ra.summary["settle"], rc.summary["settle"]);
+  EXPECT_EQ(ra.summary["K_max"], rc.summary["K_max"]);
 }
 
 }  // namespace
