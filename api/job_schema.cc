@@ -68,11 +68,11 @@ std::vector<Field> common_fields() {
       {"/numerics/max_overlap_ratio", Type::kNumber, 0.5, 0, 1, true, false, "-",
        "stability guard: largest overlap / radius before the run is stopped", {}},
       {"/output/frames_at", Type::kNumberArray, json::array({0.02, 0.045, 0.06, 0.09, 0.15}), 0, 10,
-       false, false, "-", "u/h (or time for box_settle) at which frames are taken", {}},
+       false, false, "-", "u/h (box_settle: time; triaxial, biaxial: axial strain) at which frames are taken", {}},
       {"/output/frame_every", Type::kNumber, 0.01, 0, 10, false, false, "-",
-       "regular frame cadence in u/h (box_settle: s); 0 = none", {}},
+       "regular frame cadence in u/h (box_settle: s; triaxial, biaxial: axial strain); 0 = none", {}},
       {"/output/series_every", Type::kNumber, 1e-4, 0, 1, true, false, "-",
-       "series sampling interval in u/h (box_settle: s)", {}},
+       "series sampling interval in u/h (box_settle: s; triaxial, biaxial: axial strain)", {}},
       {"/output/window", Type::kNumber, 5.0, 1, 100, false, false, "d50",
        "averaging window for grids, in units of d50", {}},
       {"/output/stride", Type::kNumber, 1.0, 0.1, 100, false, false, "d50",
@@ -202,13 +202,74 @@ std::vector<Field> box_fields() {
   return f;
 }
 
+// The element tests (scene_element_test_driver.cc): triaxial (3D, six walls) and biaxial (the
+// one-grain layer, four walls); the layer's defaults are its own where they differ.
+std::vector<Field> element_fields(bool planar) {
+  std::vector<Field> f = {
+      {"/params/d50", Type::kNumber, 0.005, 1e-4, 0.05, false, false, "m",
+       "mean grain diameter; diameters uniform in [0.5, 1.5] d50 (as earth_pressure)", {}},
+      {"/params/count", Type::kInteger, planar ? 800 : 1000, 10, 2000000, false, false, "-",
+       "number of grains", {}},
+      {"/params/seed", Type::kInteger, 1, 0, 2147483647, false, false, "-", "random seed", {}},
+      {"/params/initial_fraction", Type::kNumber, planar ? 0.4 : 0.3, 0.01, 0.9, false, false, "-",
+       "solid fraction of the loose generation (sets the cell's size from count and d50; the "
+       "layer's: area fraction); too high a fraction cannot be generated", {}},
+      {"/params/aspect", Type::kNumber, 1.0, 0.25, 4, false, false, "-",
+       "height / width of the generated cell", {}},
+      {"/params/sigma_3", Type::kNumber, 1e5, 0, 1e9, true, false, "Pa",
+       "confining stress: of the isotropic compaction, then of the lateral walls in the shear", {}},
+      // the layer's lateral walls must move faster than the cell's (it dilates in one direction
+      // only): at half the rate their servo's lag stays near that of the triaxial's
+      {"/params/strain_rate", Type::kNumber, planar ? 0.5 : 1.0, 0, 1000, true, false, "1/s",
+       "axial strain rate of the shear (the top and bottom walls at constant speed; "
+       "quasi-static: see the inertial_number column)", {}},
+      {"/params/axial_strain_end", Type::kNumber, 0.15, 0, 0.6, true, false, "-",
+       "axial strain at which the shear ends", {}},
+      {"/params/compaction_friction_deg", Type::kNumber, 0.0, 0, 90, false, true, "deg",
+       "inter-particle friction while compacting: 0 gives a dense sample, the material's "
+       "friction a loose one", {}},
+      {"/params/stress_tolerance", Type::kNumber, 0.02, 0, 1, true, false, "-",
+       "compaction ends when every wall's stress is within this fraction of sigma_3", {}},
+      {"/params/compaction_unbalanced", Type::kNumber, 0.01, 0, 1, true, false, "-",
+       "compaction ends when the unbalanced-force ratio is below this", {}},
+      {"/params/compaction_max_time", Type::kNumber, 1.0, 0, 100, true, false, "s",
+       "simulated time within which the compaction must end, else the job fails", {}},
+      {"/params/compaction_rate", Type::kNumber, 2.0, 0, 1000, true, false, "1/s",
+       "speed cap of the walls while compacting, as a strain rate of the cell", {}},
+      {"/params/servo_gain", Type::kNumber, 0.5, 0, 1, true, false, "-",
+       "fraction of a wall's force error its servo closes in one step, as if the grains did not "
+       "move (docs/physics.md, element tests)", {}},
+      {"/params/servo_max_rate", Type::kNumber, 5.0, 0, 1000, true, false, "1/s",
+       "speed cap of the lateral walls in the shear, as a strain rate of the cell", {}},
+      {"/params/servo_hold_tolerance", Type::kNumber, 0.1, 0, 10, true, false, "-",
+       "the shear fails when a lateral stress stays off sigma_3 by more than this fraction",
+       {}},
+      {"/params/servo_hold_strain", Type::kNumber, 0.01, 0, 1, true, false, "-",
+       "over more than this axial strain", {}},
+  };
+  for (auto& m : material_fields()) f.push_back(m);
+  return f;
+}
+
 const std::vector<std::string>& scene_names() {
-  static const std::vector<std::string> names = {"earth_pressure", "box_settle"};
+  static const std::vector<std::string> names = {"earth_pressure", "box_settle", "triaxial",
+                                                 "biaxial"};
   return names;
 }
 
+// the names as the error messages list them: "earth_pressure" "box_settle" ...
+std::string scene_list() {
+  std::string s;
+  for (auto& n : scene_names()) s += (s.empty() ? "\"" : " \"") + n + "\"";
+  return s;
+}
+
+bool element_scene(const std::string& scene) { return scene == "triaxial" || scene == "biaxial"; }
+
 std::vector<Field> fields_of(const std::string& scene) {
-  std::vector<Field> f = scene == "earth_pressure" ? earth_pressure_fields() : box_fields();
+  std::vector<Field> f = scene == "earth_pressure" ? earth_pressure_fields()
+                       : element_scene(scene)      ? element_fields(scene == "biaxial")
+                                                   : box_fields();
   for (auto& c : common_fields()) f.push_back(c);
   return f;
 }
@@ -310,12 +371,12 @@ double pwave_estimate(const json& n) {
 std::vector<FieldError> validate_job(const json& job) {
   std::vector<FieldError> errs;
   if (!job.is_object()) return {{"", "the job must be a JSON object"}};
-  if (!job.contains("scene")) return {{"/scene", "required: one of \"earth_pressure\" \"box_settle\""}};
+  if (!job.contains("scene")) return {{"/scene", "required: one of " + scene_list()}};
   if (!job["scene"].is_string()) return {{"/scene", "must be a string"}};
   const std::string scene = job["scene"].get<std::string>();
   bool known = false;
   for (auto& s : scene_names()) known |= s == scene;
-  if (!known) return {{"/scene", "unknown scene \"" + scene + "\"; one of \"earth_pressure\" \"box_settle\""}};
+  if (!known) return {{"/scene", "unknown scene \"" + scene + "\"; one of " + scene_list()}};
   const auto fields = fields_of(scene);
   // (no copy of the job: copying is recursive, and a body may nest arrays 100000 deep)
   check_unknown(job, "", fields, errs);
@@ -337,7 +398,7 @@ std::vector<FieldError> validate_job(const json& job) {
         if (p["box"][k].get<double>() < 2 * p["r_max"].get<double>())
           errs.push_back({"/params/box/" + std::to_string(k), "must be at least 2 r_max (grains larger than the box)"});
     }
-  } else {
+  } else if (scene == "earth_pressure") {
     const double d50 = p["d50"].get<double>();
     if (p["height"].get<double>() < 10 * d50) errs.push_back({"/params/height", "must be at least 10 d50"});
     if (p["length"].get<double>() < 10 * d50) errs.push_back({"/params/length", "must be at least 10 d50"});
@@ -506,7 +567,7 @@ json normalize_job(const json& job) {
 json default_job(const std::string& scene) {
   for (auto& s : scene_names())
     if (s == scene) return normalize_job(json{{"scene", scene}});
-  throw std::invalid_argument("unknown scene \"" + scene + "\"; one of earth_pressure, box_settle");
+  throw std::invalid_argument("unknown scene \"" + scene + "\"; one of " + scene_list());
 }
 
 namespace {
@@ -614,6 +675,14 @@ json scenes_catalog() {
       sc["description"] = "Passive (or active) earth pressure behind a very rough translating wall, "
                           "one-grain layer (Widulinski, Kozicki, Tejchman, seed paper)";
       sc["presets"] = grain_size_presets();
+    } else if (name == "triaxial") {
+      sc["description"] = "Drained triaxial compression of spheres in a cell of six servo-controlled "
+                          "rigid walls: isotropic compaction to sigma_3, then axial strain at "
+                          "constant rate; friction and dilatancy angles in the summary";
+    } else if (name == "biaxial") {
+      sc["description"] = "Biaxial (plane-strain) compression of the seed scene's one-grain layer "
+                          "between four servo-controlled walls; its friction angle beside the "
+                          "Rankine and Coulomb passive K";
     } else {
       sc["description"] = "N spheres generated at random in a box and settled under gravity";
     }
@@ -642,16 +711,18 @@ std::vector<FieldError> check_limits(const json& n, const JobLimits& lim) {
   const json& p = n["params"];
   const json& num = n["numerics"];
   const bool box = n["scene"] == "box_settle";
+  const bool element = element_scene(n["scene"].get<std::string>());
   const double est = pwave_estimate(n);
   const double dt = num["dt"].get<double>() > 0 ? num["dt"].get<double>() : num["dt_safety"].get<double>() * est;
-  const double t = box ? p["duration"].get<double>()
-                       : p["u_over_h_end"].get<double>() * p["height"].get<double>() / p["wall_velocity"].get<double>();
+  const double t = box       ? p["duration"].get<double>()
+                   : element ? p["axial_strain_end"].get<double>() / p["strain_rate"].get<double>()
+                             : p["u_over_h_end"].get<double>() * p["height"].get<double>() / p["wall_velocity"].get<double>();
   const double steps = t / dt;
   if (steps > static_cast<double>(lim.max_steps)) {
     std::ostringstream os;
-    os << "needs at least " << steps << " time steps (" << (box ? "duration" : "push time") << " " << t
-       << " s / dt " << dt << " s); this server's limit is " << lim.max_steps << " steps";
-    errs.push_back({box ? "/params/duration" : "/params/u_over_h_end", os.str()});
+    os << "needs at least " << steps << " time steps (" << (box ? "duration" : element ? "shear time" : "push time")
+       << " " << t << " s / dt " << dt << " s); this server's limit is " << lim.max_steps << " steps";
+    errs.push_back({box ? "/params/duration" : element ? "/params/axial_strain_end" : "/params/u_over_h_end", os.str()});
   }
   return errs;
 }

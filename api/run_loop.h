@@ -44,6 +44,9 @@ class RunLoop {
   // the stability guard alone, and its reset (a rebuilt scene starts a new history)
   std::string check_guard(const dem::Model& m);
   void reset_guard() { guard_ = dem::GuardState{}; }
+  // work [J] of sources the guard's next check should allow besides those it sees itself
+  // (dem::GuardState::external_work)
+  void add_source_work(double joules) { guard_.external_work += joules; }
   // The series sample and the frames due at position x (the scene's u/h or time), with
   // tolerances; then the events of the frames written. Samples follow each other `every`
   // apart from start_samples(first).

@@ -96,7 +96,8 @@ std::string check_stability(const Model& m, const State& s, GuardState& g) {
   double mv = 0;  // sum m |v|: bound of gravity power
   for (std::size_t i = 0; i < n; ++i)
     if (m.inv_mass[i] > 0) mv += m.mass[i] * (std::abs(s.vx[i]) + std::abs(s.vy[i]) + std::abs(s.vz[i]));
-  src = (gnorm * mv + wall_power) * s.dt * m.numerics.guard_interval;
+  src = (gnorm * mv + wall_power) * s.dt * m.numerics.guard_interval + g.external_work;
+  g.external_work = 0;
   if (g.ke_prev >= 0) {
     const double growth = ke - g.ke_prev;
     // unexplained growth by more than 10x the sources and beyond a factor 2: count it

@@ -18,6 +18,10 @@ struct GuardState {
                             // first check, summed over checks (an upper bound) [J]
   double e_ref = -1;        // kinetic + elastic energy at the first check [J]
   int growth_checks = 0;    // consecutive checks with unexplained growth
+  // work of sources the check cannot see from the state at its own step, summed by the scene
+  // since the last check (e.g. a servo-driven wall's sum of |F.v| dt over each step: its power
+  // at the check alone misses the impacts between checks); added to the sources, then zeroed [J]
+  double external_work = 0;
 };
 
 // Returns "" when healthy, else the error text.
