@@ -34,7 +34,7 @@ int usage() {
                "         --cache DIR: settled packings are kept in and reused from DIR (default:\n"
                "         $DEMD_CACHE_DIR, else $XDG_CACHE_HOME/demd/settled, else ~/.cache/demd/settled)\n"
                "         --packing-*: a daemon's folders; params.packing is read as it reads it\n"
-               "       dem scene NAME            (earth_pressure | box_settle)\n"
+               "       dem scene NAME            (earth_pressure | box_settle | triaxial | biaxial)\n"
                "       dem validate JOB.json\n");
   return 2;
 }
@@ -76,6 +76,9 @@ void draw_bar(const json& p) {
   bar.resize(width, '.');
   std::fprintf(stderr, "\r[%s] %5.1f%% %-6s", bar.c_str(), 100 * frac, p.value("phase", "").c_str());
   if (p.contains("u_over_h")) std::fprintf(stderr, " u/h %.4f K %7.2f", p["u_over_h"].get<double>(), p["K"].get<double>());
+  if (p.contains("axial_strain"))  // the element tests
+    std::fprintf(stderr, " eps_a %.4f s1 %8.3g s3 %8.3g Pa", p["axial_strain"].get<double>(),
+                 p["sigma_1"].get<double>(), p["sigma_3"].get<double>());
   const double eta = p.value("eta_s", -1.0);
   std::fprintf(stderr, " contacts %lld", static_cast<long long>(p.value("contacts", 0LL)));
   if (eta >= 0) std::fprintf(stderr, " eta %4.0fs ", eta);

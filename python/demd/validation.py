@@ -206,7 +206,7 @@ def validate_job(job: Any, catalog: Catalog) -> List[Problem]:
                 if p["box"][k] < 2 * p["r_max"]:
                     errs.append({"pointer": f"/params/box/{k}",
                                  "message": "must be at least 2 r_max (grains larger than the box)"})
-    else:
+    elif name == "earth_pressure":
         d50 = p["d50"]
         if p["height"] < 10 * d50:
             errs.append({"pointer": "/params/height", "message": "must be at least 10 d50"})

@@ -221,7 +221,7 @@ TEST(JobSchema, CrossFieldChecks) {
 
 TEST(JobSchema, CatalogListsEveryFieldWithUnitAndDefault) {
   const json c = scenes_catalog();
-  ASSERT_EQ(c["scenes"].size(), 2u);
+  ASSERT_EQ(c["scenes"].size(), 4u);  // earth_pressure, box_settle, triaxial, biaxial
   for (auto& sc : c["scenes"]) {
     EXPECT_FALSE(sc["fields"].empty());
     for (auto& f : sc["fields"]) {
@@ -240,6 +240,13 @@ TEST(JobSchema, LimitsAreEnforcedWithTheLimitStated) {
   ASSERT_EQ(errs.size(), 1u);
   EXPECT_EQ(errs[0].pointer, "/params/count");
   EXPECT_NE(errs[0].message.find("1000"), std::string::npos);
+  // an element test's steps: its shear time axial_strain_end / strain_rate over dt
+  lim = JobLimits{};
+  lim.max_steps = 1000;
+  errs = check_limits(normalize_job({{"scene", "triaxial"}}), lim);
+  ASSERT_EQ(errs.size(), 1u);
+  EXPECT_EQ(errs[0].pointer, "/params/axial_strain_end");
+  EXPECT_NE(errs[0].message.find("shear time 0.15 s"), std::string::npos) << errs[0].message;
 }
 
 }  // namespace

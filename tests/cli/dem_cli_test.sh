@@ -61,5 +61,15 @@ check "... which the next run of the same settling reuses" grep -q '"reused":tru
 check "... saying so, and from which run" grep -q "settled packing of $tmp/ep1 is reused" "$tmp/ep2.err"
 "$dem" run "$tmp/ep2.json" --out "$tmp/ep3" --threads 1 --quiet --no-cache > "$tmp/ep3.out" 2>&1; rc=$?
 check "--no-cache settles again" grep -q '"cache":"off"' "$tmp/ep3.out"
+# an element test prints its summary's element_test block, and its progress the axial strain
+echo '{"scene":"triaxial","params":{"count":150,"axial_strain_end":0.02},"output":{"frames_at":[],"frame_every":0}}' > "$tmp/tri.json"
+"$dem" run "$tmp/tri.json" --out "$tmp/tri" --threads 1 > "$tmp/tri.out" 2> "$tmp/tri.err"; rc=$?
+check "a triaxial run exits 0" test "$rc" -eq 0
+check "... its summary has the element_test block" grep -q '"element_test":{.*"phi_peak_deg"' "$tmp/tri.out"
+check "... and its progress the axial strain" grep -q "eps_a" "$tmp/tri.err"
+echo '{"scene":"biaxial","params":{"compaction_max_time":0.001},"output":{"frames_at":[],"frame_every":0}}' > "$tmp/bi.json"
+"$dem" run "$tmp/bi.json" --out "$tmp/bi" --threads 1 --quiet > "$tmp/bi.out" 2> "$tmp/bi.err"; rc=$?
+check "a compaction that cannot end fails the run" test "$rc" -eq 1
+check "... saying why" grep -q "compaction did not reach" "$tmp/bi.err"
 echo "$pass passed, $fail failed"
 test "$fail" -eq 0

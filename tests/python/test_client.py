@@ -168,6 +168,9 @@ BAD_JOBS = [
     {"scene": "box_settle", "params": 5, "output": {"frames_at": 0.1}},
     {"scene": "box_settle", "params": {"material": [1]}, "numerics": {"dt": 2}},
     {"scene": "earth_pressure", "params": {"packing": "x" * 5000}},
+    {"scene": "triaxial", "params": {"sigma_3": -1, "height": 0.2, "servo_gain": 2}},
+    {"scene": "biaxial", "params": {"axial_strain_end": 0.9, "material": {"friction_deg": 95}}},
+    {"scene": "triaxial", "numerics": {"dt": 1e-3}},
     # checks across fields (run once every field is valid)
     {"scene": "box_settle", "params": {"r_min": 0.002, "r_max": 0.001}},
     {"scene": "box_settle", "params": {"box": [0.001, 0.1, 0.05], "r_max": 0.002, "r_min": 0.001}},

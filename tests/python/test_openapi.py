@@ -94,7 +94,7 @@ def test_the_job_schema_judges_jobs_as_the_daemon_does(daemon: Daemon, doc: Dict
     job_schema.pop("$schema", None)
     assert job_schema == doc["components"]["schemas"]["Job"]
     v = validator(doc, "Job")
-    for good in (TINY, c.default_job("earth_pressure"), c.default_job("box_settle")):
+    for good in (TINY, *(c.default_job(s) for s in ("earth_pressure", "box_settle", "triaxial", "biaxial"))):
         assert not list(v.iter_errors(good))
     # the schema cannot state the checks across fields; every other bad job it refuses
     for bad in BAD_JOBS:

@@ -631,3 +631,27 @@ TEST(EndToEnd, ASecondJobOfTheSameSettlingReusesThePacking) {
   EXPECT_TRUE(fs::exists(fs::path(t.opt.data_dir) / "settled" /
                          (jb["summary"]["settled_packing"]["key"].get<std::string>() + ".ckpt")));
 }
+
+// An element test through the daemon: the triaxial scene's job runs to its summary's
+// element_test block, and its series carry the scene's columns.
+TEST(EndToEnd, TriaxialJobRunsToItsElementTestSummary) {
+  TestDaemon t(nullptr);
+  const json job = {{"scene", "triaxial"},
+                    {"params", {{"count", 150}, {"axial_strain_end", 0.02}}},
+                    {"output", {{"frames_at", json::array()}, {"frame_every", 0.0}}}};
+  const std::string id = t.submit(job);
+  json j = t.wait_state(id, "terminal", std::chrono::seconds(60));
+  ASSERT_EQ(j["state"], "succeeded") << j.dump();
+  const json& b = j["summary"]["element_test"];
+  EXPECT_GT(b["phi_peak_deg"].get<double>(), 0);
+  EXPECT_GT(b["e0"].get<double>(), 0);
+  auto series = t.cli->Get(("/api/v1/jobs/" + id + "/series").c_str());
+  ASSERT_TRUE(series);
+  EXPECT_EQ(series->status, 200);
+  EXPECT_NE(series->body.find("\"stress_ratio\""), std::string::npos);
+  // a bad element job is refused at its field
+  auto bad = t.cli->Post("/api/v1/jobs", R"({"scene":"biaxial","params":{"sigma_3":0}})", "application/json");
+  ASSERT_TRUE(bad);
+  EXPECT_EQ(bad->status, 422);
+  EXPECT_NE(bad->body.find("/params/sigma_3"), std::string::npos) << bad->body;
+}
