@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -168,6 +169,55 @@ TEST(ElementTestScene, ServoThatCannotFollowTheShearStopsTheJob) {
                                             {"axial_strain_end", 0.1}}));
   EXPECT_EQ(s.r.status, api::RunResult::Status::kFailed);
   EXPECT_NE(s.r.error.find("cannot hold its stress"), std::string::npos) << s.r.error;
+}
+
+// A run cancelled in the shear and resumed from its checkpoint ends as the uninterrupted run: the
+// scene's checkpointed state (the shear's reference height and volume, e0, the hold monitor) and
+// the engine's bring back every sample to the bit.
+TEST(ElementTestScene, ResumedShearMatchesTheUninterruptedRun) {
+  const json job = small_job("triaxial", json::object());
+  api::RunOptions oa;
+  oa.out_dir = (fs::temp_directory_path() / ("demd_elem_full_" + std::to_string(::getpid()))).string();
+  fs::remove_all(oa.out_dir);
+  const api::RunResult ra = api::run_job(job, oa);
+  ASSERT_EQ(ra.status, api::RunResult::Status::kSucceeded) << ra.error;
+  std::atomic<bool> cancel{false};
+  api::RunOptions ob;
+  ob.out_dir = (fs::temp_directory_path() / ("demd_elem_resumed_" + std::to_string(::getpid()))).string();
+  ob.cancel = &cancel;
+  api::RunCallbacks cb;
+  cb.on_progress = [&](const json& p) {
+    if (p["phase"] == "shear" && p.value("axial_strain", 0.0) > 0.002) cancel = true;
+  };
+  bool mid_shear = false;  // (on a loaded machine the event may come after the last step)
+  for (int attempt = 0; attempt < 5 && !mid_shear; ++attempt) {
+    fs::remove_all(ob.out_dir);
+    cancel = false;
+    const api::RunResult rb = api::run_job(job, ob, cb);
+    ASSERT_NE(rb.status, api::RunResult::Status::kFailed) << rb.error;
+    mid_shear = rb.status == api::RunResult::Status::kCancelled &&
+                fs::exists(ob.out_dir + "/checkpoint.bin");
+  }
+  ASSERT_TRUE(mid_shear) << "in five tries the cancel never came before the shear ended";
+  cancel = false;
+  ob.resume = true;
+  const api::RunResult rc = api::run_job(job, ob);
+  ASSERT_EQ(rc.status, api::RunResult::Status::kSucceeded) << rc.error;
+  EXPECT_TRUE(rc.summary["resumed"].get<bool>());
+  for (const char* k : {"phi_peak_deg", "phi_residual_deg", "dilatancy_deg_at_peak", "e0", "e_end"})
+    EXPECT_EQ(ra.summary["element_test"][k], rc.summary["element_test"][k]) << k;
+  auto rows = [](const std::string& dir) {
+    std::ifstream f(dir + "/series.json");
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return json::parse(ss.str())["rows"];
+  };
+  const json sa = rows(oa.out_dir), sb = rows(ob.out_dir);
+  ASSERT_EQ(sa.size(), sb.size());
+  for (std::size_t r = 0; r < sa.size(); ++r)  // all but the last column, the wall time
+    for (std::size_t c = 0; c + 1 < sa[r].size(); ++c) ASSERT_EQ(sa[r][c], sb[r][c]) << r << "," << c;
+  fs::remove_all(oa.out_dir);
+  fs::remove_all(ob.out_dir);
 }
 
 }  // namespace
