@@ -2,6 +2,7 @@
 // the grains and the fields, the downloads and the summary.
 import { getJSON, fmtDuration, fmtNum, el, API } from './api.js';
 import { LineChart } from './chart.js';
+import { ElementCharts, isElementScene } from './element_charts.js';
 import { GrainView } from './grains.js';
 import { HeatMap } from './heatmap.js';
 import { FrameLoader } from './frame_loader.js';
@@ -16,6 +17,7 @@ export class JobView {
     this.chartK = new LineChart($('#chart-k'), { xLabel: 'u/h (–)', yLabel: 'K (–)', color: '#c0392b', message: 'K appears once the wall moves' });
     this.chartC = new LineChart($('#chart-c'), { xLabel: 'u/h (–)', yLabel: 'contacts (–)', color: '#1f5fbf' });
     this.chartX = new LineChart($('#chart-x'), { xLabel: 'u/h (–)', yLabel: '', color: '#2c7a3f' });
+    this.element = new ElementCharts($('#chart-x').closest('figure'));
     this.grains = new GrainView($('#grain-canvas'), $('#grain-legend'));
     this.heatW = new HeatMap($('#heat-rotation'), { palette: 'diverging', symmetric: true, label: 'ωᶜ (deg)' });
     this.heatE = new HeatMap($('#heat-void'), { palette: 'viridis', label: 'void ratio e (–)' });
@@ -197,14 +199,14 @@ export class JobView {
 
   xColumn() {
     const j = jobs.get(this.id);
-    return j && j.scene === 'box_settle' ? 'time' : 'u_over_h';
+    return j && j.scene === 'box_settle' ? 'time' : isElementScene(j) ? 'axial_strain' : 'u_over_h';
   }
 
   drawCharts() {
     const id = this.id;
     if (!id) return;
     const xcol = this.xColumn();
-    const xl = xcol === 'time' ? 'time (s)' : 'u/h (–)';
+    const xl = xcol === 'time' ? 'time (s)' : xcol === 'axial_strain' ? 'axial strain (–)' : 'u/h (–)';
     const s = this.series;
     if (s && s.rows && s.rows.length) {
       const col = (name) => {
@@ -218,6 +220,7 @@ export class JobView {
       const K = col('K'), C = col('contacts');
       this.chartK.setData(x, K || [], K ? x.length : 0, { xLabel: xl, message: 'no K in this scene' });
       this.chartC.setData(x, C || [], C ? x.length : 0, { xLabel: xl });
+      this.element.update(this, s, jobs.get(id));  // triaxial, biaxial: their own two charts
       const name = $('#series-select').value;
       const Y = name ? col(name) : null;
       const k = s.columns.indexOf(name);
@@ -230,6 +233,7 @@ export class JobView {
       this.chartK.setData(h ? h.u : [], h ? h.K : [], n, { xLabel: xl, message: 'K appears once the wall moves' });
       this.chartC.setData(h ? h.u : [], h ? h.C : [], n, { xLabel: xl, message: 'contacts appear once the wall moves' });
       this.chartX.setData([], [], 0, { xLabel: xl, yLabel: '', message: 'other series once the job has ended' });
+      this.element.update(this, null, jobs.get(id));
       $('#series-note').textContent = n ? `live: ${n} progress samples` : '';
     }
   }

@@ -583,6 +583,27 @@ await check('a study: the members\' states, the table sorted by a column, every 
   await shot('study.png');
 });
 
+await check('a triaxial job shows q/p and the volumetric strain against the axial strain, and the Mohr circle at its peak', async () => {
+  const r = await api('POST', '/jobs', { scene: 'triaxial', params: { count: 150, axial_strain_end: 0.02 }, output: { frames_at: [], frame_every: 0 }, numerics: { threads: 1 } });
+  assert(r.status === 201, `submit ${r.status}`);
+  await page.goto(`${base}/#/job/${r.data.id}`);
+  await page.waitForSelector('#view-state.state-succeeded', { timeout: 60_000 });
+  await page.waitForSelector('#element-mohr:not([hidden])', { timeout: 10_000 });
+  const caps = await page.$$eval('.charts figcaption', (fs) => fs.map((f) => f.textContent));
+  assert(caps.some((c) => c.startsWith('Stress ratio q/p')), `captions: ${caps.join(' | ')}`);
+  assert(caps.some((c) => c.startsWith('Volumetric strain')), `captions: ${caps.join(' | ')}`);
+  // the caption's angle is the summary's phi_peak_deg
+  const phi = (await api('GET', `/jobs/${r.data.id}`)).data.summary.element_test.phi_peak_deg;
+  const mohr = await page.textContent('#element-mohr figcaption');
+  assert(mohr.includes(`φ = ${phi.toFixed(1)}°`), `${mohr} (summary ${phi})`);
+  await shot('triaxial.png');
+  // an earth-pressure job's page has its own charts back, without the Mohr circle
+  await page.goto(`${base}/#/job/${quickId}`);
+  await page.waitForSelector('#element-mohr[hidden]', { state: 'attached', timeout: 10_000 });
+  const back = await page.$$eval('.charts figcaption', (fs) => fs.map((f) => f.textContent));
+  assert(back.some((c) => c.startsWith('Earth-pressure coefficient K')), `captions: ${back.join(' | ')}`);
+});
+
 await check('no uncaught errors in the page', async () => {
   assert(pageErrors.length === 0, pageErrors.join(' | '));
 });
