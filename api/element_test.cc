@@ -47,6 +47,14 @@ double servo_speed(double sigma, double target, double area, double k_wall, doub
   return std::max(-v_max, std::min(v_max, v));
 }
 
+double servo_pi_speed(double v_p, double& bias, double v_max, double n) {
+  if (!(n > 0)) return v_p;
+  const double v = bias + v_p;
+  if (std::abs(v) >= v_max) return v > 0 ? v_max : -v_max;
+  bias += v_p / n;
+  return v;
+}
+
 double friction_angle_deg(double sigma_1, double sigma_3) {
   const double sum = sigma_1 + sigma_3;
   if (!(sum > 0)) return 0;

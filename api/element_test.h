@@ -47,6 +47,14 @@ struct WallCell {
 double servo_speed(double sigma, double target, double area, double k_wall, double dt,
                    double alpha, double v_max);
 
+// The integral part of a servo in the shear (with servo_speed's, a PI controller: a
+// proportional servo alone lags a wall that must keep moving, by the error its speed needs):
+// the wall moves at bias + v_p, capped at |v| <= v_max, and the bias gathers v_p / n each step
+// while the speed is below its cap (no wind-up), i.e. an integral time of n steps; n <= 0: no
+// integral part (a PI controller with conditional integration against wind-up, e.g. Astrom &
+// Murray, Feedback Systems, 2008, sec. 10.4). Returns the speed into the sample [m/s].
+double servo_pi_speed(double v_p, double& bias, double v_max, double n);
+
 // The mobilised friction angle [deg] from the major and minor principal stresses [Pa] (Mohr-
 // Coulomb, no cohesion): sin phi = (sigma_1 - sigma_3) / (sigma_1 + sigma_3); 0 where the sum
 // is not positive.

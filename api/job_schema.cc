@@ -239,6 +239,9 @@ std::vector<Field> element_fields(bool planar) {
       {"/params/servo_gain", Type::kNumber, 0.5, 0, 1, true, false, "-",
        "fraction of a wall's force error its servo closes in one step, as if the grains did not "
        "move (docs/physics.md, element tests)", {}},
+      {"/params/servo_integral_steps", Type::kNumber, 1000.0, 0, 1e7, false, false, "-",
+       "integral time of the lateral walls' servo in the shear, in time steps (a PI servo: "
+       "without it a wall that must keep moving lags its stress); 0 = proportional only", {}},
       {"/params/servo_max_rate", Type::kNumber, 5.0, 0, 1000, true, false, "1/s",
        "speed cap of the lateral walls in the shear, as a strain rate of the cell", {}},
       {"/params/servo_hold_tolerance", Type::kNumber, 0.1, 0, 10, true, false, "-",

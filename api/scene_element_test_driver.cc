@@ -85,7 +85,8 @@ class ElementTestDriver : public SceneDriver {
   void add_summary(json& sum, const Series& series, const json& frame_index) const override;
   void save(json& meta) const override {
     meta["element"] = {{"sheared", sheared_}, {"h0", h0_}, {"v0", v0_}, {"e0", e0_},
-                       {"hold_since", hold_.since()}, {"compaction", compaction_}};
+                       {"hold_since", hold_.since()}, {"compaction", compaction_},
+                       {"bias", bias_}};
   }
   bool restore(const json& meta) override {
     if (!meta.contains("element")) return false;
@@ -96,6 +97,7 @@ class ElementTestDriver : public SceneDriver {
     e0_ = e.at("e0");
     hold_.set_since(e.at("hold_since"));
     compaction_ = e.at("compaction");
+    bias_ = e.at("bias").get<std::vector<double>>();
     return true;
   }
 
@@ -103,7 +105,7 @@ class ElementTestDriver : public SceneDriver {
   std::string compact(RunLoop& loop);
   std::string shear(RunLoop& loop);
   // the servo of wall w towards sigma_3 in the step about to run
-  void servo(dem::State& s, int w, const std::vector<double>& k_wall) const;
+  void servo(dem::State& s, int w, const std::vector<double>& k_wall);
   // adds the walls' work of the step about to run, dt sum |F.v| [J], to wall_work_
   void add_wall_work(const dem::State& s) {
     for (std::size_t w = 0; w < shear_.walls.size(); ++w)
@@ -151,6 +153,8 @@ class ElementTestDriver : public SceneDriver {
   double h0_ = 0, v0_ = 0, e0_ = 0;
   json compaction_ = json::object();
   double wall_work_ = 0;  // the walls' work in the steps of the running chunk [J]
+  double integral_steps_ = 0;                 // params.servo_integral_steps
+  std::vector<double> bias_ = std::vector<double>(6, 0.0);  // each wall's integral part [m/s]
 };
 
 std::string ElementTestDriver::build(const json& job, const PackingAccess& /*packing*/) {
@@ -170,6 +174,7 @@ std::string ElementTestDriver::build(const json& job, const PackingAccess& /*pac
   alpha_ = p["servo_gain"];
   compact_rate_ = p["compaction_rate"];
   servo_rate_ = p["servo_max_rate"];
+  integral_steps_ = p["servo_integral_steps"];
   hold_ = HoldMonitor(p["servo_hold_tolerance"].get<double>(), p["servo_hold_strain"].get<double>());
   dem::Model m;
   m.material = material_from(p["material"]);
@@ -238,11 +243,13 @@ std::string ElementTestDriver::build(const json& job, const PackingAccess& /*pac
   return "";
 }
 
-void ElementTestDriver::servo(dem::State& s, int w, const std::vector<double>& k_wall) const {
+void ElementTestDriver::servo(dem::State& s, int w, const std::vector<double>& k_wall) {
   const int a = w / 2;
   // the speed cap: the cell's strain rate cap over half its extent (both walls of an axis move)
   const double cap = (sheared_ ? servo_rate_ : compact_rate_) * 0.5 * len(a);
-  const double v = servo_speed(sigma_wall(w), sigma3_, area(a), k_wall[w], s.dt, alpha_, cap);
+  double v = servo_speed(sigma_wall(w), sigma3_, area(a), k_wall[w], s.dt, alpha_, cap);
+  // the shear's lateral walls keep moving: a PI servo (servo_pi_speed)
+  if (sheared_) v = servo_pi_speed(v, bias_[w], cap, integral_steps_);
   const double vn = v * shear_.walls[w].normal[a];
   (a == 0 ? s.wall_vx : a == 1 ? s.wall_vy : s.wall_vz)[w] = vn;
 }

@@ -28,6 +28,22 @@ TEST(ElementTest, ServoClosesTheFractionAlphaOfTheForceErrorInOneStep) {
   EXPECT_EQ(api::servo_speed(0, 1e5, A, 0, dt, alpha, 0.02), 0.02);
 }
 
+TEST(ElementTest, IntegralPartRemovesTheLagOfAMovingWallWithoutWindUp) {
+  // a constant proportional speed v_p: after k steps the bias is k v_p / n, the speed
+  // (k + 1) v_p / n + ... = v_p + k v_p / n
+  double bias = 0;
+  for (int k = 0; k < 10; ++k) EXPECT_NEAR(api::servo_pi_speed(1e-3, bias, 1.0, 100), 1e-3 * (1 + k / 100.0), 1e-15);
+  EXPECT_NEAR(bias, 10 * 1e-5, 1e-15);
+  // at the cap the bias stands still (no wind-up)
+  const double b0 = bias;
+  EXPECT_EQ(api::servo_pi_speed(5.0, bias, 1.0, 100), 1.0);
+  EXPECT_EQ(api::servo_pi_speed(-5.0, bias, 1.0, 100), -1.0);
+  EXPECT_EQ(bias, b0);
+  // n = 0: proportional only
+  EXPECT_EQ(api::servo_pi_speed(0.25, bias, 1.0, 0), 0.25);
+  EXPECT_EQ(bias, b0);
+}
+
 TEST(ElementTest, FrictionAndDilatancyAnglesOfTheirClosedForms) {
   // sigma_1 = 3 sigma_3: sin phi = 1/2, phi = 30 deg; equal stresses: 0
   EXPECT_NEAR(api::friction_angle_deg(3e5, 1e5), 30.0, 1e-12);
