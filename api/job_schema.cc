@@ -103,8 +103,7 @@ std::vector<Field> material_fields() {
 std::vector<Field> earth_pressure_fields() {
   std::vector<Field> f = {
       {"/params/preset", Type::kEnum, "d50_5mm", 0, 0, false, false, "-",
-       "grain-size preset of the paper: sets d50 and count (d50_1mm: also the settling's "
-       "gravity factor, release time and generation fraction) unless they are given",
+       "grain-size preset of the paper: sets d50 and count unless they are given",
        {"d50_5mm", "d50_2mm", "d50_1mm"}},
       {"/params/d50", Type::kNumber, 0.005, 1e-4, 0.05, false, false, "m",
        "mean grain diameter; diameters uniform in [0.5, 1.5] d50", {}},
@@ -162,14 +161,13 @@ std::vector<Field> earth_pressure_fields() {
       {"/params/settle_damping", Type::kNumber, 0.3, 0, 1, false, true, "-",
        "Cundall damping while settling (the push uses numerics.damping)", {}},
       {"/params/settle_gravity_factor", Type::kNumber, 10.0, 1, 100, false, false, "-",
-       "gravity multiplier during deposition (then equilibrium is found at 1 g); d50_1mm: 30 "
-       "unless given", {}},
+       "gravity multiplier during deposition (then equilibrium is found at 1 g)", {}},
       {"/params/settle_release_time", Type::kNumber, 0.0, 0, 1, false, false, "s",
        "after the deposition, gravity falls from settle_gravity_factor g to g linearly over this "
-       "time (0: at once); d50_1mm: 0.01 unless given", {}},
+       "time (0: at once)", {}},
       {"/params/generation_area_fraction", Type::kNumber, 0.40, 0.05, 0.6, false, false, "-",
        "area fraction at which the grains are generated at random (the box above the bottom is "
-       "as tall as that needs; discs jam near 0.55); d50_1mm: 0.55 unless given", {}},
+       "as tall as that needs; discs jam near 0.55)", {}},
       {"/params/trim_to_height", Type::kBool, true, 0, 0, false, false, "-",
        "after settling, remove grains whose centres lie above the wall height h", {}},
       {"/params/settle_max_unbalanced", Type::kNumber, 0.01, 0, 1, true, false, "-",
@@ -526,17 +524,14 @@ const AccuracyPreset& accuracy_preset(const std::string& name) {
 }
 
 // The earth-pressure scene's grain-size presets (params.preset): the fields each sets unless the
-// job gives them. d50 = 1 mm also settles the quick way: deposition at 30 g into a denser start,
-// released to 1 g over 10 ms, 0.39 of the standard settling's steps for the same e0,
-// coordination and height within the scatter between packings (docs/physics.md, "Settling";
-// bench/accuracy/settle_alternatives.sh). The others keep the standard settling, with which
-// their errors (accuracy_presets) and the quasi-static limit were measured.
+// job gives them. All three keep the standard settling: the quick one (30 g, a 10 ms release, a
+// denser start) takes 0.39-0.43 of its steps, with the same packing at d50 = 5 mm but a denser
+// one at 1 mm (e0 -0.020; docs/performance.md, "Settling").
 const json& grain_size_presets() {
   static const json kPresets = {
       {"d50_5mm", {{"d50", 0.005}, {"count", 2600}}},
       {"d50_2mm", {{"d50", 0.002}, {"count", 15600}}},
-      {"d50_1mm", {{"d50", 0.001}, {"count", 62600}, {"settle_gravity_factor", 30.0},
-                   {"settle_release_time", 0.01}, {"generation_area_fraction", 0.55}}}};
+      {"d50_1mm", {{"d50", 0.001}, {"count", 62600}}}};
   return kPresets;
 }
 

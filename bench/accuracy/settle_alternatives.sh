@@ -76,16 +76,16 @@ print("\nd50 = %s mm, one thread, seeds %s. Steps: medians; the packing: the mea
 if len(b) > 1:
     print("scatter between the seeds of %s (sd): e0 %.4f, coordination %.3f, height %.4f m" % (
         variants[0], st.stdev(r["e0"] for r in b), st.stdev(r["z"] for r in b), st.stdev(r["height"] for r in b)))
-print("| variant | steps (deposition + rest) | steps / %s | e0 | difference | coordination | difference | height [m] | difference | removed | equilibrium |" % variants[0])
-print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+print("| variant | steps (deposition + rest) | steps / %s | wall [s] | e0 | difference | coordination | difference | height [m] | difference | removed | equilibrium |" % variants[0])
+print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 for v in variants:
     rs = [r for r in rows if r["variant"] == v]
     med = lambda k: st.median(r[k] for r in rs)
     mean = lambda k: st.mean(r[k] for r in rs)
     rel = st.median(r["steps"] / base[r["seed"]]["steps"] for r in rs if r["seed"] in base)
-    print("| %s | %d (%d + %d) | %.2f | %.4f | %s | %.3f | %s | %.4f | %s | %d | %d of %d |" % (
+    print("| %s | %d (%d + %d) | %.2f | %.0f | %.4f | %s | %.3f | %s | %.4f | %s | %d | %d of %d |" % (
         v, med("steps"), med("deposition_steps"), med("steps") - med("deposition_steps"), rel,
-        mean("e0"), paired(rs, "e0"), mean("z"), paired(rs, "z"), mean("height"), paired(rs, "height"),
+        med("wall_s"), mean("e0"), paired(rs, "e0"), mean("z"), paired(rs, "z"), mean("height"), paired(rs, "height"),
         med("removed"), sum(r["eq"] for r in rs), len(rs)))
 print("machine: %d cores, %s" % (__import__("os").cpu_count(),
       open("/proc/cpuinfo").read().split("model name")[1].split("\n")[0].strip(": \t")))

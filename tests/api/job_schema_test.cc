@@ -104,22 +104,18 @@ TEST(JobSchema, PresetsFillD50AndCountUnlessGiven) {
   EXPECT_DOUBLE_EQ(j["params"]["d50"], 0.002);
 }
 
-TEST(JobSchema, TheOneMillimetrePresetSettlesTheQuickWayUnlessTold) {
-  json j = normalize_job({{"scene", "earth_pressure"}, {"params", {{"preset", "d50_1mm"}}}});
-  EXPECT_DOUBLE_EQ(j["params"]["settle_gravity_factor"], 30.0);
-  EXPECT_DOUBLE_EQ(j["params"]["settle_release_time"], 0.01);
-  EXPECT_DOUBLE_EQ(j["params"]["generation_area_fraction"], 0.55);
-  j = normalize_job({{"scene", "earth_pressure"},
-                     {"params", {{"preset", "d50_1mm"}, {"settle_release_time", 0.0}}}});
-  EXPECT_DOUBLE_EQ(j["params"]["settle_release_time"], 0.0);
-  EXPECT_DOUBLE_EQ(j["params"]["settle_gravity_factor"], 30.0);
-  // the other presets keep the settling their measured errors were found with
-  for (const char* p : {"d50_5mm", "d50_2mm"}) {
-    j = normalize_job({{"scene", "earth_pressure"}, {"params", {{"preset", p}}}});
+TEST(JobSchema, SettlingFieldsDefaultToTheStandardSettlingAndAreChecked) {
+  // every grain-size preset keeps the standard settling (its errors were measured with it)
+  for (const char* p : {"d50_5mm", "d50_2mm", "d50_1mm"}) {
+    json j = normalize_job({{"scene", "earth_pressure"}, {"params", {{"preset", p}}}});
     EXPECT_DOUBLE_EQ(j["params"]["settle_gravity_factor"], 10.0) << p;
     EXPECT_DOUBLE_EQ(j["params"]["settle_release_time"], 0.0) << p;
     EXPECT_DOUBLE_EQ(j["params"]["generation_area_fraction"], 0.40) << p;
   }
+  json j = normalize_job({{"scene", "earth_pressure"},
+                          {"params", {{"preset", "d50_1mm"}, {"settle_release_time", 0.01}}}});
+  EXPECT_DOUBLE_EQ(j["params"]["settle_release_time"], 0.01);
+  EXPECT_EQ(j["params"]["count"], 62600);
   auto errs = validate_job({{"scene", "earth_pressure"}, {"params", {{"generation_area_fraction", 0.7}}}});
   ASSERT_FALSE(errs.empty());
   EXPECT_EQ(errs[0].pointer, "/params/generation_area_fraction");
