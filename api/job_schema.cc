@@ -7,6 +7,7 @@
 #include "api/accuracy_tables.h"
 #include "api/csv_table.h"
 
+#include <cctype>
 #include <cmath>
 #include <sstream>
 
@@ -15,7 +16,10 @@ namespace {
 
 using nlohmann::json;
 
-enum class Type { kNumber, kInteger, kBool, kString, kEnum, kNumberArray };
+// kName: a job's optional name (kMaxName characters, no control characters); kTags: its
+// optional tags (at most kMaxTags distinct tags of 1..kMaxTag characters from kTagChars).
+enum class Type { kNumber, kInteger, kBool, kString, kEnum, kNumberArray, kName, kTags };
+constexpr std::size_t kMaxName = 120, kMaxTags = 16, kMaxTag = 40;
 
 struct Field {
   const char* pointer;      // JSON pointer inside the job
@@ -80,6 +84,10 @@ std::vector<Field> common_fields() {
       {"/priority", Type::kInteger, 0, -1000, 1000, false, false, "-",
        "queue priority (higher runs first)", {}},
       {"/version", Type::kInteger, 1, 1, 1, false, false, "-", "job schema version", {}},
+      {"/name", Type::kName, "", 0, 0, false, false, "-",
+       "a name for the job (what it is for); shown in the list and searched by GET /jobs?q=", {}},
+      {"/tags", Type::kTags, json::array(), 0, 0, false, false, "-",
+       "labels for grouping and filtering jobs (GET /jobs?tag=T)", {}},
   };
 }
 
@@ -277,6 +285,10 @@ std::vector<Field> fields_of(const std::string& scene) {
 
 std::string range_text(const Field& f) {
   std::ostringstream os;
+  if (f.type == Type::kName) return "at most " + std::to_string(kMaxName) + " characters, no control characters";
+  if (f.type == Type::kTags)
+    return "at most " + std::to_string(kMaxTags) + " distinct tags of 1 to " + std::to_string(kMaxTag) +
+           " characters from A-Z a-z 0-9 _ . : -";
   if (f.type == Type::kEnum) {
     os << "one of";
     for (auto& c : f.choices) os << " \"" << c << "\"";
@@ -321,6 +333,35 @@ void check_value(const Field& f, const json& v, std::vector<FieldError>& errs) {
       for (auto& c : f.choices) if (v.get<std::string>() == c) return;
       errs.push_back({p, "must be " + range_text(f)});
       return;
+    case Type::kName: {
+      if (!v.is_string()) { errs.push_back({p, "must be a string of " + range_text(f)}); return; }
+      const std::string& s = v.get_ref<const std::string&>();
+      std::size_t chars = 0;  // code points (the parser accepts only valid UTF-8)
+      bool control = false;
+      for (unsigned char c : s) {
+        chars += (c & 0xC0) != 0x80;
+        control |= c < 0x20 || c == 0x7F;
+      }
+      if (chars > kMaxName) errs.push_back({p, "must be at most " + std::to_string(kMaxName) + " characters"});
+      else if (control) errs.push_back({p, "must not contain control characters"});
+      return;
+    }
+    case Type::kTags: {
+      if (!v.is_array()) { errs.push_back({p, "must be an array of tags: " + range_text(f)}); return; }
+      if (v.size() > kMaxTags) { errs.push_back({p, "must have at most " + std::to_string(kMaxTags) + " tags"}); return; }
+      for (std::size_t k = 0; k < v.size(); ++k) {
+        const std::string pk = p + "/" + std::to_string(k);
+        bool ok = v[k].is_string() && !v[k].get_ref<const std::string&>().empty() &&
+                  v[k].get_ref<const std::string&>().size() <= kMaxTag;
+        if (ok)
+          for (char c : v[k].get_ref<const std::string&>())
+            ok &= std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.' || c == ':' || c == '-';
+        if (!ok) { errs.push_back({pk, "must be a tag of 1 to " + std::to_string(kMaxTag) + " characters from A-Z a-z 0-9 _ . : -"}); continue; }
+        for (std::size_t i = 0; i < k; ++i)
+          if (v[i] == v[k]) { errs.push_back({pk, "repeats the tag \"" + v[k].get<std::string>() + "\""}); break; }
+      }
+      return;
+    }
     case Type::kNumberArray:
       if (!v.is_array()) { errs.push_back({p, "must be an array of numbers in " + range_text(f)}); return; }
       if (v.size() > 1000) { errs.push_back({p, "must have at most 1000 elements"}); return; }
@@ -591,6 +632,13 @@ json field_schema(const Field& f) {
       s["type"] = "string";
       s["maxLength"] = 4096;
       break;
+    case Type::kName:  // (no control characters: validate_job checks it)
+      s = {{"type", "string"}, {"maxLength", kMaxName}};
+      break;
+    case Type::kTags:  // (distinct: validate_job checks it)
+      s = {{"type", "array"}, {"maxItems", kMaxTags},
+           {"items", {{"type", "string"}, {"maxLength", kMaxTag}, {"pattern", "^[A-Za-z0-9_.:-]+$"}}}};
+      break;
     case Type::kEnum:
       s["type"] = "string";
       s["enum"] = f.choices;
@@ -657,8 +705,14 @@ json scenes_catalog() {
       json e = {{"pointer", f.pointer}, {"default", f.def}, {"unit", f.unit}, {"help", f.help},
                 {"range", range_text(f)}};
       const char* t = f.type == Type::kNumber ? "number" : f.type == Type::kInteger ? "integer"
-                    : f.type == Type::kBool ? "boolean" : f.type == Type::kNumberArray ? "array" : "string";
+                    : f.type == Type::kBool ? "boolean" : f.type == Type::kNumberArray ? "array"
+                    : f.type == Type::kTags ? "tags" : "string";
       e["type"] = t;
+      if (f.type == Type::kName) e["max_length"] = kMaxName;
+      if (f.type == Type::kTags) {
+        e["max_items"] = kMaxTags;
+        e["max_length"] = kMaxTag;
+      }
       if (f.type == Type::kEnum) e["enum"] = f.choices;
       if (f.type == Type::kNumber || f.type == Type::kInteger || f.type == Type::kNumberArray) {
         e["minimum"] = f.lo;

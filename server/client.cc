@@ -2,6 +2,7 @@
 
 #include <httplib.h>
 
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -64,13 +65,15 @@ void SseParser::line(const std::string& l) {
 }
 
 std::string client_usage() {
-  return "  dem submit JOB.json [--priority P] [--idempotency-key K]   prints the job id\n"
+  return "  dem submit JOB.json [--priority P] [--idempotency-key K] [--name N] [--tag T]...\n"
+         "                           prints the job id (--name and --tag set the job's name\n"
+         "                           and add to its tags)\n"
          "                           (a params.packing file on this machine is uploaded first)\n"
          "  dem status ID            the job as JSON\n"
          "  dem watch ID             progress on stderr, the summary JSON on stdout at the end\n"
          "  dem cancel ID\n"
          "  dem fetch ID --out DIR   result.h5, result.xdmf and series.json into DIR\n"
-         "  dem list [--state S] [--limit N]\n"
+         "  dem list [--state S] [--tag T] [--search TEXT] [--limit N]\n"
          "  dem study submit STUDY.json   prints the study id (a study: docs/api.md, \"Studies\")\n"
          "  dem study watch ID [--interval S]  one line per change of the members' states,\n"
          "                           until every member has ended (exit 0: all succeeded)\n"
@@ -121,6 +124,21 @@ int report(const httplib::Result& res, const std::string& what, const ClientOpti
     std::fprintf(stderr, "dem: %s: HTTP %d\n", what.c_str(), res->status);
   }
   return 1;
+}
+
+// The query-string form of s: unreserved characters as they are, every other byte as %XX.
+std::string url_encode(const std::string& s) {
+  std::string out;
+  for (unsigned char c : s) {
+    if (std::isalnum(c) || c == '-' || c == '_' || c == '.' || c == '~') {
+      out += static_cast<char>(c);
+    } else {
+      char buf[4];
+      std::snprintf(buf, sizeof buf, "%%%02X", c);
+      out += buf;
+    }
+  }
+  return out;
 }
 
 bool take_option(std::vector<std::string>& args, const std::string& name, std::string* value) {
@@ -424,17 +442,26 @@ int run_client_command(const std::string& cmd, std::vector<std::string> args) {
     std::string limit = "50", state;
     take_option(args, "--limit", &limit);
     path += limit;
-    if (take_option(args, "--state", &state)) path += "&state=" + state;
+    if (take_option(args, "--state", &state)) path += "&state=" + url_encode(state);
+    std::string tag, search;
+    if (take_option(args, "--tag", &tag)) path += "&tag=" + url_encode(tag);
+    if (take_option(args, "--search", &search)) path += "&q=" + url_encode(search);
     auto res = c.cli->Get(path);
     if (!res || res->status != 200) return report(res, "list", opt);
     json j = json::parse(res->body, nullptr, false);
-    std::printf("%-16s  %-9s  %6s  %-14s  %s\n", "ID", "STATE", "PROG", "SCENE", "CREATED");
+    std::printf("%-16s  %-9s  %6s  %-14s  %-24s  %-20s  %s\n", "ID", "STATE", "PROG", "SCENE",
+                "CREATED", "NAME", "TAGS");
     for (const auto& job : j["jobs"]) {
       std::string scene = job["scene"].is_string() ? job["scene"].get<std::string>() : "";
       std::string created = job["created_at"].is_string() ? job["created_at"].get<std::string>() : "";
-      std::printf("%-16s  %-9s  %5.1f%%  %-14s  %s\n", job.value("id", "").c_str(),
+      std::string name = job.contains("name") && job["name"].is_string() ? job["name"].get<std::string>() : "";
+      std::string tags;
+      if (job.contains("tags") && job["tags"].is_array())
+        for (const auto& t : job["tags"]) if (t.is_string()) tags += (tags.empty() ? "" : ",") + t.get<std::string>();
+      std::printf("%-16s  %-9s  %5.1f%%  %-14s  %-24s  %-20s  %s\n", job.value("id", "").c_str(),
                   job.value("state", "").c_str(), 100 * job.value("progress", 0.0),
-                  scene.c_str(), created.c_str());
+                  scene.c_str(), created.c_str(), name.empty() ? "-" : name.c_str(),
+                  tags.empty() ? "-" : tags.c_str());
     }
     return 0;
   }
@@ -447,6 +474,10 @@ int run_client_command(const std::string& cmd, std::vector<std::string> args) {
     std::string prio, key;
     bool has_prio = take_option(args, "--priority", &prio);
     take_option(args, "--idempotency-key", &key);
+    std::string name, tag;
+    const bool has_name = take_option(args, "--name", &name);
+    std::vector<std::string> tags;
+    while (take_option(args, "--tag", &tag)) tags.push_back(tag);
     std::ifstream f(args[0]);
     if (!f) {
       std::fprintf(stderr, "dem: cannot read %s\n", args[0].c_str());
@@ -463,6 +494,13 @@ int run_client_command(const std::string& cmd, std::vector<std::string> args) {
         std::fprintf(stderr, "dem: --priority needs an integer\n");
         return 2;
       }
+      body = j.dump();
+    }
+    // --name replaces the file's name, --tag adds to its tags (the daemon validates both)
+    if ((has_name || !tags.empty()) && j.is_object()) {
+      if (has_name) j["name"] = name;
+      if (!tags.empty() && !j["tags"].is_array()) j["tags"] = json::array();
+      for (const std::string& t : tags) j["tags"].push_back(t);
       body = j.dump();
     }
     // A local packing file goes up first: the daemon reads no path a client names

@@ -737,8 +737,40 @@ HttpResponse Api::list_jobs(const HttpRequest& req, const RouteMatch&) {
   }
   long long limit = 50, cursor = 0;
   if (HttpResponse refusal; !page_params(req, &limit, &cursor, &refusal)) return refusal;
+  // ?tag=T: jobs carrying the tag T; ?q=S: jobs whose name, one of whose tags or whose id
+  // contains S (ASCII letters compared without case)
+  const std::string tag = req.param("tag"), q = req.param("q");
+  if (tag.size() > 40 || q.size() > 200) {
+    return problem(400, "bad-parameter", "Bad Request", "filter too long",
+                   json::array({{{"parameter", tag.size() > 40 ? "tag" : "q"},
+                                 {"message", tag.size() > 40 ? "a tag has at most 40 characters"
+                                                             : "at most 200 characters"}}}));
+  }
+  auto lower = [](std::string s) {
+    for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return s;
+  };
+  const std::string ql = lower(q);
+  std::function<bool(const JobRecord&)> match;
+  if (!tag.empty() || !ql.empty()) {
+    match = [&](const JobRecord& r) {
+      const json* tags = r.job.is_object() && r.job.contains("tags") ? &r.job["tags"] : nullptr;
+      const bool has_tags = tags && tags->is_array();
+      if (!tag.empty() && !(has_tags && std::find(tags->begin(), tags->end(), json(tag)) != tags->end()))
+        return false;
+      if (ql.empty()) return true;
+      if (lower(r.id).find(ql) != std::string::npos) return true;
+      if (r.job.is_object() && r.job.contains("name") && r.job["name"].is_string() &&
+          lower(r.job["name"].get<std::string>()).find(ql) != std::string::npos)
+        return true;
+      if (has_tags)
+        for (const json& t : *tags)
+          if (t.is_string() && lower(t.get<std::string>()).find(ql) != std::string::npos) return true;
+      return false;
+    };
+  }
   bool more = false;
-  auto recs = store_.list(state, cursor, static_cast<size_t>(limit), &more);
+  auto recs = store_.list(state, cursor, static_cast<size_t>(limit), &more, match);
   json jobs = json::array();
   for (const auto& r : recs) jobs.push_back(r.to_api_json());
   json out{{"jobs", jobs},

@@ -118,6 +118,10 @@ json JobRecord::to_api_json() const {
          {"state", to_string(state)},
          {"priority", priority},
          {"scene", job.is_object() && job.contains("scene") ? job["scene"] : json(nullptr)},
+         // the job's name and tags (in its normalised job; a job stored before they existed
+         // has neither: "" and [])
+         {"name", job.is_object() && job.contains("name") && job["name"].is_string() ? job["name"] : json("")},
+         {"tags", job.is_object() && job.contains("tags") && job["tags"].is_array() ? job["tags"] : json::array()},
          {"progress", progress},
          {"phase", phase.empty() ? json(nullptr) : json(phase)},
          {"step", step},
@@ -538,7 +542,8 @@ std::optional<JobRecord> JobStore::find_by_idempotency_key(const std::string& ke
 }
 
 std::vector<JobRecord> JobStore::list(std::optional<JobState> state, long long before_seq,
-                                      size_t limit, bool* more) const {
+                                      size_t limit, bool* more,
+                                      const std::function<bool(const JobRecord&)>& match) const {
   std::lock_guard<std::mutex> lock(mu_);
   std::vector<JobRecord> out;
   if (more) *more = false;
@@ -547,6 +552,7 @@ std::vector<JobRecord> JobStore::list(std::optional<JobState> state, long long b
     --it;
     const JobRecord& r = jobs_.at(it->second);
     if (state && r.state != *state) continue;
+    if (match && !match(r)) continue;
     if (out.size() == limit) {
       if (more) *more = true;
       break;

@@ -152,9 +152,11 @@ class JobStore {
   std::optional<JobRecord> find_by_idempotency_key(const std::string& key) const;
 
   // Newest first (descending seq). `before_seq` > 0 starts after that record (the cursor);
-  // `state` filters when set. Returns at most `limit` records; `*more` tells whether others follow.
+  // `state` filters when set, `match` (called under the store's lock) when given. Returns at
+  // most `limit` records; `*more` tells whether others follow.
   std::vector<JobRecord> list(std::optional<JobState> state, long long before_seq, size_t limit,
-                              bool* more) const;
+                              bool* more,
+                              const std::function<bool(const JobRecord&)>& match = {}) const;
 
   // Every record, in ascending seq order.
   std::vector<JobRecord> all() const;

@@ -141,7 +141,8 @@ class Client:
         return p["errors"] if p else []
 
     def submit(self, job: Mapping[str, Any], *, priority: Optional[int] = None,
-               idempotency_key: Optional[str] = None, validate: bool = True) -> JobRecord:
+               idempotency_key: Optional[str] = None, validate: bool = True,
+               name: Optional[str] = None, tags: Optional[List[str]] = None) -> JobRecord:
         """``POST /api/v1/jobs``: queues ``job`` and returns the job object (``id``, ``state``,
         the normalised ``job``...).
 
@@ -150,6 +151,9 @@ class Client:
                 the rest).
             priority: queue priority -1000..1000 (higher first); sets the job's ``priority``.
             idempotency_key: submitting the same key and job again returns the first job.
+            name: the job's name (at most 120 characters); sets the job's ``name``.
+            tags: the job's tags (at most 16 of 1 to 40 characters from A-Z a-z 0-9 _ . : -);
+                added to the job's ``tags``.
             validate: check the job here first (no request when it is invalid).
 
         Raises:
@@ -160,6 +164,11 @@ class Client:
         body: Any = dict(job) if isinstance(job, Mapping) else job  # anything else: a 422
         if priority is not None and isinstance(body, dict):
             body["priority"] = priority
+        if name is not None and isinstance(body, dict):
+            body["name"] = name
+        if tags and isinstance(body, dict):
+            old = body.get("tags")
+            body["tags"] = (list(old) if isinstance(old, list) else []) + list(tags)
         if validate:
             p = validation.check_submission(body, self.scenes())
             if p:
@@ -167,9 +176,11 @@ class Client:
         headers = {"Idempotency-Key": idempotency_key} if idempotency_key else {}
         return self._json("POST", "/api/v1/jobs", json=body, headers=headers)
 
-    def jobs(self, state: Optional[str] = None, limit: Optional[int] = None) -> List[JobRecord]:
-        """``GET /api/v1/jobs``, newest first, every page followed: all jobs (in ``state`` if
-        given), or the newest ``limit``."""
+    def jobs(self, state: Optional[str] = None, limit: Optional[int] = None, *,
+             tag: Optional[str] = None, search: Optional[str] = None) -> List[JobRecord]:
+        """``GET /api/v1/jobs``, newest first, every page followed: all jobs (in ``state``,
+        carrying ``tag``, whose name, a tag or id contains ``search``, where given), or the
+        newest ``limit``."""
         out: List[JobRecord] = []
         cursor: Optional[str] = None
         while True:
@@ -177,6 +188,10 @@ class Client:
             params: Dict[str, Any] = {"limit": page}
             if state:
                 params["state"] = state
+            if tag:
+                params["tag"] = tag
+            if search:
+                params["q"] = search
             if cursor:
                 params["cursor"] = cursor
             r = self._json("GET", "/api/v1/jobs", params=params)

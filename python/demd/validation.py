@@ -10,6 +10,7 @@ and the daemon's own check of ``priority``. What only the daemon knows is left t
 from __future__ import annotations
 
 import math
+import re
 from typing import Any, Dict, List, Mapping, Optional
 
 Problem = Dict[str, str]
@@ -32,6 +33,7 @@ def _tokens(pointer: str) -> List[str]:
 
 
 _MISSING = object()
+_TAG = re.compile(r"[A-Za-z0-9_.:-]+")
 
 
 def _get(obj: Any, pointer: str) -> Any:
@@ -92,6 +94,26 @@ def _check_value(f: Mapping[str, Any], v: Any, errs: List[Problem]) -> None:
     elif t == "boolean":
         if not isinstance(v, bool):
             add(p, "must be true or false")
+    elif t == "tags":
+        tag_rule = "1 to %d characters from A-Z a-z 0-9 _ . : -" % f["max_length"]
+        if not isinstance(v, list):
+            add(p, "must be an array of tags: " + rng)
+            return
+        if len(v) > f["max_items"]:
+            add(p, "must have at most %d tags" % f["max_items"])
+            return
+        for k, x in enumerate(v):
+            if not (isinstance(x, str) and 0 < len(x) <= f["max_length"] and _TAG.fullmatch(x)):
+                add(f"{p}/{k}", "must be a tag of " + tag_rule)
+            elif x in v[:k]:
+                add(f"{p}/{k}", f'repeats the tag "{x}"')
+    elif t == "string" and "max_length" in f:  # a job's name
+        if not isinstance(v, str):
+            add(p, "must be a string of " + rng)
+        elif len(v) > f["max_length"]:
+            add(p, "must be at most %d characters" % f["max_length"])
+        elif any(ord(c) < 0x20 or ord(c) == 0x7F for c in v):
+            add(p, "must not contain control characters")
     elif t == "string" and "enum" in f:
         if not isinstance(v, str) or v not in f["enum"]:
             add(p, "must be " + rng)

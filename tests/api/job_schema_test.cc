@@ -59,7 +59,12 @@ TEST(JobSchema, JsonSchemaStatesEveryFieldOfTheCatalog) {
           EXPECT_EQ(b[f["exclusive_maximum"].get<bool>() ? "exclusiveMaximum" : "maximum"], f["maximum"]) << ptr;
         }
       }
-      EXPECT_EQ(p["type"], f["type"] == "array" ? json("array") : f["type"]) << ptr;
+      // (a job's tags: the catalog's "tags", an array of strings in the schema)
+      EXPECT_EQ(p["type"], f["type"] == "tags" ? json("array") : f["type"]) << ptr;
+      if (f["type"] == "tags") {
+        EXPECT_EQ(p["maxItems"], f["max_items"]) << ptr;
+        EXPECT_EQ(p["items"]["maxLength"], f["max_length"]) << ptr;
+      }
     }
     // no member the table lacks: count the schema's leaves (objects without "properties")
     std::size_t schema_leaves = 0;
@@ -202,6 +207,41 @@ TEST(JobSchema, RejectsUnknownFieldsWrongTypesAndNonFinite) {
   EXPECT_TRUE(has_error(validate_job(json::array()), ""));
   EXPECT_TRUE(has_error(validate_job({{"scene", "nope"}}), "/scene"));
   EXPECT_TRUE(has_error(validate_job(json::object()), "/scene"));
+}
+
+TEST(JobSchema, ANameAndTagsAreCheckedAndKept) {
+  const json ok = {{"scene", "box_settle"}, {"name", "loose sand, \u00e9t\u00e9 2"}, {"tags", json::array({"d50:5mm", "a_b.c-d"})}};
+  EXPECT_TRUE(validate_job(ok).empty());
+  const json n = normalize_job(ok);
+  EXPECT_EQ(n["name"], ok["name"]);
+  EXPECT_EQ(n["tags"], ok["tags"]);
+  // left out: an empty name and no tags
+  const json d = default_job("box_settle");
+  EXPECT_EQ(d["name"], "");
+  EXPECT_EQ(d["tags"], json::array());
+  // 120 characters (counted as characters, not bytes) pass, 121 do not
+  std::string e120;
+  for (int k = 0; k < 120; ++k) e120 += "\u00e9";
+  EXPECT_TRUE(validate_job({{"scene", "box_settle"}, {"name", e120}}).empty());
+  auto errs = validate_job({{"scene", "box_settle"}, {"name", e120 + "x"}});
+  ASSERT_EQ(errs.size(), 1u);
+  EXPECT_EQ(errs[0].pointer, "/name");
+  EXPECT_EQ(errs[0].message, "must be at most 120 characters");
+  EXPECT_TRUE(has_error(validate_job({{"scene", "box_settle"}, {"name", "a\tb"}}), "/name"));
+  EXPECT_TRUE(has_error(validate_job({{"scene", "box_settle"}, {"name", 3}}), "/name"));
+  // each bad tag by its index; a repeated one; too many; not an array
+  errs = validate_job({{"scene", "box_settle"}, {"tags", json::array({"ok", "", "sp ace", "ok", std::string(41, 'x'), 3})}});
+  std::vector<std::string> where;
+  for (auto& e : errs) where.push_back(e.pointer);
+  EXPECT_EQ(where, (std::vector<std::string>{"/tags/1", "/tags/2", "/tags/3", "/tags/4", "/tags/5"}));
+  EXPECT_EQ(errs[2].message, "repeats the tag \"ok\"");
+  EXPECT_TRUE(validate_job({{"scene", "box_settle"}, {"tags", json::array({std::string(40, 'x')})}}).empty());
+  json many = json::array();
+  for (int k = 0; k < 17; ++k) many.push_back("t" + std::to_string(k));
+  errs = validate_job({{"scene", "box_settle"}, {"tags", many}});
+  ASSERT_EQ(errs.size(), 1u);
+  EXPECT_EQ(errs[0].pointer, "/tags");
+  EXPECT_TRUE(has_error(validate_job({{"scene", "earth_pressure"}, {"tags", "one"}}), "/tags"));
 }
 
 TEST(JobSchema, CrossFieldChecks) {

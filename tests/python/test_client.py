@@ -69,6 +69,22 @@ def test_submit_returns_the_normalised_job(client: demd.Client) -> None:
     client.wait(other["id"], timeout=300, check=True)
 
 
+def test_a_name_and_tags_are_kept_and_filter_the_list(client: demd.Client) -> None:
+    a = client.submit({**TINY, "tags": ["sweep"]}, name="Loose sand, run A", tags=["d50:5mm"])
+    b = client.submit(TINY, name="dense B", tags=["sweep", "dense"])
+    assert a["name"] == "Loose sand, run A" and a["tags"] == ["sweep", "d50:5mm"]
+    assert a["job"]["tags"] == a["tags"] and client.job(a["id"])["name"] == a["name"]
+    assert [j["id"] for j in client.jobs(tag="d50:5mm")] == [a["id"]]
+    assert {j["id"] for j in client.jobs(tag="sweep")} >= {a["id"], b["id"]}
+    assert [j["id"] for j in client.jobs(search="LOOSE")] == [a["id"]]      # without case
+    assert [j["id"] for j in client.jobs(search="dens")] == [b["id"]]       # a name or a tag
+    assert [j["id"] for j in client.jobs(search=b["id"][:9])] == [b["id"]]  # the id
+    assert [j["id"] for j in client.jobs(tag="sweep", search="dense")] == [b["id"]]
+    assert client.jobs(tag="nope") == []
+    client.wait(a["id"], timeout=300, check=True)
+    client.wait(b["id"], timeout=300, check=True)
+
+
 def test_series_fields_and_result_file_agree(client: demd.Client, done: str, tmp_path: Path) -> None:
     df = client.series(done)
     assert len(df) > 10
@@ -178,6 +194,10 @@ BAD_JOBS = [
     {"scene": "earth_pressure", "params": {"preset": "d50_2mm", "height": 0.015, "length": 0.01}},
     {"scene": "earth_pressure", "numerics": {"dt": 1e-4, "preset": "fast"}},
     {"scene": "box_settle", "numerics": {"dt": 1e-5, "mass_scaling": 2}},
+    # a job's name and tags
+    {"scene": "box_settle", "name": "x" * 121, "tags": "one"},
+    {"scene": "box_settle", "name": 5, "tags": ["ok", "", "sp ace", "ok", "x" * 41, 3, "é"]},
+    {"scene": "box_settle", "name": "line\nbreak", "tags": ["t"] * 17},
     # the whole job
     {"params": {}}, {"scene": 3}, {"scene": "nope"}, [1, 2],
     {"scene": "box_settle", "priority": 2000}, {"scene": "box_settle", "priority": 1.0},

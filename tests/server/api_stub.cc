@@ -18,7 +18,7 @@ std::vector<FieldError> validate_job(const json& job) {
   if (!job.is_object()) return {{"", "a job must be an object"}};
   for (auto it = job.begin(); it != job.end(); ++it) {
     if (it.key() != "version" && it.key() != "scene" && it.key() != "params" &&
-        it.key() != "numerics" && it.key() != "output") {
+        it.key() != "numerics" && it.key() != "output" && it.key() != "name" && it.key() != "tags") {
       e.push_back({"/" + it.key(), "unknown field"});
     }
   }

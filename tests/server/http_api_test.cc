@@ -183,6 +183,45 @@ TEST(HttpApi, ListNewestFirstWithPagination) {
   fake.open_gate();
 }
 
+TEST(HttpApi, ListFiltersByTagAndSearchesNamesTagsAndIds) {
+  FakeRunner fake;
+  fake.duration_ms = 1;
+  TestDaemon t(fake.fn());
+  json a = tiny_job(), b = tiny_job();
+  a["name"] = "Loose Sand";
+  a["tags"] = json::array({"sweep", "d50:5mm"});
+  b["tags"] = json::array({"sweep"});
+  const std::string ia = t.submit(a), ib = t.submit(b), ic = t.submit();
+  auto ids = [&](const std::string& query) {
+    auto r = t.cli->Get(("/api/v1/jobs?" + query).c_str());
+    EXPECT_TRUE(r && r->status == 200) << query;
+    std::vector<std::string> out;
+    const json page = r && r->status == 200 ? json::parse(r->body) : json::object();
+    if (page.contains("jobs"))
+      for (const auto& j : page["jobs"]) out.push_back(j["id"]);
+    return out;
+  };
+  using V = std::vector<std::string>;
+  EXPECT_EQ(ids("tag=sweep"), (V{ib, ia}));
+  EXPECT_EQ(ids("tag=d50%3A5mm"), (V{ia}));
+  EXPECT_EQ(ids("q=loose%20sAND"), (V{ia}));          // the name, without case
+  EXPECT_EQ(ids("q=50:5"), (V{ia}));                  // a tag
+  EXPECT_EQ(ids("q=" + ic.substr(3, 10)), (V{ic}));    // the id
+  EXPECT_EQ(ids("tag=sweep&q=loose"), (V{ia}));
+  EXPECT_EQ(ids("tag=sweep&limit=1").size(), 1u);
+  EXPECT_TRUE(ids("tag=none").empty());
+  // the job and the list carry them; a job without has "" and []
+  auto r = t.cli->Get(("/api/v1/jobs/" + ia).c_str());
+  json ja = json::parse(r->body);
+  EXPECT_EQ(ja["name"], "Loose Sand");
+  EXPECT_EQ(ja["tags"], json::array({"sweep", "d50:5mm"}));
+  json jc = json::parse(t.cli->Get(("/api/v1/jobs/" + ic).c_str())->body);
+  EXPECT_EQ(jc["name"], "");
+  EXPECT_EQ(jc["tags"], json::array());
+  // (a bad tag's 422: tests/api/job_schema_test.cc and tests/python, against the real schema)
+  EXPECT_EQ(t.cli->Get(("/api/v1/jobs?tag=" + std::string(41, 'x')).c_str())->status, 400);
+}
+
 TEST(HttpApi, QueueIsFifoWithinPriority) {
   FakeRunner fake;
   fake.duration_ms = 1;

@@ -118,3 +118,28 @@ TEST(JobStoreStudies, BatchedWritesAreStored) {
   EXPECT_TRUE(st.get("late"));
   demd_test::remove_temp_dir(dir);
 }
+
+TEST(JobStore, AJobStoredWithoutANameOrTagsReadsAsHavingNone) {
+  // a database written before jobs had names and tags: its jobs' normalised job has neither
+  const auto dir = demd_test::make_temp_dir("store_names");
+  const std::string db = (dir / "demd.sqlite").string();
+  {
+    server::JobStore st(db);
+    st.insert(job("00000000000000a1", 1, ""));
+    server::JobRecord named = job("00000000000000a2", 2, "");
+    named.job["name"] = "run A";
+    named.job["tags"] = json::array({"x"});
+    st.insert(named);
+  }
+  server::JobStore st(db);
+  const json old = st.get("00000000000000a1")->to_api_json();
+  EXPECT_EQ(old["name"], "");
+  EXPECT_EQ(old["tags"], json::array());
+  const json a = st.get("00000000000000a2")->to_api_json();
+  EXPECT_EQ(a["name"], "run A");
+  EXPECT_EQ(a["tags"], json::array({"x"}));
+  bool more = false;
+  auto tagged = st.list(std::nullopt, 0, 10, &more, [](const server::JobRecord& r) { return r.job.contains("tags"); });
+  ASSERT_EQ(tagged.size(), 1u);
+  EXPECT_EQ(tagged[0].id, "00000000000000a2");
+}
