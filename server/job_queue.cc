@@ -48,6 +48,8 @@ void JobQueue::start() {
         x.state = JobState::kQueued;
         x.resume = true;
         x.attempts += 1;
+        // it ran until it was last heard of (its last recorded progress)
+        if (x.started_at > 0) x.earlier_run_s += std::max(0.0, x.heard_at - x.started_at);
       });
       log_state(*rec, "recovered after an unclean stop, will resume");
       pending_.insert(start_key(*rec));
@@ -221,6 +223,8 @@ JobQueue::Result JobQueue::retry(const std::string& id) {
     x.particle_steps_per_s = 0;
     x.started_at = 0;
     x.finished_at = 0;
+    x.earlier_run_s = 0;  // (the attempts before are not continued)
+    x.heard_at = 0;
     x.executor = nullptr;  // a retry is a new Slurm job, not the old one re-attached
   });
   pending_.insert(Key{-r->priority, r->seq, r->id});
@@ -325,6 +329,7 @@ void JobQueue::run_one(const std::string& id, std::shared_ptr<Running> run) {
   auto rec = store_.modify(id, [](JobRecord& x) {
     x.state = JobState::kRunning;
     x.started_at = now_unix();
+    x.heard_at = x.started_at;
     x.finished_at = 0;
   });
   if (!rec) return;
@@ -373,6 +378,7 @@ void JobQueue::run_one(const std::string& id, std::shared_ptr<Running> run) {
             x.u_over_h = p.value("u_over_h", x.u_over_h);
             x.eta_s = p.value("eta_s", x.eta_s);
             x.particle_steps_per_s = ps;
+            x.heard_at = now_unix();
             if (p.contains("K")) x.latest["K"] = p["K"];
             if (p.contains("contacts")) x.latest["contacts"] = p["contacts"];
             if (p.contains("settled_packing")) x.latest["settled_packing"] = p["settled_packing"];
@@ -437,6 +443,7 @@ void JobQueue::run_one(const std::string& id, std::shared_ptr<Running> run) {
     if (requeue) {
       x.resume = true;
       x.attempts += 1;
+      if (x.started_at > 0) x.earlier_run_s += std::max(0.0, now_unix() - x.started_at);
     } else {
       x.finished_at = now_unix();
       x.error = error;

@@ -68,6 +68,8 @@ json JobRecord::to_storage_json() const {
               {"created_at", created_at},
               {"started_at", started_at},
               {"finished_at", finished_at},
+              {"earlier_run_s", earlier_run_s},
+              {"heard_at", heard_at},
               {"attempts", attempts},
               {"resume", resume},
               {"progress", progress},
@@ -96,6 +98,8 @@ JobRecord JobRecord::from_storage_json(const json& j) {
   r.created_at = j.value("created_at", 0.0);
   r.started_at = j.value("started_at", 0.0);
   r.finished_at = j.value("finished_at", 0.0);
+  r.earlier_run_s = j.value("earlier_run_s", 0.0);
+  r.heard_at = j.value("heard_at", 0.0);
   r.attempts = j.value("attempts", 1);
   r.resume = j.value("resume", false);
   r.progress = j.value("progress", 0.0);
@@ -134,6 +138,7 @@ json JobRecord::to_api_json() const {
          {"created_at", iso8601(created_at)},
          {"started_at", iso8601(started_at)},
          {"finished_at", iso8601(finished_at)},
+         {"elapsed_before_s", earlier_run_s},
          {"attempts", attempts},
          {"resume", resume},
          {"files_deleted", files_deleted},

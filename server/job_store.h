@@ -46,6 +46,10 @@ struct JobRecord {
   std::string idempotency_key;     // empty when none was given
   std::string body_hash;           // hash of the canonical submitted body
   double created_at = 0, started_at = 0, finished_at = 0;  // unix seconds; 0 = not yet
+  // Seconds the earlier attempts ran that the current one continues (a job resumed after a
+  // daemon restart; 0 after a retry, which starts afresh), and when the running attempt was
+  // last heard of (its last recorded progress, unix seconds; 0 = not yet).
+  double earlier_run_s = 0, heard_at = 0;
   int attempts = 1;                // 1 at submission, +1 on every requeue (recovery, retry)
   bool resume = false;             // next run continues from the checkpoint
   // Live progress (from the runner's progress callback).

@@ -68,6 +68,14 @@ export function fmtNum(v, digits = 3) {
   return Number(v.toPrecision(digits)).toString();
 }
 
+// An ISO 8601 UTC time as the reader's local date and time ("25 Dec 2026, 14:03:07"); '–'
+// when there is none (the UTC form goes in a title beside it).
+export function fmtTime(iso) {
+  const t = iso ? Date.parse(iso) : NaN;
+  if (!isFinite(t)) return '–';
+  return new Date(t).toLocaleString(undefined, { day: 'numeric', month: 'short', year: 'numeric', hour: '2-digit', minute: '2-digit', second: '2-digit' });
+}
+
 export function parseTime(iso) {
   if (!iso) return 0;
   const t = Date.parse(iso);

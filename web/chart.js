@@ -91,6 +91,7 @@ export class LineChart {
     if (y1 === y0) { const d = (Math.abs(y0) || 1) * 0.1; y0 -= d; y1 += d; }
     const padY = (y1 - y0) * 0.05; y0 -= padY; y1 += padY;
     if (y0 < 0 && y0 > -padY * 1.5 && (y1 - y0) > 0) y0 = Math.min(0, y0 + padY);
+    this.frame = { x0, x1, L, pw };   // for hover readouts
     const X = (x) => L + ((x - x0) / (x1 - x0)) * pw;
     const Y = (y) => T + ph - ((y - y0) / (y1 - y0)) * ph;
 
@@ -141,6 +142,47 @@ export class LineChart {
     for (const line of lines) if (line.lo) this.drawBand(ctx, line, X, Y);  // bands under the lines
     for (const line of lines) if (!line.lo) this.drawLine(ctx, line, X, Y, pw);
     ctx.restore();
+  }
+
+  // The x of a canvas position, and each line's point nearest to it: [{name, x, y, color}].
+  valuesAt(px) {
+    const f = this.frame;
+    if (!f) return null;
+    const x = f.x0 + ((px - f.L) / f.pw) * (f.x1 - f.x0);
+    const lines = (this.series || [{ xs: this.xs, ys: this.ys, n: this.n, color: this.color }]).filter((l) => !l.lo);
+    const out = [];
+    for (const l of lines) {
+      if (!l.n) continue;
+      // xs ascend (u/h, time): the nearest point by bisection
+      let a = 0, b = l.n - 1;
+      while (b - a > 1) { const m = (a + b) >> 1; if (l.xs[m] < x) a = m; else b = m; }
+      const k = Math.abs(l.xs[a] - x) <= Math.abs(l.xs[b] - x) ? a : b;
+      out.push({ name: l.name || '', x: l.xs[k], y: l.ys[k], color: l.color || this.color });
+    }
+    return { x, points: out };
+  }
+
+  // Shows under the chart, while the pointer is over it, each line's value nearest the
+  // pointer's x: "u/h 0.031 · A 3.21 · B 2.87".
+  enableHover(readout, { xName = 'x', digits = 4 } = {}) {
+    const show = (e) => {
+      const r = this.canvas.getBoundingClientRect();
+      const v = this.valuesAt(e.clientX - r.left);
+      if (!v || !v.points.length || e.clientX - r.left < this.frame.L) { readout.textContent = ''; return; }
+      readout.replaceChildren(`${xName} ${fmtNum(v.points[0].x, digits)}`,
+        ...v.points.map((p) => { const sp = document.createElement('span'); sp.style.color = p.color; sp.textContent = ` · ${p.name} ${fmtNum(p.y, digits)}`; return sp; }));
+    };
+    this.canvas.addEventListener('pointermove', show);
+    this.canvas.addEventListener('pointerleave', () => { readout.textContent = ''; });
+  }
+
+  // The lines as CSV: one row per point, "series,x,y" under the given column names.
+  toCSV(xName, yName) {
+    const lines = (this.series || [{ xs: this.xs, ys: this.ys, n: this.n, name: yName }]).filter((l) => !l.lo);
+    const q = (t) => (/[",\n]/.test(t) ? `"${t.replace(/"/g, '""')}"` : t);
+    const rows = [`series,${q(xName)},${q(yName)}`];
+    for (const l of lines) for (let i = 0; i < l.n; i++) rows.push(`${q(l.name || '')},${l.xs[i]},${l.ys[i]}`);
+    return rows.join('\n') + '\n';
   }
 
   // A band between lo[i] and hi[i] at xs[i] (an interval about a curve), filled translucent;

@@ -14,7 +14,10 @@ function apply(hooks, type, data) {
   if (type === 'state') {
     const rec = { ...data, id };
     delete rec.job_id;
+    const known = jobs.get(id);
     upsert(rec);
+    // a job first heard of here (submitted elsewhere): its record (its name, tags, parameters)
+    if (!known || !known.job) fetchJob(id);
     if (rec.state === 'queued' && rec.attempts > 1) histories.delete(id);   // a retry starts over
   } else if (type === 'progress') {
     stats.progressEvents++;

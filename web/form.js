@@ -2,8 +2,10 @@
 // default, unit, help, range, minimum/maximum, enum). Validation is the server's: a 422
 // problem+json `errors: [{pointer, message}]` is shown beside the field each pointer names.
 import { el } from './api.js';
+import { valueAt } from './store.js';
 
 const GROUPS = [
+  { only: ['/name', '/tags'], title: 'Name and tags', open: true },
   { prefix: '/params/material/', title: 'Material', open: false },
   { prefix: '/params/', title: 'Scene parameters', open: true },
   { prefix: '/output/', title: 'Output (frames and series)', open: true },
@@ -76,7 +78,7 @@ export class JobForm {
     const groups = GROUPS.map((g) => ({ ...g, fields: [] }));
     for (const f of scene.fields || []) {
       if (HIDDEN.has(f.pointer)) continue;
-      groups.find((g) => f.pointer.startsWith(g.prefix)).fields.push(f);
+      groups.find((g) => (g.only ? g.only.includes(f.pointer) : f.pointer.startsWith(g.prefix))).fields.push(f);
     }
     for (const g of groups) {
       if (!g.fields.length) continue;
@@ -94,6 +96,7 @@ export class JobForm {
     form.append(previewBox);
     this.submitBtn = el('button', { type: 'submit', class: 'primary', id: 'submit-job', text: 'Submit job' });
     this.status = el('span', { class: 'submit-status', role: 'status' });
+    // the actions stay on screen at the bottom of the window however long the form is
     form.append(el('div', { class: 'form-actions' }, this.submitBtn,
       el('button', { type: 'button', text: 'Reset to defaults', onclick: () => this.render(this.scene) }), this.status));
     this.form = form;
@@ -109,7 +112,7 @@ export class JobForm {
 
   fieldRow(f, scene) {
     const id = idFor(f.pointer);
-    const value = this.initial(f, scene);
+    const value = this.preset && this.preset.scene === scene.name ? (valueAt(this.preset, f.pointer) ?? this.initial(f, scene)) : this.initial(f, scene);
     let input;
     if (f.type === 'boolean') {
       input = el('input', { type: 'checkbox', id, checked: !!value });
@@ -138,6 +141,12 @@ export class JobForm {
       el('div', { class: 'control' }, input, unit ? el('span', { class: 'unit', text: unit }) : null),
       hint, error);
     input.addEventListener('input', () => this.clearError(f.pointer));
+    // a value that cannot be right is marked as soon as the field is left
+    input.addEventListener('blur', () => {
+      if (this.inputs.get(f.pointer)?.input !== input) return;  // a form rendered anew since
+      const m = localProblem(f, input);
+      if (m) this.markError(f.pointer, m);
+    });
     this.inputs.set(f.pointer, { field: f, input, error, row });
     if (f.pointer === '/numerics/preset') {
       this.accuracyNote = el('small', { class: 'hint accuracy-note', id: `${id}-accuracy` });
@@ -190,7 +199,25 @@ export class JobForm {
     }
   }
 
-  // The job the form describes, and the problems found before sending (unparsable numbers).
+  // The form filled with a job's values (a job's normalised job: "clone into the form"); the
+  // name gets " (copy)" so that the two can be told apart.
+  fill(job) {
+    const scene = ((this.catalog && this.catalog.scenes) || []).find((s) => s.name === job.scene);
+    if (!scene) return false;
+    this.preset = { ...JSON.parse(JSON.stringify(job)), scene: job.scene };
+    if (job.name) this.preset.name = `${job.name} (copy)`;
+    try { this.render(scene); } finally { this.preset = null; }
+    return true;
+  }
+
+  // A fresh form (each time the form is opened anew): the first scene's defaults, no errors.
+  reset() {
+    const scenes = (this.catalog && this.catalog.scenes) || [];
+    if (scenes.length) this.render(scenes.find((s) => s.name === 'earth_pressure') || scenes[0]);
+  }
+
+  // The job the form describes, and the problems found before sending (unparsable numbers);
+  // a value that does not parse goes in as typed, for the daemon to report with the rest.
   collect() {
     const job = { scene: this.scene.name };
     const local = [];
@@ -198,15 +225,20 @@ export class JobForm {
       let v;
       if (f.type === 'boolean') v = input.checked;
       else if (Array.isArray(f.enum)) v = input.value;
-      else if (f.type === 'array') {
-        const parts = input.value.split(/[\s,;]+/).filter((s) => s !== '');
-        v = parts.map(Number);
-        if (parts.some((s, k) => !isFinite(v[k]))) { local.push({ pointer, message: 'must be a list of numbers separated by commas' }); continue; }
-      } else if (f.type === 'number' || f.type === 'integer') {
+      else if (f.type === 'tags') {
+        v = input.value.split(/[\s,;]+/).filter((s) => s !== '');
+        if (!v.length) continue;
+      } else if (f.type === 'array' || f.type === 'number' || f.type === 'integer') {
+        const m = localProblem(f, input);
+        if (m) local.push({ pointer, message: m });
         const t = input.value.trim();
-        if (t === '') continue;                // the default
-        v = Number(t);
-        if (!isFinite(v)) { local.push({ pointer, message: `must be a number${f.range ? ' in ' + f.range : ''}` }); continue; }
+        if (f.type === 'array') {
+          v = t.split(/[\s,;]+/).filter((x) => x !== '').map(Number);
+          if (v.some((x) => !isFinite(x))) v = input.value;
+        } else {
+          if (t === '') continue;                // the default
+          v = isFinite(Number(t)) ? Number(t) : input.value;
+        }
       } else {
         v = input.value;
         if (v === '' && f.default === '') continue;
@@ -214,6 +246,15 @@ export class JobForm {
       setPointer(job, pointer, v);
     }
     return { job, local };
+  }
+
+  markError(pointer, message) {
+    const e = this.inputs.get(pointer);
+    if (!e) return;
+    e.error.textContent = message;
+    e.error.hidden = false;
+    e.row.classList.add('invalid');
+    e.input.setAttribute('aria-invalid', 'true');
   }
 
   clearError(pointer) {
@@ -263,8 +304,9 @@ export class JobForm {
 
   async submit() {
     if (!this.scene) return;
+    // Problems found here do not stop the request: the daemon's answer names every problem
+    // (those found here among them), so none of its own is hidden behind a local one.
     const { job, local } = this.collect();
-    if (local.length) { this.showErrors(local); return; }
     this.clearErrors();
     this.submitBtn.disabled = true;
     this.status.textContent = 'submitting…';
@@ -274,12 +316,37 @@ export class JobForm {
     } catch (e) {
       this.status.textContent = '';
       const p = e.problem;
-      if (p && Array.isArray(p.errors)) this.showErrors(p.errors, p.detail || p.title);
-      else this.showErrors([{ pointer: '', message: e.message }], 'The job was not accepted');
+      if (p && Array.isArray(p.errors)) {
+        // the daemon's message for a field found here too is the one shown (it states the range)
+        const seen = new Set(p.errors.map((x) => x.pointer));
+        const errs = [...p.errors, ...local.filter((x) => !seen.has(x.pointer))];
+        this.showErrors(errs, errs.length === p.errors.length ? p.detail || p.title : undefined);
+      } else this.showErrors([...local, { pointer: '', message: e.message }], 'The job was not accepted');
     } finally {
       this.submitBtn.disabled = false;
     }
   }
+}
+
+// What is wrong with a number, integer or list field's text, checked against the field's range
+// as the daemon checks it; '' when nothing is (an empty number field takes the default).
+function localProblem(f, input) {
+  const t = input.value.trim();
+  const inRange = (v) => isFinite(v) && (f.minimum == null || (f.exclusive_minimum ? v > f.minimum : v >= f.minimum)) &&
+    (f.maximum == null || (f.exclusive_maximum ? v < f.maximum : v <= f.maximum));
+  if (f.type === 'array') {
+    const parts = t.split(/[\s,;]+/).filter((s) => s !== '');
+    if (parts.some((s) => !isFinite(Number(s)))) return 'must be a list of numbers separated by commas';
+    if (parts.some((s) => !inRange(Number(s)))) return `must be numbers in ${f.range}`;
+    return '';
+  }
+  if (f.type !== 'number' && f.type !== 'integer') return '';
+  if (t === '') return '';
+  const v = Number(t);
+  if (!isFinite(v)) return `must be a number${f.range ? ' in ' + f.range : ''}`;
+  if (f.type === 'integer' && !Number.isInteger(v)) return `must be an integer in ${f.range}`;
+  if (!inRange(v)) return `must be in ${f.range}`;
+  return '';
 }
 
 export function setPointer(obj, pointer, value) {

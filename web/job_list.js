@@ -1,24 +1,56 @@
 // job_list.js: the job list (one row per job, updated in place), its paging and filter, and the
 // cancel and retry actions.
 import { request, getJSON, ApiError, fmtDuration, fmtNum, parseTime, el } from './api.js';
-import { frameEntries, histories, jobs, progressOf, received, scheduleRender, stats, upsert } from './store.js';
+import { fmtParam, frameEntries, histories, jobs, paramDiff, progressOf, received, scheduleRender, stats, upsert, valueAt } from './store.js';
 import { $, askToken, toast } from './ui.js';
 
 const rows = new Map();   // id -> {li, refs}
-let filter = '';
+// the list's filter: a state, a search over names, tags and ids, and the sort (newest first,
+// by name, or by a parameter's pointer, e.g. /params/d50)
+const filter = { state: '', q: '', sort: '' };
 let nextCursor = null;
+export const selection = new Set();   // ids ticked for comparison (compare.js)
+let onSelect = () => {};
+export function setSelectionHook(fn) { onSelect = fn; }
 
-export function setFilter(state) { filter = state; }
-export function currentFilter() { return filter; }
+export function setFilter(f) { Object.assign(filter, f); }
+export function currentFilter() { return { ...filter }; }
+
+// Whether a job matches the search text: its id, name or one of its tags contains it (without
+// case), as GET /api/v1/jobs?q= does.
+export function matchesSearch(j, q) {
+  if (!q) return true;
+  const t = q.toLowerCase();
+  if (j.id.toLowerCase().includes(t)) return true;
+  if ((j.name || '').toLowerCase().includes(t)) return true;
+  return (j.tags || []).some((g) => g.toLowerCase().includes(t));
+}
+
+function compareBy(sort) {
+  const newest = (a, b) => (b.created_at || '').localeCompare(a.created_at || '') || b.id.localeCompare(a.id);
+  if (!sort) return newest;
+  if (sort === 'name') return (a, b) => (a.name || '\uffff').localeCompare(b.name || '\uffff') || newest(a, b);
+  // a parameter: jobs ascending in its value (numbers as numbers), those without it last
+  return (a, b) => {
+    const va = a.job ? valueAt(a.job, sort) : undefined, vb = b.job ? valueAt(b.job, sort) : undefined;
+    if (va === vb) return newest(a, b);
+    if (va === undefined) return 1;
+    if (vb === undefined) return -1;
+    if (typeof va === 'number' && typeof vb === 'number') return va - vb;
+    return String(va).localeCompare(String(vb));
+  };
+}
 
 // While the daemon cannot be reached (stats.offlineSince, feed.js) nothing is known of a running
-// job: its elapsed time stops where the daemon was last heard of, and it has no ETA.
+// job: its elapsed time stops where the daemon was last heard of, and it has no ETA. A job
+// resumed after a daemon restart counts the time of the attempts it continues
+// (elapsed_before_s) as well.
 export function elapsedOf(j) {
   const now = (stats.offlineSince || Date.now()) / 1000;
   const st = parseTime(j.started_at), fin = parseTime(j.finished_at);
   if (j.state === 'queued') return null;
   if (!st) return null;
-  return (fin || now) - st;
+  return (j.elapsed_before_s || 0) + (fin || now) - st;
 }
 
 export function etaOf(j) {
@@ -35,7 +67,12 @@ function actionButtons(j, refs) {
 
 function makeRow(id) {
   const refs = {};
+  refs.pick = el('input', { type: 'checkbox', class: 'pick', 'aria-label': `compare job ${id}`, title: 'select to compare',
+    onchange: (e) => { if (e.target.checked) selection.add(id); else selection.delete(id); onSelect(); } });
   refs.link = el('a', { class: 'job-id', href: `#/job/${id}`, title: id, text: id.slice(0, 8) });
+  refs.name = el('span', { class: 'job-name' });
+  refs.tags = el('span', { class: 'job-tags' });
+  refs.params = el('div', { class: 'job-params', title: 'parameters that differ from the scene\'s defaults' });
   refs.scene = el('span', { class: 'job-scene' });
   refs.state = el('span', { class: 'state' });
   refs.fill = el('div', { class: 'fill' });
@@ -48,7 +85,8 @@ function makeRow(id) {
   refs.retry = el('button', { type: 'button', class: 'retry small', text: 'Retry', onclick: () => retryJob(id) });
   refs.error = el('div', { class: 'job-error' });
   const li = el('li', { class: 'job', 'data-id': id },
-    el('div', { class: 'job-line' }, refs.link, refs.scene, refs.state),
+    el('div', { class: 'job-line' }, refs.pick, refs.link, refs.name, refs.scene, refs.state),
+    refs.tags, refs.params,
     refs.bar,
     el('div', { class: 'job-line meta' }, refs.elapsed, refs.eta, refs.k, el('span', { class: 'spacer' }), refs.cancel, refs.retry),
     refs.error);
@@ -63,14 +101,26 @@ function setText(node, cache, key, text) {
 export function renderList(selected) {
   stats.listRenders++;
   const list = $('#job-list');
-  const sorted = [...jobs.values()].filter((j) => !filter || j.state === filter)
-    .sort((a, b) => (b.created_at || '').localeCompare(a.created_at || '') || b.id.localeCompare(a.id));
+  const filtered = !!(filter.state || filter.q);
+  const sorted = [...jobs.values()].filter((j) => (!filter.state || j.state === filter.state) && matchesSearch(j, filter.q))
+    .sort(compareBy(filter.sort));
   let prev = null;
   for (const j of sorted) {
     let r = rows.get(j.id);
     if (!r) { r = makeRow(j.id); rows.set(j.id, r); }
     const { refs, last } = r;
     setText(refs.scene, last, 'scene', j.scene || '');
+    setText(refs.name, last, 'name', j.name || '');
+    const tags = (j.tags || []).join(' ');
+    if (last.tags !== tags) {
+      last.tags = tags;
+      refs.tags.replaceChildren(...(j.tags || []).map((t) => el('button', { type: 'button', class: 'tag', text: t, title: `show the jobs tagged ${t}`,
+        onclick: () => { const s = $('#job-search'); s.value = t; s.dispatchEvent(new Event('input')); } })));
+      refs.tags.hidden = !tags;
+    }
+    const diff = paramDiff(j);
+    setText(refs.params, last, 'params', diff ? diff.map(fmtParam).join(' · ') || 'defaults' : '');
+    if (refs.pick.checked !== selection.has(j.id)) refs.pick.checked = selection.has(j.id);
     if (last.state !== j.state) {
       refs.state.className = `state state-${j.state}`;
       r.li.dataset.state = j.state;
@@ -105,7 +155,23 @@ export function renderList(selected) {
   $('#jobs-empty').hidden = sorted.length > 0;
   $('#more').hidden = !nextCursor;
   // the count of the rows shown, and of all jobs when a filter hides some
-  $('#job-count').textContent = filter ? `${sorted.length} of ${jobs.size}` : `${jobs.size}`;
+  $('#job-count').textContent = filtered ? `${sorted.length} of ${jobs.size}` : `${jobs.size}`;
+  updateSortChoices();
+}
+
+// The sort's choices: newest, name, and every parameter some job of the list changes.
+let sortKeys = '';
+function updateSortChoices() {
+  const ptrs = new Set();
+  for (const j of jobs.values()) for (const d of paramDiff(j) || []) ptrs.add(d.pointer);
+  if (filter.sort && filter.sort !== 'name') ptrs.add(filter.sort);
+  const keys = [...ptrs].join(' ');
+  if (keys === sortKeys) return;
+  sortKeys = keys;
+  const sel = $('#job-sort');
+  sel.replaceChildren(el('option', { value: '', text: 'newest' }), el('option', { value: 'name', text: 'name' }),
+    ...[...ptrs].map((p) => el('option', { value: p, text: p.split('/').pop(), title: p })));
+  sel.value = filter.sort;
 }
 
 export async function loadJobs(more = false) {

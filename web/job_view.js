@@ -1,13 +1,14 @@
 // job_view.js: one job's page: its charts (K, contacts, a chosen series), the frame slider with
 // the grains and the fields, the downloads and the summary.
-import { getJSON, fmtDuration, fmtNum, el, API } from './api.js';
+import { getJSON, fmtDuration, fmtNum, fmtTime, el, API } from './api.js';
 import { LineChart } from './chart.js';
 import { ElementCharts, isElementScene } from './element_charts.js';
 import { GrainView } from './grains.js';
 import { HeatMap } from './heatmap.js';
 import { FrameLoader } from './frame_loader.js';
 import { cancelJob, elapsedOf, etaOf, retryJob } from './job_list.js';
-import { TERMINAL, fetchJob, frameEntries, histories, jobs, missing, progressOf } from './store.js';
+import { TERMINAL, fetchJob, fmtParam, frameEntries, histories, jobs, leaves, missing, paramDiff, progressOf } from './store.js';
+import { watchJob, watching } from './notify.js';
 import { $, downloadWithToken, toast } from './ui.js';
 
 export class JobView {
@@ -48,12 +49,50 @@ export class JobView {
       clearTimeout(t);
       t = setTimeout(() => this.loadFrame(Number(slider.value)), 120);
     });
+    $('#frame-play').addEventListener('click', () => (this.playing ? this.pause() : this.play()));
+    $('#view-notify').addEventListener('click', () => watchJob(this.id).then(() => this.render()));
     $('#frame-prev').addEventListener('click', () => this.step(-1));
     $('#frame-next').addEventListener('click', () => this.step(1));
     $('#frame-follow').addEventListener('change', (e) => { this.follow = e.target.checked; if (this.follow) this.loadFrame('latest'); });
     $('#view-cancel').addEventListener('click', () => cancelJob(this.id));
     $('#view-retry').addEventListener('click', () => retryJob(this.id));
     $('#grain-canvas').addEventListener('pointermove', (e) => this.hover(e));
+  }
+
+  // Plays the frames from the one shown (from the first when at the last), one every
+  // PLAY_MS at most (each once it has loaded), and stops at the last.
+  play() {
+    if (this.latestFrame < 1) return;
+    const s = $('#frame-slider');
+    if (Number(s.value) >= this.latestFrame) { s.value = '0'; this.loadFrame(0); }
+    this.playing = true;
+    this.follow = false;
+    $('#frame-follow').checked = false;
+    this.playButton();
+    const tick = async () => {
+      if (!this.playing) return;
+      const v = Number($('#frame-slider').value);
+      if (v >= this.latestFrame) { this.pause(); return; }
+      const t0 = performance.now();
+      this.step(1);
+      await this.frameDone;
+      if (this.playing) this.playTimer = setTimeout(tick, Math.max(0, PLAY_MS - (performance.now() - t0)));
+    };
+    this.playTimer = setTimeout(tick, PLAY_MS);
+  }
+
+  pause() {
+    this.playing = false;
+    clearTimeout(this.playTimer);
+    this.playButton();
+  }
+
+  playButton() {
+    const b = $('#frame-play');
+    b.textContent = this.playing ? 'Pause' : 'Play';
+    b.setAttribute('aria-pressed', String(!!this.playing));
+    b.setAttribute('aria-label', this.playing ? 'pause' : 'play the frames');
+    b.disabled = this.latestFrame < 1;
   }
 
   step(d) {
@@ -67,6 +106,7 @@ export class JobView {
 
   open(id) {
     if (this.id === id) { this.render(); return; }
+    this.pause();
     this.id = id;
     // a job opens at its top (its title, bar and charts), whatever the page showed before
     window.scrollTo(0, 0);
@@ -82,6 +122,9 @@ export class JobView {
     this.heatE.setGrid(null, 'loading…');
     $('#series-select').replaceChildren(el('option', { value: '', text: 'other series…' }));
     $('#view-summary').replaceChildren();
+    $('#view-params').replaceChildren();
+    this.paramsOf = null;
+    this.playButton();
     $('#grain-info').textContent = '';
     $('#grain-hover').textContent = '';
     if (!jobs.has(id)) fetchJob(id).then(() => this.afterOpen(id));
@@ -103,6 +146,9 @@ export class JobView {
     $('#view-pct').textContent = '';
     $('#view-cancel').hidden = true;
     $('#view-retry').hidden = true;
+    $('#view-clone').hidden = true;
+    $('#view-notify').hidden = true;
+    $('#view-name').hidden = true;
     for (const sel of ['#dl-h5', '#dl-xdmf']) {
       const a = $(sel);
       a.removeAttribute('href');
@@ -140,11 +186,31 @@ export class JobView {
       return;
     }
     if (TERMINAL.has(j.state)) this.loadSeries();
-    this.loadFrame('latest');
+    if (this.mayHaveFrames(j)) this.loadFrame('latest');
+    else this.noFrames(j);
     this.drawCharts();
   }
 
-  close() { this.id = null; }
+  // What the grain view says while the job has no frame to show.
+  noFrames(j) {
+    const msg = j && TERMINAL.has(j.state) ? `no frames (the job ${j.state} without one)` : 'no frames yet';
+    this.grains.message = msg;
+    this.grains.request();
+    this.heatW.setGrid(null, msg);
+    this.heatE.setGrid(null, msg);
+    this.updateFrameLabel(0);
+  }
+
+  close() { this.pause(); this.id = null; }
+
+  // Whether the job has a frame to ask for: one announced by a frame event, or it has ended
+  // with frames (or with none known to be missing). Asking before the first frame is a 404.
+  mayHaveFrames(j) {
+    if (frameEntries.get(this.id)?.size) return true;
+    if (!j || !TERMINAL.has(j.state)) return false;
+    const f = j.summary && j.summary.frames;
+    return f == null || (typeof f === 'number' ? f > 0 : true);
+  }
 
   onEvent(type, id, data) {
     if (id !== this.id) return;
@@ -157,7 +223,9 @@ export class JobView {
       this.open(id);
     } else if (type === 'state' && TERMINAL.has(data.state)) {
       this.loadSeries();
-      this.loadFrame('latest');
+      const j = jobs.get(id);
+      if (this.mayHaveFrames(j)) this.loadFrame('latest');
+      else this.noFrames(j);
     }
   }
 
@@ -165,7 +233,7 @@ export class JobView {
     if (!this.id) return;
     const j = jobs.get(this.id);
     this.scheduleCharts();
-    if (j && j.state === 'running' && this.follow) this.loadFrame('latest', true);
+    if (j && j.state === 'running' && this.follow && this.mayHaveFrames(j)) this.loadFrame('latest', true);
     if (j && TERMINAL.has(j.state) && !this.series && !this.seriesMissing) this.loadSeries();
   }
 
@@ -230,9 +298,13 @@ export class JobView {
     } else {
       const h = histories.get(id);
       const n = h ? h.n : 0;
-      this.chartK.setData(h ? h.u : [], h ? h.K : [], n, { xLabel: xl, message: 'K appears once the wall moves' });
-      this.chartC.setData(h ? h.u : [], h ? h.C : [], n, { xLabel: xl, message: 'contacts appear once the wall moves' });
-      this.chartX.setData([], [], 0, { xLabel: xl, yLabel: '', message: 'other series once the job has ended' });
+      // an ended job without rows: it says so, not that they are still to come
+      const j = jobs.get(id);
+      const ended = j && TERMINAL.has(j.state);
+      const none = ended ? (this.seriesMissing || s ? `no K: the job ${j.state} before the wall moved` : 'loading…') : null;
+      this.chartK.setData(h ? h.u : [], h ? h.K : [], n, { xLabel: xl, message: none || 'K appears once the wall moves' });
+      this.chartC.setData(h ? h.u : [], h ? h.C : [], n, { xLabel: xl, message: none ? none.replace('no K', 'no contacts') : 'contacts appear once the wall moves' });
+      this.chartX.setData([], [], 0, { xLabel: xl, yLabel: '', message: ended ? (none || 'loading…').replace('no K', 'no series') : 'other series once the job has ended' });
       this.element.update(this, null, jobs.get(id));
       $('#series-note').textContent = n ? `live: ${n} progress samples` : '';
     }
@@ -252,7 +324,10 @@ export class JobView {
     const m = frameEntries.get(this.id);
     const e = m && m.get(f);
     const uh = e && e.u_over_h != null ? ` · u/h = ${fmtNum(e.u_over_h)}` : '';
-    $('#frame-label').textContent = this.latestFrame < 0 ? 'no frames yet' : `frame ${f} of 0–${this.latestFrame}${uh}`;
+    const j = jobs.get(this.id);
+    const none = j && TERMINAL.has(j.state) ? 'no frames' : 'no frames yet';
+    $('#frame-label').textContent = this.latestFrame < 0 ? none : `frame ${f} of 0–${this.latestFrame}${uh}`;
+    if (!this.playing) this.playButton();
   }
 
   // frame: a number or 'latest'. Loads particles first (its X-Demd-Frame header tells which
@@ -264,17 +339,19 @@ export class JobView {
     if (this.loading && quiet) return;
     const seq = ++this.loadingSeq;
     this.loading = true;
+    let done;
+    this.frameDone = new Promise((r) => { done = r; });
     try {
       const p = await this.loader.load(id, 'particles', frame);
       if (seq !== this.loadingSeq || id !== this.id) return;
       const n = p.frame;
       if (frame === 'latest' && n === this.shownFrame) return;
       this.setLatestFrame(n);
-      const opt = (kind) => this.loader.load(id, kind, n).then((r) => r.data, () => null);
+      // the fields the frame's event names (when it came by one); else each is tried
       const known = frameEntries.get(id)?.get(n);
-      const hasVort = !known || !Array.isArray(known.fields) || known.fields.includes('vortices');
-      const [c, w, e, v] = await Promise.all([opt('contacts'), opt('rotation'), opt('void_ratio'),
-        hasVort ? opt('vortices') : Promise.resolve(null)]);
+      const has = (kind) => !known || !Array.isArray(known.fields) || known.fields.includes(kind);
+      const opt = (kind) => (has(kind) ? this.loader.load(id, kind, n).then((r) => r.data, () => null) : Promise.resolve(null));
+      const [c, w, e, v] = await Promise.all([opt('contacts'), opt('rotation'), opt('void_ratio'), opt('vortices')]);
       if (seq !== this.loadingSeq || id !== this.id) return;
       this.shownFrame = n;
       const s = $('#frame-slider');
@@ -289,16 +366,11 @@ export class JobView {
     } catch (err) {
       if (seq !== this.loadingSeq || id !== this.id) return;
       if (err.status === 404) {
-        if (this.shownFrame < 0) {
-          this.grains.message = 'no frames yet';
-          this.grains.request();
-          this.heatW.setGrid(null, 'no frames yet');
-          this.heatE.setGrid(null, 'no frames yet');
-          this.updateFrameLabel(0);
-        }
+        if (this.shownFrame < 0) this.noFrames(jobs.get(id));
       } else toast(`Frame: ${err.message}`);
     } finally {
       if (seq === this.loadingSeq) this.loading = false;
+      done();
     }
   }
 
@@ -315,12 +387,47 @@ export class JobView {
     });
   }
 
+  // The job's normalised parameters, those that differ from the scene's defaults first (marked,
+  // with the default beside them).
+  renderParams(j) {
+    const diff = paramDiff(j);
+    if (!j.job || !diff || this.paramsOf === j.job) return;
+    this.paramsOf = j.job;
+    const changed = new Map(diff.map((d) => [d.pointer, d]));
+    const fmt = (v) => (Array.isArray(v) ? v.join(', ') : typeof v === 'number' ? String(v) : v === '' ? '(empty)' : String(v));
+    const rest = leaves(j.job).filter(([p]) => !changed.has(p) && !['/scene', '/name', '/tags', '/version'].includes(p));
+    const rows = [
+      ...diff.map((d) => el('tr', { class: 'changed', 'data-pointer': d.pointer }, el('th', { text: d.pointer }), el('td', { text: fmt(d.value) }),
+        el('td', { class: 'default', text: `default ${d.default === undefined ? '–' : fmt(d.default)}` }))),
+      ...rest.map(([p, v]) => el('tr', { 'data-pointer': p }, el('th', { text: p }), el('td', { text: fmt(v) }), el('td'))),
+    ];
+    $('#view-params').replaceChildren(el('tbody', {}, ...rows));
+    $('#view-params-count').textContent = diff.length ? `${diff.length} changed: ${diff.slice(0, 4).map(fmtParam).join(' · ')}${diff.length > 4 ? ' …' : ''}` : 'the scene\'s defaults';
+  }
+
   render() {
     const id = this.id;
     if (!id) return;
     const j = jobs.get(id);
     if (!j) return;
-    $('#view-title').textContent = `Job ${id}`;
+    $('#view-title').textContent = j.name ? j.name : `Job ${id}`;
+    $('#view-title').title = `job ${id}`;
+    $('#view-name').hidden = false;
+    const nameLine = j.name ? `job ${id}` : '';
+    if ($('#view-name-text').textContent !== nameLine) $('#view-name-text').textContent = nameLine;
+    const tags = (j.tags || []).join(' ');
+    if ($('#view-tags').dataset.tags !== tags) {
+      $('#view-tags').dataset.tags = tags;
+      $('#view-tags').replaceChildren(...(j.tags || []).map((t) => el('a', { class: 'tag', href: `#/?q=${encodeURIComponent(t)}`, text: t })));
+    }
+    const clone = $('#view-clone');
+    clone.hidden = !j.job;
+    clone.href = `#/submit?from=${id}`;
+    const nb = $('#view-notify');
+    nb.hidden = TERMINAL.has(j.state) || typeof Notification === 'undefined';
+    nb.textContent = watching.has(id) ? 'Will notify' : 'Notify me';
+    nb.setAttribute('aria-pressed', String(watching.has(id)));
+    this.renderParams(j);
     $('#job-view').dataset.state = j.state;
     const st = $('#view-state');
     st.textContent = j.state;
@@ -348,7 +455,7 @@ export class JobView {
       ['u/h', fmtNum(j.u_over_h)], ['K', fmtNum(j.latest && j.latest.K)], ['contacts', j.latest && j.latest.contacts != null ? Number(j.latest.contacts).toLocaleString() : '–'],
       ['elapsed', fmtDuration(elapsedOf(j))], ['ETA', eta == null ? '–' : fmtDuration(eta)],
       ['particle-steps/s', pstepsOf(j)], ['attempts', String(j.attempts ?? '–')],
-      ['created', j.created_at || '–'], ['finished', j.finished_at || '–'],
+      ['created', fmtTime(j.created_at), j.created_at], ['finished', fmtTime(j.finished_at), j.finished_at],
       ['packing', packingOf(j)],
       // the paper's results, once the job has them (its summary)
       ['K_max', summaryNum(j, 'K_max')], ['u/h at K_max', summaryNum(j, 'u_over_h_at_K_max')],
@@ -360,7 +467,12 @@ export class JobView {
     if (dl.childElementCount !== meta.length) {
       dl.replaceChildren(...meta.map(([k]) => el('div', {}, el('dt', { text: k }), el('dd'))));
     }
-    meta.forEach(([, v], k) => { const dd = dl.children[k].lastChild; if (dd.textContent !== v) dd.textContent = v; });
+    meta.forEach(([, v, title], k) => {
+      const dd = dl.children[k].lastChild;
+      if (dd.textContent !== v) dd.textContent = v;
+      const t = title ? `${title} (UTC)` : '';
+      if (dd.title !== t) dd.title = t;
+    });
     const err = $('#view-error');
     err.hidden = !j.error;
     err.textContent = j.error ? `Error: ${j.error}` : '';
@@ -372,6 +484,8 @@ export class JobView {
     }
   }
 }
+
+const PLAY_MS = 500;   // the frames' pace while playing [ms per frame]
 
 // Where the job's settled packing came from (the summary's settled_packing, or while the job
 // runs the progress event that announced a reuse): 'reused from job ID', 'settled here'.

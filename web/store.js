@@ -28,7 +28,11 @@ export function upsert(rec) {
   const old = jobs.get(rec.id);
   // a copy older than what is known (a submit response that arrives after the job's `running`
   // event) never overwrites the newer state, nor its start time
-  if (isOlder(rec, old)) return old;
+  // (what the older copy knows that the record lacks, e.g. the job's parameters, is kept)
+  if (isOlder(rec, old)) {
+    for (const [k, v] of Object.entries(rec)) if (!(k in old)) old[k] = v;
+    return old;
+  }
   const merged = old ? { ...old, ...rec } : { ...rec };
   if (old && old.started_at && !rec.started_at && (rec.attempts ?? old.attempts) === old.attempts &&
       merged.state !== 'queued') merged.started_at = old.started_at;
@@ -93,3 +97,61 @@ export async function fetchJob(id) {
 }
 window.demdConsole.upsert = upsert;
 window.demdConsole.scheduleRender = scheduleRender;
+
+// ---- the scenes' defaults (GET /api/v1/scenes) and what a job changes of them ---------------
+let catalog = null;
+export function setCatalog(c) { catalog = c; diffCache.clear(); }
+export function sceneOf(name) { return catalog && (catalog.scenes || []).find((s) => s.name === name) || null; }
+
+// Members of a job that are not parameters of the run (who it is, not what it runs with).
+const NOT_PARAMS = new Set(['/name', '/tags', '/version', '/scene']);
+// The parameters the list names first, in this order, when a job changes them.
+const FIRST = ['/params/d50', '/params/count', '/params/seed', '/params/wall_velocity', '/params/preset',
+  '/numerics/preset', '/priority'];
+
+// [pointer, value] of every leaf of a job (arrays as one value).
+export function leaves(obj, prefix = '', out = []) {
+  for (const [k, v] of Object.entries(obj || {})) {
+    const p = `${prefix}/${k}`;
+    if (v && typeof v === 'object' && !Array.isArray(v)) leaves(v, p, out);
+    else out.push([p, v]);
+  }
+  return out;
+}
+
+export function valueAt(obj, pointer) {
+  let v = obj;
+  for (const part of pointer.split('/').slice(1)) v = v == null ? undefined : v[part];
+  return v;
+}
+
+const same = (a, b) => (Array.isArray(a) || Array.isArray(b) ? JSON.stringify(a) === JSON.stringify(b) : a === b);
+
+// The parameters of a job's normalised job that differ from its scene's defaults, as
+// [{pointer, value, default}], the list's first ones first; null before the catalog is known.
+const diffCache = new Map();   // id -> {job, diff}
+export function paramDiff(j) {
+  const job = j && j.job;
+  const scene = job && sceneOf(job.scene);
+  if (!scene) return null;
+  const hit = diffCache.get(j.id);
+  if (hit && hit.job === job) return hit.diff;
+  const out = [];
+  for (const [p, v] of leaves(job)) {
+    if (NOT_PARAMS.has(p)) continue;
+    const d = p === '/priority' ? 0 : valueAt(scene.defaults, p);
+    if (!same(v, d)) out.push({ pointer: p, value: v, default: d });
+  }
+  // the first ones, then the scene's parameters, the numerics, the output
+  const groups = ['/params/', '/numerics/', '/output/'];
+  const rank = (p) => { const k = FIRST.indexOf(p); if (k >= 0) return k; const g = groups.findIndex((x) => p.startsWith(x)); return FIRST.length + (g < 0 ? groups.length : g); };
+  out.sort((a, b) => rank(a.pointer) - rank(b.pointer));
+  diffCache.set(j.id, { job, diff: out });
+  return out;
+}
+
+// "d50 0.002" for a diff entry: the field's last name and its value.
+export function fmtParam({ pointer, value }) {
+  const v = Array.isArray(value) ? `[${value.join(', ')}]` : String(value);
+  return `${pointer.split('/').pop()} ${v}`;
+}

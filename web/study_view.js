@@ -7,14 +7,15 @@ import { LineChart } from './chart.js';
 import { $, downloadWithToken, toast } from './ui.js';
 
 const POLL_MS = 2000;
-const GROUP_COLOURS = ['#c0392b', '#1f5fbf', '#2c7a3f', '#8e44ad', '#d35400', '#16a085', '#7f8c8d', '#b7950b'];
+export const GROUP_COLOURS = ['#c0392b', '#1f5fbf', '#2c7a3f', '#8e44ad', '#d35400', '#16a085', '#7f8c8d', '#b7950b'];
 const ENDED = new Set(['succeeded', 'failed', 'cancelled']);
 
-// The rows of a series.json as {xs, ys} of u/h and K, or null when it has no such columns.
-function curveOf(series) {
+// The rows of a series.json as {xs, ys} of u/h and a column (K unless told), or null when it
+// has no such columns.
+export function curveOf(series, column = 'K') {
   const cols = series && series.columns;
   if (!Array.isArray(cols)) return null;
-  const iu = cols.indexOf('u_over_h'), ik = cols.indexOf('K');
+  const iu = cols.indexOf('u_over_h'), ik = cols.indexOf(column);
   if (iu < 0 || ik < 0) return null;
   const xs = [], ys = [];
   for (const r of series.rows || []) { xs.push(r[iu]); ys.push(r[ik]); }

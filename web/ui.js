@@ -23,15 +23,20 @@ export async function downloadWithToken(ev, href, name) {
   try {
     const res = await fetch(href, { headers: authHeaders() });
     if (!res.ok) throw new ApiError(res.status, null, `download failed: HTTP ${res.status}`);
-    const url = URL.createObjectURL(await res.blob());
-    const tmp = document.createElement('a');
-    tmp.href = url;
-    tmp.download = name;
-    document.body.appendChild(tmp);
-    tmp.click();
-    tmp.remove();
-    setTimeout(() => URL.revokeObjectURL(url), 10000);
+    saveBlob(await res.blob(), name);
   } catch (e) {
     toast(`Download: ${e.message}`);
   }
+}
+
+// Saves a Blob made in the page as a download named `name`.
+export function saveBlob(blob, name) {
+  const url = URL.createObjectURL(blob);
+  const tmp = document.createElement('a');
+  tmp.href = url;
+  tmp.download = name;
+  document.body.appendChild(tmp);
+  tmp.click();
+  tmp.remove();
+  setTimeout(() => URL.revokeObjectURL(url), 10000);
 }

@@ -598,6 +598,8 @@ TEST(HttpApi, ShutdownIsNotBlockedByStreamsAndRequeuesRunningJobs) {
   ASSERT_EQ(again.resumes().size(), 1u);
   EXPECT_TRUE(again.resumes()[0]);
   EXPECT_EQ(j["attempts"], 2);
+  // the first attempt ran at least the 200 ms before the stop: elapsed counts it
+  EXPECT_GE(j["elapsed_before_s"].get<double>(), 0.2);
 }
 
 TEST(HttpApi, RecoveryRequeuesJobsFoundRunning) {
@@ -612,7 +614,11 @@ TEST(HttpApi, RecoveryRequeuesJobsFoundRunning) {
     r.state = server::JobState::kRunning;
     r.job = tiny_job();
     r.created_at = server::now_unix();
+    // it had run 40 s (last heard of then) when the daemon stopped uncleanly
+    r.started_at = r.created_at - 100;
+    r.heard_at = r.started_at + 40;
     store.insert(r);
+    r.started_at = r.heard_at = 0;
     r.id = queued_id;
     r.seq = store.next_seq();
     r.state = server::JobState::kQueued;
@@ -625,6 +631,9 @@ TEST(HttpApi, RecoveryRequeuesJobsFoundRunning) {
   json b = t.wait_state(queued_id, "succeeded");
   EXPECT_EQ(a["attempts"], 2);
   EXPECT_EQ(b["attempts"], 1);
+  // elapsed counts over the attempts: the 40 s before the restart are kept
+  EXPECT_NEAR(a["elapsed_before_s"].get<double>(), 40.0, 1e-6);
+  EXPECT_EQ(b["elapsed_before_s"], 0.0);
   auto started = fake.started();
   ASSERT_EQ(started.size(), 2u);
   EXPECT_EQ(started[0], running_id);

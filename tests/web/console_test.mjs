@@ -45,6 +45,8 @@ async function check(name, fn) {
     failed++;
     failures.push(name);
     console.log(`not ok - ${name}: ${e && e.message ? e.message.split('\n')[0] : e}`);
+    // what the page showed then, for the one who reads the failure
+    try { await page.screenshot({ path: path.join(OUT, `failed-${failed}.png`) }); } catch { /* no page */ }
   }
 }
 function assert(cond, msg) { if (!cond) throw new Error(msg); }
@@ -539,7 +541,7 @@ await check('a failed job shows its error in the list; an unreachable daemon sto
   await p2.waitForSelector(row);
   await p2.route('**/api/v1/jobs**', (route) => route.abort());
   await p2.waitForSelector('#conn[data-state="offline"]', { timeout: 10_000 });
-  await p2.waitForTimeout(300);
+  await p2.waitForTimeout(1300);   // (a redraw since: the clock then stands)
   const a = await p2.textContent(`${row} .elapsed`);
   await p2.waitForTimeout(2200);
   const b = await p2.textContent(`${row} .elapsed`);
@@ -602,6 +604,306 @@ await check('a triaxial job shows q/p and the volumetric strain against the axia
   await page.waitForSelector('#element-mohr[hidden]', { state: 'attached', timeout: 10_000 });
   const back = await page.$$eval('.charts figcaption', (fs) => fs.map((f) => f.textContent));
   assert(back.some((c) => c.startsWith('Earth-pressure coefficient K')), `captions: ${back.join(' | ')}`);
+});
+
+const TINY_BOX = (extra = {}) => ({ scene: 'box_settle', params: { count: 60, box: [0.02, 0.04, 0.02], duration: 0.01, ...extra },
+  output: { frames_at: [], frame_every: 0 }, numerics: { threads: 1 } });
+async function waitState(id, state, ms = 60_000) {
+  for (const t0 = Date.now(); ;) {
+    const j = (await api('GET', `/jobs/${id}`)).data;
+    if (j.state === state) return j;
+    assert(Date.now() - t0 < ms, `job ${id} is ${j.state}, not ${state}`);
+    await page.waitForTimeout(100);
+  }
+}
+
+await check('a job\'s name and tags: set in the form, shown in the list and the header, searched from a box kept in the URL', async () => {
+  await fillForm({ ...QUICK, '/name': 'Loose sand A', '/tags': 'sweep, d50:5mm' });
+  await page.click('#submit-job');
+  await page.waitForURL(/#\/job\/[0-9a-f]+/);
+  const id = page.url().split('/').pop();
+  const j = (await api('GET', `/jobs/${id}`)).data;
+  assert(j.name === 'Loose sand A' && JSON.stringify(j.tags) === '["sweep","d50:5mm"]', `the job has ${j.name} ${JSON.stringify(j.tags)}`);
+  await page.waitForFunction(() => document.querySelector('#view-title').textContent === 'Loose sand A');
+  const tags = await page.$$eval('#view-tags .tag', (ts) => ts.map((t) => t.textContent));
+  assert(tags.join(' ') === 'sweep d50:5mm', `the header's tags: ${tags}`);
+  const row = `li.job[data-id="${id}"]`;
+  assert((await page.textContent(`${row} .job-name`)) === 'Loose sand A', 'the row lacks the name');
+  assert((await page.$$eval(`${row} .job-tags .tag`, (ts) => ts.length)) === 2, 'the row lacks the tags');
+  await page.goto(`${base}/#/`);
+  await page.waitForSelector(row);
+  await page.fill('#job-search', 'LOOSE');
+  await page.waitForFunction(() => / of /.test(document.querySelector('#job-count').textContent));
+  let ids = await page.$$eval('#job-list li.job', (ls) => ls.map((l) => l.dataset.id));
+  assert(ids.length === 1 && ids[0] === id, `search shows ${ids.join(',')}`);
+  assert(page.url().includes('q=LOOSE'), `the search is not in the URL: ${page.url()}`);
+  await page.reload();
+  await page.waitForSelector(row);
+  assert(await page.inputValue('#job-search') === 'LOOSE', 'the search is lost on reload');
+  ids = await page.$$eval('#job-list li.job', (ls) => ls.map((l) => l.dataset.id));
+  assert(ids.length === 1, `after the reload ${ids.length} rows`);
+  // a tag of a row searches for it; the id searches too
+  await page.fill('#job-search', '');
+  await page.click(`${row} .job-tags .tag:text("d50:5mm")`);
+  assert(await page.inputValue('#job-search') === 'd50:5mm', 'clicking a tag does not search for it');
+  await page.fill('#job-search', quickId.slice(2, 10));
+  await page.waitForFunction((q) => document.querySelectorAll('#job-list li.job').length === 1 && document.querySelector(`#job-list li.job[data-id="${q}"]`), quickId);
+  await page.fill('#job-search', '');
+  await page.waitForFunction(() => !/ of /.test(document.querySelector('#job-count').textContent));
+  await waitState(id, 'succeeded');
+});
+
+let cloneSrc = null;
+await check('the list shows what differs from the defaults, sorted by a parameter; the job lists its parameters, those first; clone into the form resubmits them', async () => {
+  const a = await api('POST', '/jobs', TINY_BOX({ count: 80, seed: 3 }));
+  const b = await api('POST', '/jobs', TINY_BOX({ count: 60, seed: 2 }));
+  assert(a.status === 201 && b.status === 201, `submits ${a.status} ${b.status}`);
+  cloneSrc = a.data.id;
+  await page.goto(`${base}/#/`);
+  const ra = `li.job[data-id="${a.data.id}"]`, rb = `li.job[data-id="${b.data.id}"]`;
+  await page.waitForFunction((s) => /count 80/.test(document.querySelector(s)?.textContent || ''), `${ra} .job-params`, { timeout: 15_000 })
+    .catch(async () => { throw new Error(`the row's parameters: ${await page.evaluate((s) => document.querySelector(s)?.textContent, `${ra} .job-params`)}`); });
+  const pa = await page.textContent(`${ra} .job-params`);
+  assert(/^count 80 · seed 3 · /.test(pa) && pa.includes('duration 0.01') && !pa.includes('r_min'), `the row's parameters: ${pa}`);
+  await page.selectOption('#job-sort', '/params/count');
+  await page.waitForFunction(() => location.hash.includes('sort=%2Fparams%2Fcount'));
+  await page.waitForTimeout(500);   // (the next redraw)
+  const order = await page.$$eval('#job-list li.job', (ls) => ls.map((l) => l.dataset.id));
+  assert(order.indexOf(b.data.id) < order.indexOf(a.data.id), 'count 60 is not before count 80');
+  const counts = await page.evaluate(() => [...document.querySelectorAll('#job-list li.job')].map((l) => window.demdConsole.jobs.get(l.dataset.id).job?.params?.count ?? null).filter((c) => c != null));
+  assert(counts.every((c, k) => k === 0 || c >= counts[k - 1]), `sorted by count: ${counts.join(' ')}`);
+  await page.selectOption('#job-sort', '');
+  // the job's parameters, those that differ first
+  await page.goto(`${base}/#/job/${a.data.id}`);
+  await page.waitForSelector('#view-params tr.changed', { state: 'attached' });
+  assert(/^7 changed: count 80 · seed 3 · /.test(await page.textContent('#view-params-count')), `the parameters' summary: ${await page.textContent('#view-params-count')}`);
+  const rows = await page.$$eval('#view-params tr', (trs) => trs.map((tr) => [tr.dataset.pointer, tr.classList.contains('changed')]));
+  const firstPlain = rows.findIndex(([, c]) => !c);
+  assert(rows[0][0] === '/params/count' && rows[1][0] === '/params/seed', `first rows: ${rows.slice(0, 3).join(' ')}`);
+  assert(firstPlain > 0 && rows.slice(firstPlain).every(([, c]) => !c), 'the changed parameters are not all first');
+  assert(rows.some(([p]) => p === '/params/r_min') && rows.length > 15, `${rows.length} parameters`);
+  // clone: the form holds the job's values; one edited, the new job has them all
+  await page.click('#view-clone');
+  await page.waitForURL(new RegExp(`#/submit\\?from=${a.data.id}`));
+  await page.waitForFunction(() => document.querySelector('#form-root input[data-pointer="/params/seed"]')?.value === '3');
+  assert(await page.inputValue(inp('/params/count')) === '80', 'count not cloned');
+  assert(await page.inputValue('#scene-select') === 'box_settle', 'scene not cloned');
+  await page.fill(inp('/params/seed'), '5');
+  await page.click('#submit-job');
+  await page.waitForURL(/#\/job\/[0-9a-f]+/);
+  const cid = page.url().split('/').pop();
+  assert(cid !== a.data.id, 'no new job');
+  const c = (await api('GET', `/jobs/${cid}`)).data.job;
+  assert(c.params.count === 80 && c.params.seed === 5 && c.params.duration === 0.01 && JSON.stringify(c.params.box) === '[0.02,0.04,0.02]' && c.output.frame_every === 0,
+    `the resubmitted job: ${JSON.stringify(c.params)}`);
+  // opened again, the form is fresh: the defaults, no errors
+  await page.goto(`${base}/#/`);
+  await page.goto(`${base}/#/submit`);
+  await page.waitForFunction(() => document.querySelector('#scene-select')?.value === 'earth_pressure');
+});
+
+await check('play animates the frames and pause stops them', async () => {
+  await page.goto(`${base}/#/job/${quickId}`);
+  await page.waitForFunction(() => /grains/.test(document.querySelector('#grain-info').textContent));
+  const max = Number(await page.getAttribute('#frame-slider', 'max'));
+  assert(max >= 2, `only frames 0..${max}`);
+  assert(!(await page.isDisabled('#frame-play')), 'play is disabled');
+  await page.click('#frame-play');   // at the last frame: from the first
+  assert(await page.getAttribute('#frame-play', 'aria-pressed') === 'true', 'not playing');
+  const seen = new Set();
+  for (const t0 = Date.now(); seen.size < 3 && Date.now() - t0 < 8000;) {
+    seen.add(await page.inputValue('#frame-slider'));
+    await page.waitForTimeout(50);
+  }
+  const idx = [...seen].map(Number);
+  assert(idx.length >= 3 && idx.every((v, k) => k === 0 || v > idx[k - 1]), `frames shown while playing: ${idx.join(' ')}`);
+  // it stops at the last frame
+  await page.waitForFunction(() => document.querySelector('#frame-play').getAttribute('aria-pressed') === 'false', null, { timeout: 20_000 });
+  assert(Number(await page.inputValue('#frame-slider')) === max, 'it did not play to the last frame');
+  await page.waitForFunction((m) => document.querySelector('#frame-label').textContent.startsWith(`frame ${m} `), max);
+  // played again it starts from the first; paused, it stays there
+  await page.click('#frame-play');
+  await page.click('#frame-play');
+  const v = await page.inputValue('#frame-slider');
+  await page.waitForTimeout(1200);
+  assert(v === '0' && await page.inputValue('#frame-slider') === v && await page.getAttribute('#frame-play', 'aria-pressed') === 'false', `pause does not stop (${v})`);
+});
+
+await check('a job that fails after some frames shows its curves and frames up to the failure, not "pending"', async () => {
+  const fport = await freePort();
+  const fbase = `http://127.0.0.1:${fport}`;
+  const flog = fs.openSync(path.join(OUT, 'demd-timeout.log'), 'w');
+  const fd = spawn(DEMD, ['--listen', `127.0.0.1:${fport}`, '--data', path.join(tmp, 'data-timeout'), '--web', WEB,
+    '--workers', '1', '--threads-per-job', '1', '--job-timeout-s', '3'], { stdio: ['ignore', flog, flog] });
+  const p2 = await context.newPage();
+  p2.on('pageerror', (e) => pageErrors.push(e.message));
+  try {
+    for (let i = 0; ; i++) {
+      try { if ((await fetch(fbase + '/api/v1/health')).ok) break; } catch { /* not yet */ }
+      assert(i < 100, 'the daemon with a job timeout did not start');
+      await new Promise((r) => setTimeout(r, 100));
+    }
+    // a push far longer than the daemon's 3 s limit, a frame every 0.002 u/h
+    const job = { scene: 'earth_pressure', params: { count: 400, d50: 0.005, length: 0.1, height: 0.06, wall_velocity: 0.01, u_over_h_end: 0.5, settle_max_time: 0.3 },
+      output: { frames_at: [], frame_every: 0.002 }, numerics: { threads: 1 } };
+    const r = await fetch(fbase + '/api/v1/jobs', { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(job) });
+    const id = (await r.json()).id;
+    await p2.goto(`${fbase}/#/job/${id}`);
+    await p2.waitForSelector('#view-state.state-failed', { timeout: 30_000 });
+    // and opened afresh, after the failure
+    await p2.goto(`${fbase}/#/`);
+    await p2.goto(`${fbase}/#/job/${id}`);
+    await p2.waitForSelector('#view-state.state-failed');
+    await p2.waitForFunction(() => /samples/.test(document.querySelector('#series-note').textContent), null, { timeout: 10_000 });
+    await p2.waitForFunction(() => /grains/.test(document.querySelector('#grain-info').textContent), null, { timeout: 10_000 });
+    await p2.waitForTimeout(300);
+    const kLine = await p2.evaluate(() => { const c = document.querySelector('#chart-k'); const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+      let n = 0; for (let k = 0; k < d.length; k += 4) if (Math.abs(d[k] - 0xc0) + Math.abs(d[k + 1] - 0x39) + Math.abs(d[k + 2] - 0x2b) < 40) n++; return n; });
+    assert(kLine > 50, `the failed job's K curve has ${kLine} px`);
+    const label = await p2.textContent('#frame-label');
+    assert(/^frame \d+ of 0–\d+/.test(label), `the frame label reads "${label}"`);
+    assert((await p2.textContent('#view-error')).includes('--job-timeout-s'), 'the error is not shown');
+  } finally {
+    await p2.close();
+    fd.kill('SIGTERM');
+  }
+});
+
+await check('elapsed counts every attempt a job continues after a daemon restart', async () => {
+  await page.goto(`${base}/#/`);
+  const t = await page.evaluate(() => {
+    window.demdConsole.upsert({ id: 'resumed000000000', scene: 'earth_pressure', state: 'running', attempts: 2, elapsed_before_s: 100,
+      started_at: new Date(Date.now() - 20_000).toISOString(), created_at: new Date().toISOString() });
+    window.demdConsole.scheduleRender();
+    return true;
+  });
+  assert(t, 'upsert');
+  await page.waitForSelector('li.job[data-id="resumed000000000"]');
+  await page.waitForTimeout(300);
+  const el = await page.textContent('li.job[data-id="resumed000000000"] .elapsed');
+  await page.evaluate(() => { window.demdConsole.jobs.delete('resumed000000000'); window.demdConsole.scheduleRender(); });
+  assert(/^2:0\d$/.test(el), `elapsed reads ${el}, not 100 s + 20 s`);
+});
+
+await check('the system view shows the queue and the workers; a watched job that ends sends a notification', async () => {
+  await page.goto(`${base}/#/system`);
+  await page.waitForSelector('#system-meta [data-key="workers"]');
+  const w = await page.textContent('#system-meta [data-key="workers"] dd');
+  assert(/^\d+ of 2 busy$/.test(w), `workers: ${w}`);
+  assert(await page.locator('#system-workers tbody tr').count() >= 2, 'one row per worker');
+  assert(/\d+ succeeded/.test(await page.textContent('#system-meta [data-key="jobs"] dd')), 'the jobs by state');
+  // a stubbed Notification: granted on the click, recording what is sent
+  const p2 = await context.newPage();
+  p2.on('pageerror', (e) => pageErrors.push(e.message));
+  await p2.addInitScript(() => {
+    window.sentNotifications = [];
+    window.Notification = class { constructor(title, opts) { window.sentNotifications.push({ title, body: opts && opts.body }); }
+      static requestPermission() { window.Notification.permission = 'granted'; window.Notification.asked = (window.Notification.asked || 0) + 1; return Promise.resolve('granted'); } };
+    window.Notification.permission = 'default';
+  });
+  const r = await api('POST', '/jobs', { scene: 'earth_pressure', name: 'watched run', output: { frames_at: [], frame_every: 0 }, numerics: { threads: 1 },
+    params: { count: 400, seed: 11, d50: 0.005, length: 0.1, height: 0.06, wall_velocity: 0.05, u_over_h_end: 0.4, settle_max_time: 0.3 } });
+  await p2.goto(`${base}/#/job/${r.data.id}`);
+  await p2.waitForSelector('#view-notify:not([hidden])');
+  assert(await p2.evaluate(() => !window.Notification.asked), 'the permission was asked before a click');
+  await p2.click('#view-notify');
+  await p2.waitForFunction(() => document.querySelector('#view-notify').getAttribute('aria-pressed') === 'true');
+  await p2.waitForFunction(() => window.sentNotifications.length === 1, null, { timeout: 30_000 });
+  const sent = await p2.evaluate(() => window.sentNotifications[0]);
+  assert(sent.title === 'demd: watched run succeeded', `notification: ${JSON.stringify(sent)}`);
+  await p2.waitForTimeout(500);
+  assert(await p2.evaluate(() => window.sentNotifications.length) === 1, 'notified more than once');
+  await p2.close();
+});
+
+await check('timestamps read local with UTC in a title; % labels contrast; 24 px checkboxes at 390 px; Submit on screen; no 404 before a first frame', async () => {
+  await page.goto(`${base}/#/job/${quickId}`);
+  await page.waitForSelector('#view-state.state-succeeded');
+  const [text, title] = await page.$eval('#view-meta', (dl) => { const dd = [...dl.children].find((d) => d.firstChild.textContent === 'created').lastChild; return [dd.textContent, dd.title]; });
+  assert(!/T\d\d:/.test(text) && /\d{4}/.test(text) && /UTC/.test(title) && /Z/.test(title), `created: "${text}" (${title})`);
+  // the % label: dark text on its own near-white pill
+  const contrast = await page.evaluate(() => {
+    const pct = document.querySelector('#view-pct');
+    const cs = getComputedStyle(pct);
+    const rgb = (s) => s.match(/[\d.]+/g).map(Number);
+    const lum = ([r, g, b]) => { const f = (c) => { c /= 255; return c <= 0.03928 ? c / 12.92 : ((c + 0.055) / 1.055) ** 2.4; }; return 0.2126 * f(r) + 0.7152 * f(g) + 0.0722 * f(b); };
+    const bg = rgb(cs.backgroundColor), fg = rgb(cs.color);
+    // the pill over the darkest fill (the bar's blue): its colour composited with alpha
+    const a = bg.length > 3 ? bg[3] : 1, fill = [0x1f, 0x5f, 0xbf];
+    const eff = [0, 1, 2].map((k) => a * bg[k] + (1 - a) * fill[k]);
+    const L1 = lum(eff), L2 = lum(fg);
+    return (Math.max(L1, L2) + 0.05) / (Math.min(L1, L2) + 0.05);
+  });
+  assert(contrast >= 4.5, `the % label's contrast is ${contrast.toFixed(2)}`);
+  // the Submit button in view on a 1000 px window, with the form's groups open
+  await page.goto(`${base}/#/submit`);
+  await page.waitForSelector('#submit-job');
+  await page.$$eval('#form-root details.group', (ds) => ds.forEach((d) => { d.open = true; }));
+  const sb = await page.evaluate(() => { const r = document.querySelector('#submit-job').getBoundingClientRect(); return { top: r.top, bottom: r.bottom, h: window.innerHeight }; });
+  assert(sb.top >= 0 && sb.bottom <= sb.h, `Submit at ${sb.top}-${sb.bottom} of ${sb.h} px`);
+  // errors on blur; the form opened again is fresh
+  await page.fill(inp('/params/d50'), 'abc');
+  await page.focus(inp('/params/count'));
+  await page.waitForSelector('.field[data-pointer="/params/d50"] .field-error:not([hidden])');
+  await page.fill(inp('/params/count'), '5');
+  await page.focus(inp('/params/d50'));
+  assert(/must be in \[10/.test(await page.textContent('.field[data-pointer="/params/count"] .field-error')), 'count out of range not marked on blur');
+  // submitted: the server's problems and the local one together
+  await page.fill(inp('/params/seed'), '-4');
+  await page.click('#submit-job');
+  await page.waitForSelector('.field[data-pointer="/params/seed"] .field-error:not([hidden])');
+  const errs = await page.$$eval('.field-error:not([hidden])', (es) => es.map((e) => e.closest('.field').dataset.pointer));
+  assert(['/params/d50', '/params/count', '/params/seed'].every((p) => errs.includes(p)), `errors shown: ${errs.join(' ')}`);
+  await page.goto(`${base}/#/`);
+  await page.goto(`${base}/#/submit`);
+  await page.waitForFunction(() => document.querySelector('#form-root input[data-pointer="/params/d50"]')?.value === '0.005' &&
+    !document.querySelector('#form-root .field-error:not([hidden])'), null, { timeout: 5000 }).catch(() => { throw new Error('the form kept its old values or errors'); });
+  // 390 px: checkboxes are at least 24 px
+  await page.setViewportSize({ width: 390, height: 800 });
+  try {
+    await page.goto(`${base}/#/`);
+    await page.waitForSelector('#job-list li.job input.pick');
+    const box = await page.locator('#job-list li.job input.pick').first().boundingBox();
+    assert(box.width >= 24 && box.height >= 24, `a checkbox of ${box.width}x${box.height} px`);
+  } finally { await page.setViewportSize({ width: 1400, height: 1000 }); }
+  // a job opened before its first frame asks for none
+  const bad = [];
+  const onResp = (res) => { if (res.status() === 404 && res.url().includes('/fields/particles')) bad.push(res.url()); };
+  page.on('response', onResp);
+  const r = await api('POST', '/jobs', TINY_BOX({ count: 70 }));
+  await page.goto(`${base}/#/job/${r.data.id}`);
+  await page.waitForSelector('#view-state.state-succeeded', { timeout: 30_000 });
+  await page.waitForTimeout(500);
+  page.off('response', onResp);
+  assert(bad.length === 0, `404s: ${bad.join(' ')}`);
+});
+
+await check('runs compared: jobs ticked in the list, their K and contacts overlaid, hover values, a chart as CSV', async () => {
+  await page.goto(`${base}/#/`);
+  // (a job of other parameters: its curves differ from the first's)
+  const other = (await api('GET', '/jobs?state=succeeded&limit=100')).data.jobs.find((j) => j.scene === 'earth_pressure' && j.job.params.count === 150);
+  assert(other, 'a second earth-pressure job');
+  for (const id of [quickId, other.id]) await page.check(`li.job[data-id="${id}"] input.pick`);
+  await page.waitForSelector('#compare-bar:not([hidden])');
+  assert((await page.textContent('#compare-count')) === '2 selected', 'the count');
+  await page.click('#compare-open');
+  await page.waitForURL(/#\/compare/);
+  await page.waitForFunction(() => document.querySelectorAll('#compare-legend .legend-item').length === 2, null, { timeout: 10_000 });
+  await page.waitForTimeout(300);
+  const red = await colourPixels('#compare-k', [192, 57, 43]), blue = await colourPixels('#compare-k', [31, 95, 191]);
+  assert(red > 100 && blue > 100, `both K curves drawn (${red}, ${blue} px)`);
+  assert(await colourPixels('#compare-c', [192, 57, 43]) > 100, 'contacts drawn');
+  const bx = await page.locator('#compare-k').boundingBox();
+  await page.mouse.move(bx.x + bx.width * 0.6, bx.y + bx.height / 2);
+  await page.waitForFunction(() => /u\/h [\d.]+ · .+ · .+/.test(document.querySelector('#compare-k-hover').textContent));
+  const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#compare-csv-k')]);
+  const csv = fs.readFileSync(await dl.path(), 'utf8').trim().split('\n');
+  assert(csv[0] === 'series,u_over_h,K' && csv.length > 20, `CSV: ${csv[0]} (${csv.length} lines)`);
+  const names = new Set(csv.slice(1).map((l) => l.split(',')[0]));
+  assert(names.size === 2, `CSV series: ${[...names].join(' ')}`);
+  await shot('compare.png');
+  await page.click('#compare-clear');
+  await page.waitForSelector('#compare-bar', { state: 'hidden' });
 });
 
 await check('no uncaught errors in the page', async () => {
