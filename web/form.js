@@ -19,7 +19,7 @@ const nameOf = (pointer) => pointer.split('/').pop();
 
 function fmtDefault(f) {
   const d = f.default;
-  if (Array.isArray(d)) return d.join(', ');
+  if (Array.isArray(d)) return d.length ? d.join(', ') : '(none)';
   if (typeof d === 'number') return Math.abs(d) >= 1e6 ? d.toExponential() : String(d);
   if (d === '') return '(empty)';
   return String(d);

@@ -70,7 +70,7 @@ function makeRow(id) {
   refs.pick = el('input', { type: 'checkbox', class: 'pick', 'aria-label': `compare job ${id}`, title: 'select to compare',
     onchange: (e) => { if (e.target.checked) selection.add(id); else selection.delete(id); onSelect(); } });
   refs.link = el('a', { class: 'job-id', href: `#/job/${id}`, title: id, text: id.slice(0, 8) });
-  refs.name = el('span', { class: 'job-name' });
+  refs.name = el('div', { class: 'job-name' });
   refs.tags = el('span', { class: 'job-tags' });
   refs.params = el('div', { class: 'job-params', title: 'parameters that differ from the scene\'s defaults' });
   refs.scene = el('span', { class: 'job-scene' });
@@ -85,8 +85,8 @@ function makeRow(id) {
   refs.retry = el('button', { type: 'button', class: 'retry small', text: 'Retry', onclick: () => retryJob(id) });
   refs.error = el('div', { class: 'job-error' });
   const li = el('li', { class: 'job', 'data-id': id },
-    el('div', { class: 'job-line' }, refs.pick, refs.link, refs.name, refs.scene, refs.state),
-    refs.tags, refs.params,
+    el('div', { class: 'job-line' }, refs.pick, refs.link, refs.scene, refs.state),
+    refs.name, refs.tags, refs.params,
     refs.bar,
     el('div', { class: 'job-line meta' }, refs.elapsed, refs.eta, refs.k, el('span', { class: 'spacer' }), refs.cancel, refs.retry),
     refs.error);
@@ -111,6 +111,7 @@ export function renderList(selected) {
     const { refs, last } = r;
     setText(refs.scene, last, 'scene', j.scene || '');
     setText(refs.name, last, 'name', j.name || '');
+    refs.name.hidden = !j.name;
     const tags = (j.tags || []).join(' ');
     if (last.tags !== tags) {
       last.tags = tags;

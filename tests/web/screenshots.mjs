@@ -10,7 +10,7 @@ const [base, out] = process.argv.slice(2);
 if (!base || !out) { console.error('usage: node screenshots.mjs BASE_URL OUT_DIR'); process.exit(2); }
 fs.mkdirSync(out, { recursive: true });
 const JOB = JSON.parse(process.env.DEMD_SCREENSHOT_JOB || JSON.stringify({
-  scene: 'earth_pressure',
+  scene: 'earth_pressure', name: 'passive, 1200 grains', tags: ['screenshot', 'd50:5mm'],
   params: { count: 1200, d50: 0.005, length: 0.2, height: 0.1, wall_velocity: 0.1, u_over_h_end: 0.08 },
   output: { frames_at: [0.02, 0.05], frame_every: 0.02 },
   numerics: { threads: 2 },
@@ -36,7 +36,7 @@ try {
   await page.waitForSelector('#conn[data-state="sse"]');
   const job = await api('POST', '/jobs', JOB);
   // a second job, cancelled, and a third one waiting, so that the list shows several states
-  const other = await api('POST', '/jobs', { ...JOB, params: { ...JOB.params, seed: 2 } });
+  const other = await api('POST', '/jobs', { ...JOB, name: 'seed 2', params: { ...JOB.params, seed: 2 } });
   console.log(`jobs ${job.id} and ${other.id} submitted; waiting for ${job.id}`);
   await page.waitForSelector(`li.job[data-id="${job.id}"][data-state="running"]`, { timeout: 60_000 });
   await page.waitForFunction((id) => {
