@@ -3,6 +3,7 @@
 # runs a small earth-pressure job through the web console in headless Chromium and saves
 #   docs/img/jobs.png   the job list (live, while the job runs)
 #   docs/img/job.png    the finished job (K and contacts against u/h, grains, heat maps)
+#   docs/img/compare.png  it and a second job (cancelled, then retried) compared
 # Needs /usr/bin/chromium and tests/web/node_modules (scripts/setup.sh installs both).
 # Environment: BUILD_DIR (default build), OUT_DIR (default docs/img), DEMD_SCREENSHOT_JOB (JSON).
 set -euo pipefail
@@ -32,4 +33,4 @@ done
 
 mkdir -p "$out"
 (cd "$root/tests/web" && node screenshots.mjs "http://127.0.0.1:$port" "$out")
-echo "screenshots: $out/jobs.png $out/job.png"
+echo "screenshots: $out/jobs.png $out/job.png $out/compare.png"

@@ -4,13 +4,14 @@
 import { el, getJSON } from './api.js';
 import { LineChart } from './chart.js';
 import { selection } from './job_list.js';
-import { jobs } from './store.js';
+import { TERMINAL, jobs } from './store.js';
 import { GROUP_COLOURS, curveOf } from './study_view.js';
 import { $, saveBlob, toast } from './ui.js';
 
 export class CompareView {
   constructor() {
     this.series = new Map();   // job id -> series.json (null: none)
+    this.ended = new Set();    // ids whose series was fetched after their job had ended
     this.chartK = new LineChart($('#compare-k'), { xLabel: 'u/h (–)', yLabel: 'K (–)', message: 'tick jobs in the list to compare them' });
     this.chartC = new LineChart($('#compare-c'), { xLabel: 'u/h (–)', yLabel: 'contacts (–)', message: 'tick jobs in the list to compare them' });
     this.chartK.enableHover($('#compare-k-hover'), { xName: 'u/h' });
@@ -37,7 +38,10 @@ export class CompareView {
   async load() {
     const ids = [...selection];
     for (const id of ids) {
-      if (this.series.has(id)) continue;
+      // a series is kept once its job has ended (a running job's grows: fetched again)
+      if (this.series.has(id) && this.ended.has(id)) continue;
+      const j = jobs.get(id);
+      if (j && TERMINAL.has(j.state)) this.ended.add(id); else this.ended.delete(id);
       try { this.series.set(id, await getJSON(`/jobs/${id}/series`)); } catch (e) {
         if (e.status !== 404) toast(`Compare: ${e.message}`);
         this.series.set(id, null);
@@ -55,7 +59,7 @@ export class CompareView {
       const color = GROUP_COLOURS[n % GROUP_COLOURS.length];
       const s = this.series.get(id);
       const ck = curveOf(s, 'K'), cc = curveOf(s, 'contacts');
-      if (!ck) { without.push(name); return; }
+      if (!ck || !ck.xs.length) { without.push(name); return; }
       k.push({ ...ck, color, name, width: 1.8 });
       if (cc) c.push({ ...cc, color, name, width: 1.8 });
       legend.push(el('span', { class: 'legend-item', 'data-id': id }, el('i', { style: `background:${color}` }), name));
@@ -64,7 +68,7 @@ export class CompareView {
     this.chartK.setSeries(k, { message: msg });
     this.chartC.setSeries(c, { message: msg });
     $('#compare-legend').replaceChildren(...legend);
-    $('#compare-note').textContent = `${k.length} of ${ids.length} jobs drawn` + (without.length ? ` (no series yet: ${without.join(', ')})` : '');
+    $('#compare-note').textContent = `${k.length} of ${ids.length} jobs drawn` + (without.length ? ` (no K curve: ${without.join(', ')})` : '');
   }
 }
 

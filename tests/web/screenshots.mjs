@@ -1,6 +1,7 @@
 // screenshots.mjs BASE_URL OUT_DIR: submits a job to the demd at BASE_URL through the page,
-// waits until it has succeeded, and saves OUT_DIR/jobs.png (the job list) and OUT_DIR/job.png
-// (the finished job). Used by scripts/screenshots.sh.
+// waits until it has succeeded, and saves OUT_DIR/jobs.png (the job list), OUT_DIR/job.png
+// (the finished job) and OUT_DIR/compare.png (it and a second job, retried, compared). Used by
+// scripts/screenshots.sh.
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
@@ -55,6 +56,16 @@ try {
   await page.waitForTimeout(800);
   await page.screenshot({ path: path.join(out, 'job.png'), fullPage: true });
   console.log(`saved ${path.join(out, 'job.png')}`);
+  // the two runs compared (the cancelled one retried to its end)
+  await api('POST', `/jobs/${other.id}/retry`);
+  await page.goto(`${base}/#/`);
+  await page.waitForSelector(`li.job[data-id="${other.id}"][data-state="succeeded"]`, { timeout: 900_000, polling: 1000 });
+  for (const id of [job.id, other.id]) await page.check(`li.job[data-id="${id}"] input.pick`);
+  await page.goto(`${base}/#/compare`);
+  await page.waitForFunction(() => document.querySelectorAll('#compare-legend .legend-item').length === 2, null, { timeout: 30_000 });
+  await page.waitForTimeout(500);
+  await page.screenshot({ path: path.join(out, 'compare.png') });
+  console.log(`saved ${path.join(out, 'compare.png')}`);
 } finally {
   await ctx.close();
   fs.rmSync(profile, { recursive: true, force: true });
