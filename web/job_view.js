@@ -261,7 +261,7 @@ export class JobView {
       sel.value = prevSel && s.columns.includes(prevSel) ? prevSel : (s.columns.includes('wall_force_x') ? 'wall_force_x' : sel.options[0]?.value || '');
       this.drawCharts();
     } catch (e) {
-      if (id === this.id) this.seriesMissing = true;
+      if (id === this.id) { this.seriesMissing = true; this.drawCharts(); }
     }
   }
 

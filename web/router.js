@@ -9,8 +9,8 @@ let route = { name: 'list' };
 // the id of the job the page shows, or null
 export function selectedJob() { return route.name === 'job' ? route.id : null; }
 
-function parseRoute() {
-  const h = location.hash.replace(/^#\/?/, '');
+function parseRoute(hash) {
+  const h = hash.replace(/^#\/?/, '');
   const m = /^job\/([A-Za-z0-9_-]+)/.exec(h);
   if (m) return { name: 'job', id: m[1] };
   const st = /^study\/([A-Za-z0-9_-]+)/.exec(h);
@@ -22,9 +22,10 @@ function parseRoute() {
   return { name: 'list' };
 }
 
-function applyRoute(view, studies, hooks) {
+// hash: the one the event names (two quick changes both find location.hash at the second)
+function applyRoute(view, studies, hooks, hash = location.hash) {
   const before = route;
-  route = parseRoute();
+  route = parseRoute(hash);
   document.body.dataset.route = route.name;
   $('#submit-view').hidden = route.name !== 'list' && route.name !== 'submit';
   $('#job-view').hidden = route.name !== 'job';
@@ -52,6 +53,6 @@ function applyRoute(view, studies, hooks) {
 // StudyView; hooks.onSubmit(fromId) when the form is opened, hooks.onCompare(shown) and
 // hooks.onSystem(shown).
 export function startRouter(view, studies, hooks) {
-  window.addEventListener('hashchange', () => applyRoute(view, studies, hooks));
+  window.addEventListener('hashchange', (e) => applyRoute(view, studies, hooks, new URL(e.newURL).hash));
   applyRoute(view, studies, hooks);
 }

@@ -763,6 +763,13 @@ await check('a job that fails after some frames shows its curves and frames up t
     const label = await p2.textContent('#frame-label');
     assert(/^frame \d+ of 0–\d+/.test(label), `the frame label reads "${label}"`);
     assert((await p2.textContent('#view-error')).includes('--job-timeout-s'), 'the error is not shown');
+    // a job that failed before the wall moved (no series, no frame) says so, not that they will come
+    await p2.evaluate(() => window.demdConsole.upsert({ id: 'settlefail000000', scene: 'earth_pressure', state: 'failed', attempts: 1,
+      error: 'settle: unstable', created_at: new Date().toISOString(), summary: null }));
+    await p2.goto(`${fbase}/#/job/settlefail000000`);
+    await p2.waitForFunction(() => /before the wall moved/.test(window.demdConsole.view.chartK.message), null, { timeout: 10_000 });
+    await p2.waitForFunction(() => document.querySelector('#frame-label').textContent === 'no frames');
+    assert(/failed without one/.test(await p2.evaluate(() => window.demdConsole.view.grains.message)), 'the grain view says frames will come');
   } finally {
     await p2.close();
     fd.kill('SIGTERM');
