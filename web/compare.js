@@ -1,6 +1,6 @@
 // compare.js: runs compared (#/compare): the jobs ticked in the list, their K and contacts
 // against u/h overlaid on two charts (study_view.js's curves and colours), with the values
-// under the pointer and each chart's lines as CSV.
+// under the pointer and each chart as CSV (its lines) or PNG (its picture).
 import { el, getJSON } from './api.js';
 import { LineChart } from './chart.js';
 import { selection } from './job_list.js';
@@ -19,6 +19,9 @@ export class CompareView {
     this.shown = false;
     $('#compare-csv-k').addEventListener('click', () => save(this.chartK.toCSV('u_over_h', 'K'), 'compare-K.csv'));
     $('#compare-csv-c').addEventListener('click', () => save(this.chartC.toCSV('u_over_h', 'contacts'), 'compare-contacts.csv'));
+    const png = (chart, name) => chart.canvas.toBlob((b) => b && saveBlob(b, name), 'image/png');
+    $('#compare-png-k').addEventListener('click', () => png(this.chartK, 'compare-K.png'));
+    $('#compare-png-c').addEventListener('click', () => png(this.chartC, 'compare-contacts.png'));
     $('#compare-clear').addEventListener('click', () => { selection.clear(); this.selectionChanged(); });
     window.demdConsole.compare = this;
   }

@@ -885,7 +885,7 @@ await check('timestamps read local with UTC in a title; % labels contrast; 24 px
   assert(bad.length === 0, `404s: ${bad.join(' ')}`);
 });
 
-await check('runs compared: jobs ticked in the list, their K and contacts overlaid, hover values, a chart as CSV', async () => {
+await check('runs compared: jobs ticked in the list, their K and contacts overlaid, hover values, a chart as CSV and PNG', async () => {
   await page.goto(`${base}/#/`);
   // (a job of other parameters: its curves differ from the first's)
   const other = (await api('GET', '/jobs?state=succeeded&limit=100')).data.jobs.find((j) => j.scene === 'earth_pressure' && j.job.params.count === 150);
@@ -908,6 +908,9 @@ await check('runs compared: jobs ticked in the list, their K and contacts overla
   assert(csv[0] === 'series,u_over_h,K' && csv.length > 20, `CSV: ${csv[0]} (${csv.length} lines)`);
   const names = new Set(csv.slice(1).map((l) => l.split(',')[0]));
   assert(names.size === 2, `CSV series: ${[...names].join(' ')}`);
+  const [pg] = await Promise.all([page.waitForEvent('download'), page.click('#compare-png-c')]);
+  const head = fs.readFileSync(await pg.path()).subarray(0, 8);
+  assert(pg.suggestedFilename() === 'compare-contacts.png' && head.toString('latin1', 1, 4) === 'PNG', `the PNG: ${pg.suggestedFilename()}`);
   await shot('compare.png');
   await page.click('#compare-clear');
   await page.waitForSelector('#compare-bar', { state: 'hidden' });
