@@ -1,8 +1,9 @@
 // grain_stages.h: stages 3 and 4 of the step, per grain of a range: its wall contacts (the wall
 // acting as a grain of the same radius, core/contact_law.h) and its motion: gravity, Cundall
 // local damping and the leapfrog update (eq. 7), the orientation in 3D, and the displacement
-// since the list build. The layer's vectorised step integrates with a branch-free loop
-// (planar_integrate); every other variant with the per-grain loop (grain_motion).
+// since the list build. The vectorised steps integrate with a branch-free loop
+// (planar_integrate in the layer, spatial_integrate in 3D); the per-pair loops' variants with
+// the per-grain loop (grain_motion).
 #pragma once
 #include <algorithm>
 #include <cmath>
@@ -95,21 +96,56 @@ void wall_contact(const StepViews& v, uint32_t k, uint32_t i, Vec3& f, Vec3& t, 
   }
 }
 
-// The orientation of grain i to t + dt: q <- exp(w dt / 2) q (exact rotation by the angle
-// |w| dt), renormalised.
-inline void rotate_orientation(const GrainArrays& g, uint32_t i, double dt) {
-  const double ox = g.wx[i] * dt, oy = g.wy[i] * dt, oz = g.wz[i] * dt;
-  const double ang = std::sqrt(ox * ox + oy * oy + oz * oz);
-  if (!(ang > 0)) return;
-  const double h = 0.5 * ang, sn = std::sin(h) / ang, cs = std::cos(h);
-  const double ex = ox * sn, ey = oy * sn, ez = oz * sn;
+// The half-angle h = |w| dt / 2 below which the orientation update takes sin(h)/(2h) and cos(h)
+// from their Taylor series (through h^8; the first term left out, h^10/10!, is below 3e-20 of
+// the result there, far under the rounding of a double), and the exact std::sin and std::cos
+// above it. The series needs no square root and vectorises; a grain turns by more than 0.1 rad
+// in a step only in a run that has already gone unstable.
+constexpr double kSeriesHalfAngle2 = 0.05 * 0.05;
+
+// sin(h)/(2h) and cos(h) from their Taylor series in h2 = h^2 (for h2 < kSeriesHalfAngle2):
+// Horner's form of sin(h)/h = 1 - h2/3! + h2^2/5! - h2^3/7! + h2^4/9! and cos(h) = 1 - h2/2! +
+// h2^2/4! - h2^3/6! + h2^4/8!. (Functions of values that return one: a simd loop gives every
+// local whose address is taken an array per lane, which kept the loop from vectorising.)
+DEMD_ALWAYS_INLINE double series_sin_over_angle(double h2) {
+  return 0.5 * (1.0 - h2 * (1.0 / 6) * (1.0 - h2 * (1.0 / 20) * (1.0 - h2 * (1.0 / 42) *
+                                                                         (1.0 - h2 * (1.0 / 72)))));
+}
+DEMD_ALWAYS_INLINE double series_cos(double h2) {
+  return 1.0 - h2 * 0.5 * (1.0 - h2 * (1.0 / 12) * (1.0 - h2 * (1.0 / 30) *
+                                                           (1.0 - h2 * (1.0 / 56))));
+}
+
+// Grain i's orientation turned by the rotation vector (ox, oy, oz) = w dt, given sn = sin(h) /
+// |w dt| and cs = cos(h) for h = |w dt| / 2: q <- (cs, sn w dt) q, the quaternion product,
+// renormalised; where `turn` is false the orientation is left as it is.
+DEMD_ALWAYS_INLINE void turn_quaternion(const GrainArrays& g, std::size_t i, double ox, double oy,
+                                        double oz, double sn, double cs, bool turn) {
   const double qw = g.qw[i], qx = g.qx[i], qy = g.qy[i], qz = g.qz[i];
+  const double ex = ox * sn, ey = oy * sn, ez = oz * sn;
   const double rw = cs * qw - ex * qx - ey * qy - ez * qz;
   const double rx = cs * qx + ex * qw + ey * qz - ez * qy;
   const double ry = cs * qy - ex * qz + ey * qw + ez * qx;
   const double rz = cs * qz + ex * qy - ey * qx + ez * qw;
   const double nq = 1.0 / std::sqrt(rw * rw + rx * rx + ry * ry + rz * rz);
-  g.qw[i] = rw * nq; g.qx[i] = rx * nq; g.qy[i] = ry * nq; g.qz[i] = rz * nq;
+  g.qw[i] = turn ? rw * nq : qw; g.qx[i] = turn ? rx * nq : qx;
+  g.qy[i] = turn ? ry * nq : qy; g.qz[i] = turn ? rz * nq : qz;
+}
+
+// The orientation of grain i to t + dt: q <- exp(w dt / 2) q (exact rotation by the angle
+// |w| dt; the unit quaternion's exponential map), renormalised. A grain that does not turn (or
+// whose spin is not a number) keeps its orientation.
+inline void rotate_orientation(const GrainArrays& g, uint32_t i, double dt) {
+  const double ox = g.wx[i] * dt, oy = g.wy[i] * dt, oz = g.wz[i] * dt;
+  const double a2 = ox * ox + oy * oy + oz * oz;
+  if (!(a2 > 0)) return;
+  const double h2 = 0.25 * a2;
+  if (h2 < kSeriesHalfAngle2) {
+    turn_quaternion(g, i, ox, oy, oz, series_sin_over_angle(h2), series_cos(h2), true);
+  } else {
+    const double ang = std::sqrt(a2), h = 0.5 * ang;
+    turn_quaternion(g, i, ox, oy, oz, std::sin(h) / ang, std::cos(h), true);
+  }
 }
 
 // Stage 4 of the per-grain loop for grain i, whose sums of contact forces and torques are f and
@@ -197,6 +233,71 @@ void planar_integrate(const StepParams prm, const GrainArrays g, std::size_t g0,
   sums.disp2 = md;
 }
 
+// Stage 4 of the 3D vectorised step for the grains [g0, g1), as planar_integrate: gravity,
+// Cundall damping (eq. 7) and the leapfrog update of the velocities, spins and positions, and
+// the orientation (rotate_orientation's arithmetic), without branches. A grain attached to a
+// wall keeps the velocity the caller has set (its wall's, no spin) and its contact force without
+// gravity. The rare grain that turns by more than the series' angle in the step keeps its
+// orientation here and is turned by rotate_orientation after the loop: the same result as
+// grain_motion's, to the bit.
+template <bool kDamping>
+void spatial_integrate(const StepParams prm, const GrainArrays g, std::size_t g0, std::size_t g1,
+                       StepSums& sums) {
+  const double dt = prm.dt, alpha = prm.alpha, gx = prm.g[0], gy = prm.g[1], gz = prm.g[2];
+  double md = sums.disp2;
+  int64_t wide = 0;  // grains that turn too far for the series
+  auto step_v = [&](double v, double a, bool fixed) {
+    if (kDamping) a = damp_select(a, v, dt, alpha);
+    const double nv = v + dt * a;
+    return fixed ? v : nv;
+  };
+#pragma omp simd reduction(max : md)
+  for (std::size_t i = g0; i < g1; ++i) {
+    const bool att = g.attached_wall[i] >= 0;
+    const double m = g.mass[i];
+    const double fxi = g.fx[i], fyi = g.fy[i], fzi = g.fz[i];
+    const double fxg = fxi + m * gx, fyg = fyi + m * gy, fzg = fzi + m * gz;
+    g.fx[i] = att ? fxi : fxg;
+    g.fy[i] = att ? fyi : fyg;
+    g.fz[i] = att ? fzi : fzg;
+    const double im = g.inv_mass[i], ii = g.inv_inertia[i];
+    const int bl = g.blocked[i];
+    const double nvx = step_v(g.vx[i], fxg * im, bl & kDofX);
+    const double nvy = step_v(g.vy[i], fyg * im, bl & kDofY);
+    const double nvz = step_v(g.vz[i], fzg * im, bl & kDofZ);
+    const double nwx = step_v(g.wx[i], g.tx[i] * ii, bl & kDofRX);
+    const double nwy = step_v(g.wy[i], g.ty[i] * ii, bl & kDofRY);
+    const double nwz = step_v(g.wz[i], g.tz[i] * ii, bl & kDofRZ);
+    const double vxi = att ? g.vx[i] : nvx, vyi = att ? g.vy[i] : nvy, vzi = att ? g.vz[i] : nvz;
+    const double wxi = att ? 0.0 : nwx, wyi = att ? 0.0 : nwy, wzi = att ? 0.0 : nwz;
+    g.vx[i] = vxi; g.vy[i] = vyi; g.vz[i] = vzi;
+    g.wx[i] = wxi; g.wy[i] = wyi; g.wz[i] = wzi;
+    const double xi = g.x[i] + dt * vxi, yi = g.y[i] + dt * vyi, zi = g.z[i] + dt * vzi;
+    g.x[i] = xi; g.y[i] = yi; g.z[i] = zi;
+    g.rot_z[i] += dt * wzi;  // accumulated rotation about z, not wrapped
+    const double ex = xi - g.x_ref[i], ey = yi - g.y_ref[i], ez = zi - g.z_ref[i];
+    md = std::max(md, ex * ex + ey * ey + ez * ez);
+  }
+  // the orientations, as rotate_orientation for an angle within the series (a loop of its own:
+  // GCC drops the vectorised form of the loop above when it holds this too)
+#pragma omp simd reduction(+ : wide)
+  for (std::size_t i = g0; i < g1; ++i) {
+    const double ox = g.wx[i] * dt, oy = g.wy[i] * dt, oz = g.wz[i] * dt;
+    const double a2 = ox * ox + oy * oy + oz * oz;
+    const double h2 = 0.25 * a2;
+    const bool turn = (a2 > 0) & (h2 < kSeriesHalfAngle2);
+    wide += h2 >= kSeriesHalfAngle2;
+    turn_quaternion(g, i, ox, oy, oz, series_sin_over_angle(h2), series_cos(h2), turn);
+  }
+  if (wide > 0)
+    for (std::size_t i = g0; i < g1; ++i) {
+      const double ox = g.wx[i] * dt, oy = g.wy[i] * dt, oz = g.wz[i] * dt;
+      if (0.25 * (ox * ox + oy * oy + oz * oz) >= kSeriesHalfAngle2)
+        rotate_orientation(g, static_cast<uint32_t>(i), dt);
+    }
+  sums.disp2 = md;
+}
+
 // Stages 3-4 for the grains [g0, g1) of a range, after their sums of the pairs' forces and
 // torques (stage 2b).
 template <class V>
@@ -204,20 +305,25 @@ void walls_and_motion(const StepViews v, uint32_t g0, uint32_t g1, StepSums& sum
   const GrainArrays& g = v.g;
   const WallArrays& W = v.w;
   StepSums acc = sums;
-  if constexpr (V::kPlanar && V::kVec) {
+  if constexpr (V::kVec) {
+    constexpr bool kPlanar = V::kPlanar;
     for (uint32_t k = W.off[g0]; k < W.off[g1]; ++k) {
       const uint32_t i = W.g[k];
       Vec3 f = {g.fx[i], g.fy[i], 0.0}, t = {0.0, 0.0, g.tz[i]};
+      if (!kPlanar) { f.z = g.fz[i]; t.x = g.tx[i]; t.y = g.ty[i]; }
       wall_contact<V>(v, k, i, f, t, acc);
       g.fx[i] = f.x; g.fy[i] = f.y; g.tz[i] = t.z;
+      if (!kPlanar) { g.fz[i] = f.z; g.tx[i] = t.x; g.ty[i] = t.y; }
     }
     // the attached grains of the range take their wall's velocity
     for (const uint32_t* a = std::lower_bound(g.attached, g.attached + g.n_attached, g0);
          a != g.attached + g.n_attached && *a < g1; ++a) {
       const int w = g.attached_wall[*a];
       g.vx[*a] = W.vx[w]; g.vy[*a] = W.vy[w]; g.wz[*a] = 0;
+      if (!kPlanar) { g.vz[*a] = W.vz[w]; g.wx[*a] = g.wy[*a] = 0; }
     }
-    planar_integrate<V::kDamping>(v.prm, g, g0, g1, acc);
+    if constexpr (kPlanar) planar_integrate<V::kDamping>(v.prm, g, g0, g1, acc);
+    else spatial_integrate<V::kDamping>(v.prm, g, g0, g1, acc);
   } else {
     for (uint32_t i = g0; i < g1; ++i) {
       Vec3 f = {g.fx[i], g.fy[i], 0.0}, t = {0.0, 0.0, g.tz[i]};
