@@ -133,15 +133,15 @@ struct SpatialPassPair {
     const bool c = d < rs;  // touching as in the per-pair loop
     const double inv = 1.0 / d;
     const double U = c ? rs - d : 0.0;
-    const Vec3 fs0 = {p.fs_x[k], p.fs_y[k], p.fs_z[k]}, mb0 = {p.m_x[k], p.m_y[k], p.m_z[k]};
+    const Vec3 fs0 = {p.fs_x[k], p.fs_y[k], p.fs_z[k]};
     const Vec3 np0 = {p.n_x[k], p.n_y[k], p.n_z[k]};
-    const double mtw0 = p.m_tw[k];
-    // a pair apart starts from zero history; the moments only where the law updates them
+    // a pair apart starts from zero history; the moments only where the law updates them (the
+    // others are not read: see below)
     SpatialHistory h;
     h.fs = {c ? fs0.x : 0.0, c ? fs0.y : 0.0, c ? fs0.z : 0.0};
     h.mb = {0.0, 0.0, 0.0};
-    if (kRolling) h.mb = {c ? mb0.x : 0.0, c ? mb0.y : 0.0, c ? mb0.z : 0.0};
-    h.mtw = kTwisting && c ? mtw0 : 0.0;
+    if (kRolling) h.mb = {c ? p.m_x[k] : 0.0, c ? p.m_y[k] : 0.0, c ? p.m_z[k] : 0.0};
+    h.mtw = kTwisting && c ? p.m_tw[k] : 0.0;
     h.np = {c ? np0.x : 0.0, c ? np0.y : 0.0, c ? np0.z : 0.0};
     SpatialForces o;
     const double fnk = spatial_contact<kRolling, kTwisting, Selects, kLaw>(
@@ -151,12 +151,16 @@ struct SpatialPassPair {
     p.fn[k] = c ? fnk : 0.0;
     // a pair apart has zero history, as in the per-pair loop; without rolling resistance (or
     // twisting) the moments are left as they are while in contact (a state may come from a
-    // model with them)
+    // model with them), so they are neither read nor written then: a masked store of zero
+    // where the pair is apart (8 or 32 bytes less to move per pair)
     p.fs_x[k] = c ? h.fs.x : 0.0; p.fs_y[k] = c ? h.fs.y : 0.0; p.fs_z[k] = c ? h.fs.z : 0.0;
-    p.m_x[k] = c ? (kRolling ? h.mb.x : mb0.x) : 0.0;
-    p.m_y[k] = c ? (kRolling ? h.mb.y : mb0.y) : 0.0;
-    p.m_z[k] = c ? (kRolling ? h.mb.z : mb0.z) : 0.0;
-    p.m_tw[k] = c ? (kTwisting ? h.mtw : mtw0) : 0.0;
+    if constexpr (kRolling) {
+      p.m_x[k] = c ? h.mb.x : 0.0; p.m_y[k] = c ? h.mb.y : 0.0; p.m_z[k] = c ? h.mb.z : 0.0;
+    } else if (!c) {
+      p.m_x[k] = 0.0; p.m_y[k] = 0.0; p.m_z[k] = 0.0;
+    }
+    if constexpr (kTwisting) p.m_tw[k] = c ? h.mtw : 0.0;
+    else if (!c) p.m_tw[k] = 0.0;
     p.n_x[k] = c ? h.np.x : 0.0; p.n_y[k] = c ? h.np.y : 0.0; p.n_z[k] = c ? h.np.z : 0.0;
     p.f_x[k] = c ? o.f.x : 0.0; p.f_y[k] = c ? o.f.y : 0.0; p.f_z[k] = c ? o.f.z : 0.0;
     p.ti_x[k] = c ? o.ta.x : 0.0; p.ti_y[k] = c ? o.ta.y : 0.0; p.ti_z[k] = c ? o.ta.z : 0.0;
