@@ -7,10 +7,13 @@
 //       instead of settling, e.g. the d50 = 1 mm body of scripts/validation.sh's d1_v01 run;
 //       --order morton|shuffle: the free grains renumbered along a Morton curve, or at random;
 //       --write-packing OUT: write the scene's grains as "x,y,r,kind" lines and stop)
-//   dem_bench_throughput scaling [--n 1000,10000,100000] [--steps S]
+//   dem_bench_throughput scaling [--n 1000,10000,100000] [--steps S] [--cases layer,box3d]
 //       dense lattices held by walls, one-grain layer and 3D box, rolling on and off
+//       (--cases box3d: the 3D box only)
 //   either mode: --scalar-loops 1 runs the per-pair loops with branches instead of the
-//       vectorised passes (the same results to the bit)
+//       vectorised passes (the same results to the bit); --clock cpu times the process's CPU
+//       time instead of the wall clock (one thread on a shared machine: the time the process
+//       ran, not the time it waited for a core; with several threads it counts every thread's)
 // Output: one CSV row per measurement on stdout (with a header), progress on stderr. Each
 // figure is the median of 3 repeats. Memory per grain counts the model, the state and the lists.
 #include <algorithm>
@@ -18,6 +21,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -32,6 +36,13 @@
 namespace {
 
 using Clock = std::chrono::steady_clock;
+bool g_cpu_clock = false;  // --clock cpu
+
+// seconds: the wall clock, or the process's CPU time (--clock cpu)
+double now_s() {
+  if (g_cpu_clock) return double(std::clock()) / CLOCKS_PER_SEC;
+  return std::chrono::duration<double>(Clock::now().time_since_epoch()).count();
+}
 
 std::vector<long> parse_list(const std::string& s) {
   std::vector<long> v;
@@ -77,9 +88,9 @@ Measured measure(const dem::Model& m, const dem::State& s0, long steps) {
   for (int rep = 0; rep < 3; ++rep) {
     dem::State s = s0;
     dem::step(m, s);  // warm the lists
-    const auto t0 = Clock::now();
+    const double t0 = now_s();
     dem::steps(m, s, steps);  // as the job runner steps (one team of threads for all)
-    const double t = std::chrono::duration<double>(Clock::now() - t0).count();
+    const double t = now_s() - t0;
     r.push_back(steps * double(m.size()) / t);
     out.contacts_per_grain = double(s.contacts) / double(m.size());
     out.bytes_per_grain = memory_bytes(m, s) / m.size();
@@ -148,6 +159,7 @@ int main(int argc, char** argv) {
   std::string write_packing;  // --write-packing: write the scene's grains (x,y,r,kind) and stop
   std::string order = "as-is";  // --order: the free grains' order (as-is, morton, shuffle)
   std::vector<long> threads = {1, 2}, ns = {1000, 10000, 100000};
+  std::string cases = "layer,box3d";  // --cases (scaling)
   for (int i = 2; i + 1 < argc; i += 2) {
     std::string a = argv[i], v = argv[i + 1];
     if (a == "--d50") d50 = std::atof(v.c_str());
@@ -162,6 +174,8 @@ int main(int argc, char** argv) {
     else if (a == "--write-packing") write_packing = v;
     else if (a == "--order") order = v;
     else if (a == "--scalar-loops") dem::set_scalar_loops(v == "1");
+    else if (a == "--cases") cases = v;
+    else if (a == "--clock") g_cpu_clock = v == "cpu";
   }
   std::printf("case,variant,grains,threads,contacts_per_grain,particle_steps_per_s,bytes_per_grain\n");
   if (mode == "scene") {
@@ -301,6 +315,7 @@ int main(int argc, char** argv) {
   }
   for (long n : ns) {
     for (bool planar : {true, false}) {
+      if (cases.find(planar ? "layer" : "box3d") == std::string::npos) continue;
       dem::Model m;
       dem::State s;
       std::fprintf(stderr, "packing %ld grains (%s)...\n", n, planar ? "layer" : "3d");

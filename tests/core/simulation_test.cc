@@ -88,6 +88,49 @@ TEST(Momentum, ConservedToRoundingWithoutWalls) {
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(momentum(k), p0[k], 1e-12 * scale);
 }
 
+TEST(Orientation, FreeSpinTurnsTheQuaternionByTheExactAngle) {
+  // a lone 3D grain spinning at a constant w (no contact, gravity or damping) must have turned
+  // by the angle |w| t about w after n steps: q = (cos(|w| t / 2), sin(|w| t / 2) w / |w|) from
+  // the identity, to 1e-13 after 2,000 steps (rounding, about 1e-16 a step). Two spins: 0.01 rad
+  // a step (the Taylor series of the half angle) and 0.3 rad a step (std::sin and std::cos), in
+  // the vectorised loops and in the per-grain loop.
+  for (double per_step : {0.01, 0.3}) {
+    for (bool scalar : {false, true}) {
+      Model m = empty_model();
+      add_sphere(m, 0.001, 0);
+      ASSERT_EQ(finalize_model(m), "");
+      State s;
+      init_state(m, s);
+      s.dt = 1e-5;
+      const double ax = 2.0 / 7, ay = -3.0 / 7, az = 6.0 / 7;  // a unit axis
+      const double w = per_step / s.dt;
+      s.wx[0] = w * ax; s.wy[0] = w * ay; s.wz[0] = w * az;
+      const int n = 2000;
+      set_scalar_loops(scalar);
+      steps(m, s, n);
+      set_scalar_loops(false);
+      const double half = 0.5 * std::sqrt(s.wx[0] * s.wx[0] + s.wy[0] * s.wy[0] +
+                                           s.wz[0] * s.wz[0]) * s.dt * n;
+      const std::string what = "per step " + std::to_string(per_step) +
+                               (scalar ? " per-grain loop" : " vectorised loop");
+      EXPECT_NEAR(s.qw[0], std::cos(half), 1e-13) << what;
+      EXPECT_NEAR(s.qx[0], std::sin(half) * ax, 1e-13) << what;
+      EXPECT_NEAR(s.qy[0], std::sin(half) * ay, 1e-13) << what;
+      EXPECT_NEAR(s.qz[0], std::sin(half) * az, 1e-13) << what;
+      // no turn, no change: a grain at rest keeps its orientation to the bit
+      State r;
+      init_state(m, r);
+      r.dt = s.dt;
+      r.qw[0] = 0.6; r.qx[0] = 0.0; r.qy[0] = 0.8; r.qz[0] = 0.0;
+      set_scalar_loops(scalar);
+      steps(m, r, 10);
+      set_scalar_loops(false);
+      EXPECT_EQ(r.qw[0], 0.6) << what;
+      EXPECT_EQ(r.qy[0], 0.8) << what;
+    }
+  }
+}
+
 TEST(Determinism, SameHashForAnyThreadCount) {
   // each grain adds its contributions in pair order whatever the threads' division: 2, 3 and 4
   // threads (more than the cores, too), and a thread count changed in the middle of the run
