@@ -43,6 +43,24 @@ inline void advance(double& v, double a, double dt, double alpha, bool blocked) 
   v += dt * a;
 }
 
+// Grain i's distance from wall w's plane [m] in `dist`; whether it touches the wall: closer than
+// its radius and, for a wall of finite extent, with its centre within the extent.
+template <bool kPlanar>
+inline bool wall_gap(const GrainArrays& g, const WallArrays& W, uint32_t w, uint32_t i,
+                     double& dist) {
+  const Wall& wl = W.walls[w];
+  dist = (g.x[i] - wl.point[0] - W.dx[w]) * wl.normal[0] +
+         (g.y[i] - wl.point[1] - W.dy[w]) * wl.normal[1] +
+         (kPlanar ? 0.0 : (g.z[i] - wl.point[2] - W.dz[w]) * wl.normal[2]);
+  bool inside = dist < g.radius[i];
+  if (inside && wl.extent_axis >= 0) {
+    const double c = wl.extent_axis == 0 ? g.x[i] - W.dx[w]
+                   : wl.extent_axis == 1 ? g.y[i] - W.dy[w] : g.z[i] - W.dz[w];
+    inside = c >= wl.extent_lo && c <= wl.extent_hi;
+  }
+  return inside;
+}
+
 // Stage 3 for grain-wall contact k of grain i, added to the grain's sums f and t: the wall is
 // grain "b" with the grain's radius and zero spin (K_n = E_c R). A contact outside the wall's
 // extent, or apart, has no force and loses its history.
@@ -55,16 +73,8 @@ void wall_contact(const StepViews& v, uint32_t k, uint32_t i, Vec3& f, Vec3& t, 
   const uint32_t w = W.w[k];
   const Wall& wl = W.walls[w];
   const double ra = g.radius[i];
-  const double dist = (g.x[i] - wl.point[0] - W.dx[w]) * wl.normal[0] +
-                      (g.y[i] - wl.point[1] - W.dy[w]) * wl.normal[1] +
-                      (kPlanar ? 0.0 : (g.z[i] - wl.point[2] - W.dz[w]) * wl.normal[2]);
-  bool inside = dist < ra;
-  if (inside && wl.extent_axis >= 0) {
-    const double c = wl.extent_axis == 0 ? g.x[i] - W.dx[w]
-                   : wl.extent_axis == 1 ? g.y[i] - W.dy[w] : g.z[i] - W.dz[w];
-    inside = c >= wl.extent_lo && c <= wl.extent_hi;
-  }
-  if (!inside) {
+  double dist;
+  if (!wall_gap<kPlanar>(g, W, w, i, dist)) {
     if (W.fn[k] != 0) W.clear(k);  // (fn == 0: already apart, the history is zero)
     return;
   }
@@ -298,6 +308,106 @@ void spatial_integrate(const StepParams prm, const GrainArrays g, std::size_t g0
   sums.disp2 = md;
 }
 
+// The 3D grain-wall contacts of a block, copied by scalar loads (as SpatialBlock): the overlap
+// (zero where the grain does not touch), the normal from the grain into the wall, the wall's
+// velocity relative to the grain's, the grain's spin and radius, the wall's friction; and the
+// pass's results for the grains: the force on the wall (b) and the torque on the grain (a).
+struct WallBlock {
+  static constexpr std::size_t kSize = 128;  // contacts; 13 arrays and 6 of results, 19 KiB
+  double U[kSize], nx[kSize], ny[kSize], nz[kSize], dvx[kSize], dvy[kSize], dvz[kSize];
+  double wax[kSize], way[kSize], waz[kSize], ra[kSize], tmu[kSize];
+  double c[kSize];  // 1 where the grain touches the wall, else 0
+  // the results, a struct of their own: GCC drops the vectorised loop that writes into the
+  // aggregate it reads
+  struct Out {
+    double fx[kSize], fy[kSize], fz[kSize], tx[kSize], ty[kSize], tz[kSize];
+  };
+  DEMD_NO_VECTORIZE_FN void fill(std::size_t n, std::size_t k0, const GrainArrays& g,
+                                 const WallArrays& W) {
+    DEMD_NO_VECTORIZE_LOOP
+    for (std::size_t q = 0; q < n; ++q) {
+      const uint32_t i = W.g[k0 + q], w = W.w[k0 + q];
+      const Wall& wl = W.walls[w];
+      double dist;
+      c[q] = wall_gap<false>(g, W, w, i, dist) ? 1.0 : 0.0;
+      ra[q] = g.radius[i];
+      U[q] = c[q] != 0 ? ra[q] - dist : 0.0;
+      nx[q] = -wl.normal[0]; ny[q] = -wl.normal[1]; nz[q] = -wl.normal[2];
+      dvx[q] = W.vx[w] - g.vx[i]; dvy[q] = W.vy[w] - g.vy[i]; dvz[q] = W.vz[w] - g.vz[i];
+      wax[q] = g.wx[i]; way[q] = g.wy[i]; waz[q] = g.wz[i];
+      tmu[q] = W.tan_mu[w];
+    }
+  }
+};
+
+// The grain-wall contact k (q of its block) of the 3D vectorised step: wall_contact's law
+// (spatial_contact, the wall as grain b of the grain's radius with no spin, K_n = E_c R of eq. 3)
+// with Selects, without branches. A contact that does not touch gets zero force and history (as
+// wall_contact clears it). Stores the contact's history, fn and force on the grain, and the
+// force on the wall and the torque on the grain in the block.
+template <bool kRolling, bool kTwisting, RollingLaw kLaw>
+DEMD_ALWAYS_INLINE double wall_pass_contact(const LawParams& lp, double dt, const WallArrays& W,
+                                            const WallBlock& blk, WallBlock::Out& out,
+                                            std::size_t q, std::size_t k) {
+  const bool c = blk.c[q] != 0;
+  const double ra = blk.ra[q];
+  // every load unconditional (a select of loaded values: GCC dropped the vectorised loop with
+  // loads under a condition)
+  const double fs0x = W.fs_x[k], fs0y = W.fs_y[k], fs0z = W.fs_z[k];
+  const double mb0x = W.m_x[k], mb0y = W.m_y[k], mb0z = W.m_z[k], mtw0 = W.m_tw[k];
+  const double np0x = W.n_x[k], np0y = W.n_y[k], np0z = W.n_z[k];
+  SpatialHistory h;
+  h.fs = {c ? fs0x : 0.0, c ? fs0y : 0.0, c ? fs0z : 0.0};
+  h.mb = {c ? mb0x : 0.0, c ? mb0y : 0.0, c ? mb0z : 0.0};
+  h.mtw = c ? mtw0 : 0.0;
+  h.np = {c ? np0x : 0.0, c ? np0y : 0.0, c ? np0z : 0.0};
+  SpatialForces o;
+  const double fnk = spatial_contact<kRolling, kTwisting, Selects, kLaw>(
+      lp, blk.tmu[q], normal_stiffness(lp.E_c, ra, ra), {blk.nx[q], blk.ny[q], blk.nz[q]},
+      blk.U[q], ra, ra, {blk.dvx[q], blk.dvy[q], blk.dvz[q]}, {blk.wax[q], blk.way[q], blk.waz[q]},
+      {0.0, 0.0, 0.0}, dt, h, o);
+  W.fn[k] = c ? fnk : 0.0;
+  W.fs_x[k] = c ? h.fs.x : 0.0; W.fs_y[k] = c ? h.fs.y : 0.0; W.fs_z[k] = c ? h.fs.z : 0.0;
+  W.m_x[k] = c ? h.mb.x : 0.0; W.m_y[k] = c ? h.mb.y : 0.0; W.m_z[k] = c ? h.mb.z : 0.0;
+  W.m_tw[k] = c ? h.mtw : 0.0;
+  W.n_x[k] = c ? h.np.x : 0.0; W.n_y[k] = c ? h.np.y : 0.0; W.n_z[k] = c ? h.np.z : 0.0;
+  W.f_x[k] = c ? -o.f.x : 0.0; W.f_y[k] = c ? -o.f.y : 0.0; W.f_z[k] = c ? -o.f.z : 0.0;
+  out.fx[q] = o.f.x; out.fy[q] = o.f.y; out.fz[q] = o.f.z;
+  out.tx[q] = o.ta.x; out.ty[q] = o.ta.y; out.tz[q] = o.ta.z;
+  return c ? blk.U[q] / ra : 0.0;
+}
+
+// Stage 3 of the 3D vectorised step for the wall contacts [k0, k1) (those of a range's grains,
+// CSR by grain): per block, the contacts' data copied (WallBlock), the law of every contact in a
+// loop without branches, then each touching contact's force and torque added to its grain's
+// sums in contact order: the additions of wall_contact, in its order, to the bit.
+template <bool kRolling, bool kTwisting, RollingLaw kLaw>
+void spatial_wall_pass(const StepParams prm, const GrainArrays g, const WallArrays W,
+                       std::size_t k0, std::size_t k1, StepSums& sums) {
+  LawParams lp = prm.law;
+  // eq. 6's radius as a constant (a flag read in the loop keeps it from vectorising): the wall
+  // acts as a grain of the grain's radius, so both forms give R (0.5 (R + R) = R exactly)
+  lp.rolling_min_radius = false;
+  const double dt = prm.dt;
+  double mo = sums.overlap;
+  alignas(64) WallBlock blk;
+  alignas(64) WallBlock::Out out;
+  for (std::size_t kb = k0; kb < k1; kb += WallBlock::kSize) {
+    const std::size_t nb = std::min(WallBlock::kSize, k1 - kb);
+    blk.fill(nb, kb, g, W);
+#pragma omp simd reduction(max : mo)
+    for (std::size_t q = 0; q < nb; ++q)
+      mo = std::max(mo, wall_pass_contact<kRolling, kTwisting, kLaw>(lp, dt, W, blk, out, q, kb + q));
+    for (std::size_t q = 0; q < nb; ++q) {
+      if (blk.c[q] == 0) continue;
+      const uint32_t i = W.g[kb + q];
+      g.fx[i] = g.fx[i] - out.fx[q]; g.fy[i] = g.fy[i] - out.fy[q]; g.fz[i] = g.fz[i] - out.fz[q];
+      g.tx[i] = g.tx[i] + out.tx[q]; g.ty[i] = g.ty[i] + out.ty[q]; g.tz[i] = g.tz[i] + out.tz[q];
+    }
+  }
+  sums.overlap = mo;
+}
+
 // Stages 3-4 for the grains [g0, g1) of a range, after their sums of the pairs' forces and
 // torques (stage 2b).
 template <class V>
@@ -307,13 +417,19 @@ void walls_and_motion(const StepViews v, uint32_t g0, uint32_t g1, StepSums& sum
   StepSums acc = sums;
   if constexpr (V::kVec) {
     constexpr bool kPlanar = V::kPlanar;
-    for (uint32_t k = W.off[g0]; k < W.off[g1]; ++k) {
-      const uint32_t i = W.g[k];
-      Vec3 f = {g.fx[i], g.fy[i], 0.0}, t = {0.0, 0.0, g.tz[i]};
-      if (!kPlanar) { f.z = g.fz[i]; t.x = g.tx[i]; t.y = g.ty[i]; }
-      wall_contact<V>(v, k, i, f, t, acc);
-      g.fx[i] = f.x; g.fy[i] = f.y; g.tz[i] = t.z;
-      if (!kPlanar) { g.fz[i] = f.z; g.tx[i] = t.x; g.ty[i] = t.y; }
+    if constexpr (kPlanar) {
+      for (uint32_t k = W.off[g0]; k < W.off[g1]; ++k) {
+        const uint32_t i = W.g[k];
+        Vec3 f = {g.fx[i], g.fy[i], 0.0}, t = {0.0, 0.0, g.tz[i]};
+        wall_contact<V>(v, k, i, f, t, acc);
+        g.fx[i] = f.x; g.fy[i] = f.y; g.tz[i] = t.z;
+      }
+    } else {
+      // the twisting moment as the model chose it (a template parameter of the loop)
+      constexpr bool kR = V::kRolling;
+      auto pass = kR && v.prm.law.twisting ? &spatial_wall_pass<kR, kR, V::kLaw>
+                                           : &spatial_wall_pass<kR, false, V::kLaw>;
+      pass(v.prm, g, W, W.off[g0], W.off[g1], acc);
     }
     // the attached grains of the range take their wall's velocity
     for (const uint32_t* a = std::lower_bound(g.attached, g.attached + g.n_attached, g0);
