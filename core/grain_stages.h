@@ -261,7 +261,7 @@ void spatial_integrate(const StepParams prm, const GrainArrays g, std::size_t g0
     const double nv = v + dt * a;
     return fixed ? v : nv;
   };
-#pragma omp simd reduction(max : md)
+#pragma omp simd reduction(max : md) reduction(+ : wide)
   for (std::size_t i = g0; i < g1; ++i) {
     const bool att = g.attached_wall[i] >= 0;
     const double m = g.mass[i];
@@ -287,12 +287,9 @@ void spatial_integrate(const StepParams prm, const GrainArrays g, std::size_t g0
     g.rot_z[i] += dt * wzi;  // accumulated rotation about z, not wrapped
     const double ex = xi - g.x_ref[i], ey = yi - g.y_ref[i], ez = zi - g.z_ref[i];
     md = std::max(md, ex * ex + ey * ey + ez * ez);
-  }
-  // the orientations, as rotate_orientation for an angle within the series (a loop of its own:
-  // GCC drops the vectorised form of the loop above when it holds this too)
-#pragma omp simd reduction(+ : wide)
-  for (std::size_t i = g0; i < g1; ++i) {
-    const double ox = g.wx[i] * dt, oy = g.wy[i] * dt, oz = g.wz[i] * dt;
+    // the orientation, as rotate_orientation for an angle within the series (the condition
+    // with & : GCC drops the vectorised form of this loop for one written with &&)
+    const double ox = wxi * dt, oy = wyi * dt, oz = wzi * dt;
     const double a2 = ox * ox + oy * oy + oz * oz;
     const double h2 = 0.25 * a2;
     const bool turn = (a2 > 0) & (h2 < kSeriesHalfAngle2);
@@ -317,8 +314,8 @@ struct WallBlock {
   double U[kSize], nx[kSize], ny[kSize], nz[kSize], dvx[kSize], dvy[kSize], dvz[kSize];
   double wax[kSize], way[kSize], waz[kSize], ra[kSize], tmu[kSize];
   double c[kSize];  // 1 where the grain touches the wall, else 0
-  // the results, a struct of their own: GCC drops the vectorised loop that writes into the
-  // aggregate it reads
+  // the results, a struct of their own: GCC drops the vectorised form of a loop that writes
+  // into the aggregate it reads
   struct Out {
     double fx[kSize], fy[kSize], fz[kSize], tx[kSize], ty[kSize], tz[kSize];
   };
@@ -351,8 +348,7 @@ DEMD_ALWAYS_INLINE double wall_pass_contact(const LawParams& lp, double dt, cons
                                             std::size_t q, std::size_t k) {
   const bool c = blk.c[q] != 0;
   const double ra = blk.ra[q];
-  // every load unconditional (a select of loaded values: GCC dropped the vectorised loop with
-  // loads under a condition)
+  // the history loaded, then selected: zero where the grain does not touch
   const double fs0x = W.fs_x[k], fs0y = W.fs_y[k], fs0z = W.fs_z[k];
   const double mb0x = W.m_x[k], mb0y = W.m_y[k], mb0z = W.m_z[k], mtw0 = W.m_tw[k];
   const double np0x = W.n_x[k], np0y = W.n_y[k], np0z = W.n_z[k];
