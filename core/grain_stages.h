@@ -109,8 +109,8 @@ void wall_contact(const StepViews& v, uint32_t k, uint32_t i, Vec3& f, Vec3& t, 
 // The half-angle h = |w| dt / 2 below which the orientation update takes sin(h)/(2h) and cos(h)
 // from their Taylor series (through h^8; the first term left out, h^10/10!, is below 3e-20 of
 // the result there, far under the rounding of a double), and the exact std::sin and std::cos
-// above it. The series needs no square root and vectorises; a grain turns by more than 0.1 rad
-// in a step only in a run that has already gone unstable.
+// above it (after the vectorised loop, for the few grains that turn by 0.1 rad or more in a
+// step). The series needs no square root and vectorises.
 constexpr double kSeriesHalfAngle2 = 0.05 * 0.05;
 
 // sin(h)/(2h) and cos(h) from their Taylor series in h2 = h^2 (for h2 < kSeriesHalfAngle2):
