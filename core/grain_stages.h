@@ -261,7 +261,7 @@ void spatial_integrate(const StepParams prm, const GrainArrays g, std::size_t g0
     const double nv = v + dt * a;
     return fixed ? v : nv;
   };
-#pragma omp simd reduction(max : md) reduction(+ : wide)
+#pragma omp simd reduction(max : md)
   for (std::size_t i = g0; i < g1; ++i) {
     const bool att = g.attached_wall[i] >= 0;
     const double m = g.mass[i];
@@ -287,9 +287,14 @@ void spatial_integrate(const StepParams prm, const GrainArrays g, std::size_t g0
     g.rot_z[i] += dt * wzi;  // accumulated rotation about z, not wrapped
     const double ex = xi - g.x_ref[i], ey = yi - g.y_ref[i], ez = zi - g.z_ref[i];
     md = std::max(md, ex * ex + ey * ey + ez * ez);
-    // the orientation, as rotate_orientation for an angle within the series (the condition
-    // with & : GCC drops the vectorised form of this loop for one written with &&)
-    const double ox = wxi * dt, oy = wyi * dt, oz = wzi * dt;
+  }
+  // the orientations, as rotate_orientation for an angle within the series, in a loop of their
+  // own (in the loop above they made the function take about 1.4 times as many of perf's samples
+  // on the 3D box); the condition with & (GCC drops the vectorised form of the loop for one
+  // written with &&)
+#pragma omp simd reduction(+ : wide)
+  for (std::size_t i = g0; i < g1; ++i) {
+    const double ox = g.wx[i] * dt, oy = g.wy[i] * dt, oz = g.wz[i] * dt;
     const double a2 = ox * ox + oy * oy + oz * oz;
     const double h2 = 0.25 * a2;
     const bool turn = (a2 > 0) & (h2 < kSeriesHalfAngle2);
