@@ -93,6 +93,7 @@ dem::Frame make_frame(const dem::Model& m, const dem::State& s,
     pos[i] = static_cast<int32_t>(k);
     f.id.push_back(i);
     f.x.push_back(s.x[i]); f.y.push_back(s.y[i]); f.r.push_back(m.radius[i]);
+    if (!m.planar) f.z.push_back(s.z[i]);
     f.vx.push_back(s.vx[i]); f.vy.push_back(s.vy[i]);
     // paper: positive = clockwise, i.e. negative rotation about +z (x right, y up)
     const double ref = base.rot_ref.empty() ? 0.0 : base.rot_ref[i];
@@ -187,6 +188,7 @@ bool load_frame(const std::string& dir, const json& entry, dem::Frame* f) {
   p["id"].get_to(f->id); p["x"].get_to(f->x); p["y"].get_to(f->y); p["r"].get_to(f->r);
   p["vx"].get_to(f->vx); p["vy"].get_to(f->vy); p["omega_deg"].get_to(f->omega_deg);
   p["dx"].get_to(f->dx); p["dy"].get_to(f->dy);
+  if (p.contains("z")) p["z"].get_to(f->z);
   c["i"].get_to(f->ci); c["j"].get_to(f->cj); c["fn"].get_to(f->fn);
   c["fx"].get_to(f->fx); c["fy"].get_to(f->fy);
   return true;
@@ -261,6 +263,7 @@ void FrameOutput::write(dem::Frame& f, const dem::Rect& body, const FrameSetting
                               pj.add("id", f.id).add("x", f.x).add("y", f.y).add("r", f.r);
                               pj.add("vx", f.vx).add("vy", f.vy).add("omega_deg", f.omega_deg);
                               pj.add("dx", f.dx).add("dy", f.dy);
+                              if (!f.z.empty()) pj.add("z", f.z);  // a 3D model's
                             },
                             [&] {
                               cj.add("i", f.ci).add("j", f.cj).add("fn", f.fn).add("fx", f.fx);

@@ -71,6 +71,7 @@ bool read_frame(const std::string& path, int frame_index, dem::Frame* frame, std
     out.id = read_vector<uint32_t>(g, "grains/id", n);
     out.y = read_vector<double>(g, "grains/y", n);
     out.r = read_vector<double>(g, "grains/r", n);
+    if (H5Lexists(g, "grains/z", H5P_DEFAULT) > 0) out.z = read_vector<double>(g, "grains/z", n);
     out.vx = read_vector<double>(g, "grains/vx", n);
     out.vy = read_vector<double>(g, "grains/vy", n);
     out.omega_deg = read_vector<double>(g, "grains/omega_deg", n);

@@ -220,6 +220,7 @@ void ResultWriter::Impl::frame(const dem::Frame& f, const FrameExtras& ex) {
   if (f.index < 0) fail("negative frame index");
   need("y", f.y.size(), n, false);
   need("r", f.r.size(), n, false);
+  need("z", f.z.size(), n, true);
   need("id", f.id.size(), n, true);
   need("vx", f.vx.size(), n, true);
   need("vy", f.vy.size(), n, true);
@@ -281,6 +282,7 @@ void ResultWriter::Impl::frame(const dem::Frame& f, const FrameExtras& ex) {
     write_vector<double>(gr, "x", f.x, "m");
     write_vector<double>(gr, "y", f.y, "m");
     write_vector<double>(gr, "r", f.r, "m");
+    if (!f.z.empty()) write_vector<double>(gr, "z", f.z, "m");  // a 3D model's
     write_vector<double>(gr, "vx", vx, "m/s");
     write_vector<double>(gr, "vy", vy, "m/s");
     write_vector<double>(gr, "omega_deg", om, "deg");
@@ -296,6 +298,7 @@ void ResultWriter::Impl::frame(const dem::Frame& f, const FrameExtras& ex) {
       }
     };
     join3(f.x, f.y);
+    for (std::size_t k = 0; k < f.z.size(); ++k) xyz[3 * k + 2] = f.z[k];  // a 3D model's
     write_array<double>(gr, "position", xyz.data(), {n, 3}, "m");
     join3(vx, vy);
     write_array<double>(gr, "velocity", xyz.data(), {n, 3}, "m/s");

@@ -307,7 +307,8 @@ std::string ElementTestDriver::compact(RunLoop& loop) {
                  {"unbalanced", dem::unbalanced_force(compact_, s)},
                  {"stress_error", stress_error(false)},
                  {"friction_deg", compact_.material.friction_deg}, {"e0", e0_},
-                 {"cell_m", {len(0), len(1), len(2)}}};
+                 {"cell_m", {len(0), len(1), len(2)}},
+                 {"walls_m", {pos(0), pos(1), pos(2), pos(3), pos(4), pos(5)}}};
   return "";
 }
 
@@ -322,6 +323,8 @@ std::string ElementTestDriver::shear(RunLoop& loop) {
     loop.add_frame_marks(frame_every_, eps_end_);
     loop.record(m);
     loop.start_samples(series_every_);
+    // a frame asked for at axial strain 0 (output.frames_at): the compacted sample itself
+    loop.observe(m, 0.0, series_every_, 0, 0);
   }
   // the axial walls at constant speed: each eps_dot h0 / 2 into the sample (Thornton 2000)
   const double v_axial = 0.5 * rate_ * h0_;

@@ -24,6 +24,7 @@ struct Frame {
   // grains (n): free grains only (boundary grains fixed to walls are excluded)
   std::vector<uint32_t> id;      // stable grain id (index in the model)
   std::vector<double> x, y;      // centre [m]
+  std::vector<double> z;         // centre's z [m] of a 3D model; empty for a planar one
   std::vector<double> r;         // radius [m]
   std::vector<double> vx, vy;    // velocity [m/s]
   std::vector<double> omega_deg; // accumulated rotation since the start of the wall's motion,

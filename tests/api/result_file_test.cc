@@ -397,6 +397,11 @@ TEST_F(ResultFileTest, WriterRejectsBadInput) {
          w.write_frame(f, {});
          w.write_frame(f, {});
        }},
+      {"z size", [](api::ResultWriter& w) {
+         dem::Frame f = make_frame(0, 3, 2);
+         f.z = {0.1, 0.2};  // a 3D frame's z: one per grain
+         w.write_frame(f, {});
+       }},
       {"contact out of range", [](api::ResultWriter& w) {
          dem::Frame f = make_frame(0, 3, 2);
          f.cj[1] = 7;
@@ -724,6 +729,36 @@ TEST_F(ResultFileTest, KAndItsErrorAreAttributesOfTheFile) {
   EXPECT_EQ(attr("K_residual"), std::vector<double>{8.25});
   EXPECT_EQ(attr("K_residual_quasi_static"), std::vector<double>{5.8});
   EXPECT_TRUE(attr("K_residual_interval_95").empty());
+}
+
+TEST_F(ResultFileTest, ThreeDimensionalFrameKeepsItsZ) {
+  // a 3D model's frame carries z: written as grains/z and as the third column of
+  // grains/position, and read back; a planar frame has none (and position's z is 0, above)
+  std::string path = dir_ + "/r.h5";
+  api::ResultWriter w;
+  std::string err;
+  ASSERT_TRUE(w.open(path, &err)) << err;
+  dem::Frame f = make_frame(0, 5, 2);
+  for (std::size_t k = 0; k < 5; ++k) f.z.push_back(0.003 * static_cast<double>(k) - 0.004);
+  w.write_frame(f, {});
+  dem::Frame planar = make_frame(1, 5, 2);
+  w.write_frame(planar, {});
+  ASSERT_TRUE(w.close(&err)) << err;
+  dem::Frame got;
+  ASSERT_TRUE(api::read_frame(path, 0, &got, &err)) << err;
+  EXPECT_EQ(got.z, f.z);
+  EXPECT_EQ(got.x, f.x);
+  ASSERT_TRUE(api::read_frame(path, 1, &got, &err)) << err;
+  EXPECT_TRUE(got.z.empty());
+  H5File h(path);
+  ASSERT_GE(h.id, 0);
+  hid_t ds = H5Dopen2(h.id, "/frames/000000/grains/position", H5P_DEFAULT);
+  ASSERT_GE(ds, 0);
+  std::vector<double> xyz(15);
+  H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, xyz.data());
+  H5Dclose(ds);
+  for (std::size_t k = 0; k < 5; ++k) EXPECT_EQ(xyz[3 * k + 2], f.z[k]) << k;
+  EXPECT_EQ(str_attr(h.id, "/frames/000000/grains/z", "units"), "m");
 }
 
 TEST_F(ResultFileTest, FrameWithoutContactsOrGridsAndDefaultsForOptionalArrays) {

@@ -105,6 +105,44 @@ TEST(ElementTestScene, TriaxialServoHoldsAndRoughDenseSampleIsStrong) {
   EXPECT_LT(z.back(), z.front());
 }
 
+TEST(ElementTestScene, FrameAtAxialStrainZeroIsTheCompactedSample) {
+  // output.frames_at [0]: a frame of the compacted sample at the shear's start, with the
+  // spheres' z, and the summary's six wall positions around it (an export to another code)
+  json job = small_job("triaxial", {{"axial_strain_end", 0.002}});
+  job["output"]["frames_at"] = {0.0};
+  api::RunOptions opt;
+  opt.out_dir = (fs::temp_directory_path() / ("demd_elem_frame0_" + std::to_string(::getpid()))).string();
+  fs::remove_all(opt.out_dir);
+  api::RunResult r = api::run_job(job, opt);
+  ASSERT_EQ(r.status, api::RunResult::Status::kSucceeded) << r.error;
+  auto read = [&](const std::string& path) {
+    std::ifstream f(opt.out_dir + path);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return json::parse(ss.str(), nullptr, false);
+  };
+  const json index = read("/frames/index.json"), p = read("/frames/000000/particles.json");
+  fs::remove_all(opt.out_dir);
+  const json& c = r.summary["element_test"]["compaction"];
+  ASSERT_TRUE(index.is_array() && !index.empty());
+  EXPECT_EQ(index[0]["u_over_h"].get<double>(), 0.0);  // its position: the axial strain
+  EXPECT_EQ(index[0]["step"], c["steps"]);               // the last step of the compaction
+  ASSERT_TRUE(p.is_object() && p.contains("z"));
+  ASSERT_EQ(p["z"].size(), 200u);
+  const std::vector<double> w = c["walls_m"].get<std::vector<double>>();
+  ASSERT_EQ(w.size(), 6u);
+  for (int a = 0; a < 3; ++a)
+    EXPECT_NEAR(w[2 * a + 1] - w[2 * a], c["cell_m"][a].get<double>(), 1e-12) << a;
+  // every centre inside the walls, within one radius of overlap (the walls press the grains)
+  const char* axis[3] = {"x", "y", "z"};
+  for (int a = 0; a < 3; ++a)
+    for (std::size_t k = 0; k < 200; ++k) {
+      const double x = p[axis[a]][k], rad = p["r"][k];
+      EXPECT_GT(x, w[2 * a] + 0.5 * rad) << axis[a] << " " << k;
+      EXPECT_LT(x, w[2 * a + 1] - 0.5 * rad) << axis[a] << " " << k;
+    }
+}
+
 TEST(ElementTestScene, FrictionlessAssembliesHaveAlmostNoStrength) {
   // mu = 0, no contact moments: the strength is the geometric one of a frictionless packing,
   // small: below 12 deg at the peak here (frictionless spheres reach about 6 deg in the critical
