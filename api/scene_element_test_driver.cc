@@ -303,12 +303,14 @@ std::string ElementTestDriver::compact(RunLoop& loop) {
     loop.checkpoint();
   }
   e0_ = void_ratio();
+  json walls = json::array();  // each wall's position along its axis [m]
+  for (int w = 0; w < 2 * axes(); ++w) walls.push_back(pos(w));
   compaction_ = {{"time_s", s.time}, {"steps", s.step},
                  {"unbalanced", dem::unbalanced_force(compact_, s)},
                  {"stress_error", stress_error(false)},
                  {"friction_deg", compact_.material.friction_deg}, {"e0", e0_},
                  {"cell_m", {len(0), len(1), len(2)}},
-                 {"walls_m", {pos(0), pos(1), pos(2), pos(3), pos(4), pos(5)}}};
+                 {"walls_m", walls}};
   return "";
 }
 

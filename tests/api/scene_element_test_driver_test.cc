@@ -165,6 +165,7 @@ TEST(ElementTestScene, BiaxialServoHoldsAndLayerIsStrong) {
   EXPECT_GT(b["phi_peak_deg"].get<double>(), 25);
   const double phi = b["phi_peak_deg"].get<double>() * 3.14159265358979323846 / 180;
   EXPECT_NEAR(b["K_p_rankine"]["phi_peak"].get<double>(), (1 + std::sin(phi)) / (1 - std::sin(phi)), 1e-9);
+  EXPECT_EQ(b["compaction"]["walls_m"].size(), 4u);  // the layer's four walls
   // the layer: no out-of-plane stress; p and q of its two principal stresses
   const auto s1 = s.col("sigma_1"), s2 = s.col("sigma_2"), s3 = s.col("sigma_3"), p = s.col("p");
   EXPECT_EQ(s2.back(), 0.0);
