@@ -155,8 +155,9 @@ def table(out):
             d.append(abs(a0 - a1))
             x += 0.0025
         if d:
-            lines.append("|q/p %s - q/p %s| every 0.0025 of axial strain up to %.3f: mean %.4f, "
-                         "largest %.4f" % (n0, n1, x - 0.0025, sum(d) / len(d), max(d)))
+            lines.append("The difference |q/p %s - q/p %s| every 0.0025 of axial strain up to "
+                         "%.3f: mean %.4f, largest %.4f." % (n0, n1, x - 0.0025, sum(d) / len(d),
+                                                            max(d)))
     text = "\n".join(lines) + "\n"
     open(out + "/yade_triaxial.md", "w").write(text)
     print(text, end="")
