@@ -6,6 +6,7 @@ import { ElementCharts, isElementScene } from './element_charts.js';
 import { GrainView } from './grains.js';
 import { HeatMap } from './heatmap.js';
 import { FrameLoader } from './frame_loader.js';
+import { renderFrameMetrics } from './frame_metrics.js';
 import { cancelJob, elapsedOf, etaOf, retryJob } from './job_list.js';
 import { TERMINAL, fetchJob, fmtParam, frameEntries, histories, jobs, leaves, missing, paramDiff, progressOf } from './store.js';
 import { watchJob, watching } from './notify.js';
@@ -359,6 +360,8 @@ export class JobView {
       this.updateFrameLabel(n);
       const entry = frameEntries.get(id)?.get(n) || null;
       this.grains.setData({ particles: p.data, contacts: c, grid: e, entry, vortices: v });
+      renderFrameMetrics($('#frame-metrics'), entry);
+      if (!entry) this.loadFrameIndex(id, n);
       this.heatW.setGrid(w, 'no rotation grid in this frame');
       this.heatE.setGrid(e, 'no void-ratio grid in this frame');
       const nv = this.grains.vortices().length;
@@ -371,6 +374,23 @@ export class JobView {
     } finally {
       if (seq === this.loadingSeq) this.loading = false;
       done();
+    }
+  }
+
+  // The frames' index (frames/index.json: each frame's u/h and its analyses' figures) of a job
+  // whose frame events this page did not see (opened after they came): once per job opened.
+  async loadFrameIndex(id, n) {
+    if (this.indexAsked === id) return;
+    this.indexAsked = id;
+    let index;
+    try { index = await getJSON(`/jobs/${id}/frames`); } catch { return; }
+    if (!Array.isArray(index) || id !== this.id) return;
+    let m = frameEntries.get(id);
+    if (!m) { m = new Map(); frameEntries.set(id, m); }
+    for (const e of index) if (e && Number.isInteger(e.frame) && !m.has(e.frame)) m.set(e.frame, e);
+    if (this.shownFrame === n) {
+      renderFrameMetrics($('#frame-metrics'), m.get(n) || null);
+      this.updateFrameLabel(n);
     }
   }
 

@@ -257,6 +257,33 @@ await check('the finished job shows K and contacts against u/h, the grains and t
   assert(kRow && Math.abs(Number(kRow[1]) - sum.K_max) <= 0.01 * Math.abs(sum.K_max), `the summary table's K_max: ${kRow}`);
 });
 
+await check('each frame lists its shear zones, force chains and vortices, also on a page that saw none of its frame events', async () => {
+  await page.reload();  // a fresh page: the frames' figures must come from the frames' index
+  await page.goto(`${base}/#/job/${quickId}`);
+  await page.waitForSelector('#view-state.state-succeeded');
+  await page.waitForSelector('#frame-metrics:not([hidden])', { timeout: 10_000 });
+  const index = (await api('GET', `/jobs/${quickId}/frames`)).data;
+  assert(Array.isArray(index) && index.length > 1, `the frames' index: ${JSON.stringify(index).slice(0, 80)}`);
+  const shown = async () => Number((/^frame (\d+)/.exec(await page.textContent('#frame-label')) || [0, -1])[1]);
+  const agrees = async (f) => {
+    const sh = index.find((e) => e.frame === f).shear;
+    const text = await page.textContent('#frame-metrics');
+    assert(text.includes('curved zone') && text.includes('radial zone') && text.includes('rotation ridges'), `frame ${f}: ${text}`);
+    const chains = `force chains${sh.force_chains.count.toLocaleString()} · ${sh.force_chains.grains_in_chains.toLocaleString()} grains`;
+    assert(text.includes(chains), `frame ${f}: "${chains}" not in "${text}"`);
+    assert(text.includes(`vortices${sh.vortices.count.toLocaleString()} (`), `frame ${f}: vortices of ${JSON.stringify(sh.vortices)} not in "${text}"`);
+    const incl = `${sh.curved.inclination_deg.toFixed(1)}°`;
+    assert(text.includes(incl), `frame ${f}: the curved zone's ${incl} not in "${text}"`);
+  };
+  const f0 = await shown();
+  assert(f0 >= 1, `shown frame ${f0}`);
+  await agrees(f0);
+  await page.click('#frame-prev');
+  await page.waitForFunction((m) => document.querySelector('#frame-label').textContent.startsWith(`frame ${m - 1} `), f0);
+  await page.waitForFunction((m) => window.demdConsole.view.shownFrame === m - 1, f0);
+  await agrees(f0 - 1);
+});
+
 await check('colour modes, force network, fluctuation arrows, zoom and pan redraw the grain view', async () => {
   const before = await page.evaluate(() => window.demdConsole.view.grains.draws);
   for (const mode of ['void', 'speed', 'rotation']) {
