@@ -1,10 +1,12 @@
 // compare.js: runs compared (#/compare): the jobs ticked in the list, their K and contacts
 // against u/h overlaid on two charts (study_view.js's curves and colours), with the values
-// under the pointer and each chart as CSV (its lines) or PNG (its picture).
+// under the pointer and each chart as CSV (its lines) or PNG (its picture). Ticked jobs that
+// differ in nothing but their seed are replicas: their mean K(u/h) is drawn over the band of its
+// Student-t 95% interval (as a study's replica groups are, server/study_aggregate.cc).
 import { el, getJSON } from './api.js';
 import { LineChart } from './chart.js';
 import { selection } from './job_list.js';
-import { TERMINAL, jobs } from './store.js';
+import { TERMINAL, jobs, leaves } from './store.js';
 import { GROUP_COLOURS, curveOf } from './study_view.js';
 import { $, saveBlob, toast } from './ui.js';
 
@@ -67,6 +69,18 @@ export class CompareView {
       if (cc) c.push({ ...cc, color, name, width: 1.8 });
       legend.push(el('span', { class: 'legend-item', 'data-id': id }, el('i', { style: `background:${color}` }), name));
     });
+    const groups = replicaGroups(ids.filter((id) => curveOf(this.series.get(id), 'K')?.xs.length));
+    groups.forEach((g, n) => {
+      const color = GROUP_COLOURS[(ids.length + n) % GROUP_COLOURS.length];
+      for (const [name, out] of [['K', k], ['contacts', c]]) {
+        const m = meanBand(g.map((id) => curveOf(this.series.get(id), name)));
+        if (!m) continue;
+        out.unshift({ xs: m.xs, lo: m.lo, hi: m.hi, color });
+        out.push({ xs: m.xs, ys: m.mean, color, name: `mean of ${g.length} replicas`, width: 3 });
+      }
+      legend.push(el('span', { class: 'legend-item replicas' }, el('i', { style: `background:${color}` }), `mean of ${g.length} replicas (95% band)`));
+    });
+    this.groups = groups.length;
     const msg = ids.length ? 'no K curve among the selected jobs yet (they appear once a job has ended)' : 'tick jobs in the list to compare them';
     this.chartK.setSeries(k, { message: msg });
     this.chartC.setSeries(c, { message: msg });
@@ -76,3 +90,45 @@ export class CompareView {
 }
 
 function save(text, name) { saveBlob(new Blob([text], { type: 'text/csv' }), name); }
+
+// The ticked jobs in groups of replicas: two or more jobs whose normalised jobs are equal but for
+// the seed (and the name, tags and thread count, which change no result).
+const NOT_COMPARED = new Set(['/params/seed', '/name', '/tags', '/numerics/threads', '/version']);
+export function replicaGroups(ids) {
+  const byKey = new Map();
+  for (const id of ids) {
+    const j = jobs.get(id);
+    if (!j || !j.job) continue;
+    const key = JSON.stringify(leaves(j.job).filter(([p]) => !NOT_COMPARED.has(p)).sort(([a], [b]) => (a < b ? -1 : 1)));
+    if (!byKey.has(key)) byKey.set(key, []);
+    byKey.get(key).push(id);
+  }
+  return [...byKey.values()].filter((g) => g.length >= 2);
+}
+
+// Two-sided Student-t quantiles at 95% for 1..10 degrees of freedom (beyond: 1.96).
+const T95 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228];
+
+// The mean of curves {xs, ys} on the first one's abscissae where every curve covers them
+// (linear interpolation), and mean -/+ t s / sqrt(n).
+export function meanBand(curves) {
+  const cs = curves.filter((c) => c && c.xs && c.xs.length > 1);
+  if (cs.length < 2) return null;
+  const lo = Math.max(...cs.map((c) => c.xs[0])), hi = Math.min(...cs.map((c) => c.xs[c.xs.length - 1]));
+  const xs = cs[0].xs.filter((x) => x >= lo && x <= hi);
+  const at = (c, x) => {
+    let a = 0, b = c.xs.length - 1;
+    while (b - a > 1) { const m = (a + b) >> 1; if (c.xs[m] <= x) a = m; else b = m; }
+    const f = c.xs[b] > c.xs[a] ? (x - c.xs[a]) / (c.xs[b] - c.xs[a]) : 0;
+    return c.ys[a] + f * (c.ys[b] - c.ys[a]);
+  };
+  const n = cs.length, t = T95[n - 2] ?? 1.96;
+  const mean = [], los = [], his = [];
+  for (const x of xs) {
+    const v = cs.map((c) => at(c, x));
+    const mu = v.reduce((p, q) => p + q, 0) / n;
+    const sd = Math.sqrt(v.reduce((p, q) => p + (q - mu) * (q - mu), 0) / (n - 1));
+    mean.push(mu); los.push(mu - t * sd / Math.sqrt(n)); his.push(mu + t * sd / Math.sqrt(n));
+  }
+  return { xs, mean, lo: los, hi: his };
+}

@@ -943,6 +943,39 @@ await check('runs compared: jobs ticked in the list, their K and contacts overla
   await page.waitForSelector('#compare-bar', { state: 'hidden' });
 });
 
+await check('replicas compared: jobs equal but for the seed get their mean K(u/h) over its 95% band', async () => {
+  const job = (seed) => ({ scene: 'earth_pressure', name: `replica ${seed}`,
+    params: { d50: 0.01, count: 120, length: 0.15, height: 0.1, wall_velocity: 0.2, u_over_h_end: 0.02, settle_max_time: 1.0, seed },
+    output: { frames_at: [], frame_every: 0 }, numerics: { threads: 1 } });
+  const ids = [];
+  for (const seed of [11, 12]) {
+    const r = await api('POST', '/jobs', job(seed));
+    assert(r.status === 201, `submit ${r.status}`);
+    ids.push(r.data.id);
+  }
+  for (const id of ids) await waitState(id, 'succeeded');
+  await page.goto(`${base}/#/`);
+  for (const id of ids) await page.check(`li.job[data-id="${id}"] input.pick`);
+  await page.click('#compare-open');
+  await page.waitForURL(/#\/compare/);
+  await page.waitForFunction(() => document.querySelectorAll('#compare-legend .legend-item').length === 3, null, { timeout: 10_000 });
+  const legend = await page.textContent('#compare-legend');
+  assert(legend.includes('mean of 2 replicas'), `legend: ${legend}`);
+  const bands = await page.evaluate(() => window.demdConsole.compare.chartK.lastBands);
+  assert(bands >= 1, `${bands} bands on the K chart`);
+  // the mean line is the mean of the two curves (checked at the first member's abscissae)
+  const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#compare-csv-k')]);
+  const rows = fs.readFileSync(await dl.path(), 'utf8').trim().split('\n').slice(1).map((l) => l.split(','));
+  const byName = (n) => rows.filter((r) => r[0].replace(/"/g, '') === n).map((r) => [Number(r[1]), Number(r[2])]);
+  const a = byName('replica 11'), b = byName('replica 12'), m = byName('mean of 2 replicas');
+  assert(a.length > 5 && b.length > 5 && m.length > 5, `CSV lines ${a.length} ${b.length} ${m.length}`);
+  const interp = (c, x) => { let i = 1; while (i < c.length - 1 && c[i][0] < x) i++; const [x0, y0] = c[i - 1], [x1, y1] = c[i]; return x1 > x0 ? y0 + (x - x0) / (x1 - x0) * (y1 - y0) : y0; };
+  const [x, y] = m[Math.floor(m.length / 2)];
+  const want = (interp(a, x) + interp(b, x)) / 2;
+  assert(Math.abs(y - want) <= 1e-9 * Math.max(1, Math.abs(want)), `mean at u/h ${x}: ${y} against ${want}`);
+  await page.click('#compare-clear');
+});
+
 await check('no uncaught errors in the page', async () => {
   assert(pageErrors.length === 0, pageErrors.join(' | '));
 });
