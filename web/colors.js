@@ -9,6 +9,11 @@ export const ROTATION_CLASSES = [
   { label: 'ω < −30°', color: '#1f4fd8' },
 ];
 
+// Vortex outlines: magenta (clockwise) and violet (anticlockwise). Neither is near the rotation
+// classes (red, greys, blue), the force network (red, green), the fluctuation arrows (navy) or
+// the maps' viridis ends (dark purple, yellow); each is stroked over a white halo.
+export const VORTEX_COLORS = { clockwise: '#e0119d', anticlockwise: '#8e44ff' };
+
 export function rotationClass(w) {
   if (w > 30) return 0;
   if (w > 5) return 1;
@@ -50,7 +55,7 @@ export function makePalette(name, n = 256) {
   return { rgb, css, n };
 }
 
-// Robust range of finite values (ignores the `skip` predicate's entries).
+// Full range (min, max) of the finite values (ignores the `skip` predicate's entries).
 export function rangeOf(values, symmetric = false, skip = null) {
   let lo = Infinity, hi = -Infinity;
   for (let k = 0; k < values.length; k++) {
@@ -63,4 +68,17 @@ export function rangeOf(values, symmetric = false, skip = null) {
   if (symmetric) { const m = Math.max(Math.abs(lo), Math.abs(hi)) || 1; return [-m, m]; }
   if (hi === lo) return [lo - 0.5, hi + 0.5];
   return [lo, hi];
+}
+
+// Robust range: the q-th and (1-q)-th quantiles (linear between order statistics) of the finite
+// values not skipped, so that a few extreme cells (the free surface's half-empty windows in the
+// void-ratio map) do not stretch the scale. Falls back as rangeOf when the values are too few.
+export function percentileRange(values, q = 0.02, skip = null) {
+  const v = [];
+  for (let k = 0; k < values.length; k++) if (isFinite(values[k]) && !(skip && skip(k))) v.push(values[k]);
+  if (v.length < 2) return rangeOf(v);
+  v.sort((a, b) => a - b);
+  const at = (p) => { const f = p * (v.length - 1), i = Math.floor(f), u = f - i; return i + 1 < v.length ? v[i] + (v[i + 1] - v[i]) * u : v[i]; };
+  const lo = at(q), hi = at(1 - q);
+  return hi > lo ? [lo, hi] : rangeOf(v);
 }

@@ -4,7 +4,7 @@
 // fluctuation arrows (dx,dy minus their mean) and vortices when the frame lists them.
 // Zoom with the wheel, pan by dragging, double-click to fit. Redraws at most once per
 // animation frame and only when something changed; a draw allocates nothing.
-import { ROTATION_CLASSES, rotationClass, makePalette, rangeOf } from './colors.js';
+import { ROTATION_CLASSES, VORTEX_COLORS, rotationClass, makePalette, percentileRange } from './colors.js';
 import { fmtNum } from './api.js';
 
 const BINS = 12;          // colour bins of the continuous modes
@@ -23,7 +23,7 @@ export class GrainView {
     this.grid = null;       // void-ratio grid for the void-ratio colouring
     this.entry = null;      // the frame's index entry (body, vortices, ...)
     this.mode = 'rotation';
-    this.overlays = { forces: false, arrows: false, vortices: true };
+    this.overlays = { forces: false, arrows: false, vortices: false };
     this.scale = 1; this.tx = 0; this.ty = 0; this.fitted = false;
     this.order = new Int32Array(0); this.cls = new Uint8Array(0);
     this.offsets = new Int32Array(BINS + 2); this.colors = [];
@@ -106,7 +106,7 @@ export class GrainView {
       if (!g) {
         for (let k = 0; k < n; k++) cls[k] = BINS;
       } else {
-        [lo, hi] = rangeOf(g.values, false, (k) => g.counts && g.counts[k] === 0);
+        [lo, hi] = percentileRange(g.values, 0.02, (k) => g.counts && g.counts[k] === 0);   // as the void map
         const { x, y } = this.p;
         for (let k = 0; k < n; k++) {
           const i = Math.round((x[k] - g.ox) / g.sx), j = Math.round((y[k] - g.oy) / g.sy);
@@ -174,8 +174,8 @@ export class GrainView {
       if (this.mode === 'void') sw('#c8c8c8', 'no data');
     }
     if (this.overlays.vortices && this.vortices().length) {
-      sw('#b00020', 'vortex, clockwise');
-      sw('#0033cc', 'vortex, anticlockwise');
+      sw(VORTEX_COLORS.clockwise, 'vortex, clockwise');
+      sw(VORTEX_COLORS.anticlockwise, 'vortex, anticlockwise');
     }
     if (this.overlays.forces) {
       sw('#d62728', 'force > mean');
@@ -424,19 +424,22 @@ export class GrainView {
   _drawVortices(ctx, s) {
     const list = this.vortices();
     if (!list.length) return;
-    ctx.lineWidth = 2.5 / s;
     for (const v of list) {
       const vx = v.x ?? (v.center && v.center[0]), vy = v.y ?? (v.center && v.center[1]);
       if (!isFinite(vx) || !isFinite(vy)) continue;
       const rad = v.radius || v.r || (v.diameter ? v.diameter / 2 : 4 * this.meanR);
-      // clockwise (the paper's positive rotation) red, anticlockwise blue
+      // clockwise (the paper's positive rotation) magenta, anticlockwise violet (colors.js)
       const cw = typeof v.sense === 'string' ? v.sense === 'clockwise' : (v.sense ?? v.sign ?? v.circulation ?? 0) < 0;
-      ctx.strokeStyle = cw ? '#b00020' : '#0033cc';
       ctx.beginPath();
       ctx.moveTo(vx + rad, vy);
       ctx.arc(vx, vy, rad, 0, TAU);
       ctx.moveTo(vx - rad * 0.3, vy); ctx.lineTo(vx + rad * 0.3, vy);
       ctx.moveTo(vx, vy - rad * 0.3); ctx.lineTo(vx, vy + rad * 0.3);
+      ctx.strokeStyle = '#ffffff';
+      ctx.lineWidth = 4.5 / s;
+      ctx.stroke();
+      ctx.strokeStyle = cw ? VORTEX_COLORS.clockwise : VORTEX_COLORS.anticlockwise;
+      ctx.lineWidth = 2.5 / s;
       ctx.stroke();
     }
   }

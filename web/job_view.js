@@ -21,8 +21,9 @@ export class JobView {
     this.chartX = new LineChart($('#chart-x'), { xLabel: 'u/h (–)', yLabel: '', color: '#2c7a3f' });
     this.element = new ElementCharts($('#chart-x').closest('figure'));
     this.grains = new GrainView($('#grain-canvas'), $('#grain-legend'));
-    this.heatW = new HeatMap($('#heat-rotation'), { palette: 'diverging', symmetric: true, label: 'ωᶜ (deg)' });
-    this.heatE = new HeatMap($('#heat-void'), { palette: 'viridis', label: 'void ratio e (–)' });
+    this.heatW = new HeatMap($('#heat-rotation'), { palette: 'diverging', symmetric: true, label: 'ωᶜ (deg)', quantity: 'ωᶜ (deg)' });
+    // 2nd-98th percentiles: the free surface's sparse windows would stretch a min/max scale
+    this.heatE = new HeatMap($('#heat-void'), { palette: 'viridis', label: 'void ratio e (–)', robust: 0.02, quantity: 'e' });
     this.series = null;          // series.json of a finished job
     this.latestFrame = -1;       // highest frame number known
     this.shownFrame = -1;

@@ -229,6 +229,23 @@ await check('the finished job shows K and contacts against u/h, the grains and t
   assert(cLine > 100, `the contacts chart has ${cLine} line pixels`);
   assert(grains > 5000, `the grain view has ${grains} non-background pixels`);
   assert(heatE > 1000, `the void-ratio map has ${heatE} non-background pixels`);
+  // the void-ratio scale: the 2nd and 98th percentiles of the non-empty cells, written on it
+  const sc = await page.evaluate(() => {
+    const h = window.demdConsole.view.heatE, g = h.grid;
+    const v = [];
+    for (let k = 0; k < g.values.length; k++) if (isFinite(g.values[k]) && !(g.counts && g.counts[k] === 0)) v.push(g.values[k]);
+    v.sort((a, b) => a - b);
+    return { lo: h.lo, hi: h.hi, text: h.limitText, v };
+  });
+  const q = (p) => { const f = p * (sc.v.length - 1), i = Math.floor(f); return sc.v[i] + ((sc.v[i + 1] ?? sc.v[i]) - sc.v[i]) * (f - i); };
+  assert(sc.v.length >= 10, `the void-ratio grid has ${sc.v.length} cells with grains`);
+  assert(Math.abs(sc.lo - q(0.02)) < 1e-9 && Math.abs(sc.hi - q(0.98)) < 1e-9, `scale ${sc.lo}..${sc.hi}, percentiles ${q(0.02)}..${q(0.98)}`);
+  assert(sc.hi < sc.v[sc.v.length - 1] && sc.lo > sc.v[0], `the scale is the grid's min/max (${sc.lo}..${sc.hi})`);
+  assert(sc.text.every((t, k) => Math.abs(Number(t) - [sc.lo, sc.hi][k]) <= 0.01 * Math.abs([sc.lo, sc.hi][k])), `limits written: ${sc.text}`);
+  // hovering a cell reads out its position (m) and value
+  const hb = await page.locator('#heat-void').boundingBox();
+  await page.locator('#heat-void').hover({ position: { x: hb.width * 0.4, y: hb.height * 0.5 } });
+  await page.waitForFunction(() => /^x -?[\d.e-]+ m, y -?[\d.e-]+ m · e (no grains|-?[\d.]+)/.test(document.querySelector('#heat-void + .heat-hover').textContent), null, { timeout: 3000 });
   const info = await page.textContent('#grain-info');
   const n = Number((/([\d,]+) grains/.exec(info) || [0, '0'])[1].replace(/,/g, ''));
   assert(n > 50 && n <= 400, `grain info: ${info}`);
@@ -297,6 +314,23 @@ await check('colour modes, force network, fluctuation arrows, zoom and pan redra
   const red = await colourPixels('#grain-canvas', [0xd6, 0x27, 0x28], 60);
   assert(green + red > 20, `force network drawn (${red} red, ${green} green px)`);
   await page.uncheck('#ov-forces');
+  // vortices: off by default (the overlay and its checkbox), drawn in magenta/violet when ticked
+  assert(await page.evaluate(() => window.demdConsole.view.grains.overlays.vortices) === false, 'vortices on by default');
+  assert(!(await page.isChecked('#ov-vortices')), 'the vortices checkbox is ticked by default');
+  const magenta = [0xe0, 0x11, 0x9d];
+  assert(await colourPixels('#grain-canvas', magenta, 60) === 0, 'vortex colour drawn while the overlay is off');
+  await page.evaluate(() => {   // a small job may find none: give it one clockwise vortex at its centre
+    const g = window.demdConsole.view.grains;
+    if (!g.vortices().length) {
+      const [x0, y0, x1, y1] = g.bounds;
+      g.vortexList = [{ x: (x0 + x1) / 2, y: (y0 + y1) / 2, radius: (y1 - y0) / 4, sense: 'clockwise' }];
+    }
+  });
+  await page.check('#ov-vortices');
+  await page.waitForTimeout(100);
+  const vortexPx = await colourPixels('#grain-canvas', magenta, 60) + await colourPixels('#grain-canvas', [0x8e, 0x44, 0xff], 60);
+  assert(vortexPx > 20, `vortices drawn when ticked (${vortexPx} px)`);
+  await page.uncheck('#ov-vortices');
   await page.check('#ov-arrows');
   await page.waitForTimeout(100);
   assert(await colourPixels('#grain-canvas', [0x0b, 0x3d, 0x91], 60) > 20, 'fluctuation arrows drawn');
