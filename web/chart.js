@@ -1,5 +1,6 @@
 // chart.js: a small line chart on a Canvas 2D (x against y, axes with ticks; one line, or
-// several with setSeries), redrawn at most once per animation frame and on resize.
+// several with setSeries; named points, levels and a vertical cursor over them), redrawn at
+// most once per animation frame and on resize.
 import { fmtNum } from './api.js';
 
 export function niceTicks(lo, hi, n = 5) {
@@ -26,6 +27,10 @@ export class LineChart {
     this.ys = [];
     this.n = 0;
     this.message = 'no data yet';
+    this.marks = [];       // [{x, y, label}]: a point marked and named (K_max)
+    this.levels = [];      // [{y, label}]: a dashed horizontal line named at its right (residual K)
+    this.cursor = null;    // x of a vertical line (the shown frame), or null
+    this.drawn = null;     // where the last draw put the marks: {marks: [[px, py]], levels: [py], cursor: px}
     this.pending = false;
     this.ro = new ResizeObserver(() => this.request());
     this.ro.observe(canvas);
@@ -45,6 +50,23 @@ export class LineChart {
   setSeries(list, labels = {}) {
     this.series = list.map((s) => ({ ...s, n: s.n ?? Math.min(s.xs.length, (s.ys || s.lo).length) }));
     this.setLabels(labels);
+  }
+
+  // Marks over the lines, outside the axes' range computation; redraws only when they change.
+  setMarks({ marks = this.marks, levels = this.levels } = {}) {
+    const key = JSON.stringify([marks, levels]);
+    if (key === this._marksKey) return;
+    this._marksKey = key;
+    this.marks = marks;
+    this.levels = levels;
+    this.request();
+  }
+
+  setCursor(x) {
+    const v = isFinite(x) ? x : null;
+    if (v === this.cursor) return;
+    this.cursor = v;
+    this.request();
   }
 
   setLabels(labels) {
@@ -141,7 +163,49 @@ export class LineChart {
     this.lastBands = 0;
     for (const line of lines) if (line.lo) this.drawBand(ctx, line, X, Y);  // bands under the lines
     for (const line of lines) if (!line.lo) this.drawLine(ctx, line, X, Y, pw);
+    this.drawMarks(ctx, X, Y, L, T, pw, ph);
     ctx.restore();
+  }
+
+  drawMarks(ctx, X, Y, L, T, pw, ph) {
+    const d = { marks: [], levels: [], cursor: null };
+    ctx.font = '11px system-ui, sans-serif';
+    ctx.lineWidth = 1.2;
+    if (this.cursor != null) {
+      const px = Math.round(X(this.cursor)) + 0.5;
+      ctx.strokeStyle = '#5b6470';
+      ctx.setLineDash([2, 3]);
+      ctx.beginPath(); ctx.moveTo(px, T); ctx.lineTo(px, T + ph); ctx.stroke();
+      ctx.setLineDash([]);
+      d.cursor = px;
+    }
+    ctx.fillStyle = '#2c333b';
+    ctx.textBaseline = 'bottom';
+    for (const { y, label } of this.levels) {
+      if (!isFinite(y)) continue;
+      const py = Math.round(Y(y)) + 0.5;
+      ctx.strokeStyle = '#2c333b';
+      ctx.setLineDash([6, 4]);
+      ctx.beginPath(); ctx.moveTo(L, py); ctx.lineTo(L + pw, py); ctx.stroke();
+      ctx.setLineDash([]);
+      ctx.textAlign = 'right';
+      ctx.fillText(label, L + pw - 4, py - 2);
+      d.levels.push(py);
+    }
+    for (const { x, y, label } of this.marks) {
+      if (!isFinite(x) || !isFinite(y)) continue;
+      const px = X(x), py = Y(y);
+      ctx.strokeStyle = '#2c333b';
+      ctx.lineWidth = 2;
+      ctx.beginPath(); ctx.arc(px, py, 5, 0, 2 * Math.PI); ctx.stroke();
+      ctx.lineWidth = 1.2;
+      // beside the circle, below its centre (a maximum sits at the top of the plot)
+      ctx.textAlign = px > L + pw * 0.7 ? 'right' : 'left';
+      ctx.textBaseline = 'top';
+      ctx.fillText(label, px + (ctx.textAlign === 'right' ? -8 : 8), py + 1);
+      d.marks.push([px, py]);
+    }
+    this.drawn = d;
   }
 
   // The x of a canvas position, and each line's point nearest to it: [{name, x, y, color}].

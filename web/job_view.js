@@ -162,6 +162,8 @@ export class JobView {
     $('#view-error').hidden = true;
     $('#frame-label').textContent = '';
     for (const c of [this.chartK, this.chartC, this.chartX]) c.setData([], [], 0, { message: 'loading…' });
+    this.chartK.setMarks({ marks: [], levels: [] });
+    this.chartK.setCursor(null);
   }
 
   // The daemon has no job of this id (404): said so, in place of the job's views.
@@ -177,6 +179,8 @@ export class JobView {
     this.heatW.setGrid(null, 'no such job');
     this.heatE.setGrid(null, 'no such job');
     for (const c of [this.chartK, this.chartC, this.chartX]) c.setData([], [], 0, { message: 'no such job' });
+    this.chartK.setMarks({ marks: [], levels: [] });
+    this.chartK.setCursor(null);
     $('#series-note').textContent = '';
   }
 
@@ -289,6 +293,7 @@ export class JobView {
       const x = col(xcol);
       const K = col('K'), C = col('contacts');
       this.chartK.setData(x, K || [], K ? x.length : 0, { xLabel: xl, message: 'no K in this scene' });
+      this.kMarks(jobs.get(id));
       this.chartC.setData(x, C || [], C ? x.length : 0, { xLabel: xl });
       this.element.update(this, s, jobs.get(id));  // triaxial, biaxial: their own two charts
       const name = $('#series-select').value;
@@ -305,11 +310,22 @@ export class JobView {
       const ended = j && TERMINAL.has(j.state);
       const none = ended ? (this.seriesMissing || s ? `no K: the job ${j.state} before the wall moved` : 'loading…') : null;
       this.chartK.setData(h ? h.u : [], h ? h.K : [], n, { xLabel: xl, message: none || 'K appears once the wall moves' });
+      this.kMarks(j);
       this.chartC.setData(h ? h.u : [], h ? h.C : [], n, { xLabel: xl, message: none ? none.replace('no K', 'no contacts') : 'contacts appear once the wall moves' });
       this.chartX.setData([], [], 0, { xLabel: xl, yLabel: '', message: ended ? (none || 'loading…').replace('no K', 'no series') : 'other series once the job has ended' });
       this.element.update(this, null, jobs.get(id));
       $('#series-note').textContent = n ? `live: ${n} progress samples` : '';
     }
+  }
+
+  // K_max at its u/h and the residual K (the summary's K_max, u_over_h_at_K_max, K_residual)
+  kMarks(j) {
+    const sm = (j && j.summary) || {};
+    const fin = (v) => typeof v === 'number' && isFinite(v);
+    this.chartK.setMarks({
+      marks: fin(sm.K_max) && fin(sm.u_over_h_at_K_max) ? [{ x: sm.u_over_h_at_K_max, y: sm.K_max, label: `K_max ${fmtNum(sm.K_max)}` }] : [],
+      levels: fin(sm.K_residual) ? [{ y: sm.K_residual, label: `residual K ${fmtNum(sm.K_residual)}` }] : [],
+    });
   }
 
   setLatestFrame(f) {
@@ -326,6 +342,8 @@ export class JobView {
     const m = frameEntries.get(this.id);
     const e = m && m.get(f);
     const uh = e && e.u_over_h != null ? ` · u/h = ${fmtNum(e.u_over_h)}` : '';
+    // the frame's u/h as a vertical line on the K chart (redraws that chart only when it moves)
+    this.chartK.setCursor(e && this.xColumn() === 'u_over_h' ? e.u_over_h : null);
     const j = jobs.get(this.id);
     const none = j && TERMINAL.has(j.state) ? 'no frames' : 'no frames yet';
     $('#frame-label').textContent = this.latestFrame < 0 ? none : `frame ${f} of 0–${this.latestFrame}${uh}`;
@@ -497,6 +515,7 @@ export class JobView {
     const err = $('#view-error');
     err.hidden = !j.error;
     err.textContent = j.error ? `Error: ${j.error}` : '';
+    this.kMarks(j);
     if (j.summary && !$('#view-summary').childElementCount) {
       // every value of the summary, nested names dotted, as a table; the JSON below it
       const rows = flatten(j.summary).map(([k, v]) => el('tr', {}, el('th', { text: k }), el('td', { text: v })));

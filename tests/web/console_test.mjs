@@ -262,11 +262,36 @@ await check('the finished job shows K and contacts against u/h, the grains and t
   // the frame slider steps through frames
   const max = Number(await page.getAttribute('#frame-slider', 'max'));
   assert(max >= 1, `frames 0..${max}`);
+  const cursorAt = () => page.evaluate(() => {
+    const c = window.demdConsole.view.chartK;
+    return { x: c.cursor, px: c.drawn && c.drawn.cursor, label: document.querySelector('#frame-label').textContent };
+  });
+  const uhOf = (label) => Number((/u\/h = ([-\d.e]+)/.exec(label) || [0, NaN])[1]);
+  const c0 = await cursorAt();
   await page.click('#frame-prev');
   await page.waitForFunction((m) => document.querySelector('#frame-label').textContent.startsWith(`frame ${m - 1} `), max);
+  await page.waitForTimeout(100);
+  const c1 = await cursorAt();
+  for (const c of [c0, c1]) assert(Math.abs(c.x - uhOf(c.label)) <= 0.01 * Math.abs(c.x) + 1e-12, `the K chart's frame line at u/h ${c.x}, the slider at "${c.label}"`);
+  assert(c1.x < c0.x && c1.px < c0.px, `the frame line follows the slider back (${c0.x} at ${c0.px} px -> ${c1.x} at ${c1.px} px)`);
   await shot('job.png');
+  await page.evaluate(() => document.querySelector('#chart-k').scrollIntoView({ block: 'center' }));
+  await page.locator('#chart-k').screenshot({ path: path.join(OUT, 'job-k.png') });
   // the paper's results as numbers in the header, the summary as a table
   const sum = (await api('GET', `/jobs/${quickId}`)).data.summary;
+  // the K chart marks K_max at its u/h and the residual K; this short push ends before the
+  // residual window (u/h 0.10-0.15), so that level is checked with a residual K added to it
+  const km = await page.evaluate(() => { const c = window.demdConsole.view.chartK; return { marks: c.marks, levels: c.levels, drawn: c.drawn }; });
+  assert(km.marks.length === 1 && km.marks[0].x === sum.u_over_h_at_K_max && km.marks[0].y === sum.K_max && km.drawn.marks.length === 1,
+    `K_max mark ${JSON.stringify(km.marks)} for ${sum.K_max} at ${sum.u_over_h_at_K_max}`);
+  assert(typeof sum.K_residual === 'number' ? km.levels[0].y === sum.K_residual : km.levels.length === 0, `residual level ${JSON.stringify(km.levels)} for ${sum.K_residual}`);
+  const lv = await page.evaluate((s) => new Promise((resolve) => {
+    const v = window.demdConsole.view, c = v.chartK;
+    v.kMarks({ summary: { ...s, K_residual: s.K_max / 2 } });
+    requestAnimationFrame(() => requestAnimationFrame(() => { const r = { levels: c.levels, py: c.drawn.levels, mark: c.drawn.marks[0] }; v.kMarks({ summary: s }); resolve(r); }));
+  }), sum);
+  assert(lv.levels.length === 1 && lv.levels[0].y === sum.K_max / 2 && lv.py.length === 1 && lv.py[0] > lv.mark[1],
+    `residual level drawn below K_max: ${JSON.stringify(lv)}`);
   const meta = await page.textContent('#view-meta');
   assert(meta.includes('K_max') && /contact fall\s*-?\d/.test(meta), `the header lacks K_max or the contact fall: ${meta}`);
   const kRow = await page.$$eval('#view-summary table.summary-table tr', (trs) =>
