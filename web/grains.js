@@ -429,7 +429,7 @@ export class GrainView {
       if (!isFinite(vx) || !isFinite(vy)) continue;
       const rad = v.radius || v.r || (v.diameter ? v.diameter / 2 : 4 * this.meanR);
       // clockwise (the paper's positive rotation) magenta, anticlockwise violet (colors.js)
-      const cw = typeof v.sense === 'string' ? v.sense === 'clockwise' : (v.sense ?? v.sign ?? v.circulation ?? 0) < 0;
+      const cw = typeof v.sense === 'string' ? v.sense === 'clockwise' || v.sense === 'cw' : (v.sense ?? v.sign ?? v.circulation ?? 0) < 0;
       ctx.beginPath();
       ctx.moveTo(vx + rad, vy);
       ctx.arc(vx, vy, rad, 0, TAU);
