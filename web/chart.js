@@ -46,7 +46,8 @@ export class LineChart {
   }
 
   // Several lines on the same axes: [{xs, ys, n?, color?, width?}], drawn in order.
-  // list: lines {xs, ys, color, width} and bands {xs, lo, hi, color}, drawn bands first
+  // list: lines {xs, ys, color, width} and bands {xs, lo, hi, color, fit?}, drawn bands first; a
+  // band with fit: false is left out of the axes' range (drawn where it falls inside it)
   setSeries(list, labels = {}) {
     this.series = list.map((s) => ({ ...s, n: s.n ?? Math.min(s.xs.length, (s.ys || s.lo).length) }));
     this.setLabels(labels);
@@ -96,7 +97,8 @@ export class LineChart {
     if (pw < 20 || ph < 20) return;
     let x0 = Infinity, x1 = -Infinity, y0 = Infinity, y1 = -Infinity;
     const lines = this.series || [{ xs: this.xs, ys: this.ys, n: this.n, color: this.color }];
-    for (const { xs, ys, n, lo, hi } of lines) {
+    for (const { xs, ys, n, lo, hi, fit } of lines) {
+      if (lo && fit === false) continue;
       for (let i = 0; i < n; i++) {
         const x = xs[i];
         // a band ({xs, lo, hi}) spans its limits; a line its values

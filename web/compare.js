@@ -75,17 +75,18 @@ export class CompareView {
       for (const [name, out] of [['K', k], ['contacts', c]]) {
         const m = meanBand(g.map((id) => curveOf(this.series.get(id), name)));
         if (!m) continue;
-        out.unshift({ xs: m.xs, lo: m.lo, hi: m.hi, color });
+        // the band of a few replicas is wide (t = 12.7 for two): the axes follow the curves
+        out.unshift({ xs: m.xs, lo: m.lo, hi: m.hi, color, fit: false });
         out.push({ xs: m.xs, ys: m.mean, color, name: `mean of ${g.length} replicas`, width: 3 });
       }
-      legend.push(el('span', { class: 'legend-item replicas' }, el('i', { style: `background:${color}` }), `mean of ${g.length} replicas (95% band)`));
+      legend.push(el('span', { class: 'legend-item replicas' }, el('i', { style: `background:${color}` }), `mean of ${g.length} replicas (95% band, cut at the curves' range)`));
     });
     this.groups = groups.length;
     const msg = ids.length ? 'no K curve among the selected jobs yet (they appear once a job has ended)' : 'tick jobs in the list to compare them';
     this.chartK.setSeries(k, { message: msg });
     this.chartC.setSeries(c, { message: msg });
     $('#compare-legend').replaceChildren(...legend);
-    $('#compare-note').textContent = `${k.length} of ${ids.length} jobs drawn` + (without.length ? ` (no K curve: ${without.join(', ')})` : '');
+    $('#compare-note').textContent = `${ids.length - without.length} of ${ids.length} jobs drawn` + (without.length ? ` (no K curve: ${without.join(', ')})` : '');
   }
 }
 

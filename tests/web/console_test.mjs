@@ -1022,6 +1022,8 @@ await check('replicas compared: jobs equal but for the seed get their mean K(u/h
   assert(legend.includes('mean of 2 replicas'), `legend: ${legend}`);
   const bands = await page.evaluate(() => window.demdConsole.compare.chartK.lastBands);
   assert(bands >= 1, `${bands} bands on the K chart`);
+  const note = await page.textContent('#compare-note');
+  assert(note.startsWith('2 of 2 jobs drawn'), `note: ${note}`);
   // the mean line is the mean of the two curves (checked at the first member's abscissae)
   const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#compare-csv-k')]);
   const rows = fs.readFileSync(await dl.path(), 'utf8').trim().split('\n').slice(1).map((l) => l.split(','));

@@ -62,7 +62,7 @@ try {
   await page.waitForSelector(`li.job[data-id="${other.id}"][data-state="succeeded"]`, { timeout: 900_000, polling: 1000 });
   for (const id of [job.id, other.id]) await page.check(`li.job[data-id="${id}"] input.pick`);
   await page.goto(`${base}/#/compare`);
-  await page.waitForFunction(() => document.querySelectorAll('#compare-legend .legend-item').length === 2, null, { timeout: 30_000 });
+  await page.waitForFunction(() => document.querySelectorAll('#compare-legend .legend-item').length >= 2, null, { timeout: 30_000 });
   await page.waitForTimeout(500);
   await page.screenshot({ path: path.join(out, 'compare.png') });
   console.log(`saved ${path.join(out, 'compare.png')}`);
