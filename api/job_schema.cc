@@ -45,7 +45,7 @@ std::vector<Field> common_fields() {
       {"/numerics/dt_safety", Type::kNumber, 0.0, 0, 1, true, false, "-",
        "safety factor on the stable time step; 0 = from the preset", {}},
       {"/numerics/damping", Type::kNumber, 0.08, 0, 1, false, true, "-",
-       "Cundall local damping alpha (paper eq. 7)", {}},
+       "Cundall local damping alpha (paper eq. 7); under a moving wall its drag raises K as alpha x wall speed (docs/performance.md, Local damping)", {}},
       {"/numerics/skin", Type::kNumber, 0.0, 0, 1, false, false, "m",
        "Verlet skin; 0 = 0.3 x mean radius while settling, 0.1 x in the push", {}},
       {"/numerics/mass_scaling", Type::kNumber, 1.0, 1, 1e6, false, false, "-",

@@ -43,7 +43,7 @@ for r in new:
         added += 1
 out = sorted(have.values(), key=lambda r: (int(r["seed"]), order.get(r["setting"], len(order))))
 with open(dst, "w", newline="") as f:
-    w = csv.DictWriter(f, fieldnames=cols)  # the line ends of sweep.py's own runs.csv
+    w = csv.DictWriter(f, fieldnames=cols, lineterminator="\n")  # the docs keep Unix line ends
     w.writeheader()
     w.writerows(out)
 sys.stderr.write("publish.sh: %d row(s) of %s merged into %s\n" % (added, ",".join(names), dst))

@@ -154,6 +154,36 @@ SETTINGS = [
     ("stepwise_v0.05_s0.002", {"dt_safety": 0.8, "wall_velocity": 0.05, "params.loading.mode": "stepwise",
                                "params.loading.step": 0.002, "params.loading.unbalanced": 0.01},
      "loading: steps held to equilibrium"),
+    # Cundall's local damping other than the paper's alpha = 0.08 (numerics.damping, paper eq. 7),
+    # which the paper calls insignificant in quasi-static calculations: its drag on the moving
+    # body at each wall speed (bench/accuracy/damping.py; docs/performance.md, "Local damping and
+    # the wall speed")
+    ("a0_v0.1", {"dt_safety": 0.8, "wall_velocity": 0.1, "numerics.damping": 0}, "local damping, wall velocity"),
+    ("a0_v0.05", {"dt_safety": 0.8, "wall_velocity": 0.05, "numerics.damping": 0}, "local damping, wall velocity"),
+    ("a0_v0.025", {"dt_safety": 0.8, "wall_velocity": 0.025, "numerics.damping": 0}, "local damping, wall velocity"),
+    ("a0_v0.0125", {"dt_safety": 0.8, "wall_velocity": 0.0125, "numerics.damping": 0}, "local damping, wall velocity"),
+    ("a0.02_v0.1", {"dt_safety": 0.8, "wall_velocity": 0.1, "numerics.damping": 0.02}, "local damping, wall velocity"),
+    ("a0.02_v0.05", {"dt_safety": 0.8, "wall_velocity": 0.05, "numerics.damping": 0.02}, "local damping, wall velocity"),
+    ("a0.02_v0.025", {"dt_safety": 0.8, "wall_velocity": 0.025, "numerics.damping": 0.02}, "local damping, wall velocity"),
+    ("a0.02_v0.0125", {"dt_safety": 0.8, "wall_velocity": 0.0125, "numerics.damping": 0.02}, "local damping, wall velocity"),
+    ("a0.04_v0.1", {"dt_safety": 0.8, "wall_velocity": 0.1, "numerics.damping": 0.04}, "local damping, wall velocity"),
+    ("a0.04_v0.05", {"dt_safety": 0.8, "wall_velocity": 0.05, "numerics.damping": 0.04}, "local damping, wall velocity"),
+    ("a0.04_v0.025", {"dt_safety": 0.8, "wall_velocity": 0.025, "numerics.damping": 0.04}, "local damping, wall velocity"),
+    ("a0.04_v0.0125", {"dt_safety": 0.8, "wall_velocity": 0.0125, "numerics.damping": 0.04}, "local damping, wall velocity"),
+    ("a0_v0.003125", {"dt_safety": 0.8, "wall_velocity": 0.003125, "numerics.damping": 0}, "local damping, slow wall (the limit)"),
+    ("a0.3_v0.1", {"dt_safety": 0.8, "wall_velocity": 0.1, "numerics.damping": 0.3}, "local damping, wall velocity"),
+    ("a0.3_v0.05", {"dt_safety": 0.8, "wall_velocity": 0.05, "numerics.damping": 0.3}, "local damping, wall velocity"),
+    ("a0.3_v0.025", {"dt_safety": 0.8, "wall_velocity": 0.025, "numerics.damping": 0.3}, "local damping, wall velocity"),
+    ("a0.3_v0.0125", {"dt_safety": 0.8, "wall_velocity": 0.0125, "numerics.damping": 0.3}, "local damping, wall velocity"),
+    ("a0.3_v0.003125", {"dt_safety": 0.8, "wall_velocity": 0.003125, "numerics.damping": 0.3}, "local damping, slow wall (the limit)"),
+    ("a0.5_v0.1", {"dt_safety": 0.8, "wall_velocity": 0.1, "numerics.damping": 0.5}, "local damping, wall velocity"),
+    ("a0.5_v0.05", {"dt_safety": 0.8, "wall_velocity": 0.05, "numerics.damping": 0.5}, "local damping, wall velocity"),
+    ("a0.5_v0.025", {"dt_safety": 0.8, "wall_velocity": 0.025, "numerics.damping": 0.5}, "local damping, wall velocity"),
+    ("a0.5_v0.0125", {"dt_safety": 0.8, "wall_velocity": 0.0125, "numerics.damping": 0.5}, "local damping, wall velocity"),
+    ("a0.7_v0.1", {"dt_safety": 0.8, "wall_velocity": 0.1, "numerics.damping": 0.7}, "local damping, wall velocity"),
+    ("a0.7_v0.05", {"dt_safety": 0.8, "wall_velocity": 0.05, "numerics.damping": 0.7}, "local damping, wall velocity"),
+    ("a0.7_v0.025", {"dt_safety": 0.8, "wall_velocity": 0.025, "numerics.damping": 0.7}, "local damping, wall velocity"),
+    ("a0.7_v0.0125", {"dt_safety": 0.8, "wall_velocity": 0.0125, "numerics.damping": 0.7}, "local damping, wall velocity"),
 ]
 SCENE_E_C = 0.3e9  # [Pa] the scene's contact modulus (api/job_schema.cc), for the cost estimate
 REFERENCE = SETTINGS[0][0]

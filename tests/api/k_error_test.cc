@@ -87,6 +87,11 @@ TEST(KError, NoErrorIsClaimedForASettingTheTablesDoNotCover) {
   EXPECT_FALSE(api::k_error(job_with({{"loading", {{"mode", "adaptive"}}}}), 10, 6)["applies"].get<bool>());
   EXPECT_FALSE(api::k_error(job_with({{"material", {{"beta", 0.5}}}}), 10, 6)["applies"].get<bool>());
   EXPECT_FALSE(api::k_error(job_with(json::object(), {{"dt_safety", 1.5}}), 10, 6)["applies"].get<bool>());
+  // another damping: its drag changes the bias (docs/performance.md, "Local damping and the wall
+  // speed"), so the paper's alpha's table does not cover it
+  const json d = api::k_error(job_with(json::object(), {{"damping", 0.3}}), 10, 6);
+  EXPECT_FALSE(d["applies"].get<bool>());
+  EXPECT_NE(d["why"].get<std::string>().find("/numerics/damping"), std::string::npos) << d.dump();
   // what the tables vary or ignore keeps the error: seed, threads, output, the time step up to 1
   EXPECT_TRUE(api::k_error(job_with({{"seed", 7}}, {{"threads", 2}, {"dt_safety", 0.5}}), 10, 6)["applies"].get<bool>());
   // a scene other than earth_pressure
