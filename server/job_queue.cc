@@ -379,9 +379,10 @@ void JobQueue::run_one(const std::string& id, std::shared_ptr<Running> run) {
             x.eta_s = p.value("eta_s", x.eta_s);
             x.particle_steps_per_s = ps;
             x.heard_at = now_unix();
-            if (p.contains("K")) x.latest["K"] = p["K"];
-            if (p.contains("contacts")) x.latest["contacts"] = p["contacts"];
-            if (p.contains("settled_packing")) x.latest["settled_packing"] = p["settled_packing"];
+            // the scene's latest figures: K for the earth pressure, the axial strain and the
+            // principal stresses [Pa] for an element test (SceneDriver::add_progress)
+            for (const char* k : {"K", "contacts", "settled_packing", "axial_strain", "sigma_1", "sigma_3"})
+              if (p.contains(k)) x.latest[k] = p[k];
           },
           persist);
     } catch (const std::exception& e) {

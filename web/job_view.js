@@ -489,18 +489,26 @@ export class JobView {
       a.tabIndex = done ? 0 : -1;
     }
     const eta = etaOf(j);
+    const contacts = j.latest && j.latest.contacts != null ? Number(j.latest.contacts).toLocaleString() : '–';
+    const element = isElementTest(j.scene);
     const meta = [
       ['scene', j.scene], ['phase', j.phase || '–'], ['step', j.step != null ? j.step.toLocaleString() : '–'],
-      ['u/h', fmtNum(j.u_over_h)], ['K', fmtNum(j.latest && j.latest.K)], ['contacts', j.latest && j.latest.contacts != null ? Number(j.latest.contacts).toLocaleString() : '–'],
+      // an element test's progress is its axial strain and stresses, the earth pressure's u/h and K
+      ...(element
+        ? [['axial strain', fmtNum(j.latest && j.latest.axial_strain)],
+           ['sigma_1 [kPa]', kPa(j.latest && j.latest.sigma_1)], ['sigma_3 [kPa]', kPa(j.latest && j.latest.sigma_3)]]
+        : [['u/h', fmtNum(j.u_over_h)], ['K', fmtNum(j.latest && j.latest.K)]]),
+      ['contacts', contacts],
       ['elapsed', fmtDuration(elapsedOf(j))], ['ETA', eta == null ? '–' : fmtDuration(eta)],
       ['particle-steps/s', pstepsOf(j)], ['attempts', String(j.attempts ?? '–')],
       ['created', fmtTime(j.created_at), j.created_at], ['finished', fmtTime(j.finished_at), j.finished_at],
       ['packing', packingOf(j)],
-      // the paper's results, once the job has them (its summary)
-      ['K_max', summaryNum(j, 'K_max')], ['u/h at K_max', summaryNum(j, 'u_over_h_at_K_max')],
-      ['residual K', summaryNum(j, 'K_residual')], ['e0', summaryNum(j, 'e0')],
-      ['contact fall', contactFall(j)],
-      ['K_max, quasi-static', kErrorOf(j, 'K_max')], ['residual K, quasi-static', kErrorOf(j, 'K_residual')],
+      // the scene's results, once the job has them (its summary)
+      ...(element ? elementResults(j) : [
+        ['K_max', summaryNum(j, 'K_max')], ['u/h at K_max', summaryNum(j, 'u_over_h_at_K_max')],
+        ['residual K', summaryNum(j, 'K_residual')], ['e0', summaryNum(j, 'e0')],
+        ['contact fall', contactFall(j)],
+        ['K_max, quasi-static', kErrorOf(j, 'K_max')], ['residual K, quasi-static', kErrorOf(j, 'K_residual')]]),
     ];
     const dl = $('#view-meta');
     if (dl.childElementCount !== meta.length) {
@@ -557,6 +565,25 @@ function pstepsOf(j) {
 }
 
 // A number of the summary, or '–' before the job has one.
+// The element-test scenes (api/scene_element_test_driver.cc), whose summary is element_test.
+function isElementTest(scene) { return scene === 'triaxial' || scene === 'biaxial'; }
+
+function kPa(v) { return typeof v === 'number' && Number.isFinite(v) ? fmtNum(v / 1000) : '–'; }
+
+// An element test's header figures: its summary's element_test block (friction and dilatancy
+// angles in degrees, void ratios, Rankine's K_p of the angles).
+function elementResults(j) {
+  const b = (j.summary && j.summary.element_test) || {};
+  const num = (v, unit = '') => (typeof v === 'number' && Number.isFinite(v) ? `${fmtNum(v)}${unit}` : '–');
+  const kp = b.K_p_rankine || {};
+  return [
+    ['phi peak', num(b.phi_peak_deg, '°')], ['phi residual', num(b.phi_residual_deg, '°')],
+    ['dilatancy at peak', num(b.dilatancy_deg_at_peak, '°')], ['axial strain at peak', num(b.axial_strain_at_peak)],
+    ['e0', num(b.e0)], ['e at the end', num(b.e_end)],
+    ['K_p (Rankine) peak / residual', kp.phi_peak != null ? `${num(kp.phi_peak)} / ${num(kp.phi_residual)}` : '–'],
+  ];
+}
+
 function summaryNum(j, key) {
   const v = j.summary && j.summary[key];
   return typeof v === 'number' ? fmtNum(v) : '–';

@@ -10,6 +10,8 @@
 # 0.01 ... , phi_peak, phi_residual, the dilatancy at the peak, wall time and particle-steps/s.
 #   bench/element/yade_triaxial.sh [COUNT] [AXIAL_STRAIN_END] [OUT]   (defaults 1000, 0.15,
 #   bench/element/out; a few minutes: demd's run, then YADE's on one thread)
+# DEMD_COMPACTION_FRICTION_DEG=18: a loose sample (compacted with the grains' own friction, the
+# scene's loose state) instead of the dense one (0, frictionless compaction).
 # DEMD_YADE_ALPHA_KTW=2: YADE with its default twisting spring (elastic, uncapped) instead of
 # none (demd's numerics.twisting false).
 # Needs the Debian package yade (apt-get install yade); the tests never use it.
@@ -23,13 +25,13 @@ command -v yade > /dev/null || { echo "yade_triaxial: install yade (apt-get inst
 cmake --build build -j2 --target dem > /dev/null
 mkdir -p "$out"
 out=$(realpath "$out")
-/usr/bin/python3 - "$out" "$count" "$eps_end" <<'PY'
+/usr/bin/python3 - "$out" "$count" "$eps_end" "${DEMD_COMPACTION_FRICTION_DEG:-0}" <<'PY'
 import json, sys
-out, count, eps_end = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
+out, count, eps_end, phi_c = sys.argv[1], int(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4])
 # dense (compacted frictionless), sigma_3 = 100 kPa, 1/s: the scene's defaults; the rolling cap
 # with the smaller radius (YADE's CohFrictPhys); a frame at axial strain 0: the compacted sample
 job = {"scene": "triaxial",
-       "params": {"count": count, "compaction_friction_deg": 0, "sigma_3": 1e5,
+       "params": {"count": count, "compaction_friction_deg": phi_c, "sigma_3": 1e5,
                   "axial_strain_end": eps_end},
        "numerics": {"threads": 1, "rolling_limit_radius": "min"},
        "output": {"frames_at": [0], "frame_every": 0}}

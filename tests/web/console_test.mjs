@@ -684,6 +684,13 @@ await check('a triaxial job shows q/p and the volumetric strain against the axia
   const phi = (await api('GET', `/jobs/${r.data.id}`)).data.summary.element_test.phi_peak_deg;
   const mohr = await page.textContent('#element-mohr figcaption');
   assert(mohr.includes(`φ = ${phi.toFixed(1)}°`), `${mohr} (summary ${phi})`);
+  // the header gives the element test's figures, not the earth pressure's
+  const head = await page.$$eval('#view-meta > div', (ds) => Object.fromEntries(ds.map((d) => [d.firstChild.textContent, d.lastChild.textContent])));
+  assert(!('K_max' in head) && !('u/h' in head), `no earth-pressure fields: ${Object.keys(head).join(', ')}`);
+  assert(Math.abs(parseFloat(head['phi peak']) - phi) < 0.01 * Math.abs(phi) + 1e-3, `phi peak ${head['phi peak']} (summary ${phi})`);
+  const eEnd = (await api('GET', `/jobs/${r.data.id}`)).data.summary.element_test.e_end;
+  assert(Math.abs(parseFloat(head['e at the end']) - eEnd) < 0.01 * eEnd, `e at the end ${head['e at the end']} (summary ${eEnd})`);
+  assert(/^[0-9.]+$/.test(head['axial strain']), `axial strain ${head['axial strain']}`);
   await shot('triaxial.png');
   // an earth-pressure job's page has its own charts back, without the Mohr circle
   await page.goto(`${base}/#/job/${quickId}`);
