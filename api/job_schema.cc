@@ -38,14 +38,16 @@ const double kInf = std::numeric_limits<double>::infinity();
 std::vector<Field> common_fields() {
   return {
       {"/numerics/preset", Type::kEnum, "default", 0, 0, false, false, "-",
-       "accuracy preset: sets dt_safety, the wall velocity and the mass scaling where not given; GET /scenes states its measured error (docs/performance.md)",
-       {"fast", "default", "reference"}},
+       "accuracy preset: sets dt_safety, the wall velocity, the mass scaling and the damping where not given; GET /scenes states its measured error (docs/performance.md)",
+       {"fast", "default", "reference", "accurate"}},
       {"/numerics/dt", Type::kNumber, 0.0, 0, 1, false, false, "s",
        "time step; 0 = dt_safety x stable estimate", {}},
       {"/numerics/dt_safety", Type::kNumber, 0.0, 0, 1, true, false, "-",
        "safety factor on the stable time step; 0 = from the preset", {}},
       {"/numerics/damping", Type::kNumber, 0.08, 0, 1, false, true, "-",
        "Cundall local damping alpha (paper eq. 7); under a moving wall its drag raises K as alpha x wall speed (docs/performance.md, Local damping)", {}},
+      {"/numerics/contact_damping", Type::kNumber, 0.0, 0, 1, false, true, "-",
+       "normal viscous damping ratio zeta of a dashpot beside each contact's normal spring, not in the paper's law (0 = none; the layer's planar step only, not while settling; docs/physics.md, Contact damping)", {}},
       {"/numerics/skin", Type::kNumber, 0.0, 0, 1, false, false, "m",
        "Verlet skin; 0 = 0.3 x mean radius while settling, 0.1 x in the push", {}},
       {"/numerics/mass_scaling", Type::kNumber, 1.0, 1, 1e6, false, false, "-",
@@ -430,6 +432,11 @@ std::vector<FieldError> validate_job(const json& job) {
   // cross-field checks
   const json n = normalize_job(job);
   const json& p = n["params"];
+  // the dashpot is in the layer's planar law only (core/contact_law.h)
+  const bool spatial = scene == "box_settle" || scene == "triaxial" ||
+                       (scene == "earth_pressure" && p["layer"] == "walls");
+  if (spatial && n["numerics"]["contact_damping"].get<double>() > 0)
+    errs.push_back({"/numerics/contact_damping", "must be 0 for a 3D scene (the dashpot is in the one-grain layer's planar law only)"});
   if (scene == "box_settle") {
     if (p["r_max"].get<double>() < p["r_min"].get<double>())
       errs.push_back({"/params/r_max", "must be >= /params/r_min"});
@@ -553,7 +560,22 @@ const std::vector<AccuracyPreset>& accuracy_presets() {
                             "packings (std over 3 seeds) is 41% in K_max, 25% in residual K"},
                    {"measured_by", "bench/accuracy/run_sweep.sh (docs/performance.md)"}};
          return r;
-       }()}};
+       }()},
+      // the reference's wall with a normal dashpot in place of the local damping (docs/performance.md,
+      // "Contact damping"): the dashpot damps the grains' relative motion, not the body's motion
+      // with the wall, and its K at 0.0125 m/s lies where the local damping's ladder ends
+      {"accurate", 0.8, 0.0125, 1.0, [] {
+         json e = measured_error("accurate", "a0_z0.3_v0.0125");
+         e["d50_m"] = 0.005;
+         e["seeds"] = 3;
+         e["push_steps"] = "the reference preset's (the same wall speed and time step)";
+         e["measured_by"] = "bench/accuracy/run_sweep.sh --settings a0_z0.3_v0.0125 and "
+                            "bench/accuracy/limit.py (docs/performance.md, \"Contact damping\")";
+         e["note"] = "the reference's wall (0.0125 m/s) with numerics.damping 0 and "
+                     "numerics.contact_damping 0.3: a contact dashpot, not the paper's local "
+                     "damping; not measured at d50 = 2 mm";
+         return e;
+       }(), 0.0, 0.3}};
   return kPresets;
 }
 
@@ -599,6 +621,9 @@ json normalize_job(const json& job) {
       out["params"]["wall_velocity"] = acc.wall_velocity;
     if (!job.contains(json::json_pointer("/numerics/mass_scaling")))
       out["numerics"]["mass_scaling"] = acc.mass_scaling;
+    if (!job.contains(json::json_pointer("/numerics/damping"))) out["numerics"]["damping"] = acc.damping;
+    if (!job.contains(json::json_pointer("/numerics/contact_damping")))
+      out["numerics"]["contact_damping"] = acc.contact_damping;
   }
   return out;
 }
@@ -744,6 +769,8 @@ json scenes_catalog() {
       if (name == "earth_pressure") {
         e["wall_velocity"] = a.wall_velocity;
         e["mass_scaling"] = a.mass_scaling;
+        e["damping"] = a.damping;
+        e["contact_damping"] = a.contact_damping;
         e["error"] = a.error;
       }
       presets[a.name] = e;

@@ -27,6 +27,8 @@ struct AccuracyPreset {
   double wall_velocity;  // earth_pressure wall speed [m/s]
   double mass_scaling;   // earth_pressure inertial density scaling [-]
   nlohmann::json error;  // measured error and push time, with the command that measured it
+  double damping = 0.08;        // earth_pressure Cundall local damping alpha [-] (eq. 7)
+  double contact_damping = 0;   // earth_pressure normal dashpot's damping ratio zeta [-]
 };
 // The earth-pressure scene's grain-size presets (params.preset) by name: the params each fills
 // unless the job gives them (d50, count; at d50_1mm the settling too).

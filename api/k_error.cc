@@ -33,16 +33,26 @@ double median(std::vector<double> v) {
 // to one decimal, as the catalog states its %: x10, rounded, /10 (it then prints with one decimal)
 double round1(double x) { return std::round(x * 10) / 10; }
 
+// The accuracy preset whose damping (local and contact) the job has, or null: the tables
+// measured those dampings only.
+const AccuracyPreset* damping_preset(const json& job) {
+  const double a = job["numerics"]["damping"], z = job["numerics"]["contact_damping"];
+  for (const AccuracyPreset& p : accuracy_presets())
+    if (p.damping == a && p.contact_damping == z) return &p;
+  return nullptr;
+}
+
 // The fields in which the job differs from the scene the tables measured (see k_error.h).
 std::vector<std::string> differences(const json& job) {
   static const json ref = default_job("earth_pressure").flatten();
   const json mine = job.flatten();
-  auto ignored = [](const std::string& ptr) {
+  const bool measured_damping = damping_preset(job) != nullptr;
+  auto ignored = [&](const std::string& ptr) {
     for (const char* p : {"/params/wall_velocity", "/params/seed", "/params/preset", "/numerics/threads",
                           "/numerics/preset", "/numerics/reuse_packing", "/numerics/dt_safety",
                           "/params/u_over_h_end", "/output/", "/priority", "/version"})
       if (ptr.rfind(p, 0) == 0) return true;
-    return false;
+    return measured_damping && (ptr == "/numerics/damping" || ptr == "/numerics/contact_damping");
   };
   std::vector<std::string> out;
   for (auto it = ref.begin(); it != ref.end(); ++it) {
@@ -86,10 +96,21 @@ json k_error(const json& job, double K_max, double K_residual) {
     return out;
   }
   const double v = job["params"]["wall_velocity"];
-  // a preset's wall speed: its runs measured the bias directly
+  // a preset's wall speed and damping: its runs measured the bias directly
+  const AccuracyPreset* damped = damping_preset(job);
   std::string preset;
   for (const AccuracyPreset& a : accuracy_presets())
-    if (std::abs(a.wall_velocity - v) <= 1e-12 * v) preset = a.name;
+    if (std::abs(a.wall_velocity - v) <= 1e-12 * v && a.damping == damped->damping &&
+        a.contact_damping == damped->contact_damping)
+      preset = a.name;
+  // the fitted K(v) is the paper's damping's ladder: another damping has its preset's speed only
+  const AccuracyPreset& paper = accuracy_preset("default");
+  if (preset.empty() && (damped->damping != paper.damping || damped->contact_damping != paper.contact_damping)) {
+    out["applies"] = false;
+    out["why"] = "no measured error for this setting: with the " + std::string(damped->name) +
+                 " preset's damping only its wall speed is measured";
+    return out;
+  }
   out["applies"] = true;
   out["wall_velocity_m_s"] = v;
   out["interval_formula"] = kFormula;

@@ -19,7 +19,9 @@
 //
 // The tables cover one scene: the seed scene at d50 = 5 mm with its defaults, under a constant
 // wall speed, with any seed and a time-step safety factor up to 1 (the time step's effect is
-// below the scatter there). Any other job gets "applies": false with the fields that differ.
+// below the scatter there); with the paper's damping at any wall speed, with another preset's
+// damping (the accurate preset's contact dashpot) at that preset's wall speed only. Any other
+// job gets "applies": false with the fields that differ.
 #pragma once
 #include <nlohmann/json.hpp>
 

@@ -8,6 +8,7 @@ dem::Numerics numerics_from(const nlohmann::json& n) {
   num.dt = n["dt"].get<double>();
   num.dt_safety = n["dt_safety"].get<double>();
   num.damping = n["damping"].get<double>();
+  num.contact_damping = n["contact_damping"].get<double>();
   num.skin = n["skin"].get<double>();
   num.mass_scaling = n["mass_scaling"].get<double>();
   num.rolling = n["rolling"].get<bool>();

@@ -49,6 +49,9 @@ struct LawParams {
   double E_c, nu_c, tan_mu, beta, eta;
   bool rolling_min_radius;  // eq. 6 radius: false = (Ra+Rb)/2 (paper), true = min(Ra,Rb) (YADE)
   bool twisting;            // twisting moment about n with stiffness K_r and the same cap
+  // Normal viscous damping ratio zeta [-] of the planar law (0: none, the paper's law): a dashpot
+  // c_n = 2 zeta sqrt(m_eff K_n) beside the normal spring, numerics.contact_damping.
+  double contact_damping = 0;
 };
 
 // Rolling-cap radius of eq. 6.
@@ -61,16 +64,33 @@ inline double rolling_radius(const LawParams& p, double ra, double rb) {
 // other form. n = (nx, ny, 0), rotations about z only. Then dXs lies along t = e_z x n, so the
 // stored spring is one signed scalar `ft` (force on b along t): carried into the new tangent
 // plane exactly by construction. dv = vb - va (in-plane), wa/wb angular velocities about z.
-// Outputs the force on b (fx, fy) and the torques about z on a and b.
+// Outputs the force on b (fx, fy) and the torques about z on a and b; returns K_n U.
 // `kn` is the normal stiffness K_n = E_c 2RaRb/(Ra+Rb) of eq. 3, precomputed by the caller
 // (PairList::kn; E_c R for a wall).
-template <bool kRolling, RollingLaw kLaw = RollingLaw::kIncremental>
+//
+// kViscous adds a normal dashpot to the spring, not part of the paper's law (a numerical
+// option, numerics.contact_damping; docs/physics.md "Contact damping"): the linear
+// spring-dashpot of Cundall & Strack (1979, Geotechnique 29(1), eq. 6),
+//   F_n = max(K_n U + c_n dU/dt, 0),  c_n = 2 zeta sqrt(m_eff K_n),  dU/dt = -dv.n,
+// m_eff = ma mb / (ma + mb) the pair's reduced mass (inv_m = 1/ma + 1/mb; 0 between two grains of
+// infinite mass: no dashpot), clamped so that the dashpot never pulls (no tension, as eq. 1).
+// A head-on collision then has the restitution e = exp(-pi zeta / sqrt(1 - zeta^2)) (Schwager &
+// Poeschel 2007, Phys. Rev. E 75, the linear model). The friction and moment caps (eqs. 4 and 6)
+// keep the spring's K_n U, so the dashpot changes no plastic limit.
+template <bool kRolling, RollingLaw kLaw = RollingLaw::kIncremental, bool kViscous = false>
 inline double planar_contact_kn(const LawParams& p, double tan_mu, double kn, double nx, double ny,
                                 double U, double ra, double rb, double dvx, double dvy, double wa,
                                 double wb, double dt, double& ft, double& mz, double& fx,
-                                double& fy, double& ta, double& tb) {
+                                double& fy, double& ta, double& tb, double inv_m = 0) {
   const double ks = p.nu_c * kn;                             // eq. 3
   const double fn = kn * U;                                  // eq. 1
+  double fn_total = fn;                                      // spring, and the dashpot's part
+  if constexpr (kViscous) {
+    const double m_eff = inv_m > 0 ? 1.0 / inv_m : 0.0;
+    const double cn = 2.0 * p.contact_damping * std::sqrt(m_eff * kn);
+    // only while the spheres overlap: a pair apart (U = 0 in the vectorised pass) has no force
+    fn_total = U > 0 ? std::max(fn - cn * (dvx * nx + dvy * ny), 0.0) : 0.0;
+  }
   // tangential relative velocity of b's contact point w.r.t. a's: (vb + wb x (-rb n)) -
   // (va + wa x (ra n)); with w x n = w t in the plane this is dv.t - (ra wa + rb wb)
   const double tx = -ny, ty = nx;
@@ -78,8 +98,8 @@ inline double planar_contact_kn(const LawParams& p, double tan_mu, double kn, do
   ft -= ks * vt * dt;                                        // eq. 2
   const double cap = fn * tan_mu;                            // eq. 4
   ft = std::min(std::max(ft, -cap), cap);                    // branch-free clamp
-  fx = fn * nx + ft * tx;
-  fy = fn * ny + ft * ty;
+  fx = fn_total * nx + ft * tx;
+  fy = fn_total * ny + ft * ty;
   // torque of the tangential force: branch (ra - U/2) n for a (force -ft t), -(rb - U/2) n for b
   // (force +ft t); n x t = e_z
   ta = -(ra - 0.5 * U) * ft;
@@ -101,7 +121,7 @@ inline double planar_contact_kn(const LawParams& p, double tan_mu, double kn, do
       ta -= m;
     }
   }
-  return fn;
+  return fn;  // the spring's K_n U: > 0 exactly while the grains overlap (the dashpot is in fx, fy)
 }
 
 // The normal stiffness K_n = E_c 2RaRb/(Ra+Rb) of eq. 3 (PairList::kn holds it per pair).

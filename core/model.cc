@@ -92,6 +92,11 @@ std::string finalize_model(Model& m) {
     if (std::abs(wl.normal[2]) > 1e-12) planar = false;
   if (planar && m.gravity[2] != 0) planar = false;
   m.planar = planar;
+  if (!(num.contact_damping >= 0 && num.contact_damping < 1))
+    err << "numerics.contact_damping must be in [0, 1); ";
+  else if (num.contact_damping > 0 && !planar)
+    err << "numerics.contact_damping needs the one-grain layer's planar step (a 3D model has no "
+           "dashpot); ";
   m.r_mean = n ? rsum / n : 0;
   static std::atomic<uint64_t> next_id{1};
   m.id = next_id++;

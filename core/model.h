@@ -64,6 +64,9 @@ struct Numerics {
   double dt = 0;                 // time step [s]; 0 = safety * stable estimate (timestep.h)
   double dt_safety = 0.5;        // safety factor on the stable estimate [-], (0, 1]
   double damping = 0.08;         // Cundall local damping alpha [-], [0, 1) (eq. 7)
+  // Normal viscous damping ratio zeta [-], [0, 1): a dashpot beside the normal spring of the
+  // layer's planar law (core/contact_law.h, planar_contact_kn); 0 = the paper's law
+  double contact_damping = 0;
   double skin = 0;               // Verlet skin [m]; 0 = 0.3 * mean radius (push_skin: 0.1 *)
   // Inertial density scaling [-], >= 1: the grains' mass and moment of inertia in Newton's law
   // are multiplied by it while their weight is not, so the stable time step grows by its square

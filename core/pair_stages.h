@@ -57,6 +57,17 @@ struct PairBlock {
     }
   }
 };
+// The layer's block with the pair's inverse reduced mass 1/ma + 1/mb [1/kg], for the normal
+// dashpot (planar_contact_kn's kViscous).
+struct PairBlockViscous : PairBlock {
+  double im[kSize];
+  DEMD_NO_VECTORIZE_FN void fill(std::size_t n, const uint32_t* __restrict pi,
+                                 const uint32_t* __restrict pj, const GrainArrays& g) {
+    PairBlock::fill(n, pi, pj, g);
+    DEMD_NO_VECTORIZE_LOOP
+    for (std::size_t q = 0; q < n; ++q) im[q] = g.inv_mass[pi[q]] + g.inv_mass[pj[q]];
+  }
+};
 // The 3D step's block, as PairBlock: relative positions and velocities and both spins.
 struct SpatialBlock {
   static constexpr std::size_t kSize = 128;  // pairs; the block's 12 arrays, 12 KiB, stay in L1
@@ -80,9 +91,10 @@ struct SpatialBlock {
 // zero force and torques: eq. 1's "no tension" and the loss of its history. Stores fn, the force
 // on j (f_x, f_y) and the torques about z on i and j (ti_z, tj_z); returns whether the pair
 // touches, and its overlap ratio U / min(Ra, Rb) in `ratio`.
-template <bool kRolling, bool kMinRadius_, RollingLaw kLaw = RollingLaw::kIncremental>
+template <bool kRolling, bool kMinRadius_, RollingLaw kLaw = RollingLaw::kIncremental,
+          bool kViscous = false>
 struct PlanarPassPair {
-  using Block = PairBlock;
+  using Block = std::conditional_t<kViscous, PairBlockViscous, PairBlock>;
   static constexpr bool kMinRadius = kMinRadius_;
   static DEMD_ALWAYS_INLINE bool eval(const LawParams& lp, double dt, const PairArrays& p,
                                       const Block& blk, std::size_t q, std::size_t k,
@@ -98,9 +110,12 @@ struct PlanarPassPair {
     const double ft0 = p.fs_x[k], mz0 = p.m_z[k];
     double t = c ? ft0 : 0.0, mm = c ? mz0 : 0.0;
     double fxk, fyk, ta, tb;
-    p.fn[k] = planar_contact_kn<kRolling, kLaw>(lp, lp.tan_mu, p.kn[k], dx * inv, dy * inv, U, ra,
-                                                rb, blk.dvx[q], blk.dvy[q], blk.wa[q], blk.wb[q],
-                                                dt, t, mm, fxk, fyk, ta, tb);
+    double im = 0;
+    if constexpr (kViscous) im = blk.im[q];
+    p.fn[k] = planar_contact_kn<kRolling, kLaw, kViscous>(lp, lp.tan_mu, p.kn[k], dx * inv,
+                                                          dy * inv, U, ra, rb, blk.dvx[q],
+                                                          blk.dvy[q], blk.wa[q], blk.wb[q], dt, t,
+                                                          mm, fxk, fyk, ta, tb, im);
     // a pair apart stores exact zeros (the clamp to [-0, 0] may leave -0.0), so that its history
     // is byte for byte that of the per-pair loop
     p.fs_x[k] = c ? t : 0.0;
@@ -211,8 +226,12 @@ void pair_pass(const StepViews& v, std::size_t k0, std::size_t k1, StepSums& sum
   constexpr RollingLaw kL = V::kLaw;
   const LawParams& lp = v.prm.law;
   if constexpr (V::kPlanar) {
-    auto pass = lp.rolling_min_radius ? &vectorised_pair_pass<PlanarPassPair<kR, true, kL>>
-                                      : &vectorised_pair_pass<PlanarPassPair<kR, false, kL>>;
+    // the normal dashpot (numerics.contact_damping) only where the job asks for it
+    auto pass = lp.contact_damping > 0
+                    ? (lp.rolling_min_radius ? &vectorised_pair_pass<PlanarPassPair<kR, true, kL, true>>
+                                             : &vectorised_pair_pass<PlanarPassPair<kR, false, kL, true>>)
+                    : (lp.rolling_min_radius ? &vectorised_pair_pass<PlanarPassPair<kR, true, kL>>
+                                             : &vectorised_pair_pass<PlanarPassPair<kR, false, kL>>);
     pass(v.prm, v.g, v.p, k0, k1, sums);
   } else {
     auto pass = lp.rolling_min_radius
@@ -272,10 +291,13 @@ bool pair_contact(const StepViews& v, std::size_t k, SpatialForces& o, StepSums&
   ++sums.contacts;
   const double dt = v.prm.dt;
   if constexpr (V::kPlanar) {
-    p.fn[k] = planar_contact_kn<V::kRolling, V::kLaw>(
-        lp, lp.tan_mu, p.kn[k], dx * inv, dy * inv, U, ra, rb, g.vx[b] - g.vx[a],
-        g.vy[b] - g.vy[a], g.wz[a], g.wz[b], dt, p.fs_x[k], p.m_z[k], o.f.x, o.f.y, o.ta.z,
-        o.tb.z);
+    auto law = [&](auto viscous) {
+      return planar_contact_kn<V::kRolling, V::kLaw, decltype(viscous)::value>(
+          lp, lp.tan_mu, p.kn[k], dx * inv, dy * inv, U, ra, rb, g.vx[b] - g.vx[a],
+          g.vy[b] - g.vy[a], g.wz[a], g.wz[b], dt, p.fs_x[k], p.m_z[k], o.f.x, o.f.y, o.ta.z,
+          o.tb.z, g.inv_mass[a] + g.inv_mass[b]);
+    };
+    p.fn[k] = lp.contact_damping > 0 ? law(std::true_type{}) : law(std::false_type{});
     p.f_x[k] = o.f.x; p.f_y[k] = o.f.y;
     if (kStore) { p.ti_z[k] = o.ta.z; p.tj_z[k] = o.tb.z; }
   } else {

@@ -163,6 +163,7 @@ std::string build_earth_pressure(const EarthPressureParams& p, EarthPressureScen
   // settling model: the same grains with settle friction and no contact moments
   Model settle = m;
   settle.numerics.damping = p.settle_damping;
+  settle.numerics.contact_damping = 0;  // the standard settling: the push alone has a dashpot
   settle.material.friction_deg = p.settle_friction_deg;
   settle.numerics.rolling = m.numerics.rolling;  // same step variant: history layout identical
   settle.material.beta = 0;                      // ... but no rolling stiffness while settling

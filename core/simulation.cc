@@ -33,6 +33,7 @@ LawParams law_params(const Model& m) {
   p.eta = m.material.eta;
   p.rolling_min_radius = m.numerics.rolling_limit_radius == RollingLimitRadius::kMin;
   p.twisting = m.numerics.twisting;
+  p.contact_damping = m.numerics.contact_damping;
   return p;
 }
 

@@ -172,7 +172,7 @@ export class JobForm {
     this.accuracyNote.textContent = e.K_max_pct != null
       ? `measured against the reference (${e.seeds} packings): K_max +${e.K_max_pct}%, residual K +${e.K_residual_pct}%, push ${e.push_s_d50_5mm_1_thread} s at d50 = 5 mm` +
         (f ? `; at d50 = 2 mm (${f.seeds} packing${f.seeds > 1 ? 's' : ''}) K_max +${f.K_max_pct}%, residual K +${f.K_residual_pct}%` : '') + limit
-      : (e.note ? `reference: ${e.note}${limit}` : limit.slice(2));
+      : (e.note ? `${name}: ${e.note}${limit}` : limit.slice(2));
   }
 
   // Selecting an accuracy preset fills the settings it stands for (the form sends every field,
@@ -181,7 +181,8 @@ export class JobForm {
     const a = this.scene && this.scene.accuracy_presets && this.scene.accuracy_presets[name];
     this.showAccuracy(name);
     if (!a) return;
-    const map = { dt_safety: '/numerics/dt_safety', wall_velocity: '/params/wall_velocity', mass_scaling: '/numerics/mass_scaling' };
+    const map = { dt_safety: '/numerics/dt_safety', wall_velocity: '/params/wall_velocity', mass_scaling: '/numerics/mass_scaling',
+      damping: '/numerics/damping', contact_damping: '/numerics/contact_damping' };
     for (const [k, ptr] of Object.entries(map)) {
       const e = this.inputs.get(ptr);
       if (e && a[k] != null) { e.input.value = String(a[k]); this.clearError(ptr); }

@@ -41,7 +41,8 @@ rungs are shown but not fitted)
 Reported per metric and packing: K0 with its uncertainty (power), the other forms' K0, the
 relative rms residual of each form, the slowest rung's distance from the limit
 (100 (K(v_min) - K0) / K0, measured; and a v_min^p / K0 from the fit), the signed errors of
-the presets fast (row fast), default (row dt0.8) and reference (row reference) against K0 (and,
+the presets fast (row fast), default (row dt0.8), reference (row reference) and accurate (row
+a0_z0.3_v0.0125) against K0 (and,
 always, against the slowest rung: while K falls with the wall speed, the smallest the error
 against the limit can be), and the scatter of K0 between the packings (standard deviation and
 range over the mean).
@@ -66,7 +67,8 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(os.path.dirname(HERE))
 
 METRICS = [("K_max", "K_max"), ("K_residual", "residual K"), ("contacts_end", "final contacts")]
-PRESETS = [("fast", "fast"), ("default", "dt0.8"), ("reference", "reference")]  # preset, sweep row
+PRESETS = [("fast", "fast"), ("default", "dt0.8"), ("reference", "reference"),
+           ("accurate", "a0_z0.3_v0.0125")]  # preset, sweep row
 # the loadings that follow equilibrium (params.loading), compared the same way
 LOADINGS = [("adaptive", "adaptive_v0.1_u0.03"), ("stepwise", "stepwise_v0.05_s0.002")]
 COMPARED = PRESETS + LOADINGS

@@ -171,6 +171,16 @@ SETTINGS = [
     ("a0.04_v0.025", {"dt_safety": 0.8, "wall_velocity": 0.025, "numerics.damping": 0.04}, "local damping, wall velocity"),
     ("a0.04_v0.0125", {"dt_safety": 0.8, "wall_velocity": 0.0125, "numerics.damping": 0.04}, "local damping, wall velocity"),
     ("a0_v0.003125", {"dt_safety": 0.8, "wall_velocity": 0.003125, "numerics.damping": 0}, "local damping, slow wall (the limit)"),
+    # a normal dashpot (numerics.contact_damping zeta) in place of the local damping: it damps
+    # the grains' relative motion at their contacts, not the body's motion with the wall
+    # (docs/performance.md, "Contact damping")
+    ("a0_z0.1_v0.05", {"dt_safety": 0.8, "wall_velocity": 0.05, "numerics.damping": 0, "numerics.contact_damping": 0.1}, "contact damping, no local damping"),
+    ("a0_z0.1_v0.025", {"dt_safety": 0.8, "wall_velocity": 0.025, "numerics.damping": 0, "numerics.contact_damping": 0.1}, "contact damping, no local damping"),
+    ("a0_z0.1_v0.0125", {"dt_safety": 0.8, "wall_velocity": 0.0125, "numerics.damping": 0, "numerics.contact_damping": 0.1}, "contact damping, no local damping"),
+    ("a0_z0.3_v0.05", {"dt_safety": 0.8, "wall_velocity": 0.05, "numerics.damping": 0, "numerics.contact_damping": 0.3}, "contact damping, no local damping"),
+    ("a0_z0.3_v0.025", {"dt_safety": 0.8, "wall_velocity": 0.025, "numerics.damping": 0, "numerics.contact_damping": 0.3}, "contact damping, no local damping"),
+    ("a0_z0.3_v0.0125", {"dt_safety": 0.8, "wall_velocity": 0.0125, "numerics.damping": 0, "numerics.contact_damping": 0.3}, "contact damping, no local damping"),
+    ("a0_z0.3_v0.003125", {"dt_safety": 0.8, "wall_velocity": 0.003125, "numerics.damping": 0, "numerics.contact_damping": 0.3}, "contact damping, slow wall (its limit)"),
     ("a0.3_v0.1", {"dt_safety": 0.8, "wall_velocity": 0.1, "numerics.damping": 0.3}, "local damping, wall velocity"),
     ("a0.3_v0.05", {"dt_safety": 0.8, "wall_velocity": 0.05, "numerics.damping": 0.3}, "local damping, wall velocity"),
     ("a0.3_v0.025", {"dt_safety": 0.8, "wall_velocity": 0.025, "numerics.damping": 0.3}, "local damping, wall velocity"),

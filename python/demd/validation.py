@@ -181,6 +181,9 @@ def normalize_job(job: Mapping[str, Any], catalog: Catalog) -> Dict[str, Any]:
             out["params"]["wall_velocity"] = acc["wall_velocity"]
         if not given("/numerics/mass_scaling"):
             out["numerics"]["mass_scaling"] = acc["mass_scaling"]
+        for k in ("damping", "contact_damping"):  # the accurate preset's dashpot
+            if k in acc and not given("/numerics/" + k):
+                out["numerics"][k] = acc[k]
     return out
 
 

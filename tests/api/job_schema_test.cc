@@ -135,7 +135,13 @@ TEST(JobSchema, AccuracyPresetsFillTheirSettingsUnlessGivenAndStateTheirError) {
     EXPECT_DOUBLE_EQ(j["numerics"]["dt_safety"], a.dt_safety) << a.name;
     EXPECT_DOUBLE_EQ(j["params"]["wall_velocity"], a.wall_velocity) << a.name;
     EXPECT_DOUBLE_EQ(j["numerics"]["mass_scaling"], a.mass_scaling) << a.name;
+    EXPECT_DOUBLE_EQ(j["numerics"]["damping"], a.damping) << a.name;
+    EXPECT_DOUBLE_EQ(j["numerics"]["contact_damping"], a.contact_damping) << a.name;
     // what the job gives wins over the preset
+    const json own = normalize_job({{"scene", "earth_pressure"},
+                                    {"numerics", {{"preset", a.name}, {"damping", 0.1}, {"contact_damping", 0.2}}}});
+    EXPECT_DOUBLE_EQ(own["numerics"]["damping"], 0.1) << a.name;
+    EXPECT_DOUBLE_EQ(own["numerics"]["contact_damping"], 0.2) << a.name;
     j = normalize_job({{"scene", "earth_pressure"},
                        {"numerics", {{"preset", a.name}, {"dt_safety", 0.3}, {"mass_scaling", 2.0}}},
                        {"params", {{"wall_velocity", 0.07}}}});
@@ -155,7 +161,11 @@ TEST(JobSchema, AccuracyPresetsFillTheirSettingsUnlessGivenAndStateTheirError) {
       EXPECT_TRUE(e["error"].contains("measured_by")) << e.dump();
       // the grain size the error was measured at: d50 = 5 mm, and 2 mm for the faster presets
       EXPECT_DOUBLE_EQ(e["error"].value("d50_m", 0.0), 0.005) << e.dump();
-      if (a.name == "reference") continue;
+      EXPECT_DOUBLE_EQ(e["damping"], a.damping);
+      EXPECT_DOUBLE_EQ(e["contact_damping"], a.contact_damping);
+      // every preset's errors against each packing's quasi-static limit
+      EXPECT_TRUE(e["error"]["against_limit"].contains("K_residual_pct_per_packing")) << a.name << e.dump();
+      if (a.name == "reference" || a.name == "accurate") continue;  // not measured at 2 mm
       ASSERT_TRUE(e["error"].contains("at_d50_2mm")) << e.dump();
       const json& f = e["error"].at("at_d50_2mm");
       EXPECT_DOUBLE_EQ(f.value("d50_m", 0.0), 0.002) << f.dump();
@@ -174,6 +184,19 @@ TEST(JobSchema, AccuracyPresetsFillTheirSettingsUnlessGivenAndStateTheirError) {
   // box_settle takes only the time-step factor from a preset
   json b = normalize_job({{"scene", "box_settle"}, {"numerics", {{"preset", "fast"}}}});
   EXPECT_DOUBLE_EQ(b["numerics"]["mass_scaling"], 1.0);
+}
+
+TEST(JobSchema, TheContactDashpotIsForTheLayerOnly) {
+  // default 0 (the paper's law); accepted in the layer's scenes, refused with its pointer in 3D
+  EXPECT_DOUBLE_EQ(normalize_job({{"scene", "earth_pressure"}})["numerics"]["contact_damping"], 0.0);
+  for (const char* scene : {"earth_pressure", "biaxial"})
+    EXPECT_TRUE(validate_job({{"scene", scene}, {"numerics", {{"contact_damping", 0.3}}}}).empty()) << scene;
+  for (const json& job : {json{{"scene", "triaxial"}, {"numerics", {{"contact_damping", 0.3}}}},
+                          json{{"scene", "box_settle"}, {"numerics", {{"contact_damping", 0.3}}}},
+                          json{{"scene", "earth_pressure"}, {"params", {{"layer", "walls"}}},
+                               {"numerics", {{"contact_damping", 0.3}}}},
+                          json{{"scene", "earth_pressure"}, {"numerics", {{"contact_damping", 1.0}}}}})
+    EXPECT_TRUE(has_error(validate_job(job), "/numerics/contact_damping")) << job.dump();
 }
 
 TEST(JobSchema, ErrorsNameTheFieldAndTheRange) {

@@ -77,6 +77,22 @@ TEST(KError, TheBiasGrowsWithTheWallSpeedAndIsMeasuredAtAPreset) {
   EXPECT_NE(x["bias_from"].get<std::string>().find("extrapolated"), std::string::npos);
 }
 
+TEST(KError, TheAccuratePresetsDashpotHasItsOwnMeasuredBias) {
+  // the accurate preset (a contact dashpot, no local damping, the reference's wall): its own
+  // runs against each packing's K0, not the reference's, though both push at 0.0125 m/s
+  const json acc = api::k_error(job_with(json::object(), {{"preset", "accurate"}}), 10, 6);
+  ASSERT_TRUE(acc["applies"].get<bool>()) << acc.dump();
+  EXPECT_NE(acc["bias_from"].get<std::string>().find("accurate preset"), std::string::npos) << acc.dump();
+  const json lim = api::accuracy_preset("accurate").error["against_limit"];
+  EXPECT_NEAR(acc["K_residual"]["bias_pct"].get<double>(), lim["K_residual_pct"].get<double>(), 0.11);
+  const json ref = api::k_error(job_with(json::object(), {{"preset", "reference"}}), 10, 6);
+  EXPECT_NE(ref["bias_from"].get<std::string>().find("reference preset"), std::string::npos);
+  EXPECT_NE(acc["K_residual"]["bias_pct"], ref["K_residual"]["bias_pct"]);
+  // the dashpot at another wall speed: measured at the preset's speed only
+  const json other = api::k_error(job_with({{"wall_velocity", 0.05}}, {{"preset", "accurate"}}), 10, 6);
+  EXPECT_FALSE(other["applies"].get<bool>()) << other.dump();
+}
+
 TEST(KError, NoErrorIsClaimedForASettingTheTablesDoNotCover) {
   const json e = api::k_error(job_with({{"preset", "d50_2mm"}}), 10, 6);
   EXPECT_FALSE(e["applies"].get<bool>());

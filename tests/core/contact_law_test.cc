@@ -20,10 +20,11 @@ struct Impact {
 
 // One sphere (radius R) flying at v0 into the bottom wall, or two spheres head-on. Returns the
 // measured contact duration and restitution coefficient.
-Impact run_impact(bool two_spheres, bool planar, double alpha) {
+Impact run_impact(bool two_spheres, bool planar, double alpha, double zeta = 0) {
   const double R = 0.01, v0 = 0.1;
   Model m = empty_model(1e7);
   m.numerics.damping = alpha;
+  m.numerics.contact_damping = zeta;
   const uint8_t bl = planar ? kDofPlanar : 0;
   add_sphere(m, R, bl);
   if (two_spheres) add_sphere(m, R, bl);
@@ -80,6 +81,30 @@ TEST(NormalImpact, LocalDampingRestitution) {
     EXPECT_NEAR(run_impact(false, false, alpha).restitution / e, 1.0, 0.01) << alpha;
     EXPECT_NEAR(run_impact(true, true, alpha).restitution / e, 1.0, 0.01) << alpha;
   }
+}
+
+TEST(NormalImpact, ContactDashpotRestitution) {
+  // The linear spring-dashpot whose force is clamped at zero (no pull): the contact ends when
+  // the force vanishes, with e = exp(-(zeta/w)(pi - atan(2 zeta w / (w^2 - zeta^2)))),
+  // w = sqrt(1 - zeta^2), for zeta < 1/sqrt(2) (Schwager & Poeschel 2007, Phys. Rev. E 75,
+  // 051304, eq. 15 in units of the undamped frequency). Tolerance 1%; in the layer's planar
+  // law, a sphere on the wall and two spheres head-on (the reduced mass m/2).
+  for (double zeta : {0.05, 0.2, 0.5}) {
+    const double w = std::sqrt(1 - zeta * zeta);
+    const double e = std::exp(-(zeta / w) * (kPi - std::atan(2 * zeta * w / (w * w - zeta * zeta))));
+    EXPECT_NEAR(run_impact(false, true, 0.0, zeta).restitution / e, 1.0, 0.01) << zeta;
+    EXPECT_NEAR(run_impact(true, true, 0.0, zeta).restitution / e, 1.0, 0.01) << zeta;
+  }
+}
+
+TEST(NormalImpact, ContactDashpotNeedsThePlanarStep) {
+  Model m = empty_model(1e7);
+  m.numerics.contact_damping = 0.2;
+  add_sphere(m, 0.01);  // free in 3D
+  EXPECT_NE(finalize_model(m).find("contact_damping"), std::string::npos);
+  m.numerics.contact_damping = 1.0;
+  m.blocked[0] = kDofPlanar;
+  EXPECT_NE(finalize_model(m).find("[0, 1)"), std::string::npos);
 }
 
 TEST(ContactLaw, SignsOfNormalAndTangentialForce) {

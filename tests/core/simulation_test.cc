@@ -278,10 +278,12 @@ TEST(Specialisation, VectorLoopsMatchScalarLoopsToTheBit) {
     ASSERT_NO_FATAL_FAILURE(dense_box(m0, s0, planar ? 300 : 250, planar));
     // variants: 0 rolling, 1 none, 2 rolling and twisting, 3 rolling with the smaller radius in
     // eq. 6 and no damping, 4 twisting with the smaller radius, 5 the elastic moment law with
-    // twisting, 6 the total moment law with twisting
-    for (int variant = 0; variant < 7; ++variant) {
+    // twisting, 6 the total moment law with twisting, 7 (the layer only) the normal dashpot
+    for (int variant = 0; variant < 8; ++variant) {
+      if (variant == 7 && !planar) continue;
       for (int threads : {1, 2}) {
         Model m = m0;
+        if (variant == 7) m.numerics.contact_damping = 0.2;
         m.numerics.rolling = variant != 1;
         m.numerics.twisting = variant == 2 || variant >= 4;
         if (variant == 5) m.numerics.rolling_law = RollingLaw::kElastic;
