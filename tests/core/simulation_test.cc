@@ -304,11 +304,14 @@ TEST(Specialisation, VectorLoopsMatchScalarLoopsToTheBit) {
         const bool vector = step_vector_loops(m);
         steps(m, b, 400, hook);
         ASSERT_NO_FATAL_FAILURE(expect_same_state(a, b, what));
-        // the 3D pass stores every pair's torques, the per-pair loop on one thread none: the
-        // vectorised pass did run (where the build has one)
-        if (vector && !planar && threads == 1) {
-          EXPECT_EQ(b.pairs.ti_x.size(), b.pairs.size()) << what;
-          EXPECT_EQ(a.pairs.ti_x.size(), 0u) << what;
+        // the vectorised passes did run where the build has 4-wide vectors (core/simulation.cc,
+        // kVectorLoops); neither loop of the 3D step stores the torques of a range's own pairs,
+        // only those of the crossing pairs (sized for several threads)
+#if defined(__AVX2__)
+        EXPECT_TRUE(vector) << what;
+#endif
+        if (!planar) {
+          EXPECT_EQ(b.pairs.ti_x.size(), threads > 1 ? b.pairs.size() : 0u) << what;
         }
         // the caps of eqs. 4 and 6 were reached, and contacts opened: the selects of every branch
         // of the law were taken both ways
