@@ -20,6 +20,10 @@ dem::Numerics numerics_from(const nlohmann::json& n) {
                   : law == "total"   ? dem::RollingLaw::kTotal
                                      : dem::RollingLaw::kIncremental;
   num.max_overlap_ratio = n["max_overlap_ratio"].get<double>();
+  // no output of a job reads the 3D grains' orientations (frames carry the rotation about z,
+  // State::rot_z; a checkpoint restores the orientations as they were, the identity): the step
+  // skips them
+  num.orientations = false;
   return num;
 }
 

@@ -10,7 +10,9 @@
 //   dem_bench_throughput scaling [--n 1000,10000,100000] [--steps S] [--cases layer,box3d]
 //       dense lattices held by walls, one-grain layer and 3D box, rolling on and off
 //       (--cases box3d: the 3D box only)
-//   either mode: --scalar-loops 1 runs the per-pair loops with branches instead of the
+//   either mode: --orientations 0: the 3D grains' orientations left as they are
+//       (Numerics::orientations, as the jobs run; default 1, integrated);
+//       --scalar-loops 1 runs the per-pair loops with branches instead of the
 //       vectorised passes (the same results to the bit); --clock cpu times the process's CPU
 //       time instead of the wall clock (one thread on a shared machine: the time the process
 //       ran, not the time it waited for a core; with several threads it counts every thread's)
@@ -43,6 +45,16 @@ double now_s() {
   if (g_cpu_clock) return double(std::clock()) / CLOCKS_PER_SEC;
   return std::chrono::duration<double>(Clock::now().time_since_epoch()).count();
 }
+
+// Numerics::orientations where the engine has it (bench/step3d_compare.sh builds this file
+// against older engines too)
+bool g_orientations = true;  // --orientations
+template <class N>
+auto set_orientations(N& n, int) -> decltype(n.orientations = true, void()) {
+  n.orientations = g_orientations;
+}
+template <class N>
+void set_orientations(N&, long) {}
 
 std::vector<long> parse_list(const std::string& s) {
   std::vector<long> v;
@@ -136,6 +148,7 @@ void dense_packing(std::size_t n, bool planar, dem::Model& m, dem::State& s) {
     m.domain_hi[k] = side[k] * a + 0.01;
   }
   if (planar) { m.domain_lo[2] = -r; m.domain_hi[2] = r; }
+  set_orientations(m.numerics, 0);
   dem::finalize_model(m);
   dem::init_state(m, s);
   std::size_t q = 0;
@@ -176,6 +189,7 @@ int main(int argc, char** argv) {
     else if (a == "--scalar-loops") dem::set_scalar_loops(v == "1");
     else if (a == "--cases") cases = v;
     else if (a == "--clock") g_cpu_clock = v == "cpu";
+    else if (a == "--orientations") g_orientations = v != "0";
   }
   std::printf("case,variant,grains,threads,contacts_per_grain,particle_steps_per_s,bytes_per_grain\n");
   if (mode == "scene") {
@@ -302,6 +316,7 @@ int main(int argc, char** argv) {
     // the same grains through the general 3D kernel, and without rolling resistance
     dem::Model m = sc.push;
     m.numerics.threads = 1;
+    set_orientations(m.numerics, 0);  // (--orientations)
     dem::set_force_general_kernel(true);
     Measured r = measure(m, sc.state, steps);
     std::printf("earth_pressure_d50_%gmm,%s(forced),%zu,1,%.2f,%.4g,%zu\n", d50 * 1000, dem::step_variant(m).c_str(),

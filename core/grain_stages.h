@@ -198,7 +198,7 @@ void grain_motion(const StepViews& v, uint32_t i, Vec3 f, Vec3 t, StepSums& sums
   g.y[i] += dt * g.vy[i];
   if (!kPlanar) {
     g.z[i] += dt * g.vz[i];
-    rotate_orientation(g, i, dt);
+    if (v.prm.orientations) rotate_orientation(g, i, dt);
   }
   g.rot_z[i] += dt * g.wz[i];  // accumulated in-plane rotation, not wrapped
   const double ex = g.x[i] - g.x_ref[i], ey = g.y[i] - g.y_ref[i];
@@ -250,7 +250,8 @@ void planar_integrate(const StepParams prm, const GrainArrays g, std::size_t g0,
 
 // Stage 4 of the 3D vectorised step for the grains [g0, g1), as planar_integrate: gravity,
 // Cundall damping (eq. 7) and the leapfrog update of the velocities, spins and positions, and
-// the orientation (rotate_orientation's arithmetic), without branches. A grain attached to a
+// the orientation (rotate_orientation's arithmetic, where the model tracks it:
+// Numerics::orientations), without branches. A grain attached to a
 // wall keeps the velocity the caller has set (its wall's, no spin) and its contact force without
 // gravity. The rare grain that turns by more than the series' angle in the step keeps its
 // orientation here and is turned by rotate_orientation after the loop: the same result as
@@ -293,6 +294,8 @@ void spatial_integrate(const StepParams prm, const GrainArrays g, std::size_t g0
     const double ex = xi - g.x_ref[i], ey = yi - g.y_ref[i], ez = zi - g.z_ref[i];
     md = std::max(md, ex * ex + ey * ey + ez * ez);
   }
+  sums.disp2 = md;
+  if (!prm.orientations) return;  // nothing reads them (Numerics::orientations)
   // the orientations, as rotate_orientation for an angle within the series, in a loop of their
   // own (in the loop above they made the function take about 1.4 times as many of perf's samples
   // on the 3D box); the condition with & (GCC drops the vectorised form of the loop for one
@@ -312,7 +315,6 @@ void spatial_integrate(const StepParams prm, const GrainArrays g, std::size_t g0
       if (0.25 * (ox * ox + oy * oy + oz * oz) >= kSeriesHalfAngle2)
         rotate_orientation(g, static_cast<uint32_t>(i), dt);
     }
-  sums.disp2 = md;
 }
 
 // The 3D grain-wall contacts of a block, copied by scalar loads (as SpatialBlock): the overlap

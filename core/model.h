@@ -80,6 +80,10 @@ struct Numerics {
   RollingLaw rolling_law = RollingLaw::kIncremental;
   bool rolling = true;           // contact moments (eqs. 5-6); false = pure spheres
   bool twisting = false;         // twisting moment about the normal (off in the paper)
+  // 3D: integrate the grains' orientations (State::qw..qz, q <- exp(w dt / 2) q each step). They
+  // act on nothing (the grains are spheres) and are path dependent: false leaves them as they
+  // are, for a run whose outputs never read them (the jobs: api/scene_params.cc)
+  bool orientations = true;
   int guard_interval = 100;      // steps between stability-guard scans (stability.h)
   double max_overlap_ratio = 0.5;  // guard: overlap / min radius above which the run is unstable
 };

@@ -90,6 +90,7 @@ struct StepParams {
   double dt;        // this step's time step [s]
   double alpha;     // Cundall damping (eq. 7) [-]
   double g[3];      // gravity [m/s^2]
+  bool orientations;  // 3D: integrate the grains' orientations (Numerics::orientations)
 };
 
 // One step's views, made by thread 0 before the step (make_step_views).
@@ -142,7 +143,8 @@ inline StepViews make_step_views(const Model& m, State& s, const LawParams& law)
   v.w.walls = m.walls.data(); v.w.tan_mu = m.wall_tan_mu.data();
   v.w.dx = s.wall_dx.data(); v.w.dy = s.wall_dy.data(); v.w.dz = s.wall_dz.data();
   v.w.vx = s.wall_vx.data(); v.w.vy = s.wall_vy.data(); v.w.vz = s.wall_vz.data();
-  v.prm = {law, s.dt, m.numerics.damping, {m.gravity[0], m.gravity[1], m.gravity[2]}};
+  v.prm = {law, s.dt, m.numerics.damping, {m.gravity[0], m.gravity[1], m.gravity[2]},
+           m.numerics.orientations};
   v.ranges = static_cast<int>(P.part_grain.size()) - 1;
   return v;
 }

@@ -340,6 +340,41 @@ TEST(Specialisation, VectorLoopsMatchScalarLoopsToTheBit) {
   }
 }
 
+TEST(Orientation, UntrackedOrientationsStayAndChangeNothingElse) {
+  // Numerics::orientations = false: the spinning grains of a frictional 3D box keep their
+  // orientations to the bit, and every other array of the state is that of the run that turns
+  // them (the orientations act on nothing), in the vectorised and the per-grain loops, on one
+  // and two threads
+  Model m0;
+  State s0;
+  ASSERT_NO_FATAL_FAILURE(gas_box(m0, s0, true, true));
+  for (bool scalar : {false, true}) {
+    for (int threads : {1, 2}) {
+      const std::string what = std::string(scalar ? "per-grain loop" : "vectorised loop") +
+                               " threads " + std::to_string(threads);
+      Model tracked = m0, untracked = m0;
+      tracked.numerics.threads = untracked.numerics.threads = threads;
+      untracked.numerics.orientations = false;
+      State a = s0, b = s0;
+      set_scalar_loops(scalar);
+      steps(tracked, a, 300);
+      steps(untracked, b, 300);
+      set_scalar_loops(false);
+      std::size_t turned = 0;
+      for (std::size_t i = 0; i < m0.size(); ++i) {
+        turned += a.qw[i] != 1.0;
+        EXPECT_EQ(b.qw[i], 1.0) << what;
+        EXPECT_EQ(b.qx[i], 0.0) << what;
+        EXPECT_EQ(b.qy[i], 0.0) << what;
+        EXPECT_EQ(b.qz[i], 0.0) << what;
+      }
+      EXPECT_GT(turned, m0.size() / 2) << what;
+      b.qw = a.qw; b.qx = a.qx; b.qy = a.qy; b.qz = a.qz;
+      ASSERT_NO_FATAL_FAILURE(expect_same_state(a, b, what));
+    }
+  }
+}
+
 TEST(Specialisation, ZeroOverlapIsNoContactInBothLoops) {
   // two grains whose centre distance rounds to the sum of their radii while its square is below
   // the sum's square: no overlap, so no contact (eq. 1: U > 0) in either loop. The per-pair loop
