@@ -9,7 +9,8 @@
 //       --write-packing OUT: write the scene's grains as "x,y,r,kind" lines and stop)
 //   dem_bench_throughput scaling [--n 1000,10000,100000] [--steps S] [--cases layer,box3d]
 //       dense lattices held by walls, one-grain layer and 3D box, rolling on and off
-//       (--cases box3d: the 3D box only)
+//       (--cases box3d: the 3D box only; --write-packing OUT: write the first lattice, its time
+//       step, material and walls for bench/liggghts/box3d_throughput.py, and stop)
 //   either mode: --orientations 0: the 3D grains' orientations left as they are
 //       (Numerics::orientations, as the jobs run; default 1, integrated);
 //       --scalar-loops 1 runs the per-pair loops with branches instead of the
@@ -335,6 +336,22 @@ int main(int argc, char** argv) {
       dem::State s;
       std::fprintf(stderr, "packing %ld grains (%s)...\n", n, planar ? "layer" : "3d");
       dense_packing(static_cast<std::size_t>(n), planar, m, s);
+      if (!write_packing.empty()) {
+        // for bench/liggghts/box3d_throughput.py: the time step, material and walls as "# key
+        // value" lines, then the grains as "x,y,z,r" lines (the first case's lattice only)
+        FILE* f = std::fopen(write_packing.c_str(), "w");
+        if (!f) { std::fprintf(stderr, "cannot write %s\n", write_packing.c_str()); return 1; }
+        std::fprintf(f, "# dt %.17g\n# E_c %.17g\n# nu_c %.17g\n# friction_deg %.17g\n# density %.17g\n",
+                     s.dt, m.material.E_c, m.material.nu_c,
+                     m.material.friction_deg, m.material.density);
+        std::fprintf(f, "# skin %.17g\n", s.skin);
+        for (const dem::Wall& w : m.walls)
+          std::fprintf(f, "# wall %g %g %g %.17g %.17g %.17g %.17g\n", w.normal[0], w.normal[1], w.normal[2],
+                       w.point[0], w.point[1], w.point[2], w.friction_deg);
+        for (std::size_t i = 0; i < m.size(); ++i)
+          std::fprintf(f, "%.17g,%.17g,%.17g,%.17g\n", s.x[i], s.y[i], s.z[i], m.radius[i]);
+        return std::fclose(f) == 0 ? 0 : 1;
+      }
       for (bool rolling : {true, false}) {
         m.numerics.rolling = rolling;
         for (long t : threads) {
