@@ -23,6 +23,7 @@ namespace {
 
 bool g_force_general = false;
 bool g_scalar_loops = false;  // set_scalar_loops: the per-pair loops with branches, for tests
+SparsePass g_sparse_pass = SparsePass::kAuto;  // set_sparse_pass
 
 LawParams law_params(const Model& m) {
   LawParams p;
@@ -114,13 +115,19 @@ StepViews prepare_step(const Model& m, State& s, const LawParams& lp, int T) {
       (V::kPlanar && P.ti_z.size() != P.size()))  // sized for another model
     partition_pairs(m, s, T);
   ++P.part_age;
-  return make_step_views(m, s, lp);
+  StepViews v = make_step_views(m, s, lp);
+  // the 3D pass on the pairs that may touch only, where fewer than half of the listed pairs
+  // touched in the last step (spatial_pair_pass: sparse pays there, costs where most touch)
+  v.sparse = g_sparse_pass == SparsePass::kAlways ||
+             (g_sparse_pass == SparsePass::kAuto && 2 * s.contacts < static_cast<int64_t>(P.size()));
+  return v;
 }
 
 // Stages 2-4 of one step for thread tid of nth: stage 2a for the thread's ranges (the crossing
-// pairs, or with the vectorised loops its share of all pairs, PairList::part_pass), the barrier,
-// then for each of its ranges stage 2b (each grain's sums of its pairs, in pair order) and
-// stages 3-4 (wall contacts, motion). No thread reads or writes another's grains after the
+// pairs, or with the layer's vectorised loops its share of all pairs, PairList::part_pass), the
+// barrier, then for each of its ranges stage 2b (each grain's sums of its pairs, in pair order;
+// the 3D vectorised step computes its own pairs here, spatial_pairs) and stages 3-4 (wall
+// contacts, motion). No thread reads or writes another's grains after the
 // barrier. The thread's busy time (the wait excluded) goes into the next division.
 template <class V>
 void thread_step(const StepViews& v, PairList& P, SpinBarrier& barrier, int tid, int nth,
@@ -354,6 +361,8 @@ std::string step_variant(const Model& m) {
 void set_force_general_kernel(bool on) { g_force_general = on; }
 
 void set_scalar_loops(bool on) { g_scalar_loops = on; }
+
+void set_sparse_pass(SparsePass mode) { g_sparse_pass = mode; }
 
 bool step_vector_loops(const Model& m) {
   bool vec = false;

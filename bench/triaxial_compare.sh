@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# The triaxial job (`dem scene triaxial`: compaction to sigma_3, then the shear to 15% axial
+# strain, 1,000 grains, the general 3D step) run by another commit's engine (OLD) and by this
+# tree's, in turns, ROUNDS times, on THREADS engine threads; prints each run's throughput (the
+# summary's particle_steps_per_s), its compaction and shear times, and its peak friction angle
+# (equal bits show the same trajectory), then the medians and the median ratio new / old.
+#   bench/triaxial_compare.sh OLD [ROUNDS] [THREADS]     e.g. bench/triaxial_compare.sh main 3 1
+# OLD's `dem` is built in a git worktree /tmp/demd_commit_SHA (bench/lib/commit_build.sh), this
+# tree's in build/.
+set -euo pipefail
+here="$(cd "$(dirname "$0")/.." && pwd)"
+cd "$here"
+[ $# -ge 1 ] || { echo "usage: bench/triaxial_compare.sh OLD [ROUNDS] [THREADS]" >&2; exit 2; }
+rounds=${2:-3}
+threads=${3:-1}
+source bench/lib/commit_build.sh
+commit_build "$1" dem
+old=$commit_dir/build/server/dem
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
+cmake --build build -j2 --target dem > /dev/null
+work=$(mktemp -d /tmp/demd_triaxial_compare.XXXXXX)
+build/server/dem scene triaxial | /usr/bin/python3 -c "
+import json, sys
+j = json.load(sys.stdin)
+j['numerics']['threads'] = $threads
+json.dump(j, open('$work/job.json', 'w'))"
+out=$work/runs.csv
+for r in $(seq "$rounds"); do
+  for v in old new; do
+    b=$old; [ $v = new ] && b=build/server/dem
+    rm -rf "$work/$v"
+    "$b" run "$work/job.json" --out "$work/$v" > "$work/$v.json" 2> /dev/null
+    /usr/bin/python3 -c "
+import json
+d = json.load(open('$work/$v.json'))
+t = d['timing_s']
+print('round $r $v: %.4g particle-steps/s, compaction %.2f s, shear %.2f s, phi_peak %r deg'
+      % (d['particle_steps_per_s'], t['compact'], t['shear'], d['element_test']['phi_peak_deg']))
+open('$out', 'a').write('$r,$v,$threads,%r\n' % d['particle_steps_per_s'])"
+  done
+done
+echo "old = $1 ($(git rev-parse --short "$1")), new = this tree ($(git rev-parse --short HEAD)$(git diff --quiet HEAD -- core api || echo ', modified')); triaxial job, $threads thread(s)"
+/usr/bin/python3 bench/in_turns.py "$out" new old
+rm -rf "$work"
