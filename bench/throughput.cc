@@ -13,8 +13,6 @@
 //       step, material and walls for bench/liggghts/box3d_throughput.py, and stop)
 //   either mode: --orientations 0: the 3D grains' orientations left as they are
 //       (Numerics::orientations, as the jobs run; default 1, integrated);
-//       --sparse-pass always|never|auto: the 3D pass on the pairs that may touch only, on every
-//       listed pair, or as the step chooses (default; an engine without the choice ignores it);
 //       --scalar-loops 1 runs the per-pair loops with branches instead of the
 //       vectorised passes (the same results to the bit); --clock cpu times the process's CPU
 //       time instead of the wall clock (one thread on a shared machine: the time the process
@@ -193,11 +191,6 @@ int main(int argc, char** argv) {
     else if (a == "--cases") cases = v;
     else if (a == "--clock") g_cpu_clock = v == "cpu";
     else if (a == "--orientations") g_orientations = v != "0";
-#ifdef DEMD_HAS_SPARSE_PASS
-    else if (a == "--sparse-pass")
-      dem::set_sparse_pass(v == "always" ? dem::SparsePass::kAlways
-                           : v == "never" ? dem::SparsePass::kNever : dem::SparsePass::kAuto);
-#endif
   }
   std::printf("case,variant,grains,threads,contacts_per_grain,particle_steps_per_s,bytes_per_grain\n");
   if (mode == "scene") {

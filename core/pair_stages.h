@@ -96,35 +96,6 @@ struct SpatialBlock {
       wbx[q] = g.wx[b]; wby[q] = g.wy[b]; wbz[q] = g.wz[b];
     }
   }
-  // The same for the pairs [k0, k0 + n) that may touch, placed in the block in order, their pair
-  // indices in `k`; returns how many. A pair of its range whose grains are apart for sure (the
-  // per-pair loop's test, kApartSquares) has no force and loses its history here, as in
-  // pair_contact; a crossing pair (j at or beyond g1) is left out.
-  uint32_t k[kSize];
-  DEMD_NO_VECTORIZE_FN std::size_t fill_touching(std::size_t n, std::size_t k0,
-                                                 const PairArrays& p, const GrainArrays& g,
-                                                 uint32_t g1) {
-    std::size_t m = 0;
-    DEMD_NO_VECTORIZE_LOOP
-    for (std::size_t q = 0; q < n; ++q) {
-      const std::size_t kk = k0 + q;
-      const uint32_t a = p.i[kk], b = p.j[kk];
-      if (b >= g1) continue;
-      const double ex = g.x[b] - g.x[a], ey = g.y[b] - g.y[a], ez = g.z[b] - g.z[a];
-      const double rs = p.ra[kk] + p.rb[kk];
-      if (ex * ex + ey * ey + ez * ez >= rs * rs * kApartSquares) {
-        if (p.fn[kk] != 0) p.clear(kk);  // (fn == 0: already apart, the history is zero)
-        continue;
-      }
-      k[m] = static_cast<uint32_t>(kk);
-      dx[m] = ex; dy[m] = ey; dz[m] = ez;
-      dvx[m] = g.vx[b] - g.vx[a]; dvy[m] = g.vy[b] - g.vy[a]; dvz[m] = g.vz[b] - g.vz[a];
-      wax[m] = g.wx[a]; way[m] = g.wy[a]; waz[m] = g.wz[a];
-      wbx[m] = g.wx[b]; wby[m] = g.wy[b]; wbz[m] = g.wz[b];
-      ++m;
-    }
-    return m;
-  }
 };
 
 // The pair k (q of its block) of the layer's vectorised pass: the planar law
@@ -490,16 +461,10 @@ void gather_pair_sums(const StepViews v, int t) {
 // without branches (SpatialPassPair), and each pair's force and torques added to its two grains
 // in pair order while the block is in L1: the additions of pair_loop, in its order, to the bit.
 // A grain's contributions as j come first (from pairs of smaller i, hence smaller indices); its
-// own, as i, are consecutive and summed in registers from what those left. A crossing pair (j
-// beyond the range) adds its stored force and torque to i only. A pair apart adds its zeros, or
-// nothing (pair_loop skips it: the same sums, since a sum from +0 is never -0).
-// kSparse: only the pairs that may touch enter the block (SpatialBlock::fill_touching, the
-// per-pair loop's test) and the law, which then reads and writes their arrays through their
-// indices (vector gathers and scatters); the others are cleared as in pair_contact. This pays
-// where most listed pairs are apart (make_step_views chooses it then), and costs where most touch.
-// kCross: the step has several ranges (without kSparse, the crossing pairs' lanes keep their
-// results: SpatialPassPair).
-template <class Pair, bool kCross, bool kSparse>
+// own, as i, are consecutive and summed in registers from what those left. A crossing pair
+// (kCross: j beyond the range) adds its stored force and torque to i only. A pair apart adds its
+// zeros (pair_loop skips it: the same sums, since a sum from +0 is never -0).
+template <class Pair, bool kCross>
 void spatial_pair_pass(const StepParams prm, const GrainArrays g, const PairArrays p,
                        uint32_t g1, std::size_t k0, std::size_t k1, StepSums& sums) {
   const LawParams lp = pass_law(prm.law, Pair::kMinRadius);
@@ -517,27 +482,16 @@ void spatial_pair_pass(const StepParams prm, const GrainArrays g, const PairArra
   };
   for (std::size_t kb = k0; kb < k1; kb += SpatialBlock::kSize) {
     const std::size_t nb = std::min(SpatialBlock::kSize, k1 - kb);
-    std::size_t nt = nb;  // the pairs in the block
-    if constexpr (kSparse) nt = blk.fill_touching(nb, kb, p, g, g1);
-    else blk.fill(nb, p.i + kb, p.j + kb, g, g1);
+    blk.fill(nb, p.i + kb, p.j + kb, g, g1);
 #pragma omp simd reduction(max : mo) reduction(+ : nc)
-    for (std::size_t q = 0; q < nt; ++q) {
+    for (std::size_t q = 0; q < nb; ++q) {
       double ratio;
-      const std::size_t k = kSparse ? blk.k[q] : kb + q;
-      nc += Pair::template eval<kCross && !kSparse>(lp, dt, p, blk, out, q, k, g1, ratio);
+      nc += Pair::template eval<kCross>(lp, dt, p, blk, out, q, kb + q, g1, ratio);
       mo = std::max(mo, ratio);
     }
-    std::size_t m = 0;  // kSparse: the block's next pair
     for (std::size_t q = 0; q < nb; ++q) {
       const std::size_t k = kb + q;
       const uint32_t i = p.i[k], j = p.j[k];
-      std::size_t o = q;  // the pair's place in the block
-      if constexpr (kSparse) {
-        const bool listed = m < nt && blk.k[m] == k;
-        if (!listed && j < g1) continue;  // apart for sure: no force
-        o = m;
-        m += listed;
-      }
       if (!open || i != a) {
         close();
         a = i;
@@ -545,16 +499,16 @@ void spatial_pair_pass(const StepParams prm, const GrainArrays g, const PairArra
         fx = g.fx[a]; fy = g.fy[a]; fz = g.fz[a]; tx = g.tx[a]; ty = g.ty[a]; tz = g.tz[a];
       }
       const double px = p.f_x[k], py = p.f_y[k], pz = p.f_z[k];
-      if ((kCross || kSparse) && j >= g1) {  // crossing: force and torques from crossing_pairs
+      if (kCross && j >= g1) {  // crossing: force and torques stored by crossing_pairs
         if (p.fn[k] == 0) continue;  // apart (its torques were not written then)
         fx -= px; fy -= py; fz -= pz;
         tx += p.ti_x[k]; ty += p.ti_y[k]; tz += p.ti_z[k];
         continue;
       }
       fx -= px; fy -= py; fz -= pz;
-      tx += out.tix[o]; ty += out.tiy[o]; tz += out.tiz[o];
+      tx += out.tix[q]; ty += out.tiy[q]; tz += out.tiz[q];
       g.fx[j] += px; g.fy[j] += py; g.fz[j] += pz;
-      g.tx[j] += out.tjx[o]; g.ty[j] += out.tjy[o]; g.tz[j] += out.tjz[o];
+      g.tx[j] += out.tjx[q]; g.ty[j] += out.tjy[q]; g.tz[j] += out.tjz[q];
     }
   }
   close();
@@ -563,8 +517,8 @@ void spatial_pair_pass(const StepParams prm, const GrainArrays g, const PairArra
 }
 
 // The 3D step's pairs of range t (stage 2b), for the law's switches known only at run time (eq.
-// 6's radius, twisting), whether the step has several ranges and whether its pass is sparse
-// (StepViews::sparse); the moment law's form is the variant's.
+// 6's radius, twisting) and whether the step has several ranges; the moment law's form is the
+// variant's.
 template <class V>
 void spatial_pairs(const StepViews& v, int t, StepSums& sums) {
   constexpr bool kR = V::kRolling;
@@ -574,23 +528,19 @@ void spatial_pairs(const StepViews& v, int t, StepSums& sums) {
   const uint32_t g1 = v.p.part_grain[t + 1];
   using Fn = void (*)(const StepParams, const GrainArrays, const PairArrays, uint32_t,
                       std::size_t, std::size_t, StepSums&);
-  // [min radius][twisting][0 dense, 1 dense with several ranges, 2 sparse]
-  static constexpr Fn kPass[2][2][3] = {
-      {{&spatial_pair_pass<SpatialPassPair<kR, false, false, kL>, false, false>,
-        &spatial_pair_pass<SpatialPassPair<kR, false, false, kL>, true, false>,
-        &spatial_pair_pass<SpatialPassPair<kR, false, false, kL>, true, true>},
-       {&spatial_pair_pass<SpatialPassPair<kR, false, true, kL>, false, false>,
-        &spatial_pair_pass<SpatialPassPair<kR, false, true, kL>, true, false>,
-        &spatial_pair_pass<SpatialPassPair<kR, false, true, kL>, true, true>}},
-      {{&spatial_pair_pass<SpatialPassPair<kR, true, false, kL>, false, false>,
-        &spatial_pair_pass<SpatialPassPair<kR, true, false, kL>, true, false>,
-        &spatial_pair_pass<SpatialPassPair<kR, true, false, kL>, true, true>},
-       {&spatial_pair_pass<SpatialPassPair<kR, true, true, kL>, false, false>,
-        &spatial_pair_pass<SpatialPassPair<kR, true, true, kL>, true, false>,
-        &spatial_pair_pass<SpatialPassPair<kR, true, true, kL>, true, true>}}};
-  const int form = v.sparse ? 2 : v.ranges > 1 ? 1 : 0;
-  kPass[lp.rolling_min_radius][lp.twisting][form](v.prm, v.g, v.p, g1, v.p.part_pair[t],
-                                                  v.p.part_pair[t + 1], sums);
+  // [min radius][twisting][several ranges]
+  static constexpr Fn kPass[2][2][2] = {
+      {{&spatial_pair_pass<SpatialPassPair<kR, false, false, kL>, false>,
+        &spatial_pair_pass<SpatialPassPair<kR, false, false, kL>, true>},
+       {&spatial_pair_pass<SpatialPassPair<kR, false, true, kL>, false>,
+        &spatial_pair_pass<SpatialPassPair<kR, false, true, kL>, true>}},
+      {{&spatial_pair_pass<SpatialPassPair<kR, true, false, kL>, false>,
+        &spatial_pair_pass<SpatialPassPair<kR, true, false, kL>, true>},
+       {&spatial_pair_pass<SpatialPassPair<kR, true, true, kL>, false>,
+        &spatial_pair_pass<SpatialPassPair<kR, true, true, kL>, true>}}};
+  kPass[lp.rolling_min_radius][lp.twisting][v.ranges > 1](v.prm, v.g, v.p, g1,
+                                                          v.p.part_pair[t],
+                                                          v.p.part_pair[t + 1], sums);
 }
 
 }  // namespace dem

@@ -23,7 +23,6 @@ namespace {
 
 bool g_force_general = false;
 bool g_scalar_loops = false;  // set_scalar_loops: the per-pair loops with branches, for tests
-SparsePass g_sparse_pass = SparsePass::kAuto;  // set_sparse_pass
 
 LawParams law_params(const Model& m) {
   LawParams p;
@@ -115,12 +114,7 @@ StepViews prepare_step(const Model& m, State& s, const LawParams& lp, int T) {
       (V::kPlanar && P.ti_z.size() != P.size()))  // sized for another model
     partition_pairs(m, s, T);
   ++P.part_age;
-  StepViews v = make_step_views(m, s, lp);
-  // the 3D pass on the pairs that may touch only, where fewer than half of the listed pairs
-  // touched in the last step (spatial_pair_pass: sparse pays there, costs where most touch)
-  v.sparse = g_sparse_pass == SparsePass::kAlways ||
-             (g_sparse_pass == SparsePass::kAuto && 2 * s.contacts < static_cast<int64_t>(P.size()));
-  return v;
+  return make_step_views(m, s, lp);
 }
 
 // Stages 2-4 of one step for thread tid of nth: stage 2a for the thread's ranges (the crossing
@@ -361,8 +355,6 @@ std::string step_variant(const Model& m) {
 void set_force_general_kernel(bool on) { g_force_general = on; }
 
 void set_scalar_loops(bool on) { g_scalar_loops = on; }
-
-void set_sparse_pass(SparsePass mode) { g_sparse_pass = mode; }
 
 bool step_vector_loops(const Model& m) {
   bool vec = false;

@@ -46,12 +46,6 @@ void set_force_general_kernel(bool on);
 // Forces the per-pair loops with branches where the build would run the vectorised, branch-free
 // pass (AVX2 or wider); tests and benchmarks compare the two, which must agree to the bit.
 void set_scalar_loops(bool on);
-// Whether the 3D vectorised step's pass takes only the pairs that may touch (kAuto: where fewer
-// than half of the listed pairs touched in the last step); the results are the same to the bit
-// either way (tests and benchmarks compare them).
-enum class SparsePass { kAuto, kNever, kAlways };
-void set_sparse_pass(SparsePass mode);
-#define DEMD_HAS_SPARSE_PASS 1  // (for benchmarks built against older engines too)
 // Whether step() runs the vectorised passes for this model (false with set_scalar_loops, or in a
 // build without AVX2).
 bool step_vector_loops(const Model& m);

@@ -100,7 +100,6 @@ struct StepViews {
   WallArrays w;
   StepParams prm;
   int ranges;  // the ranges of the step's division (PairList::part_grain.size() - 1)
-  bool sparse = false;  // 3D vectorised step: the pass takes only the pairs that may touch
 };
 
 // A thread's sums over one step: the largest overlap ratio, the contacts, and the largest

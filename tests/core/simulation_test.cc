@@ -267,8 +267,7 @@ void expect_same_state(const State& a, const State& b, const std::string& what) 
 }
 
 TEST(Specialisation, VectorLoopsMatchScalarLoopsToTheBit) {
-  // the vectorised branch-free passes (AVX2 or wider builds; in 3D with every listed pair and
-  // with only those that may touch) must give the per-pair loops with
+  // the vectorised branch-free passes (AVX2 or wider builds) must give the per-pair loops with
   // branches to the bit: every state array after 400 steps of a dense box whose wall pushes in
   // fast enough that contacts slide, roll and open, in the layer and in 3D, with and without
   // rolling resistance and twisting, damped or not, on one and two threads. A portable build has
@@ -303,17 +302,8 @@ TEST(Specialisation, VectorLoopsMatchScalarLoopsToTheBit) {
         steps(m, a, 400, hook);
         set_scalar_loops(false);
         const bool vector = step_vector_loops(m);
-        // the 3D pass in both forms: every listed pair, and only those that may touch
-        set_sparse_pass(SparsePass::kNever);
         steps(m, b, 400, hook);
         ASSERT_NO_FATAL_FAILURE(expect_same_state(a, b, what));
-        if (!planar) {
-          State c = s0;
-          set_sparse_pass(SparsePass::kAlways);
-          steps(m, c, 400, hook);
-          ASSERT_NO_FATAL_FAILURE(expect_same_state(a, c, what + " sparse pass"));
-        }
-        set_sparse_pass(SparsePass::kAuto);
         // the vectorised passes did run where the build has 4-wide vectors (core/simulation.cc,
         // kVectorLoops); neither loop of the 3D step stores the torques of a range's own pairs,
         // only those of the crossing pairs (sized for several threads)
