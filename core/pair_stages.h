@@ -86,13 +86,21 @@ struct SpatialBlock {
   DEMD_NO_VECTORIZE_FN void fill(std::size_t n, const uint32_t* __restrict pi,
                                  const uint32_t* __restrict pj, const GrainArrays& g,
                                  uint32_t g1) {
+    // grain a's data kept while consecutive pairs share it (a grain's pairs as i are consecutive)
+    uint32_t a = UINT32_MAX;
+    double xa = 0, ya = 0, za = 0, vxa = 0, vya = 0, vza = 0, wxa = 0, wya = 0, wza = 0;
     DEMD_NO_VECTORIZE_LOOP
     for (std::size_t q = 0; q < n; ++q) {
-      const uint32_t a = pi[q], b0 = pj[q];
+      if (pi[q] != a) {
+        a = pi[q];
+        xa = g.x[a]; ya = g.y[a]; za = g.z[a]; vxa = g.vx[a]; vya = g.vy[a]; vza = g.vz[a];
+        wxa = g.wx[a]; wya = g.wy[a]; wza = g.wz[a];
+      }
+      const uint32_t b0 = pj[q];
       const uint32_t b = b0 < g1 ? b0 : a;  // a crossing pair: a's own data, not used
-      dx[q] = g.x[b] - g.x[a]; dy[q] = g.y[b] - g.y[a]; dz[q] = g.z[b] - g.z[a];
-      dvx[q] = g.vx[b] - g.vx[a]; dvy[q] = g.vy[b] - g.vy[a]; dvz[q] = g.vz[b] - g.vz[a];
-      wax[q] = g.wx[a]; way[q] = g.wy[a]; waz[q] = g.wz[a];
+      dx[q] = g.x[b] - xa; dy[q] = g.y[b] - ya; dz[q] = g.z[b] - za;
+      dvx[q] = g.vx[b] - vxa; dvy[q] = g.vy[b] - vya; dvz[q] = g.vz[b] - vza;
+      wax[q] = wxa; way[q] = wya; waz[q] = wza;
       wbx[q] = g.wx[b]; wby[q] = g.wy[b]; wbz[q] = g.wz[b];
     }
   }
