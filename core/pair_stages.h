@@ -72,7 +72,8 @@ struct PairBlockViscous : PairBlock {
 };
 // The 3D step's block, as PairBlock: relative positions and velocities and both spins; and, a
 // struct of its own (GCC drops the vectorised form of a loop that writes into the aggregate it
-// reads), the pass's torques on i and j, which the grains' sums read from it while it is in L1.
+// reads), the pass's torques on i and j, which the grains' sums read from it while it is in L1
+// (spatial_pair_pass).
 struct SpatialBlock {
   static constexpr std::size_t kSize = 128;  // pairs; the block's 12 arrays, 12 KiB, stay in L1
   double dx[kSize], dy[kSize], dz[kSize], dvx[kSize], dvy[kSize], dvz[kSize];
@@ -80,12 +81,9 @@ struct SpatialBlock {
   struct Out {
     double tix[kSize], tiy[kSize], tiz[kSize], tjx[kSize], tjy[kSize], tjz[kSize];
   };
-  // pairs [0, n) of the block, with indices pi, pj; a pair whose j lies at or beyond g1 (a
-  // crossing pair of a range, computed before the barrier) is not read: its j may be moving on
-  // another thread, and the pass keeps that pair's results as they are
+  // pairs [0, n) of the block, with indices pi, pj
   DEMD_NO_VECTORIZE_FN void fill(std::size_t n, const uint32_t* __restrict pi,
-                                 const uint32_t* __restrict pj, const GrainArrays& g,
-                                 uint32_t g1) {
+                                 const uint32_t* __restrict pj, const GrainArrays& g) {
     // grain a's data kept while consecutive pairs share it (a grain's pairs as i are consecutive)
     uint32_t a = UINT32_MAX;
     double xa = 0, ya = 0, za = 0, vxa = 0, vya = 0, vza = 0, wxa = 0, wya = 0, wza = 0;
@@ -96,8 +94,7 @@ struct SpatialBlock {
         xa = g.x[a]; ya = g.y[a]; za = g.z[a]; vxa = g.vx[a]; vya = g.vy[a]; vza = g.vz[a];
         wxa = g.wx[a]; wya = g.wy[a]; wza = g.wz[a];
       }
-      const uint32_t b0 = pj[q];
-      const uint32_t b = b0 < g1 ? b0 : a;  // a crossing pair: a's own data, not used
+      const uint32_t b = pj[q];
       dx[q] = g.x[b] - xa; dy[q] = g.y[b] - ya; dz[q] = g.z[b] - za;
       dvx[q] = g.vx[b] - vxa; dvy[q] = g.vy[b] - vya; dvz[q] = g.vz[b] - vza;
       wax[q] = wxa; way[q] = wya; waz[q] = wza;
@@ -151,19 +148,18 @@ struct PlanarPassPair {
 
 // The pair k (q of its block) of the 3D step's vectorised pass, as PlanarPassPair: the general
 // law (spatial_contact with Selects). Stores fn, the force on j and the history as the per-pair
-// loop leaves them, to the bit, and the torques on i and j in the block's `out`. With kCross (a
-// step of several ranges) a pair whose j lies at or beyond g1, computed before the barrier
-// (crossing_pairs), keeps what it has: its lanes store back the values they loaded.
+// loop leaves them, to the bit, and the torques on i and j: with kStore in the pair's arrays
+// (the pass of several ranges, before the barrier: vectorised_pair_pass), else in the block's
+// `out` (one range: spatial_pair_pass).
 template <bool kRolling, bool kMinRadius_, bool kTwisting,
           RollingLaw kLaw = RollingLaw::kIncremental>
 struct SpatialPassPair {
   using Block = SpatialBlock;
   static constexpr bool kMinRadius = kMinRadius_;
-  template <bool kCross>
+  template <bool kStore>
   static DEMD_ALWAYS_INLINE bool eval(const LawParams& lp, double dt, const PairArrays& p,
-                                      const Block& blk, Block::Out& out, std::size_t q,
-                                      std::size_t k, uint32_t g1, double& ratio) {
-    const bool own = !kCross || p.j[k] < g1;
+                                      const Block& blk, Block::Out* out, std::size_t q,
+                                      std::size_t k, double& ratio) {
     const double ra = p.ra[k], rb = p.rb[k];
     const double dx = blk.dx[q], dy = blk.dy[q], dz = blk.dz[q];
     const double d2 = dx * dx + dy * dy + dz * dz;
@@ -179,46 +175,45 @@ struct SpatialPassPair {
     SpatialHistory h;
     h.fs = {c ? fs0.x : 0.0, c ? fs0.y : 0.0, c ? fs0.z : 0.0};
     h.mb = {0.0, 0.0, 0.0};
-    const Vec3 mb0 = kRolling ? Vec3{p.m_x[k], p.m_y[k], p.m_z[k]} : Vec3{0.0, 0.0, 0.0};
-    if (kRolling) h.mb = {c ? mb0.x : 0.0, c ? mb0.y : 0.0, c ? mb0.z : 0.0};
-    const double mtw0 = kTwisting ? p.m_tw[k] : 0.0;
-    h.mtw = kTwisting && c ? mtw0 : 0.0;
+    if (kRolling) h.mb = {c ? p.m_x[k] : 0.0, c ? p.m_y[k] : 0.0, c ? p.m_z[k] : 0.0};
+    h.mtw = kTwisting && c ? p.m_tw[k] : 0.0;
     h.np = {c ? np0.x : 0.0, c ? np0.y : 0.0, c ? np0.z : 0.0};
     SpatialForces o;
     const double fnk = spatial_contact<kRolling, kTwisting, Selects, kLaw>(
         lp, lp.tan_mu, p.kn[k], {dx * inv, dy * inv, dz * inv}, U, ra, rb,
         {blk.dvx[q], blk.dvy[q], blk.dvz[q]}, {blk.wax[q], blk.way[q], blk.waz[q]},
         {blk.wbx[q], blk.wby[q], blk.wbz[q]}, dt, h, o);
-    // a crossing pair's lane stores what it loaded (only with kCross: one range has none)
-    auto keep = [&](double v, double old) { return kCross && !own ? old : v; };
-    p.fn[k] = keep(c ? fnk : 0.0, kCross ? p.fn[k] : 0.0);
+    p.fn[k] = c ? fnk : 0.0;
     // a pair apart has zero history, as in the per-pair loop; without rolling resistance (or
     // twisting) the moments are left as they are while in contact (a state may come from a
     // model with them), so they are neither read nor written then: a masked store of zero
     // where the pair is apart (8 or 32 bytes less to move per pair)
-    p.fs_x[k] = keep(c ? h.fs.x : 0.0, fs0.x);
-    p.fs_y[k] = keep(c ? h.fs.y : 0.0, fs0.y);
-    p.fs_z[k] = keep(c ? h.fs.z : 0.0, fs0.z);
+    p.fs_x[k] = c ? h.fs.x : 0.0; p.fs_y[k] = c ? h.fs.y : 0.0; p.fs_z[k] = c ? h.fs.z : 0.0;
     if constexpr (kRolling) {
-      p.m_x[k] = keep(c ? h.mb.x : 0.0, mb0.x);
-      p.m_y[k] = keep(c ? h.mb.y : 0.0, mb0.y);
-      p.m_z[k] = keep(c ? h.mb.z : 0.0, mb0.z);
-    } else if (!c && own) {
+      p.m_x[k] = c ? h.mb.x : 0.0; p.m_y[k] = c ? h.mb.y : 0.0; p.m_z[k] = c ? h.mb.z : 0.0;
+    } else if (!c) {
       p.m_x[k] = 0.0; p.m_y[k] = 0.0; p.m_z[k] = 0.0;
     }
-    if constexpr (kTwisting) p.m_tw[k] = keep(c ? h.mtw : 0.0, mtw0);
-    else if (!c && own) p.m_tw[k] = 0.0;
-    p.n_x[k] = keep(c ? h.np.x : 0.0, np0.x);
-    p.n_y[k] = keep(c ? h.np.y : 0.0, np0.y);
-    p.n_z[k] = keep(c ? h.np.z : 0.0, np0.z);
-    p.f_x[k] = keep(c ? o.f.x : 0.0, kCross ? p.f_x[k] : 0.0);
-    p.f_y[k] = keep(c ? o.f.y : 0.0, kCross ? p.f_y[k] : 0.0);
-    p.f_z[k] = keep(c ? o.f.z : 0.0, kCross ? p.f_z[k] : 0.0);
-    // the torques stay in the block (a crossing pair's are read from the pair's arrays)
-    out.tix[q] = c ? o.ta.x : 0.0; out.tiy[q] = c ? o.ta.y : 0.0; out.tiz[q] = c ? o.ta.z : 0.0;
-    out.tjx[q] = c ? o.tb.x : 0.0; out.tjy[q] = c ? o.tb.y : 0.0; out.tjz[q] = c ? o.tb.z : 0.0;
-    ratio = own ? U * p.inv_rmin[k] : 0.0;
-    return c && own;
+    if constexpr (kTwisting) p.m_tw[k] = c ? h.mtw : 0.0;
+    else if (!c) p.m_tw[k] = 0.0;
+    p.n_x[k] = c ? h.np.x : 0.0; p.n_y[k] = c ? h.np.y : 0.0; p.n_z[k] = c ? h.np.z : 0.0;
+    p.f_x[k] = c ? o.f.x : 0.0; p.f_y[k] = c ? o.f.y : 0.0; p.f_z[k] = c ? o.f.z : 0.0;
+    if constexpr (kStore) {
+      p.ti_x[k] = c ? o.ta.x : 0.0; p.ti_y[k] = c ? o.ta.y : 0.0; p.ti_z[k] = c ? o.ta.z : 0.0;
+      p.tj_x[k] = c ? o.tb.x : 0.0; p.tj_y[k] = c ? o.tb.y : 0.0; p.tj_z[k] = c ? o.tb.z : 0.0;
+    } else {
+      out->tix[q] = c ? o.ta.x : 0.0; out->tiy[q] = c ? o.ta.y : 0.0;
+      out->tiz[q] = c ? o.ta.z : 0.0; out->tjx[q] = c ? o.tb.x : 0.0;
+      out->tjy[q] = c ? o.tb.y : 0.0; out->tjz[q] = c ? o.tb.z : 0.0;
+    }
+    ratio = U * p.inv_rmin[k];
+    return c;
+  }
+  // the form vectorised_pair_pass calls: the torques stored per pair
+  static DEMD_ALWAYS_INLINE bool eval(const LawParams& lp, double dt, const PairArrays& p,
+                                      const Block& blk, std::size_t q, std::size_t k,
+                                      double& ratio) {
+    return eval<true>(lp, dt, p, blk, nullptr, q, k, ratio);
   }
 };
 
@@ -260,21 +255,30 @@ void vectorised_pair_pass(const StepParams prm, const GrainArrays g, const PairA
   sums.contacts += nc;
 }
 
-// The layer's vectorised pass for the pairs [k0, k1), for eq. 6's radius known only at run
-// time; the moment law's form is the variant's.
+// The vectorised pass of the step's variant for the pairs [k0, k1), before the barrier (the
+// layer's, and the 3D step's of several ranges), for the law's switches (eq. 6's radius,
+// twisting) known only at run time; the moment law's form is the variant's.
 template <class V>
 void pair_pass(const StepViews& v, std::size_t k0, std::size_t k1, StepSums& sums) {
-  static_assert(V::kPlanar, "the 3D step's pass is spatial_pairs");
   constexpr bool kR = V::kRolling;
   constexpr RollingLaw kL = V::kLaw;
   const LawParams& lp = v.prm.law;
-  // the normal dashpot (numerics.contact_damping) only where the job asks for it
-  auto pass = lp.contact_damping > 0
-                  ? (lp.rolling_min_radius ? &vectorised_pair_pass<PlanarPassPair<kR, true, kL, true>>
-                                           : &vectorised_pair_pass<PlanarPassPair<kR, false, kL, true>>)
-                  : (lp.rolling_min_radius ? &vectorised_pair_pass<PlanarPassPair<kR, true, kL>>
-                                           : &vectorised_pair_pass<PlanarPassPair<kR, false, kL>>);
-  pass(v.prm, v.g, v.p, k0, k1, sums);
+  if constexpr (V::kPlanar) {
+    // the normal dashpot (numerics.contact_damping) only where the job asks for it
+    auto pass = lp.contact_damping > 0
+                    ? (lp.rolling_min_radius ? &vectorised_pair_pass<PlanarPassPair<kR, true, kL, true>>
+                                             : &vectorised_pair_pass<PlanarPassPair<kR, false, kL, true>>)
+                    : (lp.rolling_min_radius ? &vectorised_pair_pass<PlanarPassPair<kR, true, kL>>
+                                             : &vectorised_pair_pass<PlanarPassPair<kR, false, kL>>);
+    pass(v.prm, v.g, v.p, k0, k1, sums);
+  } else {
+    auto pass = lp.rolling_min_radius
+                    ? (lp.twisting ? &vectorised_pair_pass<SpatialPassPair<kR, true, true, kL>>
+                                   : &vectorised_pair_pass<SpatialPassPair<kR, true, false, kL>>)
+                    : (lp.twisting ? &vectorised_pair_pass<SpatialPassPair<kR, false, true, kL>>
+                                   : &vectorised_pair_pass<SpatialPassPair<kR, false, false, kL>>);
+    pass(v.prm, v.g, v.p, k0, k1, sums);
+  }
 }
 
 // The general law with branches (the per-pair loops and the 3D wall contacts), with the
@@ -436,49 +440,54 @@ void pair_loop(const StepViews v, int t, StepSums& sums) {
   sums = acc;
 }
 
-// Stage 2b of the layer's vectorised step for range t: each of its grains' sums of the pass's
-// forces and torques (fx, fy and tz), gathered in pair order: first the pairs into it as j
-// (smaller pair indices, from smaller i, in this range or another), then its own pairs as i
-// (consecutive). The additions and their order are those of pair_loop, so the result is the same
-// to the bit, without a store to another grain per pair (whose reload waited on the store).
+// Stage 2b with the pass before the barrier (the layer's, and the 3D step's of several ranges)
+// for range t: each of its grains' sums of the pass's forces and torques (in the layer fx, fy
+// and tz only), gathered in pair order: first the pairs into it as j (smaller pair indices, from
+// smaller i, in this range or another), then its own pairs as i (consecutive). The additions
+// and their order are those of pair_loop, so the result is the same to the bit, without a store
+// to another grain per pair (whose reload waited on the store).
 template <class V>
 void gather_pair_sums(const StepViews v, int t) {
-  static_assert(V::kPlanar, "the 3D step adds its pairs in spatial_pair_pass");
   const GrainArrays& g = v.g;
   const PairArrays& p = v.p;
   const uint32_t g0 = p.part_grain[t], g1 = p.part_grain[t + 1];
   const uint32_t k1 = p.part_pair[t + 1];
   uint32_t k = p.part_pair[t];
   for (uint32_t i = g0; i < g1; ++i) {
-    double fx = 0, fy = 0, tz = 0;
+    double fx = 0, fy = 0, fz = 0, tx = 0, ty = 0, tz = 0;
     for (uint32_t e = p.in_off[i]; e < p.in_off[i + 1]; ++e) {
       const uint32_t q = p.in_k[e];
       fx += p.f_x[q]; fy += p.f_y[q]; tz += p.tj_z[q];
+      if constexpr (!V::kPlanar) { fz += p.f_z[q]; tx += p.tj_x[q]; ty += p.tj_y[q]; }
     }
     for (; k < k1 && p.i[k] == i; ++k) {
       fx -= p.f_x[k]; fy -= p.f_y[k]; tz += p.ti_z[k];
+      if constexpr (!V::kPlanar) { fz -= p.f_z[k]; tx += p.ti_x[k]; ty += p.ti_y[k]; }
     }
     g.fx[i] = fx; g.fy[i] = fy; g.tz[i] = tz;
+    if constexpr (!V::kPlanar) { g.fz[i] = fz; g.tx[i] = tx; g.ty[i] = ty; }
   }
 }
 
-// Stage 2b of the 3D vectorised step for range t, after the barrier (crossing_pairs has
-// computed and stored the range's crossing pairs before it): the sums of the range's grains
-// from zero with the crossing pairs into them (start_range_sums), then, per block of the
-// range's own pairs, the grains' data copied (SpatialBlock), the law of every pair in a loop
-// without branches (SpatialPassPair), and each pair's force and torques added to its two grains
-// in pair order while the block is in L1: the additions of pair_loop, in its order, to the bit.
-// A grain's contributions as j come first (from pairs of smaller i, hence smaller indices); its
-// own, as i, are consecutive and summed in registers from what those left. A crossing pair
-// (kCross: j beyond the range) adds its stored force and torque to i only. A pair apart adds its
-// zeros (pair_loop skips it: the same sums, since a sum from +0 is never -0).
-template <class Pair, bool kCross>
+// Stage 2 of the 3D vectorised step of one range (one thread), after the barrier: the grains'
+// sums from zero, then, per block of pairs, the grains' data copied (SpatialBlock), the law of
+// every pair in a loop without branches (SpatialPassPair), and each pair's force and torques
+// added to its two grains in pair order while the block is in L1: the additions of pair_loop
+// (and of gather_pair_sums), in their order, to the bit. A grain's contributions as j come
+// first (from pairs of smaller i, hence smaller indices); its own, as i, are consecutive and
+// summed in registers from what those left. A pair apart adds its zeros (pair_loop skips it: the
+// same sums, since a sum from +0 is never -0). With several ranges the pass runs before the
+// barrier instead (pair_pass, gather_pair_sums): a range's pairs into another range, which
+// only that range's thread may add, are most of them where the grains are numbered at random.
+template <class Pair>
 void spatial_pair_pass(const StepParams prm, const GrainArrays g, const PairArrays p,
-                       uint32_t g1, std::size_t k0, std::size_t k1, StepSums& sums) {
+                       std::size_t n, std::size_t np, StepSums& sums) {
   const LawParams lp = pass_law(prm.law, Pair::kMinRadius);
   const double dt = prm.dt;
   double mo = sums.overlap;
   int64_t nc = 0;
+  std::fill(g.fx, g.fx + n, 0.0); std::fill(g.fy, g.fy + n, 0.0); std::fill(g.fz, g.fz + n, 0.0);
+  std::fill(g.tx, g.tx + n, 0.0); std::fill(g.ty, g.ty + n, 0.0); std::fill(g.tz, g.tz + n, 0.0);
   alignas(64) SpatialBlock blk;
   alignas(64) SpatialBlock::Out out;
   uint32_t a = 0;  // the i of the pairs being added, with its sums so far
@@ -488,13 +497,13 @@ void spatial_pair_pass(const StepParams prm, const GrainArrays g, const PairArra
     if (!open) return;
     g.fx[a] = fx; g.fy[a] = fy; g.fz[a] = fz; g.tx[a] = tx; g.ty[a] = ty; g.tz[a] = tz;
   };
-  for (std::size_t kb = k0; kb < k1; kb += SpatialBlock::kSize) {
-    const std::size_t nb = std::min(SpatialBlock::kSize, k1 - kb);
-    blk.fill(nb, p.i + kb, p.j + kb, g, g1);
+  for (std::size_t kb = 0; kb < np; kb += SpatialBlock::kSize) {
+    const std::size_t nb = std::min(SpatialBlock::kSize, np - kb);
+    blk.fill(nb, p.i + kb, p.j + kb, g);
 #pragma omp simd reduction(max : mo) reduction(+ : nc)
     for (std::size_t q = 0; q < nb; ++q) {
       double ratio;
-      nc += Pair::template eval<kCross>(lp, dt, p, blk, out, q, kb + q, g1, ratio);
+      nc += Pair::template eval<false>(lp, dt, p, blk, &out, q, kb + q, ratio);
       mo = std::max(mo, ratio);
     }
     for (std::size_t q = 0; q < nb; ++q) {
@@ -507,12 +516,6 @@ void spatial_pair_pass(const StepParams prm, const GrainArrays g, const PairArra
         fx = g.fx[a]; fy = g.fy[a]; fz = g.fz[a]; tx = g.tx[a]; ty = g.ty[a]; tz = g.tz[a];
       }
       const double px = p.f_x[k], py = p.f_y[k], pz = p.f_z[k];
-      if (kCross && j >= g1) {  // crossing: force and torques stored by crossing_pairs
-        if (p.fn[k] == 0) continue;  // apart (its torques were not written then)
-        fx -= px; fy -= py; fz -= pz;
-        tx += p.ti_x[k]; ty += p.ti_y[k]; tz += p.ti_z[k];
-        continue;
-      }
       fx -= px; fy -= py; fz -= pz;
       tx += out.tix[q]; ty += out.tiy[q]; tz += out.tiz[q];
       g.fx[j] += px; g.fy[j] += py; g.fz[j] += pz;
@@ -524,31 +527,19 @@ void spatial_pair_pass(const StepParams prm, const GrainArrays g, const PairArra
   sums.contacts += nc;
 }
 
-// The 3D step's pairs of range t (stage 2b), for the law's switches known only at run time (eq.
-// 6's radius, twisting) and whether the step has several ranges; the moment law's form is the
-// variant's.
+// The 3D step's pairs of one range, for the law's switches known only at run time (eq. 6's
+// radius, twisting); the moment law's form is the variant's.
 template <class V>
-void spatial_pairs(const StepViews& v, int t, StepSums& sums) {
+void spatial_pairs(const StepViews& v, StepSums& sums) {
   constexpr bool kR = V::kRolling;
   constexpr RollingLaw kL = V::kLaw;
-  start_range_sums<false>(v, t);
   const LawParams& lp = v.prm.law;
-  const uint32_t g1 = v.p.part_grain[t + 1];
-  using Fn = void (*)(const StepParams, const GrainArrays, const PairArrays, uint32_t,
-                      std::size_t, std::size_t, StepSums&);
-  // [min radius][twisting][several ranges]
-  static constexpr Fn kPass[2][2][2] = {
-      {{&spatial_pair_pass<SpatialPassPair<kR, false, false, kL>, false>,
-        &spatial_pair_pass<SpatialPassPair<kR, false, false, kL>, true>},
-       {&spatial_pair_pass<SpatialPassPair<kR, false, true, kL>, false>,
-        &spatial_pair_pass<SpatialPassPair<kR, false, true, kL>, true>}},
-      {{&spatial_pair_pass<SpatialPassPair<kR, true, false, kL>, false>,
-        &spatial_pair_pass<SpatialPassPair<kR, true, false, kL>, true>},
-       {&spatial_pair_pass<SpatialPassPair<kR, true, true, kL>, false>,
-        &spatial_pair_pass<SpatialPassPair<kR, true, true, kL>, true>}}};
-  kPass[lp.rolling_min_radius][lp.twisting][v.ranges > 1](v.prm, v.g, v.p, g1,
-                                                          v.p.part_pair[t],
-                                                          v.p.part_pair[t + 1], sums);
+  auto pass = lp.rolling_min_radius
+                  ? (lp.twisting ? &spatial_pair_pass<SpatialPassPair<kR, true, true, kL>>
+                                 : &spatial_pair_pass<SpatialPassPair<kR, true, false, kL>>)
+                  : (lp.twisting ? &spatial_pair_pass<SpatialPassPair<kR, false, true, kL>>
+                                 : &spatial_pair_pass<SpatialPassPair<kR, false, false, kL>>);
+  pass(v.prm, v.g, v.p, v.p.part_grain[1], v.p.part_pair[1], sums);
 }
 
 }  // namespace dem

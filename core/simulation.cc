@@ -113,40 +113,49 @@ StepViews prepare_step(const Model& m, State& s, const LawParams& lp, int T) {
       P.part_grain.back() != m.size() || (T > 1 && P.part_age >= kRebalanceSteps) ||
       (V::kPlanar && P.ti_z.size() != P.size()))  // sized for another model
     partition_pairs(m, s, T);
+  // the 3D pass of several ranges stores the torques of every pair (SpatialPassPair);
+  // partition_pairs sizes them for the crossing pairs of the per-pair loop only
+  if (!V::kPlanar && V::kVec && T > 1 && P.tj_y.size() != P.size())
+    for (auto* v : {&P.ti_x, &P.ti_y, &P.ti_z, &P.tj_x, &P.tj_y, &P.tj_z}) v->resize(P.size(), 0.0);
   ++P.part_age;
   return make_step_views(m, s, lp);
 }
 
 // Stages 2-4 of one step for thread tid of nth: stage 2a for the thread's ranges (the crossing
-// pairs, or with the layer's vectorised loops its share of all pairs, PairList::part_pass), the
-// barrier, then for each of its ranges stage 2b (each grain's sums of its pairs, in pair order;
-// the 3D vectorised step computes its own pairs here, spatial_pairs) and stages 3-4 (wall
-// contacts, motion). No thread reads or writes another's grains after the
-// barrier. The thread's busy time (the wait excluded) goes into the next division.
+// pairs, or with the vectorised loops its share of all pairs, PairList::part_pass), the barrier,
+// then for each of its ranges stage 2b (each grain's sums of its pairs, in pair order) and
+// stages 3-4 (wall contacts, motion). No thread reads or writes another's grains after the
+// barrier. The thread's busy time (the wait excluded) goes into the next division. The 3D
+// vectorised step of one range (one thread) has no stage 2a: its pass adds each block's forces
+// and torques to the grains as it goes (spatial_pairs).
 template <class V>
 void thread_step(const StepViews& v, PairList& P, SpinBarrier& barrier, int tid, int nth,
                  StepSums& sums) {
   const int S = v.ranges;
   const double t_start = S > 1 ? omp_get_wtime() : 0.0;
-  // the layer's vectorised pass runs before the barrier, divided by pairs (part_pass); the 3D
-  // step's, after it, over each range's own pairs (spatial_pairs)
-  constexpr bool kPassFirst = V::kVec && V::kPlanar;
+  const bool pass_first = V::kVec && (V::kPlanar || S > 1);
   for (int t = tid; t < S; t += nth) {
-    if constexpr (kPassFirst) pair_pass<V>(v, v.p.part_pass[t], v.p.part_pass[t + 1], sums);
-    else crossing_pairs<V>(v, t, sums);
+    if constexpr (V::kVec) {
+      if (pass_first) pair_pass<V>(v, v.p.part_pass[t], v.p.part_pass[t + 1], sums);
+    } else {
+      crossing_pairs<V>(v, t, sums);
+    }
   }
   const double t_wait = S > 1 ? omp_get_wtime() : 0.0;
   barrier.wait(nth);
   const double t_resume = S > 1 ? omp_get_wtime() : 0.0;
   for (int t = tid; t < S; t += nth) {
-    if constexpr (kPassFirst) gather_pair_sums<V>(v, t);
-    else if constexpr (V::kVec) spatial_pairs<V>(v, t, sums);
-    else pair_loop<V>(v, t, sums);
+    if constexpr (V::kVec) {
+      if (pass_first) gather_pair_sums<V>(v, t);
+      else if constexpr (!V::kPlanar) spatial_pairs<V>(v, sums);
+    } else {
+      pair_loop<V>(v, t, sums);
+    }
     walls_and_motion<V>(v, v.p.part_grain[t], v.p.part_grain[t + 1], sums);
   }
-  // the layer's vectorised pass has its own division and its own times
+  // the vectorised pass has its own division and its own times
   if (S > 1 && tid < static_cast<int>(P.part_busy.size())) {
-    if (kPassFirst) {
+    if (V::kVec) {
       P.part_busy_pass[tid] += t_wait - t_start;
       P.part_busy[tid] += omp_get_wtime() - t_resume;
     } else {
