@@ -1,10 +1,10 @@
 // pair_stages.h: stage 2 of the step, the grain-grain contacts (the contact law of the paper,
 // eqs. 1-6, in core/contact_law.h), in the two forms the step is compiled with:
-//   - the vectorised pass (kVec): the law of every pair without branches, in the layer with the
-//     results stored per pair before the barrier (vectorised_pair_pass of PlanarPassPair), then
-//     each grain's sums gathered in pair order (gather_pair_sums); in 3D after the barrier, per
-//     range, each block's results added to the grains while the block is in L1
-//     (spatial_pair_pass of SpatialPassPair; the crossing pairs computed before, as below);
+//   - the vectorised pass (kVec): the law of every pair without branches, the results stored per
+//     pair before the barrier (vectorised_pair_pass of PlanarPassPair or SpatialPassPair), then
+//     each grain's sums gathered in pair order (gather_pair_sums); the 3D step of one range
+//     instead adds each block's results to the grains while the block is in L1
+//     (spatial_pair_pass);
 //   - the per-pair loop: the crossing pairs of a range computed and stored first
 //     (crossing_pairs), then the range's own pairs added to their grains as they are computed
 //     (pair_loop).
@@ -391,10 +391,11 @@ void crossing_pairs(const StepViews v, int t, StepSums& sums) {
   sums = acc;
 }
 
-// The sums of range t's grains from zero, with the crossing pairs into them (from earlier
-// ranges: smaller pair indices than any of the range's own), as crossing_pairs stored them.
-template <bool kPlanar>
-void start_range_sums(const StepViews& v, int t) {
+// Stage 2b of the per-pair loop for range t: the sums of its grains from zero, first the
+// crossing pairs into them (smaller pair indices), then its own pairs in order.
+template <class V>
+void pair_loop(const StepViews v, int t, StepSums& sums) {
+  constexpr bool kPlanar = V::kPlanar;
   const GrainArrays& g = v.g;
   const PairArrays& p = v.p;
   const uint32_t g0 = p.part_grain[t], g1 = p.part_grain[t + 1];
@@ -406,6 +407,7 @@ void start_range_sums(const StepViews& v, int t) {
     std::fill(g.tx + g0, g.tx + g1, 0.0);
     std::fill(g.ty + g0, g.ty + g1, 0.0);
   }
+  StepSums acc = sums;
   if (v.ranges > 1) {
     for (uint32_t i = g0; i < g1; ++i)
       for (uint32_t e = p.cross_in_off[i]; e < p.cross_in_off[i + 1]; ++e) {
@@ -414,18 +416,6 @@ void start_range_sums(const StepViews& v, int t) {
         add_to_j<kPlanar>(g, i, stored_forces<kPlanar>(p, k));
       }
   }
-}
-
-// Stage 2b of the per-pair loop for range t: the sums of its grains from zero, first the
-// crossing pairs into them (smaller pair indices), then its own pairs in order.
-template <class V>
-void pair_loop(const StepViews v, int t, StepSums& sums) {
-  constexpr bool kPlanar = V::kPlanar;
-  const GrainArrays& g = v.g;
-  const PairArrays& p = v.p;
-  const uint32_t g1 = p.part_grain[t + 1];
-  start_range_sums<kPlanar>(v, t);
-  StepSums acc = sums;
   for (uint32_t k = p.part_pair[t]; k < p.part_pair[t + 1]; ++k) {
     if (p.j[k] >= g1) {  // crossing: computed in stage 2a, i's share
       if (p.fn[k] == 0) continue;

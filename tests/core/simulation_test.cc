@@ -305,8 +305,8 @@ TEST(Specialisation, VectorLoopsMatchScalarLoopsToTheBit) {
         steps(m, b, 400, hook);
         ASSERT_NO_FATAL_FAILURE(expect_same_state(a, b, what));
         // the vectorised passes did run where the build has 4-wide vectors (core/simulation.cc,
-        // kVectorLoops); neither loop of the 3D step stores the torques of a range's own pairs,
-        // only those of the crossing pairs (sized for several threads)
+        // kVectorLoops); on one thread neither 3D loop stores per-pair torques, on two both size
+        // them for every pair (the pass stores them all, the per-pair loop the crossing pairs')
 #if defined(__AVX2__)
         EXPECT_TRUE(vector) << what;
 #endif
