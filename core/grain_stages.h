@@ -267,6 +267,8 @@ void spatial_integrate(const StepParams prm, const GrainArrays g, std::size_t g0
     const double nv = v + dt * a;
     return fixed ? v : nv;
   };
+  // the translations, then the rotations, in loops of their own (fewer arrays and live values
+  // per loop: one loop spilled its registers)
 #pragma omp simd reduction(max : md)
   for (std::size_t i = g0; i < g1; ++i) {
     const bool att = g.attached_wall[i] >= 0;
@@ -276,23 +278,29 @@ void spatial_integrate(const StepParams prm, const GrainArrays g, std::size_t g0
     g.fx[i] = att ? fxi : fxg;
     g.fy[i] = att ? fyi : fyg;
     g.fz[i] = att ? fzi : fzg;
-    const double im = g.inv_mass[i], ii = g.inv_inertia[i];
+    const double im = g.inv_mass[i];
     const int bl = g.blocked[i];
     const double nvx = step_v(g.vx[i], fxg * im, bl & kDofX);
     const double nvy = step_v(g.vy[i], fyg * im, bl & kDofY);
     const double nvz = step_v(g.vz[i], fzg * im, bl & kDofZ);
+    const double vxi = att ? g.vx[i] : nvx, vyi = att ? g.vy[i] : nvy, vzi = att ? g.vz[i] : nvz;
+    g.vx[i] = vxi; g.vy[i] = vyi; g.vz[i] = vzi;
+    const double xi = g.x[i] + dt * vxi, yi = g.y[i] + dt * vyi, zi = g.z[i] + dt * vzi;
+    g.x[i] = xi; g.y[i] = yi; g.z[i] = zi;
+    const double ex = xi - g.x_ref[i], ey = yi - g.y_ref[i], ez = zi - g.z_ref[i];
+    md = std::max(md, ex * ex + ey * ey + ez * ez);
+  }
+#pragma omp simd
+  for (std::size_t i = g0; i < g1; ++i) {
+    const bool att = g.attached_wall[i] >= 0;
+    const double ii = g.inv_inertia[i];
+    const int bl = g.blocked[i];
     const double nwx = step_v(g.wx[i], g.tx[i] * ii, bl & kDofRX);
     const double nwy = step_v(g.wy[i], g.ty[i] * ii, bl & kDofRY);
     const double nwz = step_v(g.wz[i], g.tz[i] * ii, bl & kDofRZ);
-    const double vxi = att ? g.vx[i] : nvx, vyi = att ? g.vy[i] : nvy, vzi = att ? g.vz[i] : nvz;
     const double wxi = att ? 0.0 : nwx, wyi = att ? 0.0 : nwy, wzi = att ? 0.0 : nwz;
-    g.vx[i] = vxi; g.vy[i] = vyi; g.vz[i] = vzi;
     g.wx[i] = wxi; g.wy[i] = wyi; g.wz[i] = wzi;
-    const double xi = g.x[i] + dt * vxi, yi = g.y[i] + dt * vyi, zi = g.z[i] + dt * vzi;
-    g.x[i] = xi; g.y[i] = yi; g.z[i] = zi;
     g.rot_z[i] += dt * wzi;  // accumulated rotation about z, not wrapped
-    const double ex = xi - g.x_ref[i], ey = yi - g.y_ref[i], ez = zi - g.z_ref[i];
-    md = std::max(md, ex * ex + ey * ey + ez * ez);
   }
   sums.disp2 = md;
   if (!prm.orientations) return;  // nothing reads them (Numerics::orientations)
