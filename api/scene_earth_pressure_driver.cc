@@ -87,8 +87,10 @@ class EarthPressureDriver : public SceneDriver {
     json k = {{"params", job["params"]}, {"numerics", job["numerics"]}};
     for (const char* f : {"wall_velocity", "wall_ramp", "loading", "mode", "gamma"})
       k["params"].erase(f);
-    // the accuracy preset's settings are in the job already (job_schema.cc: normalize_job)
-    for (const char* f : {"threads", "preset", "reuse_packing"}) k["numerics"].erase(f);
+    // the accuracy preset's settings are in the job already (job_schema.cc: normalize_job); the
+    // push's dampings are not the settling's (settle_damping, no dashpot: scene_earth_pressure.cc)
+    for (const char* f : {"threads", "preset", "reuse_packing", "damping", "contact_damping"})
+      k["numerics"].erase(f);
     // given grains: their coordinates, not the name they were read from
     if (!k["params"]["packing"].get<std::string>().empty()) {
       std::string bytes;

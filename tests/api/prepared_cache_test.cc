@@ -107,6 +107,15 @@ TEST_F(PreparedCache, AReusedPackingGivesBitwiseTheRunThatSettles) {
   EXPECT_EQ(b.summary["K_max"], c.r.summary["K_max"]);
   EXPECT_EQ(b.summary["settle"], c.r.summary["settle"]);  // e0, coordination, height, steps
   EXPECT_EQ(b.summary["e0"], c.r.summary["e0"]);
+  // a job with the push's dampings changed settles to bitwise the same packing
+  json d_job = small_job(0.1);
+  d_job["numerics"]["damping"] = 0.0;
+  d_job["numerics"]["contact_damping"] = 0.3;
+  const Outcome d = run_in(d_job, dir_ + "/d", "", "job-d");
+  ASSERT_EQ(d.r.status, api::RunResult::Status::kSucceeded) << d.r.error;
+  EXPECT_EQ(d.r.summary["settle"], c.r.summary["settle"]);
+  EXPECT_EQ(d.r.summary["e0"], c.r.summary["e0"]);
+  EXPECT_EQ(d.r.summary["contacts_start"], c.r.summary["contacts_start"]);
   // B did not settle: fewer steps of its own than C
   EXPECT_LT(b.summary["steps"].get<long long>(), c.r.summary["steps"].get<long long>());
 }
@@ -129,6 +138,11 @@ TEST(PreparedCacheKey, TheKeyHoldsWhatSettlesAndNothingElse) {
   EXPECT_EQ(with("/numerics/reuse_packing", false), k0);
   EXPECT_EQ(with("/output/frames_at", json::array({0.005})), k0);
   EXPECT_EQ(with("/numerics/preset", "fast"), k0);  // same time step, other wall speed
+  // the push's dampings (the settling has its own, and no dashpot): the accurate preset's job
+  // starts from the default job's packing
+  EXPECT_EQ(with("/numerics/damping", 0.0), k0);
+  EXPECT_EQ(with("/numerics/contact_damping", 0.3), k0);
+  EXPECT_EQ(with("/numerics/preset", "accurate"), k0);
   // what the settling reads, or what sets the domain (u_over_h_end): another packing
   EXPECT_NE(with("/params/seed", 2), k0);
   EXPECT_NE(with("/params/count", 160), k0);
