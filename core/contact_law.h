@@ -74,9 +74,10 @@ inline double rolling_radius(const LawParams& p, double ra, double rb) {
 //   F_n = max(K_n U + c_n dU/dt, 0),  c_n = 2 zeta sqrt(m_eff K_n),  dU/dt = -dv.n,
 // m_eff = ma mb / (ma + mb) the pair's reduced mass (inv_m = 1/ma + 1/mb; 0 between two grains of
 // infinite mass: no dashpot), clamped so that the dashpot never pulls (no tension, as eq. 1).
-// A head-on collision then has the restitution e = exp(-pi zeta / sqrt(1 - zeta^2)) (Schwager &
-// Poeschel 2007, Phys. Rev. E 75, the linear model). The friction and moment caps (eqs. 4 and 6)
-// keep the spring's K_n U, so the dashpot changes no plastic limit.
+// A head-on collision then rebounds with e = exp(-(zeta/w)(pi - atan(2 zeta w / (w^2 - zeta^2)))),
+// w = sqrt(1 - zeta^2), for zeta < 1/sqrt(2): the contact ends when the clamped force vanishes
+// (Schwager & Poeschel 2007, Phys. Rev. E 75, 051304). The friction and moment caps (eqs. 4 and
+// 6) keep the spring's K_n U, so the dashpot changes no plastic limit.
 template <bool kRolling, RollingLaw kLaw = RollingLaw::kIncremental, bool kViscous = false>
 inline double planar_contact_kn(const LawParams& p, double tan_mu, double kn, double nx, double ny,
                                 double U, double ra, double rb, double dvx, double dvy, double wa,

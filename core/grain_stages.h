@@ -6,9 +6,9 @@
 // the per-grain loop (grain_motion).
 #pragma once
 #include <algorithm>
-#include <type_traits>
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
 
 #include "core/contact_law.h"
 #include "core/pair_stages.h"
