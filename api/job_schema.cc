@@ -47,7 +47,7 @@ std::vector<Field> common_fields() {
       {"/numerics/damping", Type::kNumber, 0.08, 0, 1, false, true, "-",
        "Cundall local damping alpha (paper eq. 7); under a moving wall its drag raises K as alpha x wall speed (docs/performance.md, Local damping)", {}},
       {"/numerics/contact_damping", Type::kNumber, 0.0, 0, 1, false, true, "-",
-       "normal viscous damping ratio zeta of a dashpot beside each contact's normal spring, not in the paper's law (0 = none; the layer's planar step only, not while settling; docs/physics.md, Contact damping)", {}},
+       "normal viscous damping ratio zeta of a dashpot beside each contact's normal spring, not in the paper's law (0 = none; the layer's planar step only; earth_pressure settles without it, a biaxial test compacts with it; docs/physics.md, Contact damping)", {}},
       {"/numerics/skin", Type::kNumber, 0.0, 0, 1, false, false, "m",
        "Verlet skin; 0 = 0.3 x mean radius while settling, 0.1 x in the push", {}},
       {"/numerics/mass_scaling", Type::kNumber, 1.0, 1, 1e6, false, false, "-",
@@ -432,11 +432,16 @@ std::vector<FieldError> validate_job(const json& job) {
   // cross-field checks
   const json n = normalize_job(job);
   const json& p = n["params"];
-  // the dashpot is in the layer's planar law only (core/contact_law.h)
-  const bool spatial = scene == "box_settle" || scene == "triaxial" ||
+  // the dashpot is in the layer's planar law only (core/contact_law.h); where the accurate
+  // preset brought it, the preset is named
+  const bool spatial = (scene == "box_settle" && !p["planar"].get<bool>()) || scene == "triaxial" ||
                        (scene == "earth_pressure" && p["layer"] == "walls");
-  if (spatial && n["numerics"]["contact_damping"].get<double>() > 0)
-    errs.push_back({"/numerics/contact_damping", "must be 0 for a 3D scene (the dashpot is in the one-grain layer's planar law only)"});
+  if (spatial && n["numerics"]["contact_damping"].get<double>() > 0) {
+    const bool given = job.contains(json::json_pointer("/numerics/contact_damping"));
+    errs.push_back({given ? "/numerics/contact_damping" : "/numerics/preset",
+                    given ? "must be 0 for a 3D scene (the dashpot is in the one-grain layer's planar law only)"
+                          : "this preset's contact dashpot needs the one-grain layer's planar step (a 3D scene has none)"});
+  }
   if (scene == "box_settle") {
     if (p["r_max"].get<double>() < p["r_min"].get<double>())
       errs.push_back({"/params/r_max", "must be >= /params/r_min"});
@@ -612,8 +617,8 @@ json normalize_job(const json& job) {
       if (!job.contains(json::json_pointer("/params/" + f))) out["params"][f] = v;
   }
   // accuracy presets (their error is measured in docs/performance.md): the time-step safety
-  // factor and, for earth_pressure, the wall velocity and the mass scaling, each only where the
-  // job does not set it
+  // factor and, for earth_pressure, the wall velocity, the mass scaling and the dampings, each
+  // only where the job does not set it
   const AccuracyPreset& acc = accuracy_preset(out["numerics"]["preset"].get<std::string>());
   if (out["numerics"]["dt_safety"].get<double>() == 0) out["numerics"]["dt_safety"] = acc.dt_safety;
   if (scene == "earth_pressure") {
@@ -621,9 +626,13 @@ json normalize_job(const json& job) {
       out["params"]["wall_velocity"] = acc.wall_velocity;
     if (!job.contains(json::json_pointer("/numerics/mass_scaling")))
       out["numerics"]["mass_scaling"] = acc.mass_scaling;
-    if (!job.contains(json::json_pointer("/numerics/damping"))) out["numerics"]["damping"] = acc.damping;
-    if (!job.contains(json::json_pointer("/numerics/contact_damping")))
+    // the two dampings are one choice of dissipation: the preset's pair only where the job gives
+    // neither (the accurate preset with a job's damping is that damping, with no dashpot)
+    if (!job.contains(json::json_pointer("/numerics/damping")) &&
+        !job.contains(json::json_pointer("/numerics/contact_damping"))) {
+      out["numerics"]["damping"] = acc.damping;
       out["numerics"]["contact_damping"] = acc.contact_damping;
+    }
   }
   return out;
 }

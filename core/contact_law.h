@@ -23,6 +23,7 @@
 #pragma once
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 namespace dem {
 
@@ -146,6 +147,14 @@ inline double planar_contact(const LawParams& p, double tan_mu, double nx, doubl
 #else
 #define DEMD_ALWAYS_INLINE inline
 #endif
+
+// f(std::true_type) where the law has the normal dashpot (LawParams::contact_damping > 0),
+// f(std::false_type) otherwise: planar_contact_kn's kViscous chosen at a call site from the
+// job's numerics, once per call rather than as a branch inside the kernel.
+template <class F>
+DEMD_ALWAYS_INLINE decltype(auto) with_dashpot(const LawParams& p, F&& f) {
+  return p.contact_damping > 0 ? f(std::true_type{}) : f(std::false_type{});
+}
 
 // A 3-vector of the general kernel, three named scalars (GCC vectorises no loop that holds a
 // small array indexed in a loop; a struct of scalars is split into registers once inlined).

@@ -8,7 +8,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <type_traits>
 
 #include "core/contact_law.h"
 #include "core/pair_stages.h"
@@ -86,12 +85,11 @@ void wall_contact(const StepViews& v, uint32_t k, uint32_t i, Vec3& f, Vec3& t, 
   if constexpr (kPlanar) {
     double bx, by, ta, tb;
     // the wall has infinite mass: the dashpot's reduced mass is the grain's
-    auto law = [&](auto viscous) {
+    W.fn[k] = with_dashpot(lp, [&](auto viscous) {
       return planar_contact_kn<V::kRolling, V::kLaw, decltype(viscous)::value>(
           lp, tmu, lp.E_c * ra, -wl.normal[0], -wl.normal[1], U, ra, ra, W.vx[w] - g.vx[i],
           W.vy[w] - g.vy[i], g.wz[i], 0.0, dt, W.fs_x[k], W.m_z[k], bx, by, ta, tb, g.inv_mass[i]);
-    };
-    W.fn[k] = lp.contact_damping > 0 ? law(std::true_type{}) : law(std::false_type{});
+    });
     W.f_x[k] = -bx; W.f_y[k] = -by;
     f.x -= bx; f.y -= by; t.z += ta;
   } else {

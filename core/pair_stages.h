@@ -329,13 +329,12 @@ bool pair_contact(const StepViews& v, std::size_t k, SpatialForces& o, StepSums&
   ++sums.contacts;
   const double dt = v.prm.dt;
   if constexpr (V::kPlanar) {
-    auto law = [&](auto viscous) {
+    p.fn[k] = with_dashpot(lp, [&](auto viscous) {
       return planar_contact_kn<V::kRolling, V::kLaw, decltype(viscous)::value>(
           lp, lp.tan_mu, p.kn[k], dx * inv, dy * inv, U, ra, rb, g.vx[b] - g.vx[a],
           g.vy[b] - g.vy[a], g.wz[a], g.wz[b], dt, p.fs_x[k], p.m_z[k], o.f.x, o.f.y, o.ta.z,
           o.tb.z, g.inv_mass[a] + g.inv_mass[b]);
-    };
-    p.fn[k] = lp.contact_damping > 0 ? law(std::true_type{}) : law(std::false_type{});
+    });
     p.f_x[k] = o.f.x; p.f_y[k] = o.f.y;
     if (kStore) { p.ti_z[k] = o.ta.z; p.tj_z[k] = o.tb.z; }
   } else {

@@ -414,8 +414,22 @@ double stiffness_dt(const Model& m, const State& s) {
 
 double stable_dt(const Model& m, const State& s) { return std::min(pwave_dt(m), stiffness_dt(m, s)); }
 
+// A damped oscillator whose damping force uses the velocity of half a step before (as the
+// leapfrog's does) is stable for omega dt < 2 (sqrt(1 + z^2) - z), z its damping ratio
+// (Belytschko, Liu & Moran 2000, "Nonlinear Finite Elements for Continua and Structures",
+// sec. 6.2). The stiffness estimate sqrt(m / sum K_n) gives a lone pair omega dt = sqrt(2)
+// dt_safety, and a chain's fastest mode the damping ratio sqrt(2) zeta: the safety factor is held
+// at 0.9 of sqrt(2) (sqrt(1 + 2 zeta^2) - sqrt(2) zeta) (0.84 at zeta = 0.3, so the accurate
+// preset's 0.8 stands; 1 without a dashpot, 1.27, is never reached).
+double dashpot_safety_cap(double zeta) {
+  const double r2 = std::sqrt(2.0);
+  return 0.9 * r2 * (std::sqrt(1 + 2 * zeta * zeta) - r2 * zeta);
+}
+
 void choose_time_step(const Model& m, State& s) {
-  s.dt = m.numerics.dt > 0 ? m.numerics.dt : m.numerics.dt_safety * stable_dt(m, s);
+  double safety = m.numerics.dt_safety;
+  if (m.numerics.contact_damping > 0) safety = std::min(safety, dashpot_safety_cap(m.numerics.contact_damping));
+  s.dt = m.numerics.dt > 0 ? m.numerics.dt : safety * stable_dt(m, s);
 }
 
 double kinetic_energy(const Model& m, const State& s) {

@@ -57,6 +57,9 @@ double stable_dt(const Model& m, const State& s);     // min of the two
 
 // Sets s.dt from the model: numerics.dt if given, else dt_safety * stable_dt.
 void choose_time_step(const Model& m, State& s);
+// The largest dt_safety a normal dashpot of damping ratio zeta keeps stable, with a margin
+// (numerics.contact_damping; see choose_time_step): 0.9 sqrt(2) (sqrt(1 + 2 zeta^2) - sqrt(2) zeta).
+double dashpot_safety_cap(double zeta);
 
 // Observers (deterministic: chunked sums in a fixed order). Energies in J, forces in N.
 double kinetic_energy(const Model& m, const State& s);  // translational + rotational, free grains,

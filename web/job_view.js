@@ -564,7 +564,6 @@ function pstepsOf(j) {
   return v ? Math.round(v).toLocaleString() : '–';
 }
 
-// A number of the summary, or '–' before the job has one.
 // The element-test scenes (api/scene_element_test_driver.cc), whose summary is element_test.
 function isElementTest(scene) { return scene === 'triaxial' || scene === 'biaxial'; }
 
@@ -584,6 +583,7 @@ function elementResults(j) {
   ];
 }
 
+// A number of the summary, or '–' before the job has one.
 function summaryNum(j, key) {
   const v = j.summary && j.summary[key];
   return typeof v === 'number' ? fmtNum(v) : '–';

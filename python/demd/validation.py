@@ -181,9 +181,10 @@ def normalize_job(job: Mapping[str, Any], catalog: Catalog) -> Dict[str, Any]:
             out["params"]["wall_velocity"] = acc["wall_velocity"]
         if not given("/numerics/mass_scaling"):
             out["numerics"]["mass_scaling"] = acc["mass_scaling"]
-        for k in ("damping", "contact_damping"):  # the accurate preset's dashpot
-            if k in acc and not given("/numerics/" + k):
-                out["numerics"][k] = acc[k]
+        # the preset's two dampings together, only where the job gives neither (job_schema.cc)
+        if "damping" in acc and not given("/numerics/damping") and not given("/numerics/contact_damping"):
+            out["numerics"]["damping"] = acc["damping"]
+            out["numerics"]["contact_damping"] = acc["contact_damping"]
     return out
 
 
@@ -221,6 +222,16 @@ def validate_job(job: Any, catalog: Catalog) -> List[Problem]:
         return errs
     n = normalize_job(job, catalog)
     p = n["params"]
+    # the dashpot is in the layer's planar law only; where the preset brought it, the preset
+    spatial = ((name == "box_settle" and not p["planar"]) or name == "triaxial"
+               or (name == "earth_pressure" and p["layer"] == "walls"))
+    if spatial and n["numerics"].get("contact_damping", 0) > 0:
+        if _get(job, "/numerics/contact_damping") is not _MISSING:
+            errs.append({"pointer": "/numerics/contact_damping",
+                         "message": "must be 0 for a 3D scene (the dashpot is in the one-grain layer's planar law only)"})
+        else:
+            errs.append({"pointer": "/numerics/preset",
+                         "message": "this preset's contact dashpot needs the one-grain layer's planar step (a 3D scene has none)"})
     if name == "box_settle":
         if p["r_max"] < p["r_min"]:
             errs.append({"pointer": "/params/r_max", "message": "must be >= /params/r_min"})

@@ -189,14 +189,24 @@ TEST(JobSchema, AccuracyPresetsFillTheirSettingsUnlessGivenAndStateTheirError) {
 TEST(JobSchema, TheContactDashpotIsForTheLayerOnly) {
   // default 0 (the paper's law); accepted in the layer's scenes, refused with its pointer in 3D
   EXPECT_DOUBLE_EQ(normalize_job({{"scene", "earth_pressure"}})["numerics"]["contact_damping"], 0.0);
-  for (const char* scene : {"earth_pressure", "biaxial"})
+  for (const char* scene : {"earth_pressure", "biaxial", "box_settle"})  // box_settle: planar by default
     EXPECT_TRUE(validate_job({{"scene", scene}, {"numerics", {{"contact_damping", 0.3}}}}).empty()) << scene;
   for (const json& job : {json{{"scene", "triaxial"}, {"numerics", {{"contact_damping", 0.3}}}},
-                          json{{"scene", "box_settle"}, {"numerics", {{"contact_damping", 0.3}}}},
+                          json{{"scene", "box_settle"}, {"params", {{"planar", false}}},
+                               {"numerics", {{"contact_damping", 0.3}}}},
                           json{{"scene", "earth_pressure"}, {"params", {{"layer", "walls"}}},
                                {"numerics", {{"contact_damping", 0.3}}}},
                           json{{"scene", "earth_pressure"}, {"numerics", {{"contact_damping", 1.0}}}}})
     EXPECT_TRUE(has_error(validate_job(job), "/numerics/contact_damping")) << job.dump();
+  // the accurate preset's dashpot in the 3D layer: the preset is named, not a field never given
+  EXPECT_TRUE(has_error(validate_job({{"scene", "earth_pressure"}, {"params", {{"layer", "walls"}}},
+                                      {"numerics", {{"preset", "accurate"}}}}),
+                        "/numerics/preset"));
+  // the preset's two dampings go together: a job's own damping comes without the dashpot
+  const json own = normalize_job({{"scene", "earth_pressure"},
+                                  {"numerics", {{"preset", "accurate"}, {"damping", 0.05}}}});
+  EXPECT_DOUBLE_EQ(own["numerics"]["damping"], 0.05);
+  EXPECT_DOUBLE_EQ(own["numerics"]["contact_damping"], 0.0);
 }
 
 TEST(JobSchema, ErrorsNameTheFieldAndTheRange) {

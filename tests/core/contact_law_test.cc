@@ -1,6 +1,7 @@
 // contact_law_test.cc: the contact law of the paper (eqs. 1-7) against closed-form answers.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -95,6 +96,28 @@ TEST(NormalImpact, ContactDashpotRestitution) {
     EXPECT_NEAR(run_impact(false, true, 0.0, zeta).restitution / e, 1.0, 0.01) << zeta;
     EXPECT_NEAR(run_impact(true, true, 0.0, zeta).restitution / e, 1.0, 0.01) << zeta;
   }
+}
+
+TEST(NormalImpact, ContactDashpotHoldsTheTimeStepBelowItsStabilityLimit) {
+  // the leapfrog with a dashpot is stable for omega dt < 2 (sqrt(1 + z^2) - z); the cap keeps
+  // dt_safety at 0.9 of sqrt(2) (sqrt(1 + 2 zeta^2) - sqrt(2) zeta) (core/simulation.cc)
+  for (double zeta : {0.3, 0.9}) {
+    const double cap = dashpot_safety_cap(zeta);
+    const double z = std::sqrt(2.0) * zeta, limit = 2 * (std::sqrt(1 + z * z) - z);
+    EXPECT_NEAR(std::sqrt(2.0) * cap, 0.9 * limit, 1e-12) << zeta;
+    Model m = empty_model(1e7);
+    m.numerics.dt_safety = 1.0;
+    m.numerics.contact_damping = zeta;
+    add_sphere(m, 0.01, kDofPlanar);
+    add_sphere(m, 0.01, kDofPlanar);
+    ASSERT_EQ(finalize_model(m), "");
+    State s;
+    init_state(m, s);
+    s.x[1] = 0.0199;  // pressed together
+    choose_time_step(m, s);
+    EXPECT_NEAR(s.dt, std::min(1.0, cap) * stable_dt(m, s), 1e-15) << zeta;
+  }
+  EXPECT_GT(dashpot_safety_cap(0.3), 0.8);  // the accurate preset's dt_safety stands
 }
 
 TEST(NormalImpact, ContactDashpotNeedsThePlanarStep) {

@@ -194,6 +194,8 @@ BAD_JOBS = [
     {"scene": "earth_pressure", "params": {"preset": "d50_2mm", "height": 0.015, "length": 0.01}},
     {"scene": "earth_pressure", "numerics": {"dt": 1e-4, "preset": "fast"}},
     {"scene": "box_settle", "numerics": {"dt": 1e-5, "mass_scaling": 2}},
+    {"scene": "triaxial", "numerics": {"contact_damping": 0.3}},
+    {"scene": "earth_pressure", "params": {"layer": "walls"}, "numerics": {"preset": "accurate"}},
     # a job's name and tags
     {"scene": "box_settle", "name": "x" * 121, "tags": "one"},
     {"scene": "box_settle", "name": 5, "tags": ["ok", "", "sp ace", "ok", "x" * 41, 3, "é"]},

@@ -100,7 +100,8 @@ def test_the_job_schema_judges_jobs_as_the_daemon_does(daemon: Daemon, doc: Dict
     for bad in BAD_JOBS:
         local = demd.check_submission(bad, cat)
         across = local and all(e["pointer"] in ("/params/r_max", "/params/box", "/params/box/0", "/params/height",
-                                                "/params/length", "/numerics/dt") for e in local["errors"])
+                                                "/params/length", "/numerics/dt", "/numerics/contact_damping",
+                                                "/numerics/preset") for e in local["errors"])
         # (and priority 1.0: JSON Schema's integer takes it, the daemon takes an integer literal)
         if not across and bad != {"scene": "box_settle", "priority": 1.0}:
             assert list(v.iter_errors(bad)), bad
