@@ -578,7 +578,9 @@ const std::vector<AccuracyPreset>& accuracy_presets() {
                             "bench/accuracy/limit.py (docs/performance.md, \"Contact damping\")";
          e["note"] = "the reference's wall (0.0125 m/s) with numerics.damping 0 and "
                      "numerics.contact_damping 0.3: a contact dashpot, not the paper's local "
-                     "damping; not measured at d50 = 2 mm";
+                     "damping. At d50 = 2 mm two whole jobs (seeds 1, 2) gave residual K "
+                     "17-22% below the reference preset's pushes, as at 5 mm; no 2 mm limit is "
+                     "measured (docs/performance.md, Contact damping)";
          return e;
        }(), 0.0, 0.3}};
   return kPresets;
