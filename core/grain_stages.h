@@ -34,6 +34,15 @@ inline double damp_select(double a, double v_half, double dt, double alpha) {
   return a * (1.0 - alpha * sgn);
 }
 
+// The same update without a branch, for the vectorised integration passes: the new velocity,
+// or v itself where the component is fixed (blocked).
+template <bool kDamping>
+DEMD_ALWAYS_INLINE double advanced_select(double v, double a, double dt, double alpha, bool fixed) {
+  if (kDamping) a = damp_select(a, v, dt, alpha);
+  const double nv = v + dt * a;
+  return fixed ? v : nv;
+}
+
 // Leapfrog update of one translational or rotational component (blocked components keep their
 // prescribed velocity).
 template <bool kDamping>
@@ -215,9 +224,7 @@ void planar_integrate(const StepParams prm, const GrainArrays g, std::size_t g0,
   const double dt = prm.dt, alpha = prm.alpha, gx = prm.g[0], gy = prm.g[1];
   double md = sums.disp2;
   auto step_v = [&](double v, double a, bool fixed) {
-    if (kDamping) a = damp_select(a, v, dt, alpha);
-    const double nv = v + dt * a;
-    return fixed ? v : nv;
+    return advanced_select<kDamping>(v, a, dt, alpha, fixed);
   };
 #pragma omp simd reduction(max : md)
   for (std::size_t i = g0; i < g1; ++i) {
@@ -261,9 +268,7 @@ void spatial_integrate(const StepParams prm, const GrainArrays g, std::size_t g0
   double md = sums.disp2;
   int64_t wide = 0;  // grains that turn too far for the series
   auto step_v = [&](double v, double a, bool fixed) {
-    if (kDamping) a = damp_select(a, v, dt, alpha);
-    const double nv = v + dt * a;
-    return fixed ? v : nv;
+    return advanced_select<kDamping>(v, a, dt, alpha, fixed);
   };
   // the translations, then the rotations, in loops of their own (fewer arrays and live values
   // per loop: one loop spilled its registers)

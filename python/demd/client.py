@@ -8,7 +8,7 @@
     rot = c.field(job["id"], "rotation")    # a Grid: values (ny, nx) numpy array, x, y [m]
     f = c.result(job["id"])                 # result.h5 opened with h5py
 
-Threads: a Client holds one pooled HTTP connection (requests' client); use one Client per thread (or guard it).
+Threads: a Client keeps no connection between requests (each opens its own), so threads may share one.
 """
 from __future__ import annotations
 
@@ -74,9 +74,9 @@ class Client:
         self.url = (url or os.environ.get("DEMD_URL") or "http://127.0.0.1:8080").rstrip("/")
         self.token = token if token is not None else os.environ.get("DEMD_TOKEN") or None
         self.timeout = timeout
-        self._http = requests.Session()
-        if self.token:
-            self._http.headers["Authorization"] = f"Bearer {self.token}"
+        # headers sent with every request; each request opens its own connection (on a loopback
+        # or cluster network the connect costs well under a millisecond against a job's seconds)
+        self._headers: Dict[str, str] = {"Authorization": f"Bearer {self.token}"} if self.token else {}
         self._catalog: Optional[Dict[str, Any]] = None
 
     # ---- plumbing ---------------------------------------------------------------------------
@@ -84,7 +84,8 @@ class Client:
     def _request(self, method: str, path: str, **kw: Any) -> requests.Response:
         """The response to one request; a status of 300 or more raises its ProblemError."""
         kw.setdefault("timeout", self.timeout)
-        res = self._http.request(method, self.url + path, **kw)
+        kw["headers"] = {**self._headers, **(kw.get("headers") or {})}
+        res = requests.request(method, self.url + path, **kw)
         if res.status_code >= 300:
             raise _problem(res)
         return res
@@ -279,8 +280,8 @@ class Client:
                     headers["Last-Event-ID"] = last
                 ended = False
                 try:
-                    res = self._http.get(self.url + path, headers=headers, stream=True,
-                                            timeout=(self.timeout, max(self.timeout, 30.0)))
+                    res = requests.get(self.url + path, headers={**self._headers, **headers},
+                                       stream=True, timeout=(self.timeout, max(self.timeout, 30.0)))
                     if res.status_code != 200:
                         err = _problem(res)
                         res.close()

@@ -7,9 +7,8 @@
 
 #include <filesystem>
 #include <cmath>
-#include <fstream>
-#include <sstream>
 
+#include "api/file_io.h"
 #include "api/job_runner.h"
 #include "api/job_schema.h"
 
@@ -49,10 +48,9 @@ LoadingRun run(const std::string& name, const json& loading) {
   api::RunOptions opt;
   opt.out_dir = out_dir(name);
   out.r = api::run_job(small_job(loading), opt);
-  std::ifstream f(opt.out_dir + "/series.json");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  out.series = json::parse(ss.str(), nullptr, false);
+  std::string text;
+  api::read_file(opt.out_dir + "/series.json", &text);
+  out.series = json::parse(text, nullptr, false);
   fs::remove_all(opt.out_dir);
   return out;
 }

@@ -8,9 +8,8 @@
 #include <atomic>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
+#include "api/file_io.h"
 #include "api/job_runner.h"
 #include "api/job_schema.h"
 
@@ -48,10 +47,9 @@ SceneRun run(const std::string& name, const json& job) {
   opt.out_dir = (fs::temp_directory_path() / ("demd_elem_" + name + "_" + std::to_string(::getpid()))).string();
   fs::remove_all(opt.out_dir);
   out.r = api::run_job(job, opt);
-  std::ifstream f(opt.out_dir + "/series.json");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  out.series = json::parse(ss.str(), nullptr, false);
+  std::string text;
+  api::read_file(opt.out_dir + "/series.json", &text);
+  out.series = json::parse(text, nullptr, false);
   fs::remove_all(opt.out_dir);
   return out;
 }
@@ -116,10 +114,9 @@ TEST(ElementTestScene, FrameAtAxialStrainZeroIsTheCompactedSample) {
   api::RunResult r = api::run_job(job, opt);
   ASSERT_EQ(r.status, api::RunResult::Status::kSucceeded) << r.error;
   auto read = [&](const std::string& path) {
-    std::ifstream f(opt.out_dir + path);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return json::parse(ss.str(), nullptr, false);
+    std::string text;
+    api::read_file(opt.out_dir + path, &text);
+    return json::parse(text, nullptr, false);
   };
   const json index = read("/frames/index.json"), p = read("/frames/000000/particles.json");
   fs::remove_all(opt.out_dir);
@@ -247,10 +244,9 @@ TEST(ElementTestScene, ResumedShearMatchesTheUninterruptedRun) {
   for (const char* k : {"phi_peak_deg", "phi_residual_deg", "dilatancy_deg_at_peak", "e0", "e_end"})
     EXPECT_EQ(ra.summary["element_test"][k], rc.summary["element_test"][k]) << k;
   auto rows = [](const std::string& dir) {
-    std::ifstream f(dir + "/series.json");
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return json::parse(ss.str())["rows"];
+    std::string text;
+    api::read_file(dir + "/series.json", &text);
+    return json::parse(text)["rows"];
   };
   const json sa = rows(oa.out_dir), sb = rows(ob.out_dir);
   ASSERT_EQ(sa.size(), sb.size());
