@@ -489,7 +489,7 @@ double median(std::vector<double> v) {
 
 // The errors of the preset measured as sweep row `row`: against the reference (the summary's
 // medians and worst cases over the seeds) and against the quasi-static limit (per packing, the
-// power-form K0 of limit.py, and their median).
+// joint K0 of joint_limit.py at d50 = 5 mm, and their median).
 json measured_error(const std::string& preset, const std::string& row) {
   static const auto summary = csv_rows(kAccuracySummaryCsv);
   static const auto limit = csv_rows(kAccuracyLimitCsv);
@@ -506,12 +506,16 @@ json measured_error(const std::string& preset, const std::string& row) {
          {"measured_by", "bench/accuracy/run_sweep.sh (docs/benchmarks_accuracy_summary.csv, docs/performance.md)"}};
     break;
   }
-  json lim = {{"against", "the quasi-static limit K0 of each packing (K0 + a v^p over the wall-speed ladder)"},
-              {"measured_by", "bench/accuracy/limit.py (docs/benchmarks_accuracy_limit.csv, docs/performance.md)"}};
+  json lim = {{"against", "the quasi-static limit K0 of each packing (K0 + a v^p over the local damping's "
+                          "wall-speed ladder and K0 + b v^q over the contact dashpot's, one K0)"},
+              {"measured_by", "bench/accuracy/joint_limit.py (docs/benchmarks_accuracy_joint_limit.csv, "
+                              "docs/performance.md)"}};
   for (const char* metric : {"K_max", "K_residual"}) {
     std::vector<double> per_seed, unc;
     for (const auto& r : limit) {
-      if (r.at("metric") != metric || r.at("form") != "power" || r.at("limit_determined") != "yes") continue;
+      if (r.at("metric") != metric || r.at("form") != "joint" || r.at("body") != "5mm" ||
+          r.at("limit_determined") != "yes")
+        continue;
       const double x = cell(r, "err_" + preset + "_pct");
       if (!std::isnan(x)) per_seed.push_back(x), unc.push_back(cell(r, "err_" + preset + "_unc_pct"));
     }
@@ -530,7 +534,7 @@ json measured_error(const std::string& preset, const std::string& row) {
 const std::vector<AccuracyPreset>& accuracy_presets() {
   // Settings, and their errors: against the reference setting on the same packings (the
   // benchmark's summary table, rows fast, dt0.8 and reference) and against the quasi-static limit
-  // (limit.py), both embedded from docs/ at build time (api/CMakeLists.txt). Almost all of the
+  // (joint_limit.py), both embedded from docs/ at build time (api/CMakeLists.txt). Almost all of the
   // error is the wall velocity's: K grows with it, while the time step has no effect above the
   // seed scatter up to dt_safety 1 (docs/performance.md).
   // The same settings at d50 = 2 mm (two packings, `run_sweep.sh --d50 2 --seeds 1,2 --settings
@@ -575,7 +579,7 @@ const std::vector<AccuracyPreset>& accuracy_presets() {
          e["seeds"] = 3;
          e["push_steps"] = "the reference preset's (the same wall speed and time step)";
          e["measured_by"] = "bench/accuracy/run_sweep.sh --settings a0_z0.3_v0.0125 and "
-                            "bench/accuracy/limit.py (docs/performance.md, \"Contact damping\")";
+                            "bench/accuracy/joint_limit.py (docs/performance.md, \"Contact damping\")";
          e["note"] = "the reference's wall (0.0125 m/s) with numerics.damping 0 and "
                      "numerics.contact_damping 0.3: a contact dashpot, not the paper's local "
                      "damping. At d50 = 2 mm two whole jobs (seeds 1, 2) gave residual K "

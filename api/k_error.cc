@@ -69,8 +69,9 @@ std::vector<std::string> differences(const json& job) {
 
 constexpr const char* kBasis =
     "the seed scene at d50 = 5 mm (2,600 grains, its defaults, a constant wall), over the "
-    "packings of seeds 1-3: K(v) = K0 + a v^p fitted per packing on a ladder of wall speeds "
-    "(bench/accuracy/limit.py, docs/benchmarks_accuracy_limit.csv, docs/performance.md)";
+    "packings of seeds 1-3: K(v) = K0 + a v^p per packing on the local damping's ladder of wall "
+    "speeds, with K0 shared by the contact dashpot's ladder (bench/accuracy/joint_limit.py, "
+    "docs/benchmarks_accuracy_joint_limit.csv, docs/performance.md)";
 
 constexpr const char* kFormula =
     "quasi_static = K / (1 + b); interval_95 = quasi_static * (1 -/+ 1.96 sqrt(s^2 + u_b^2)): b "
@@ -128,8 +129,8 @@ json k_error(const json& job, double K_max, double K_residual) {
     if (measured)
       for (const json& e : *measured) bias.push_back(e.get<double>() / 100);
     double scatter = std::nan("");
-    for (const Row& r : limit) {
-      if (r.at("metric") != metric || r.at("form") != "power") continue;
+    for (const Row& r : limit) {  // the 5 mm packings of the joint fit
+      if (r.at("metric") != metric || r.at("form") != "joint" || r.at("body") != "5mm") continue;
       if (r.at("seed") == "scatter") { scatter = num(r, "scatter_std_pct") / 100; continue; }
       if (measured || r.at("limit_determined") != "yes") continue;
       const double K0 = num(r, "K0"), a = num(r, "coef_a"), p = num(r, "exponent_p");

@@ -1,11 +1,12 @@
 // k_error.h: what is known of the error of an earth-pressure job's K (the summary's "K_error",
 // also root attributes of result.h5): the bias of its wall speed against the quasi-static limit,
 // measured per packing, and the scatter of K between packings, both from the published
-// benchmark tables (docs/benchmarks_accuracy_limit.csv, written by bench/accuracy/limit.py and
+// benchmark tables (docs/benchmarks_accuracy_joint_limit.csv, written by bench/accuracy/joint_limit.py and
 // embedded at build time).
 //
-// The limit: per packing, K(v) = K0 + a v^p fitted over a ladder of wall speeds v (p shared by
-// the packings; docs/performance.md, "The quasi-static limit"). The bias of a wall speed v is
+// The limit: per packing, K(v) = K0 + a v^p over the paper's damping's ladder of wall speeds v and
+// K0 + b v^q over the contact dashpot's ladder, fitted together with one K0 per packing (p and q
+// shared by the packings; docs/performance.md, "The limit from both dampings"). The bias of a wall speed v is
 // b(v) = a v^p / K0: fitted where v lies in the ladder's fitted range, measured (the preset's
 // runs against K0) at a preset's wall speed, extrapolated (and said so) above the range.
 //

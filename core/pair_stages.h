@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstdint>
 #include <type_traits>
+#include <vector>
 
 #include "core/contact_law.h"
 #include "core/step_views.h"
@@ -81,9 +82,25 @@ struct SpatialBlock {
   struct Out {
     double tix[kSize], tiy[kSize], tiz[kSize], tjx[kSize], tjy[kSize], tjz[kSize];
   };
-  // pairs [0, n) of the block, with indices pi, pj
+  // The grains' positions, velocities and spins packed grain by grain (x, y, z, vx, vy, vz, wx,
+  // wy, wz: kState doubles each, pack_state), so that a pair's copy of grain j reads one or two
+  // cache lines rather than one line of each of nine arrays.
+  static constexpr std::size_t kState = 9;
+  // pairs [0, n) of the block, with indices pi, pj: from the grains' arrays (the pass of several
+  // ranges) or from their packed state st (one range)
   DEMD_NO_VECTORIZE_FN void fill(std::size_t n, const uint32_t* __restrict pi,
                                  const uint32_t* __restrict pj, const GrainArrays& g) {
+    const double* const c[kState] = {g.x, g.y, g.z, g.vx, g.vy, g.vz, g.wx, g.wy, g.wz};
+    copy(n, pi, pj, [&](uint32_t b, std::size_t m) { return c[m][b]; });
+  }
+  DEMD_NO_VECTORIZE_FN void fill(std::size_t n, const uint32_t* __restrict pi,
+                                 const uint32_t* __restrict pj, const double* __restrict st) {
+    copy(n, pi, pj, [=](uint32_t b, std::size_t m) { return st[kState * b + m]; });
+  }
+  // rd(b, m): component m (x, y, z, vx, vy, vz, wx, wy, wz) of grain b
+  template <class Read>
+  DEMD_ALWAYS_INLINE void copy(std::size_t n, const uint32_t* __restrict pi,
+                               const uint32_t* __restrict pj, Read rd) {
     // grain a's data kept while consecutive pairs share it (a grain's pairs as i are consecutive)
     uint32_t a = UINT32_MAX;
     double xa = 0, ya = 0, za = 0, vxa = 0, vya = 0, vza = 0, wxa = 0, wya = 0, wza = 0;
@@ -91,14 +108,22 @@ struct SpatialBlock {
     for (std::size_t q = 0; q < n; ++q) {
       if (pi[q] != a) {
         a = pi[q];
-        xa = g.x[a]; ya = g.y[a]; za = g.z[a]; vxa = g.vx[a]; vya = g.vy[a]; vza = g.vz[a];
-        wxa = g.wx[a]; wya = g.wy[a]; wza = g.wz[a];
+        xa = rd(a, 0); ya = rd(a, 1); za = rd(a, 2); vxa = rd(a, 3); vya = rd(a, 4); vza = rd(a, 5);
+        wxa = rd(a, 6); wya = rd(a, 7); wza = rd(a, 8);
       }
       const uint32_t b = pj[q];
-      dx[q] = g.x[b] - xa; dy[q] = g.y[b] - ya; dz[q] = g.z[b] - za;
-      dvx[q] = g.vx[b] - vxa; dvy[q] = g.vy[b] - vya; dvz[q] = g.vz[b] - vza;
+      dx[q] = rd(b, 0) - xa; dy[q] = rd(b, 1) - ya; dz[q] = rd(b, 2) - za;
+      dvx[q] = rd(b, 3) - vxa; dvy[q] = rd(b, 4) - vya; dvz[q] = rd(b, 5) - vza;
       wax[q] = wxa; way[q] = wya; waz[q] = wza;
-      wbx[q] = g.wx[b]; wby[q] = g.wy[b]; wbz[q] = g.wz[b];
+      wbx[q] = rd(b, 6); wby[q] = rd(b, 7); wbz[q] = rd(b, 8);
+    }
+  }
+  // the packed state of grains [0, n) into st (kState n doubles)
+  static void pack_state(std::size_t n, const GrainArrays& g, double* __restrict st) {
+    for (std::size_t i = 0; i < n; ++i) {
+      double* s = st + kState * i;
+      s[0] = g.x[i]; s[1] = g.y[i]; s[2] = g.z[i]; s[3] = g.vx[i]; s[4] = g.vy[i]; s[5] = g.vz[i];
+      s[6] = g.wx[i]; s[7] = g.wy[i]; s[8] = g.wz[i];
     }
   }
 };
@@ -475,8 +500,15 @@ void spatial_pair_pass(const StepParams prm, const GrainArrays g, const PairArra
   const double dt = prm.dt;
   double mo = sums.overlap;
   int64_t nc = 0;
-  std::fill(g.fx, g.fx + n, 0.0); std::fill(g.fy, g.fy + n, 0.0); std::fill(g.fz, g.fz + n, 0.0);
-  std::fill(g.tx, g.tx + n, 0.0); std::fill(g.ty, g.ty + n, 0.0); std::fill(g.tz, g.tz + n, 0.0);
+  // the grains' state packed (SpatialBlock::pack_state) and their sums (fx, fy, fz, tx, ty, tz:
+  // kSums doubles a grain) added packed too, one or two cache lines a grain rather than six, then
+  // copied into the grains' arrays: the same additions in the same order
+  constexpr std::size_t kSums = 6;
+  thread_local std::vector<double> state, acc;
+  state.resize(SpatialBlock::kState * n);
+  acc.assign(kSums * n, 0.0);
+  SpatialBlock::pack_state(n, g, state.data());
+  double* __restrict sum = acc.data();
   alignas(64) SpatialBlock blk;
   alignas(64) SpatialBlock::Out out;
   uint32_t a = 0;  // the i of the pairs being added, with its sums so far
@@ -484,11 +516,12 @@ void spatial_pair_pass(const StepParams prm, const GrainArrays g, const PairArra
   bool open = false;
   auto close = [&] {
     if (!open) return;
-    g.fx[a] = fx; g.fy[a] = fy; g.fz[a] = fz; g.tx[a] = tx; g.ty[a] = ty; g.tz[a] = tz;
+    double* s = sum + kSums * a;
+    s[0] = fx; s[1] = fy; s[2] = fz; s[3] = tx; s[4] = ty; s[5] = tz;
   };
   for (std::size_t kb = 0; kb < np; kb += SpatialBlock::kSize) {
     const std::size_t nb = std::min(SpatialBlock::kSize, np - kb);
-    blk.fill(nb, p.i + kb, p.j + kb, g);
+    blk.fill(nb, p.i + kb, p.j + kb, state.data());
 #pragma omp simd reduction(max : mo) reduction(+ : nc)
     for (std::size_t q = 0; q < nb; ++q) {
       double ratio;
@@ -502,16 +535,22 @@ void spatial_pair_pass(const StepParams prm, const GrainArrays g, const PairArra
         close();
         a = i;
         open = true;
-        fx = g.fx[a]; fy = g.fy[a]; fz = g.fz[a]; tx = g.tx[a]; ty = g.ty[a]; tz = g.tz[a];
+        const double* s = sum + kSums * a;
+        fx = s[0]; fy = s[1]; fz = s[2]; tx = s[3]; ty = s[4]; tz = s[5];
       }
       const double px = p.f_x[k], py = p.f_y[k], pz = p.f_z[k];
       fx -= px; fy -= py; fz -= pz;
       tx += out.tix[q]; ty += out.tiy[q]; tz += out.tiz[q];
-      g.fx[j] += px; g.fy[j] += py; g.fz[j] += pz;
-      g.tx[j] += out.tjx[q]; g.ty[j] += out.tjy[q]; g.tz[j] += out.tjz[q];
+      double* s = sum + kSums * j;
+      s[0] += px; s[1] += py; s[2] += pz;
+      s[3] += out.tjx[q]; s[4] += out.tjy[q]; s[5] += out.tjz[q];
     }
   }
   close();
+  for (std::size_t i = 0; i < n; ++i) {
+    const double* s = sum + kSums * i;
+    g.fx[i] = s[0]; g.fy[i] = s[1]; g.fz[i] = s[2]; g.tx[i] = s[3]; g.ty[i] = s[4]; g.tz[i] = s[5];
+  }
   sums.overlap = mo;
   sums.contacts += nc;
 }

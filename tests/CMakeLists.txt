@@ -41,3 +41,9 @@ if(TARGET demd AND TARGET dem)
   # its jobs need the cores: alone, the kill -9 and the cancel land while they run
   set_tests_properties(slurm_executor PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
 endif()
+
+# The benchmark's analysis scripts (bench/accuracy/*.py) on synthetic sweep rows: the figures the
+# API embeds from docs/ come from them (pytest and numpy from scripts/setup.sh).
+add_test(NAME bench_analysis
+         COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/bench)
+set_tests_properties(bench_analysis PROPERTIES TIMEOUT 120 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")

@@ -157,14 +157,14 @@ export class JobForm {
   }
 
   // The measured error of an accuracy preset (GET /scenes: bench/accuracy/run_sweep.sh against the
-  // reference, bench/accuracy/limit.py against the quasi-static limit).
+  // reference, bench/accuracy/joint_limit.py against the quasi-static limit).
   showAccuracy(name) {
     const a = this.scene && this.scene.accuracy_presets && this.scene.accuracy_presets[name];
     if (!this.accuracyNote) return;
     const e = a && a.error;
     if (!e) { this.accuracyNote.textContent = ''; return; }
     const f = e.at_d50_2mm;  // the same setting at d50 = 2 mm (no less error there)
-    const l = e.against_limit;  // against the quasi-static limit (bench/accuracy/limit.py)
+    const l = e.against_limit;  // against the quasi-static limit (bench/accuracy/joint_limit.py)
     const sign = (x) => (x >= 0 ? `+${x}` : `${x}`);
     const limit = l && l.K_max_pct != null
       ? `; against the quasi-static limit (${l.seeds} packings) K_max ${sign(l.K_max_pct)}%, residual K ${sign(l.K_residual_pct)}%`

@@ -371,13 +371,13 @@ TEST(JobSchema, PresetErrorsAreThoseOfThePublishedTables) {
     EXPECT_NEAR(e["K_residual_pct"].get<double>(), std::stod(row[column(head, "med_abs_err_K_residual")]), 0.05);
   }
   EXPECT_TRUE(found) << "no row dt0.8 in the summary table";
-  const auto limit = lines("benchmarks_accuracy_limit.csv");
+  const auto limit = lines("benchmarks_accuracy_joint_limit.csv");
   const auto lh = fields(limit.at(0));
   std::vector<double> per_seed;
   for (std::size_t r = 1; r < limit.size(); ++r) {
     const auto row = fields(limit[r]);
-    if (row.size() > column(lh, "err_default_pct") && row[0] == "K_residual" && row[2] == "power" &&
-        row[3] == "yes" && !row[column(lh, "err_default_pct")].empty())
+    if (row.size() > column(lh, "err_default_pct") && row[0] == "K_residual" && row[2] == "joint" &&
+        row[3] == "yes" && row[4] == "5mm" && !row[column(lh, "err_default_pct")].empty())
       per_seed.push_back(std::stod(row[column(lh, "err_default_pct")]));
   }
   const json& lim = e.at("against_limit");

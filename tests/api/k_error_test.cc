@@ -20,14 +20,14 @@ json job_with(const json& params, const json& numerics = json::object()) {
   return api::normalize_job(j);
 }
 
-// The tables' power-law rows of `metric`, read here on their own: K0, a, p per packing.
+// The tables' joint-limit rows of `metric` at d50 = 5 mm, read here on their own: K0, a, p per packing.
 struct Fit {
   double K0, a, p;
 };
 std::vector<Fit> fits(const std::string& metric) {
   std::vector<Fit> out;
   for (const auto& r : api::csv_rows(api::kAccuracyLimitCsv))
-    if (r.at("metric") == metric && r.at("form") == "power" && r.at("seed") != "scatter" &&
+    if (r.at("metric") == metric && r.at("form") == "joint" && r.at("body") == "5mm" && r.at("seed") != "scatter" &&
         r.at("limit_determined") == "yes")
       out.push_back({std::stod(r.at("K0")), std::stod(r.at("coef_a")), std::stod(r.at("exponent_p"))});
   return out;
