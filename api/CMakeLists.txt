@@ -13,13 +13,17 @@ demd_warnings(dem_api)
 
 # The accuracy presets' measured errors (GET /api/v1/scenes) come from the benchmark's published
 # tables, embedded at configure time: docs/benchmarks_accuracy_summary.csv (bench/accuracy/run_sweep.sh,
-# errors against the reference) and docs/benchmarks_accuracy_joint_limit.csv
+# errors against the reference; docs/benchmarks_accuracy_summary_2mm.csv the same at d50 = 2 mm,
+# bench/accuracy/publish.sh --d50-2mm) and docs/benchmarks_accuracy_joint_limit.csv
 # (bench/accuracy/joint_limit.py: the quasi-static limit of each packing from the local damping's
 # and the dashpot's ladders at once, and the errors against it). Editing either reconfigures.
 set(DEMD_ACCURACY_SUMMARY ${PROJECT_SOURCE_DIR}/docs/benchmarks_accuracy_summary.csv)
+set(DEMD_ACCURACY_SUMMARY_2MM ${PROJECT_SOURCE_DIR}/docs/benchmarks_accuracy_summary_2mm.csv)
 set(DEMD_ACCURACY_LIMIT ${PROJECT_SOURCE_DIR}/docs/benchmarks_accuracy_joint_limit.csv)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${DEMD_ACCURACY_SUMMARY} ${DEMD_ACCURACY_LIMIT})
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${DEMD_ACCURACY_SUMMARY}
+             ${DEMD_ACCURACY_SUMMARY_2MM} ${DEMD_ACCURACY_LIMIT})
 file(READ ${DEMD_ACCURACY_SUMMARY} DEMD_ACCURACY_SUMMARY_CSV)
+file(READ ${DEMD_ACCURACY_SUMMARY_2MM} DEMD_ACCURACY_SUMMARY_2MM_CSV)
 file(READ ${DEMD_ACCURACY_LIMIT} DEMD_ACCURACY_LIMIT_CSV)
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/accuracy_tables.h.in
                ${CMAKE_CURRENT_BINARY_DIR}/generated/api/accuracy_tables.h @ONLY)

@@ -39,7 +39,7 @@ std::vector<Field> common_fields() {
   return {
       {"/numerics/preset", Type::kEnum, "default", 0, 0, false, false, "-",
        "accuracy preset: sets dt_safety, the wall velocity, the mass scaling and the damping where not given; GET /scenes states its measured error (docs/performance.md)",
-       {"fast", "default", "reference", "accurate"}},
+       {"fast", "default", "reference", "accurate", "balanced"}},
       {"/numerics/dt", Type::kNumber, 0.0, 0, 1, false, false, "s",
        "time step; 0 = dt_safety x stable estimate", {}},
       {"/numerics/dt_safety", Type::kNumber, 0.0, 0, 1, true, false, "-",
@@ -487,25 +487,33 @@ double median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-// The errors of the preset measured as sweep row `row`: against the reference (the summary's
-// medians and worst cases over the seeds) and against the quasi-static limit (per packing, the
-// joint K0 of joint_limit.py at d50 = 5 mm, and their median).
-json measured_error(const std::string& preset, const std::string& row) {
-  static const auto summary = csv_rows(kAccuracySummaryCsv);
-  static const auto limit = csv_rows(kAccuracyLimitCsv);
-  json e = json::object();
+// The errors of sweep row `row` against the reference of the same packings: the summary's
+// medians and worst cases over the seeds (|difference| for u/h at K_max and the curved zone's
+// inclination [deg], the latter over the runs that found the zone), with the median push time.
+json against_reference(const std::vector<std::map<std::string, std::string>>& summary,
+                       const std::string& row, double d50, const char* measured_by) {
   for (const auto& r : summary) {
     if (r.at("setting") != row) continue;
-    e = {{"K_max_pct", cell(r, "med_abs_err_K_max")}, {"K_max_pct_worst", cell(r, "max_abs_err_K_max")},
-         {"u_at_K_max", std::round(std::stod(r.at("med_abs_err_u_at_K_max")) * 1000) / 1000},
-         {"K_residual_pct", cell(r, "med_abs_err_K_residual")},
-         {"K_residual_pct_worst", cell(r, "max_abs_err_K_residual")},
-         {"contacts_end_pct", cell(r, "med_abs_err_contacts_end")},
-         {"push_s_d50_5mm_1_thread", cell(r, "median_push_wall_s")},
-         {"against", "reference"}, {"seeds", std::stoi(r.at("n_seeds"))}, {"d50_m", 0.005},
-         {"measured_by", "bench/accuracy/run_sweep.sh (docs/benchmarks_accuracy_summary.csv, docs/performance.md)"}};
-    break;
+    json e = {{"K_max_pct", cell(r, "med_abs_err_K_max")}, {"K_max_pct_worst", cell(r, "max_abs_err_K_max")},
+              {"u_at_K_max", std::round(std::stod(r.at("med_abs_err_u_at_K_max")) * 1000) / 1000},
+              {"K_residual_pct", cell(r, "med_abs_err_K_residual")},
+              {"K_residual_pct_worst", cell(r, "max_abs_err_K_residual")},
+              {"contacts_end_pct", cell(r, "med_abs_err_contacts_end")},
+              {"against", "reference"}, {"seeds", std::stoi(r.at("n_seeds"))}, {"d50_m", d50},
+              {"measured_by", measured_by}};
+    e[d50 == 0.005 ? "push_s_d50_5mm_1_thread" : "push_s_1_thread"] = cell(r, "median_push_wall_s");
+    const double incl = cell(r, "med_abs_err_incl_curved_deg");
+    if (d50 != 0.005 && !std::isnan(incl))
+      e["incl_curved_deg"] = incl, e["incl_curved_runs"] = std::stoi(r.at("n_curved_found"));
+    return e;
   }
+  return json::object();
+}
+
+// The errors of `preset` against the quasi-static limit of each packing of `body` (5mm, 2mm):
+// the joint K0 of joint_limit.py per packing, and their median.
+json against_limit(const std::string& preset, const std::string& body) {
+  static const auto limit = csv_rows(kAccuracyLimitCsv);
   json lim = {{"against", "the quasi-static limit K0 of each packing (K0 + a v^p over the local damping's "
                           "wall-speed ladder and K0 + b v^q over the contact dashpot's, one K0)"},
               {"measured_by", "bench/accuracy/joint_limit.py (docs/benchmarks_accuracy_joint_limit.csv, "
@@ -513,7 +521,7 @@ json measured_error(const std::string& preset, const std::string& row) {
   for (const char* metric : {"K_max", "K_residual"}) {
     std::vector<double> per_seed, unc;
     for (const auto& r : limit) {
-      if (r.at("metric") != metric || r.at("form") != "joint" || r.at("body") != "5mm" ||
+      if (r.at("metric") != metric || r.at("form") != "joint" || r.at("body") != body ||
           r.at("limit_determined") != "yes")
         continue;
       const double x = cell(r, "err_" + preset + "_pct");
@@ -525,7 +533,38 @@ json measured_error(const std::string& preset, const std::string& row) {
     lim[std::string(metric) + "_pct_uncertainty"] = unc;
     lim["seeds"] = per_seed.size();
   }
-  e["against_limit"] = lim;
+  return lim;
+}
+
+constexpr const char* kSweep5mm = "bench/accuracy/run_sweep.sh (docs/benchmarks_accuracy_summary.csv, docs/performance.md)";
+constexpr const char* kSweep2mm =
+    "bench/accuracy/run_sweep.sh --d50 2 --seeds 1,2 (docs/benchmarks_accuracy_summary_2mm.csv, "
+    "docs/performance.md)";
+
+// The preset measured as sweep row `row`: at d50 = 5 mm against the reference and the limit, and
+// the same at d50 = 2 mm (at_d50_2mm).
+json measured_error(const std::string& preset, const std::string& row) {
+  static const auto summary = csv_rows(kAccuracySummaryCsv);
+  static const auto summary_2mm = csv_rows(kAccuracySummary2mmCsv);
+  json e = against_reference(summary, row, 0.005, kSweep5mm);
+  e["against_limit"] = against_limit(preset, "5mm");
+  json f = against_reference(summary_2mm, row, 0.002, kSweep2mm);
+  f["against_limit"] = against_limit(preset, "2mm");
+  e["at_d50_2mm"] = std::move(f);
+  return e;
+}
+
+// A dashpot preset's error (sweep row `row`): measured against the limit; its push steps and
+// what it is, in words.
+json dashpot_error(const std::string& preset, const std::string& row, const char* steps, const char* what) {
+  json e = measured_error(preset, row);
+  e["d50_m"] = 0.005;
+  e["seeds"] = 3;
+  e["push_steps"] = steps;
+  e["measured_by"] = "bench/accuracy/run_sweep.sh --settings " + row +
+                     " and bench/accuracy/joint_limit.py (docs/performance.md, \"The limit from both dampings\")";
+  e["note"] = std::string(what) + ": a contact dashpot, not the paper's local damping (docs/performance.md, "
+              "Contact damping)";
   return e;
 }
 
@@ -533,60 +572,42 @@ json measured_error(const std::string& preset, const std::string& row) {
 
 const std::vector<AccuracyPreset>& accuracy_presets() {
   // Settings, and their errors: against the reference setting on the same packings (the
-  // benchmark's summary table, rows fast, dt0.8 and reference) and against the quasi-static limit
-  // (joint_limit.py), both embedded from docs/ at build time (api/CMakeLists.txt). Almost all of the
-  // error is the wall velocity's: K grows with it, while the time step has no effect above the
-  // seed scatter up to dt_safety 1 (docs/performance.md).
-  // The same settings at d50 = 2 mm (two packings, `run_sweep.sh --d50 2 --seeds 1,2 --settings
-  // reference,dt0.8,fast,dt0.8_v0.2`): that sweep is not published into docs/ (its cost), so its
-  // figures stand here, as medians and worst cases against the reference there, |difference| for
-  // u/h at K_max, and |difference| in the curved zone's inclination [deg] over the runs that found
-  // it.
-  auto at_2mm = [](double kmax, double kmax_worst, double kres, double kres_worst, double du,
-                   double incl_deg, int incl_runs, double push_s) {
-    return json{{"K_max_pct", kmax}, {"K_max_pct_worst", kmax_worst}, {"K_residual_pct", kres},
-                {"K_residual_pct_worst", kres_worst}, {"u_at_K_max", du},
-                {"incl_curved_deg", incl_deg}, {"incl_curved_runs", incl_runs},
-                {"push_s_1_thread", push_s}, {"seeds", 2}, {"d50_m", 0.002},
-                {"measured_by", "bench/accuracy/run_sweep.sh --d50 2 --seeds 1,2 (docs/performance.md)"}};
-  };
-  auto with_2mm = [](json e, json f) {
-    e["at_d50_2mm"] = std::move(f);
-    return e;
-  };
+  // benchmark's summary tables at d50 = 5 and 2 mm, rows fast, dt0.8, reference and
+  // a0_z0.3_v0.0125) and against the quasi-static limit (joint_limit.py), all embedded from
+  // docs/ at build time (api/CMakeLists.txt). Almost all of the error is the wall velocity's: K
+  // grows with it, while the time step has no effect above the seed scatter up to dt_safety 1
+  // (docs/performance.md).
   static const std::vector<AccuracyPreset> kPresets = {
-      {"fast", 0.8, 0.1, 1.0,
-       with_2mm(measured_error("fast", "fast"), at_2mm(86.6, 88.6, 81.0, 83.6, 0.042, 0.27, 1, 202))},
-      {"default", 0.8, 0.05, 1.0,
-       with_2mm(measured_error("default", "dt0.8"), at_2mm(37.9, 38.0, 38.7, 42.6, 0.053, 0.44, 2, 365))},
+      {"fast", 0.8, 0.1, 1.0, measured_error("fast", "fast")},
+      {"default", 0.8, 0.05, 1.0, measured_error("default", "dt0.8")},
       {"reference", 0.8, 0.0125, 1.0, [] {
          json e = measured_error("reference", "reference");
          json r = {{"push_s_d50_5mm_1_thread", e.value("push_s_d50_5mm_1_thread", 0.0)}, {"seeds", 3},
-                   {"d50_m", 0.005}, {"push_s_d50_2mm_1_thread", 1376},
-                   {"against_limit", e["against_limit"]},
+                   {"d50_m", 0.005}, {"against_limit", e["against_limit"]},
+                   {"at_d50_2mm", {{"push_s_1_thread", e["at_d50_2mm"].value("push_s_1_thread", 0.0)},
+                                   {"seeds", e["at_d50_2mm"].value("seeds", 0)}, {"d50_m", 0.002},
+                                   {"against_limit", e["at_d50_2mm"]["against_limit"]},
+                                   {"measured_by", kSweep2mm}}},
                    {"note", "the wall of 0.0125 m/s, the reference of the errors above; it is not "
                             "the quasi-static limit (against_limit). The scatter between "
                             "packings (std over 3 seeds) is 41% in K_max, 25% in residual K"},
-                   {"measured_by", "bench/accuracy/run_sweep.sh (docs/performance.md)"}};
+                   {"measured_by", kSweep5mm}};
          return r;
        }()},
       // the reference's wall with a normal dashpot in place of the local damping (docs/performance.md,
       // "Contact damping"): the dashpot damps the grains' relative motion, not the body's motion
       // with the wall, and its K at 0.0125 m/s lies where the local damping's ladder ends
-      {"accurate", 0.8, 0.0125, 1.0, [] {
-         json e = measured_error("accurate", "a0_z0.3_v0.0125");
-         e["d50_m"] = 0.005;
-         e["seeds"] = 3;
-         e["push_steps"] = "the reference preset's (the same wall speed and time step)";
-         e["measured_by"] = "bench/accuracy/run_sweep.sh --settings a0_z0.3_v0.0125 and "
-                            "bench/accuracy/joint_limit.py (docs/performance.md, \"Contact damping\")";
-         e["note"] = "the reference's wall (0.0125 m/s) with numerics.damping 0 and "
-                     "numerics.contact_damping 0.3: a contact dashpot, not the paper's local "
-                     "damping. At d50 = 2 mm two whole jobs (seeds 1, 2) gave residual K "
-                     "17-22% below the reference preset's pushes, as at 5 mm; no 2 mm limit is "
-                     "measured (docs/performance.md, Contact damping)";
-         return e;
-       }(), 0.0, 0.3}};
+      {"accurate", 0.8, 0.0125, 1.0,
+       dashpot_error("accurate", "a0_z0.3_v0.0125", "the reference preset's (the same wall speed and time step)",
+                     "the reference's wall (0.0125 m/s) with numerics.damping 0 and numerics.contact_damping 0.3"),
+       0.0, 0.3},
+      // the default preset's wall with a stiffer dashpot (zeta 0.6), which takes the energy of the
+      // slips fast enough for a wall four times the accurate preset's; its time step is the
+      // dashpot's stable one (below dt_safety 0.8: about 1.36 times the default's steps)
+      {"balanced", 0.8, 0.05, 1.0,
+       dashpot_error("balanced", "a0_z0.6_v0.05", "1.36 times the default preset's (the dashpot's stable time step)",
+                     "the default preset's wall (0.05 m/s) with numerics.damping 0 and numerics.contact_damping 0.6"),
+       0.0, 0.6}};
   return kPresets;
 }
 

@@ -42,9 +42,36 @@ const AccuracyPreset* damping_preset(const json& job) {
   return nullptr;
 }
 
-// The fields in which the job differs from the scene the tables measured (see k_error.h).
-std::vector<std::string> differences(const json& job) {
-  static const json ref = default_job("earth_pressure").flatten();
+// The bodies the tables measured: the seed scene at d50 = 5 mm (its defaults) and at 2 mm (the
+// d50_2mm grain-size preset's defaults), by their rows' "body" in the limit table.
+struct Body {
+  const char* name;          // the limit table's body
+  const char* grain_preset;  // params.preset of the measured job ("": none)
+  double d50;                // [m]
+  const char* basis;
+};
+constexpr Body kBodies[] = {
+    {"5mm", "", 0.005,
+     "the seed scene at d50 = 5 mm (2,600 grains, its defaults, a constant wall), over the packings "
+     "of seeds 1-3: K(v) = K0 + a v^p per packing on the local damping's ladder of wall speeds, with "
+     "K0 shared by the contact dashpot's ladder (bench/accuracy/joint_limit.py, "
+     "docs/benchmarks_accuracy_joint_limit.csv, docs/performance.md)"},
+    {"2mm", "d50_2mm", 0.002,
+     "the seed scene at d50 = 2 mm (15,600 grains, the d50_2mm preset's defaults, a constant wall), "
+     "over the packings of seeds 1-2: K(v) = K0 + a v^p per packing on the local damping's ladder of "
+     "wall speeds, with K0 shared by the contact dashpot's ladder (bench/accuracy/joint_limit.py, "
+     "docs/benchmarks_accuracy_joint_limit.csv, docs/performance.md)"}};
+
+// The measured job of a body, flattened.
+json measured_job(const Body& b) {
+  json j = {{"scene", "earth_pressure"}, {"params", json::object()}};
+  if (*b.grain_preset) j["params"]["preset"] = b.grain_preset;
+  return normalize_job(j).flatten();
+}
+
+// The fields in which the job differs from body b's measured scene (see k_error.h).
+std::vector<std::string> differences(const json& job, const Body& b) {
+  const json ref = measured_job(b);
   const json mine = job.flatten();
   const bool measured_damping = damping_preset(job) != nullptr;
   auto ignored = [&](const std::string& ptr) {
@@ -67,12 +94,6 @@ std::vector<std::string> differences(const json& job) {
   return out;
 }
 
-constexpr const char* kBasis =
-    "the seed scene at d50 = 5 mm (2,600 grains, its defaults, a constant wall), over the "
-    "packings of seeds 1-3: K(v) = K0 + a v^p per packing on the local damping's ladder of wall "
-    "speeds, with K0 shared by the contact dashpot's ladder (bench/accuracy/joint_limit.py, "
-    "docs/benchmarks_accuracy_joint_limit.csv, docs/performance.md)";
-
 constexpr const char* kFormula =
     "quasi_static = K / (1 + b); interval_95 = quasi_static * (1 -/+ 1.96 sqrt(s^2 + u_b^2)): b "
     "the median over the packings of the wall speed's bias, u_b half the range of their biases "
@@ -82,13 +103,21 @@ constexpr const char* kFormula =
 
 json k_error(const json& job, double K_max, double K_residual) {
   static const auto limit = csv_rows(kAccuracyLimitCsv);
-  json out = {{"basis", kBasis}};
-  if (job.value("scene", "") != "earth_pressure") {
-    out["applies"] = false;
-    out["why"] = "no measured error for this scene";
-    return out;
+  if (job.value("scene", "") != "earth_pressure")
+    return {{"basis", kBodies[0].basis}, {"applies", false}, {"why", "no measured error for this scene"}};
+  // the body the job is (its fields all those of a measured scene), else the one of its grain
+  // size (or 5 mm) for the differences
+  const Body* body = nullptr;
+  std::vector<std::string> diff;
+  for (const Body& b : kBodies)
+    if (differences(job, b).empty()) body = &b;
+  if (!body) {
+    const double d50 = job["params"]["d50"];
+    const Body& near = std::abs(d50 - kBodies[1].d50) < 1e-12 ? kBodies[1] : kBodies[0];
+    diff = differences(job, near);
+    body = &near;
   }
-  const std::vector<std::string> diff = differences(job);
+  json out = {{"basis", body->basis}};
   if (!diff.empty()) {
     out["applies"] = false;
     std::string why = "no measured error for this setting: it differs from the measured scene in";
@@ -112,27 +141,32 @@ json k_error(const json& job, double K_max, double K_residual) {
                  " preset's damping only its wall speed is measured";
     return out;
   }
+  const bool paper_damping = damped->damping == paper.damping && damped->contact_damping == paper.contact_damping;
   out["applies"] = true;
+  out["d50_m"] = body->d50;
   out["wall_velocity_m_s"] = v;
   out["interval_formula"] = kFormula;
-  bool extrapolated = false;
+  bool extrapolated = false, from_runs = false, any = false;
   for (const char* metric : {"K_max", "K_residual"}) {
     const double x = std::string(metric) == "K_max" ? K_max : K_residual;
     std::vector<double> bias;
     // at a preset's speed: its runs against each packing's K0, as GET /scenes states them
     const json* measured = nullptr;
     if (!preset.empty()) {
-      const json& lim = accuracy_preset(preset).error["against_limit"];
+      const json& err = accuracy_preset(preset).error;
+      const json& lim = body == &kBodies[0] ? err.at("against_limit") : err.at("at_d50_2mm").at("against_limit");
       const auto it = lim.find(std::string(metric) + "_pct_per_packing");
-      if (it != lim.end() && it->is_array()) measured = &*it;
+      if (it != lim.end() && it->is_array() && !it->empty()) measured = &*it;
     }
     if (measured)
       for (const json& e : *measured) bias.push_back(e.get<double>() / 100);
+    from_runs = from_runs || measured;
     double scatter = std::nan("");
-    for (const Row& r : limit) {  // the 5 mm packings of the joint fit
-      if (r.at("metric") != metric || r.at("form") != "joint" || r.at("body") != "5mm") continue;
+    for (const Row& r : limit) {  // the body's packings in the joint fit
+      if (r.at("metric") != metric || r.at("form") != "joint" || r.at("body") != body->name) continue;
       if (r.at("seed") == "scatter") { scatter = num(r, "scatter_std_pct") / 100; continue; }
-      if (measured || r.at("limit_determined") != "yes") continue;
+      // the fitted K(v) is the paper's damping's: another damping has its preset's runs or nothing
+      if (measured || !paper_damping || r.at("limit_determined") != "yes") continue;
       const double K0 = num(r, "K0"), a = num(r, "coef_a"), p = num(r, "exponent_p");
       if (!(K0 > 0) || !std::isfinite(a) || !std::isfinite(p)) continue;
       extrapolated = extrapolated || v > num(r, "v_fit_max") * (1 + 1e-9);
@@ -156,8 +190,16 @@ json k_error(const json& job, double K_max, double K_residual) {
       m["value"] = nullptr;
     }
     out[metric] = m;
+    any = true;
   }
-  out["bias_from"] = !preset.empty() ? "measured: the " + preset + " preset's runs against each packing's K0"
+  if (!any) {  // the tables hold no determined limit for this setting at this grain size
+    json no = {{"basis", body->basis}, {"applies", false}};
+    no["why"] = std::string("no measured error for this setting: the tables hold no determined quasi-static "
+                            "limit for it at d50 = ") + (body == &kBodies[0] ? "5 mm" : "2 mm") +
+                " (docs/performance.md, The limit from both dampings)";
+    return no;
+  }
+  out["bias_from"] = from_runs ? "measured: the " + preset + " preset's runs against each packing's K0"
                      : extrapolated ? std::string("the fitted K(v), extrapolated above its fastest fitted wall speed")
                                     : std::string("the fitted K(v)");
   return out;

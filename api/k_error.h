@@ -16,9 +16,11 @@
 // s the packings' relative standard deviation of K0 and u_b half the range of the packings'
 // biases over 1 + b (the bias differs from packing to packing; that difference is the part of
 // the correction that is not known for a new packing). A normal spread between packings is
-// assumed; three packings measure s only roughly, and the interval says no more than that.
+// assumed; three packings (two at 2 mm) measure s only roughly, and the interval says no more
+// than that.
 //
-// The tables cover one scene: the seed scene at d50 = 5 mm with its defaults, under a constant
+// The tables cover two scenes: the seed scene at d50 = 5 mm with its defaults and at d50 = 2 mm
+// with the d50_2mm grain-size preset's (the "body" of the limit table's rows), under a constant
 // wall speed, with any seed and a time-step safety factor up to 1 (the time step's effect is
 // below the scatter there); with the paper's damping at any wall speed, with another preset's
 // damping (the accurate preset's contact dashpot) at that preset's wall speed only. Any other

@@ -8,6 +8,11 @@
 # --settings) into docs/benchmarks_accuracy_runs.csv, replacing the same seed's and setting's row,
 # in the table's order; the table, the summary and the plot stay. It refuses when a seed's
 # reference in out/ differs from the one in docs/ (the errors would be against another run).
+#
+#   bench/accuracy/publish.sh --d50-2mm
+# copies the rows and the summary of a d50 = 2 mm sweep (run_sweep.sh --d50 2, out/d50_2mm/) into
+# docs/benchmarks_accuracy_runs_2mm.csv and docs/benchmarks_accuracy_summary_2mm.csv, read by
+# bench/accuracy/joint_limit.py for the 2 mm limit; the 5 mm tables stay.
 set -eu
 cd "$(dirname "$0")/../.."
 out=bench/accuracy/out
@@ -48,6 +53,15 @@ with open(dst, "w", newline="") as f:
     w.writerows(out)
 sys.stderr.write("publish.sh: %d row(s) of %s merged into %s\n" % (added, ",".join(names), dst))
 PY
+  exit 0
+fi
+if [ "${1:-}" = "--d50-2mm" ]; then
+  for f in runs.csv summary.csv; do
+    [ -s "$out/d50_2mm/$f" ] || { echo "publish.sh: $out/d50_2mm/$f is missing; run bench/accuracy/run_sweep.sh --d50 2" >&2; exit 1; }
+  done
+  cp "$out/d50_2mm/runs.csv" docs/benchmarks_accuracy_runs_2mm.csv
+  cp "$out/d50_2mm/summary.csv" docs/benchmarks_accuracy_summary_2mm.csv
+  echo "publish.sh: docs/benchmarks_accuracy_runs_2mm.csv, docs/benchmarks_accuracy_summary_2mm.csv" >&2
   exit 0
 fi
 for f in table.md runs.csv summary.csv pareto.png; do

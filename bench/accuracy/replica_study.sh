@@ -41,6 +41,6 @@ for k in ("K_max", "K_residual"):
     line = "%-10s mean %.3f sd %.3f" % (k, v["mean"], v["sd"] or 0)
     if e:
         iv = e["interval_95"]
-        line += " -> quasi-static %.2f [%.2f, %.2f] (bias +%.1f%%)" % (e["quasi_static_mean"], iv[0], iv[1], e["bias_pct"])
+        line += " -> quasi-static %.2f [%.2f, %.2f] (bias %+.1f%%)" % (e["quasi_static_mean"], iv[0], iv[1], e["bias_pct"])
     print(line)
 PY

@@ -165,11 +165,19 @@ TEST(JobSchema, AccuracyPresetsFillTheirSettingsUnlessGivenAndStateTheirError) {
       EXPECT_DOUBLE_EQ(e["contact_damping"], a.contact_damping);
       // every preset's errors against each packing's quasi-static limit
       EXPECT_TRUE(e["error"]["against_limit"].contains("K_residual_pct_per_packing")) << a.name << e.dump();
-      if (a.name == "reference" || a.name == "accurate") continue;  // not measured at 2 mm
+      // and at d50 = 2 mm, on two packings: against their limit, and but for the reference
+      // itself against the reference there
       ASSERT_TRUE(e["error"].contains("at_d50_2mm")) << e.dump();
       const json& f = e["error"].at("at_d50_2mm");
       EXPECT_DOUBLE_EQ(f.value("d50_m", 0.0), 0.002) << f.dump();
       EXPECT_EQ(f.value("seeds", 0), 2) << f.dump();
+      // against the 2 mm limit where the table determines it (one error per packing)
+      ASSERT_TRUE(f.contains("against_limit") && f.at("against_limit").is_object()) << a.name << f.dump();
+      if (f.at("against_limit").contains("K_residual_pct_per_packing")) {
+        EXPECT_EQ(f.at("against_limit").at("K_residual_pct_per_packing").size(), 2u) << a.name << f.dump();
+      }
+      EXPECT_TRUE(f.contains("push_s_1_thread") && f.at("push_s_1_thread").is_number()) << f.dump();
+      if (a.name == "reference" || a.name == "accurate") continue;
       for (const char* k : {"K_max_pct", "K_max_pct_worst", "K_residual_pct", "K_residual_pct_worst",
                             "u_at_K_max", "incl_curved_deg", "push_s_1_thread"})
         EXPECT_TRUE(f.contains(k) && f.at(k).is_number()) << k << " " << f.dump();
