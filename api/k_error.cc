@@ -46,17 +46,19 @@ const AccuracyPreset* damping_preset(const json& job) {
 // d50_2mm grain-size preset's defaults), by their rows' "body" in the limit table.
 struct Body {
   const char* name;          // the limit table's body
+  const char* label;         // its grain size in words
   const char* grain_preset;  // params.preset of the measured job ("": none)
+  const char* preset_key;    // where an accuracy preset's error holds this body's ("": its top)
   double d50;                // [m]
   const char* basis;
 };
 constexpr Body kBodies[] = {
-    {"5mm", "", 0.005,
+    {"5mm", "d50 = 5 mm", "", "", 0.005,
      "the seed scene at d50 = 5 mm (2,600 grains, its defaults, a constant wall), over the packings "
      "of seeds 1-3: K(v) = K0 + a v^p per packing on the local damping's ladder of wall speeds, with "
      "K0 shared by the contact dashpot's ladder (bench/accuracy/joint_limit.py, "
      "docs/benchmarks_accuracy_joint_limit.csv, docs/performance.md)"},
-    {"2mm", "d50_2mm", 0.002,
+    {"2mm", "d50 = 2 mm", "d50_2mm", "at_d50_2mm", 0.002,
      "the seed scene at d50 = 2 mm (15,600 grains, the d50_2mm preset's defaults, a constant wall), "
      "over the packings of seeds 1-2: K(v) = K0 + a v^p per packing on the local damping's ladder of "
      "wall speeds, with K0 shared by the contact dashpot's ladder (bench/accuracy/joint_limit.py, "
@@ -154,7 +156,7 @@ json k_error(const json& job, double K_max, double K_residual) {
     const json* measured = nullptr;
     if (!preset.empty()) {
       const json& err = accuracy_preset(preset).error;
-      const json& lim = body == &kBodies[0] ? err.at("against_limit") : err.at("at_d50_2mm").at("against_limit");
+      const json& lim = (*body->preset_key ? err.at(body->preset_key) : err).at("against_limit");
       const auto it = lim.find(std::string(metric) + "_pct_per_packing");
       if (it != lim.end() && it->is_array() && !it->empty()) measured = &*it;
     }
@@ -195,7 +197,7 @@ json k_error(const json& job, double K_max, double K_residual) {
   if (!any) {  // the tables hold no determined limit for this setting at this grain size
     json no = {{"basis", body->basis}, {"applies", false}};
     no["why"] = std::string("no measured error for this setting: the tables hold no determined quasi-static "
-                            "limit for it at d50 = ") + (body == &kBodies[0] ? "5 mm" : "2 mm") +
+                            "limit for it at ") + body->label +
                 " (docs/performance.md, The limit from both dampings)";
     return no;
   }

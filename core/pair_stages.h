@@ -290,12 +290,12 @@ void pair_pass(const StepViews& v, std::size_t k0, std::size_t k1, StepSums& sum
   const LawParams& lp = v.prm.law;
   if constexpr (V::kPlanar) {
     // the normal dashpot (numerics.contact_damping) only where the job asks for it
-    auto pass = lp.contact_damping > 0
-                    ? (lp.rolling_min_radius ? &vectorised_pair_pass<PlanarPassPair<kR, true, kL, true>>
-                                             : &vectorised_pair_pass<PlanarPassPair<kR, false, kL, true>>)
-                    : (lp.rolling_min_radius ? &vectorised_pair_pass<PlanarPassPair<kR, true, kL>>
-                                             : &vectorised_pair_pass<PlanarPassPair<kR, false, kL>>);
-    pass(v.prm, v.g, v.p, k0, k1, sums);
+    with_dashpot(lp, [&](auto viscous) {
+      constexpr bool kV = decltype(viscous)::value;
+      auto pass = lp.rolling_min_radius ? &vectorised_pair_pass<PlanarPassPair<kR, true, kL, kV>>
+                                        : &vectorised_pair_pass<PlanarPassPair<kR, false, kL, kV>>;
+      pass(v.prm, v.g, v.p, k0, k1, sums);
+    });
   } else {
     auto pass = lp.rolling_min_radius
                     ? (lp.twisting ? &vectorised_pair_pass<SpatialPassPair<kR, true, true, kL>>

@@ -58,6 +58,7 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(os.path.dirname(HERE))
 sys.path.insert(0, HERE)
+from damping import PAPER_ALPHA, damping_of  # noqa: E402
 from limit import fit_power, fnum, is_ladder, lsq, put_in_doc, read_runs, write_csv  # noqa: E402
 
 METRICS = [("K_max", "K_max"), ("K_residual", "residual K"), ("contacts_end", "final contacts")]
@@ -81,13 +82,7 @@ DEFAULT_SETS = [("5mm", os.path.join(REPO, "docs", "benchmarks_accuracy_runs.csv
 
 def is_dashpot_ladder(r):
     """A run at dt_safety 0.8 with no local damping and the dashpot zeta = 0.3, nothing else."""
-    if r.get("status") != "ok":
-        return False
-    ov = dict(t.partition("=")[::2] for t in r.get("overrides", "").split())
-    if set(ov) != {"dt_safety", "wall_velocity", "numerics.damping", "numerics.contact_damping"}:
-        return False
-    return (abs(float(ov["dt_safety"]) - 0.8) < 1e-12 and float(ov["numerics.damping"]) == 0.0
-            and abs(float(ov["numerics.contact_damping"]) - DASHPOT_ZETA) < 1e-12)
+    return damping_of(r) == (0.0, DASHPOT_ZETA)
 
 
 def two_ladders(rows, key, vmax):
@@ -270,12 +265,11 @@ def timed_table(label, rows, limits, limits_free):
                     if lim is limits:
                         worst = max(worst or 0.0, abs(e))
                 cells.append(" / ".join("-" if e is None else "%+.0f" % e for e in errs))
-        ov = dict(t.partition("=")[::2] for t in rs[0].get("overrides", "").split())
+        alpha, zeta = damping_of(rs[0]) or (PAPER_ALPHA, 0.0)
         push = float(np.median([float(r["push_wall_s"]) for r in rs]))
         steps = float(np.median([float(r["push_steps"]) for r in rs]))
         md.append("| %s | %s | %g | %s | %s | %s | %s | %s | %s | %s | %s / %s |" % (
-            name, preset or "-", float(rs[0]["wall_velocity"]), ov.get("numerics.damping", "0.08"),
-            ov.get("numerics.contact_damping", "0"), "{:,}".format(int(round(steps))), fnum(push, 3),
+            name, preset or "-", float(rs[0]["wall_velocity"]), "%g" % alpha, "%g" % zeta, "{:,}".format(int(round(steps))), fnum(push, 3),
             cells[0], cells[1], "-" if worst is None else "%.0f" % worst, cells[2], cells[3]))
     md.append("")
     return md
