@@ -487,11 +487,29 @@ double median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
+// A body of the accuracy sweep: its grain size, the key of its median push time, whether its
+// summary's zone errors are quoted (at 5 mm the curved zone is not found: docs/validation.md),
+// its body in the limit table (joint_limit.py) and the command that measured it.
+struct SweepBody {
+  double d50_m;
+  const char* push_key;
+  bool zone_errors;
+  const char* limit_body;
+  const char* measured_by;
+};
+constexpr SweepBody kSweep5mm = {
+    0.005, "push_s_d50_5mm_1_thread", false, "5mm",
+    "bench/accuracy/run_sweep.sh (docs/benchmarks_accuracy_summary.csv, docs/performance.md)"};
+constexpr SweepBody kSweep2mm = {
+    0.002, "push_s_1_thread", true, "2mm",
+    "bench/accuracy/run_sweep.sh --d50 2 --seeds 1,2 (docs/benchmarks_accuracy_summary_2mm.csv, "
+    "docs/performance.md)"};
+
 // The errors of sweep row `row` against the reference of the same packings: the summary's
 // medians and worst cases over the seeds (|difference| for u/h at K_max and the curved zone's
 // inclination [deg], the latter over the runs that found the zone), with the median push time.
 json against_reference(const std::vector<std::map<std::string, std::string>>& summary,
-                       const std::string& row, double d50, const char* measured_by) {
+                       const std::string& row, const SweepBody& body) {
   for (const auto& r : summary) {
     if (r.at("setting") != row) continue;
     json e = {{"K_max_pct", cell(r, "med_abs_err_K_max")}, {"K_max_pct_worst", cell(r, "max_abs_err_K_max")},
@@ -499,11 +517,11 @@ json against_reference(const std::vector<std::map<std::string, std::string>>& su
               {"K_residual_pct", cell(r, "med_abs_err_K_residual")},
               {"K_residual_pct_worst", cell(r, "max_abs_err_K_residual")},
               {"contacts_end_pct", cell(r, "med_abs_err_contacts_end")},
-              {"against", "reference"}, {"seeds", std::stoi(r.at("n_seeds"))}, {"d50_m", d50},
-              {"measured_by", measured_by}};
-    e[d50 == 0.005 ? "push_s_d50_5mm_1_thread" : "push_s_1_thread"] = cell(r, "median_push_wall_s");
+              {"against", "reference"}, {"seeds", std::stoi(r.at("n_seeds"))}, {"d50_m", body.d50_m},
+              {"measured_by", body.measured_by}};
+    e[body.push_key] = cell(r, "median_push_wall_s");
     const double incl = cell(r, "med_abs_err_incl_curved_deg");
-    if (d50 != 0.005 && !std::isnan(incl))
+    if (body.zone_errors && !std::isnan(incl))
       e["incl_curved_deg"] = incl, e["incl_curved_runs"] = std::stoi(r.at("n_curved_found"));
     return e;
   }
@@ -531,25 +549,21 @@ json against_limit(const std::string& preset, const std::string& body) {
     lim[std::string(metric) + "_pct"] = median(per_seed);
     lim[std::string(metric) + "_pct_per_packing"] = per_seed;
     lim[std::string(metric) + "_pct_uncertainty"] = unc;
-    lim["seeds"] = per_seed.size();
+    // the packings with a determined K0 for some metric (each metric's own: its arrays' length)
+    lim["seeds"] = std::max<std::size_t>(lim.value("seeds", std::size_t{0}), per_seed.size());
   }
   return lim;
 }
-
-constexpr const char* kSweep5mm = "bench/accuracy/run_sweep.sh (docs/benchmarks_accuracy_summary.csv, docs/performance.md)";
-constexpr const char* kSweep2mm =
-    "bench/accuracy/run_sweep.sh --d50 2 --seeds 1,2 (docs/benchmarks_accuracy_summary_2mm.csv, "
-    "docs/performance.md)";
 
 // The preset measured as sweep row `row`: at d50 = 5 mm against the reference and the limit, and
 // the same at d50 = 2 mm (at_d50_2mm).
 json measured_error(const std::string& preset, const std::string& row) {
   static const auto summary = csv_rows(kAccuracySummaryCsv);
   static const auto summary_2mm = csv_rows(kAccuracySummary2mmCsv);
-  json e = against_reference(summary, row, 0.005, kSweep5mm);
-  e["against_limit"] = against_limit(preset, "5mm");
-  json f = against_reference(summary_2mm, row, 0.002, kSweep2mm);
-  f["against_limit"] = against_limit(preset, "2mm");
+  json e = against_reference(summary, row, kSweep5mm);
+  e["against_limit"] = against_limit(preset, kSweep5mm.limit_body);
+  json f = against_reference(summary_2mm, row, kSweep2mm);
+  f["against_limit"] = against_limit(preset, kSweep2mm.limit_body);
   e["at_d50_2mm"] = std::move(f);
   return e;
 }
@@ -558,7 +572,7 @@ json measured_error(const std::string& preset, const std::string& row) {
 // what it is, in words.
 json dashpot_error(const std::string& preset, const std::string& row, const char* steps, const char* what) {
   json e = measured_error(preset, row);
-  e["d50_m"] = 0.005;
+  e["d50_m"] = kSweep5mm.d50_m;
   e["seeds"] = 3;
   e["push_steps"] = steps;
   e["measured_by"] = "bench/accuracy/run_sweep.sh --settings " + row +
@@ -582,16 +596,16 @@ const std::vector<AccuracyPreset>& accuracy_presets() {
       {"default", 0.8, 0.05, 1.0, measured_error("default", "dt0.8")},
       {"reference", 0.8, 0.0125, 1.0, [] {
          json e = measured_error("reference", "reference");
-         json r = {{"push_s_d50_5mm_1_thread", e.value("push_s_d50_5mm_1_thread", 0.0)}, {"seeds", 3},
-                   {"d50_m", 0.005}, {"against_limit", e["against_limit"]},
-                   {"at_d50_2mm", {{"push_s_1_thread", e["at_d50_2mm"].value("push_s_1_thread", 0.0)},
-                                   {"seeds", e["at_d50_2mm"].value("seeds", 0)}, {"d50_m", 0.002},
+         json r = {{kSweep5mm.push_key, e.value(kSweep5mm.push_key, 0.0)}, {"seeds", 3},
+                   {"d50_m", kSweep5mm.d50_m}, {"against_limit", e["against_limit"]},
+                   {"at_d50_2mm", {{kSweep2mm.push_key, e["at_d50_2mm"].value(kSweep2mm.push_key, 0.0)},
+                                   {"seeds", e["at_d50_2mm"].value("seeds", 0)}, {"d50_m", kSweep2mm.d50_m},
                                    {"against_limit", e["at_d50_2mm"]["against_limit"]},
-                                   {"measured_by", kSweep2mm}}},
+                                   {"measured_by", kSweep2mm.measured_by}}},
                    {"note", "the wall of 0.0125 m/s, the reference of the errors above; it is not "
                             "the quasi-static limit (against_limit). The scatter between "
                             "packings (std over 3 seeds) is 41% in K_max, 25% in residual K"},
-                   {"measured_by", kSweep5mm}};
+                   {"measured_by", kSweep5mm.measured_by}};
          return r;
        }()},
       // the reference's wall with a normal dashpot in place of the local damping (docs/performance.md,

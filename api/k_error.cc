@@ -97,9 +97,10 @@ std::vector<std::string> differences(const json& job, const Body& b) {
 }
 
 constexpr const char* kFormula =
-    "quasi_static = K / (1 + b); interval_95 = quasi_static * (1 -/+ 1.96 sqrt(s^2 + u_b^2)): b "
+    "quasi_static = K / (1 + b); interval_95 = quasi_static * (1 -/+ 1.96 sqrt(s^2 + u_b^2 + u_0^2)): b "
     "the median over the packings of the wall speed's bias, u_b half the range of their biases "
-    "over 1 + b, s the packings' relative standard deviation of K0 (api/k_error.h)";
+    "over 1 + b, s the packings' relative standard deviation of K0, u_0 the median relative "
+    "uncertainty of a packing's K0 (api/k_error.h)";
 
 }  // namespace
 
@@ -164,9 +165,12 @@ json k_error(const json& job, double K_max, double K_residual) {
       for (const json& e : *measured) bias.push_back(e.get<double>() / 100);
     from_runs = from_runs || measured;
     double scatter = std::nan("");
+    std::vector<double> k0_unc;  // each determined K0's relative uncertainty
     for (const Row& r : limit) {  // the body's packings in the joint fit
       if (r.at("metric") != metric || r.at("form") != "joint" || r.at("body") != body->name) continue;
       if (r.at("seed") == "scatter") { scatter = num(r, "scatter_std_pct") / 100; continue; }
+      if (r.at("limit_determined") == "yes" && num(r, "K0") > 0)
+        k0_unc.push_back(num(r, "K0_unc") / num(r, "K0"));
       // the fitted K(v) is the paper's damping's: another damping has its preset's runs or nothing
       if (measured || !paper_damping || r.at("limit_determined") != "yes") continue;
       const double K0 = num(r, "K0"), a = num(r, "coef_a"), p = num(r, "exponent_p");
@@ -174,14 +178,16 @@ json k_error(const json& job, double K_max, double K_residual) {
       extrapolated = extrapolated || v > num(r, "v_fit_max") * (1 + 1e-9);
       bias.push_back(a * std::pow(v, p) / K0);
     }
-    if (bias.empty() || !std::isfinite(scatter)) continue;
+    if (bias.empty() || !std::isfinite(scatter) || k0_unc.empty()) continue;
     const double b = median(bias);
     const double lo = *std::min_element(bias.begin(), bias.end());
     const double hi = *std::max_element(bias.begin(), bias.end());
     const double u_b = 0.5 * (hi - lo) / (1 + b);
-    const double u = std::sqrt(scatter * scatter + u_b * u_b);
+    const double u_0 = median(k0_unc);  // the bias is measured against a K0 known to this
+    const double u = std::sqrt(scatter * scatter + u_b * u_b + u_0 * u_0);
     json m = {{"bias_pct", round1(100 * b)}, {"bias_pct_range", {round1(100 * lo), round1(100 * hi)}},
               {"packing_scatter_pct", round1(100 * scatter)}, {"packings", bias.size()},
+              {"limit_uncertainty_pct", round1(100 * u_0)},
               {"relative_uncertainty_pct", round1(100 * u)}};
     if (std::isfinite(x)) {
       const double qs = x / (1 + b);

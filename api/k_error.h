@@ -12,12 +12,14 @@
 //
 // For a job's value x: the quasi-static estimate x / (1 + b), b the median bias over the
 // packings; and its 95% interval for the sand (the mean over packings), from this one packing,
-//   x / (1 + b) * (1 -/+ 1.96 sqrt(s^2 + u_b^2)),
-// s the packings' relative standard deviation of K0 and u_b half the range of the packings'
+//   x / (1 + b) * (1 -/+ 1.96 sqrt(s^2 + u_b^2 + u_0^2)),
+// s the packings' relative standard deviation of K0, u_b half the range of the packings'
 // biases over 1 + b (the bias differs from packing to packing; that difference is the part of
-// the correction that is not known for a new packing). A normal spread between packings is
-// assumed; three packings (two at 2 mm) measure s only roughly, and the interval says no more
-// than that.
+// the correction that is not known for a new packing), and u_0 the median relative uncertainty
+// of a packing's K0 (joint_limit.py's K0_unc / K0: every bias is measured against a K0 known
+// only so well). A normal spread between packings is assumed; three packings (two at 2 mm)
+// measure s only roughly, and the interval says no more than that: at 2 mm the two packings'
+// K0 differ by less than their own uncertainty, so there u_0 is most of the interval.
 //
 // The tables cover two scenes: the seed scene at d50 = 5 mm with its defaults and at d50 = 2 mm
 // with the d50_2mm grain-size preset's (the "body" of the limit table's rows), under a constant

@@ -148,7 +148,7 @@ void ResultWriter::write_summary(const std::string& summary_json) {
       attr_value<double>(impl_->file, name.c_str(), sum[k].get<double>());
       if (!ke.is_object() || !ke.value("applies", false) || !ke.contains(k)) continue;
       const nlohmann::json& e = ke[k];
-      for (const char* f : {"quasi_static", "bias_pct", "packing_scatter_pct"})
+      for (const char* f : {"quasi_static", "bias_pct", "packing_scatter_pct", "limit_uncertainty_pct"})
         if (e.contains(f) && e[f].is_number())
           attr_value<double>(impl_->file, (name + "_" + f).c_str(), e[f].get<double>());
       if (e.contains("interval_95") && e["interval_95"].is_array()) {

@@ -86,6 +86,8 @@ struct SpatialBlock {
   // wy, wz: kState doubles each, pack_state), so that a pair's copy of grain j reads one or two
   // cache lines rather than one line of each of nine arrays.
   static constexpr std::size_t kState = 9;
+  // and their sums (fx, fy, fz, tx, ty, tz) in the one-range pass: kSums doubles a grain
+  static constexpr std::size_t kSums = 6;
   // pairs [0, n) of the block, with indices pi, pj: from the grains' arrays (the pass of several
   // ranges) or from their packed state st (one range)
   DEMD_NO_VECTORIZE_FN void fill(std::size_t n, const uint32_t* __restrict pi,
@@ -495,20 +497,20 @@ void gather_pair_sums(const StepViews v, int t) {
 // only that range's thread may add, are most of them where the grains are numbered at random.
 template <class Pair>
 void spatial_pair_pass(const StepParams prm, const GrainArrays g, const PairArrays p,
-                       std::size_t n, std::size_t np, StepSums& sums) {
+                       const PassScratch scratch, std::size_t n, std::size_t np, StepSums& sums) {
   const LawParams lp = pass_law(prm.law, Pair::kMinRadius);
   const double dt = prm.dt;
   double mo = sums.overlap;
   int64_t nc = 0;
-  // the grains' state packed (SpatialBlock::pack_state) and their sums (fx, fy, fz, tx, ty, tz:
-  // kSums doubles a grain) added packed too, one or two cache lines a grain rather than six, then
-  // copied into the grains' arrays: the same additions in the same order
-  constexpr std::size_t kSums = 6;
-  thread_local std::vector<double> state, acc;
-  state.resize(SpatialBlock::kState * n);
-  acc.assign(kSums * n, 0.0);
-  SpatialBlock::pack_state(n, g, state.data());
-  double* __restrict sum = acc.data();
+  // the grains' state packed (SpatialBlock::pack_state) and their sums (SpatialBlock::kSums
+  // doubles a grain) added packed too, one or two cache lines a grain rather than six, then
+  // copied into the grains' arrays: the same additions in the same order. Both live in the
+  // state (State::pass_state, pass_sums: sized by prepare_step)
+  constexpr std::size_t kSums = SpatialBlock::kSums;
+  double* __restrict state = scratch.state;
+  double* __restrict sum = scratch.sums;
+  std::fill(sum, sum + kSums * n, 0.0);
+  SpatialBlock::pack_state(n, g, state);
   alignas(64) SpatialBlock blk;
   alignas(64) SpatialBlock::Out out;
   uint32_t a = 0;  // the i of the pairs being added, with its sums so far
@@ -521,7 +523,7 @@ void spatial_pair_pass(const StepParams prm, const GrainArrays g, const PairArra
   };
   for (std::size_t kb = 0; kb < np; kb += SpatialBlock::kSize) {
     const std::size_t nb = std::min(SpatialBlock::kSize, np - kb);
-    blk.fill(nb, p.i + kb, p.j + kb, state.data());
+    blk.fill(nb, p.i + kb, p.j + kb, state);
 #pragma omp simd reduction(max : mo) reduction(+ : nc)
     for (std::size_t q = 0; q < nb; ++q) {
       double ratio;
@@ -567,7 +569,7 @@ void spatial_pairs(const StepViews& v, StepSums& sums) {
                                  : &spatial_pair_pass<SpatialPassPair<kR, true, false, kL>>)
                   : (lp.twisting ? &spatial_pair_pass<SpatialPassPair<kR, false, true, kL>>
                                  : &spatial_pair_pass<SpatialPassPair<kR, false, false, kL>>);
-  pass(v.prm, v.g, v.p, v.p.part_grain[1], v.p.part_pair[1], sums);
+  pass(v.prm, v.g, v.p, v.scratch, v.p.part_grain[1], v.p.part_pair[1], sums);
 }
 
 }  // namespace dem

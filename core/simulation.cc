@@ -117,6 +117,12 @@ StepViews prepare_step(const Model& m, State& s, const LawParams& lp, int T) {
   // partition_pairs sizes them for the crossing pairs of the per-pair loop only
   if (!V::kPlanar && V::kVec && T > 1 && P.tj_y.size() != P.size())
     for (auto* v : {&P.ti_x, &P.ti_y, &P.ti_z, &P.tj_x, &P.tj_y, &P.tj_z}) v->resize(P.size(), 0.0);
+  // the one-range 3D pass packs the grains' state and sums in the state's scratch
+  if (!V::kPlanar && V::kVec && P.part_grain.size() == 2 &&
+      s.pass_sums.size() != SpatialBlock::kSums * m.size()) {
+    s.pass_state.resize(SpatialBlock::kState * m.size());
+    s.pass_sums.resize(SpatialBlock::kSums * m.size());
+  }
   ++P.part_age;
   return make_step_views(m, s, lp);
 }

@@ -93,6 +93,12 @@ struct State {
   int64_t rebuilds = 0;
   double max_disp2 = 0;                     // max squared displacement since rebuild [m^2]
 
+  // scratch of the one-thread 3D pass (core/pair_stages.h, spatial_pair_pass), sized by the
+  // step's preparation: the grains' positions [m], velocities [m/s] and spins [rad/s] packed
+  // grain by grain, and their force [N] and torque [N m] sums; rewritten every step, so nothing
+  // of the state's meaning lives here
+  std::vector<double> pass_state, pass_sums;
+
   // diagnostics of the last step
   double max_overlap_ratio = 0;   // max U / min(Ra, Rb) [-]
   int64_t contacts = 0;           // grain-grain pairs touching

@@ -94,11 +94,17 @@ struct StepParams {
 };
 
 // One step's views, made by thread 0 before the step (make_step_views).
+// The scratch of the one-thread 3D pass (State::pass_state, pass_sums).
+struct PassScratch {
+  double *__restrict state, *__restrict sums;
+};
+
 struct StepViews {
   GrainArrays g;
   PairArrays p;
   WallArrays w;
   StepParams prm;
+  PassScratch scratch;
   int ranges;  // the ranges of the step's division (PairList::part_grain.size() - 1)
 };
 
@@ -145,6 +151,7 @@ inline StepViews make_step_views(const Model& m, State& s, const LawParams& law)
   v.w.vx = s.wall_vx.data(); v.w.vy = s.wall_vy.data(); v.w.vz = s.wall_vz.data();
   v.prm = {law, s.dt, m.numerics.damping, {m.gravity[0], m.gravity[1], m.gravity[2]},
            m.numerics.orientations};
+  v.scratch = {s.pass_state.data(), s.pass_sums.data()};
   v.ranges = static_cast<int>(P.part_grain.size()) - 1;
   return v;
 }

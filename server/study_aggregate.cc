@@ -245,8 +245,10 @@ Table build_table(const std::vector<std::string>& varied,
 // benchmark's packings) with the range of the packings' biases [b_lo, b_hi]. The quasi-static
 // estimate of the sand's K is mean / (1 + b); its 95% interval combines the replicas' own
 // Student-t interval of the mean, half-width w (the packing scatter as this group measured it),
-// and the bias's uncertainty u_b = (b_hi - b_lo) / 2 / (1 + b):
-//   mean / (1 + b) -/+ sqrt((w / (1 + b))^2 + (1.96 u_b mean / (1 + b))^2).
+// the bias's uncertainty u_b = (b_hi - b_lo) / 2 / (1 + b) and the relative uncertainty u_0 of
+// the limit the bias is measured against (K_error's limit_uncertainty_pct; 0 where a summary
+// has none):
+//   mean / (1 + b) -/+ sqrt((w / (1 + b))^2 + (1.96 mean / (1 + b))^2 (u_b^2 + u_0^2)).
 // Null when the members' setting has no measured error (K_error.applies false) or none ended.
 static json mean_k_error(const std::vector<const MemberData*>& ok, const json& values) {
   const json* ke = nullptr;
@@ -254,9 +256,10 @@ static json mean_k_error(const std::vector<const MemberData*>& ok, const json& v
     if (m->summary.is_object() && m->summary.contains("K_error")) { ke = &m->summary["K_error"]; break; }
   if (!ke || !ke->is_object() || !ke->value("applies", false)) return nullptr;
   json out = {{"formula", "quasi_static_mean = mean / (1 + b); interval_95 = quasi_static_mean -/+ "
-                          "sqrt((w / (1 + b))^2 + (1.96 u_b quasi_static_mean)^2), w the half-width "
-                          "of the replicas' interval of the mean, u_b half the range of the "
-                          "packings' biases over 1 + b (server/study_aggregate.cc)"}};
+                          "sqrt((w / (1 + b))^2 + (1.96 quasi_static_mean)^2 (u_b^2 + u_0^2)), w the "
+                          "half-width of the replicas' interval of the mean, u_b half the range of the "
+                          "packings' biases over 1 + b, u_0 the limit's relative uncertainty "
+                          "(server/study_aggregate.cc)"}};
   for (const char* metric : {"K_max", "K_residual"}) {
     if (!values.contains(metric) || !ke->contains(metric)) continue;
     const json& v = values[metric];
@@ -267,10 +270,11 @@ static json mean_k_error(const std::vector<const MemberData*>& ok, const json& v
     const json& range = e["bias_pct_range"];
     const double u_b = range.is_array() && range.size() == 2
                            ? 0.5 * (range[1].get<double>() - range[0].get<double>()) / 100 / (1 + b) : 0.0;
+    const double u_0 = e.value("limit_uncertainty_pct", 0.0) / 100;
     json r = {{"n", v["n"]}, {"bias_pct", e["bias_pct"]}, {"quasi_static_mean", qs}, {"interval_95", nullptr}};
     if (v["ci95_lo"].is_number() && v["ci95_hi"].is_number()) {
       const double w = 0.5 * (v["ci95_hi"].get<double>() - v["ci95_lo"].get<double>()) / (1 + b);
-      const double half = std::sqrt(w * w + std::pow(1.96 * u_b * qs, 2));
+      const double half = std::sqrt(w * w + std::pow(1.96 * qs, 2) * (u_b * u_b + u_0 * u_0));
       r["interval_95"] = {qs - half, qs + half};
     }
     out[metric] = r;

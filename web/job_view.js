@@ -554,7 +554,8 @@ function kErrorOf(j, metric) {
   if (!m || m.value == null) return '–';
   const iv = m.interval_95 || [];
   return `${fmtNum(m.value)} → ${fmtNum(m.quasi_static)} [${fmtNum(iv[0])}, ${fmtNum(iv[1])}] ` +
-    `(bias ${m.bias_pct >= 0 ? "+" : ""}${m.bias_pct}%, packing scatter ${m.packing_scatter_pct}%)`;
+    `(bias ${m.bias_pct >= 0 ? "+" : ""}${m.bias_pct}%, packing scatter ${m.packing_scatter_pct}%` +
+    (m.limit_uncertainty_pct != null ? `, limit known to ${m.limit_uncertainty_pct}%)` : ')');
 }
 
 // The throughput: live while the job runs, the run's own (its summary) once it has ended.

@@ -225,8 +225,9 @@ def body_tables(label, path, rows, vmax):
         if len(k0s) > 1:
             k0 = np.array(k0s)
             m, sd = float(np.mean(k0)), float(np.std(k0, ddof=1))
-            md.append("| %s | between packings | | mean %s, std %s (%.0f%%) | | pooled sigma %.1f%% | | | | |" % (
-                mlabel, fnum(m), fnum(sd, 3), 100.0 * sd / m, 100.0 * fit["sigma_rel"]))
+            md.append("| %s | between packings | | mean %s, std %s (%.*f%%) | | pooled sigma %.1f%% | | | | |" % (
+                mlabel, fnum(m), fnum(sd, 3), 1 if sd < 0.095 * m else 0, 100.0 * sd / m,
+                100.0 * fit["sigma_rel"]))
             csv_rows.append({"body": label, "metric": key, "seed": "scatter", "form": "joint", "K0": m,
                              "scatter_std_pct": 100.0 * sd / m,
                              "scatter_range_pct": 100.0 * (float(np.max(k0)) - float(np.min(k0))) / m,

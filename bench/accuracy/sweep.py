@@ -184,6 +184,7 @@ SETTINGS = [
     ("a0_z0.3_v0.2", {"dt_safety": 0.8, "wall_velocity": 0.2, "numerics.damping": 0, "numerics.contact_damping": 0.3}, "contact damping, fast wall"),
     ("a0_z0.6_v0.1", {"dt_safety": 0.8, "wall_velocity": 0.1, "numerics.damping": 0, "numerics.contact_damping": 0.6}, "stronger contact damping, fast wall"),
     ("a0_z0.6_v0.05", {"dt_safety": 0.8, "wall_velocity": 0.05, "numerics.damping": 0, "numerics.contact_damping": 0.6}, "stronger contact damping"),
+    ("a0_z0.3_v0.00625", {"dt_safety": 0.8, "wall_velocity": 0.00625, "numerics.damping": 0, "numerics.contact_damping": 0.3}, "contact damping, slower than the accurate preset"),
     ("a0_z0.3_v0.003125", {"dt_safety": 0.8, "wall_velocity": 0.003125, "numerics.damping": 0, "numerics.contact_damping": 0.3}, "contact damping, slow wall (its limit)"),
     ("a0.3_v0.1", {"dt_safety": 0.8, "wall_velocity": 0.1, "numerics.damping": 0.3}, "local damping, wall velocity"),
     ("a0.3_v0.05", {"dt_safety": 0.8, "wall_velocity": 0.05, "numerics.damping": 0.3}, "local damping, wall velocity"),

@@ -23,15 +23,29 @@ json job_with(const json& params, const json& numerics = json::object()) {
 // The tables' joint-limit rows of `metric` of `body` (5mm, 2mm), read here on their own: K0, a, p
 // per packing.
 struct Fit {
-  double K0, a, p;
+  double K0, a, p, K0_unc;
 };
 std::vector<Fit> fits(const std::string& metric, const std::string& body = "5mm") {
   std::vector<Fit> out;
   for (const auto& r : api::csv_rows(api::kAccuracyLimitCsv))
     if (r.at("metric") == metric && r.at("form") == "joint" && r.at("body") == body && r.at("seed") != "scatter" &&
         r.at("limit_determined") == "yes")
-      out.push_back({std::stod(r.at("K0")), std::stod(r.at("coef_a")), std::stod(r.at("exponent_p"))});
+      out.push_back({std::stod(r.at("K0")), std::stod(r.at("coef_a")), std::stod(r.at("exponent_p")),
+                     std::stod(r.at("K0_unc"))});
   return out;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// the median relative uncertainty of the packings' K0
+double limit_uncertainty(const std::vector<Fit>& fs) {
+  std::vector<double> u;
+  for (const Fit& f : fs) u.push_back(f.K0_unc / f.K0);
+  return median(u);
 }
 
 TEST(KError, AFittedWallSpeedGetsTheMedianBiasOfThePackingsAndItsInterval) {
@@ -53,7 +67,10 @@ TEST(KError, AFittedWallSpeedGetsTheMedianBiasOfThePackingsAndItsInterval) {
     EXPECT_NEAR(qs, x / (1 + b[1]), 1e-9 * x);
     const double s = m.at("packing_scatter_pct").get<double>() / 100;
     const double u_b = 0.5 * (b[2] - b[0]) / (1 + b[1]);
-    const double u = std::sqrt(s * s + u_b * u_b);
+    const double u_0 = limit_uncertainty(fits(metric));
+    EXPECT_NEAR(m.at("limit_uncertainty_pct").get<double>(), 100 * u_0, 0.051) << metric;
+    EXPECT_GT(u_0, 0.01);  // K0 is known to a few per cent, not exactly
+    const double u = std::sqrt(s * s + u_b * u_b + u_0 * u_0);
     EXPECT_NEAR(m.at("relative_uncertainty_pct").get<double>(), 100 * u, 0.15);  // s is rounded
     EXPECT_NEAR(m.at("interval_95")[0].get<double>(), qs * (1 - 1.96 * u), 0.01 * qs);
     EXPECT_NEAR(m.at("interval_95")[1].get<double>(), qs * (1 + 1.96 * u), 0.01 * qs);
@@ -131,14 +148,16 @@ TEST(KError, TheTwoMillimetreBodyIsItsOwnAndQuotesOnlyADeterminedLimit) {
     EXPECT_DOUBLE_EQ(d.at("d50_m").get<double>(), 0.002);
     const json lim = api::accuracy_preset("default").error.at("at_d50_2mm").at("against_limit");
     EXPECT_NEAR(d.at("K_max").at("bias_pct").get<double>(), lim.at("K_max_pct").get<double>(), 0.11);
+    // two packings whose K0 agree better than each is known: the interval keeps K0's uncertainty
+    const double u_0 = d.at("K_max").at("limit_uncertainty_pct").get<double>();
+    EXPECT_NEAR(u_0, 100 * limit_uncertainty(two), 0.051) << d.dump();
+    EXPECT_GE(d.at("K_max").at("relative_uncertainty_pct").get<double>(), u_0 - 0.051) << d.dump();
     // a rung of the 2 mm ladder, no preset's speed: the 2 mm fit's bias
     const double v = 0.025;
     const json r = api::k_error(job_with({{"preset", "d50_2mm"}, {"wall_velocity", v}}), 10, 6);
     std::vector<double> b;
     for (const Fit& f : two) b.push_back(f.a * std::pow(v, f.p) / f.K0);
-    std::sort(b.begin(), b.end());
-    const double med = b.size() % 2 ? b[b.size() / 2] : 0.5 * (b[b.size() / 2 - 1] + b[b.size() / 2]);
-    EXPECT_NEAR(r.at("K_max").at("bias_pct").get<double>(), 100 * med, 0.051);
+    EXPECT_NEAR(r.at("K_max").at("bias_pct").get<double>(), 100 * median(b), 0.051);
   }
   // the 2 mm body with another grain count is not measured; the error names that field only
   const json c = api::k_error(job_with({{"preset", "d50_2mm"}, {"count", 9000}}), 10, 6);

@@ -708,7 +708,7 @@ TEST_F(ResultFileTest, KAndItsErrorAreAttributesOfTheFile) {
   w.write_job(kJob);
   w.write_summary(R"({"K_max": 12.5, "K_residual": 8.25, "K_error": {"applies": true,
       "K_max": {"quasi_static": 8.5, "bias_pct": 47.1, "packing_scatter_pct": 29.4,
-                "interval_95": [3.6, 13.4]},
+                "limit_uncertainty_pct": 5.0, "interval_95": [3.6, 13.4]},
       "K_residual": {"value": 8.25, "quasi_static": 5.8}}})");
   ASSERT_TRUE(w.close(&err)) << err;
   H5File f(path);
@@ -725,6 +725,7 @@ TEST_F(ResultFileTest, KAndItsErrorAreAttributesOfTheFile) {
   EXPECT_EQ(attr("K_max_quasi_static"), std::vector<double>{8.5});
   EXPECT_EQ(attr("K_max_bias_pct"), std::vector<double>{47.1});
   EXPECT_EQ(attr("K_max_packing_scatter_pct"), std::vector<double>{29.4});
+  EXPECT_EQ(attr("K_max_limit_uncertainty_pct"), std::vector<double>{5.0});
   EXPECT_EQ(attr("K_max_interval_95"), (std::vector<double>{3.6, 13.4}));
   EXPECT_EQ(attr("K_residual"), std::vector<double>{8.25});
   EXPECT_EQ(attr("K_residual_quasi_static"), std::vector<double>{5.8});

@@ -188,7 +188,7 @@ TEST(StudyAggregate, ReplicaGroupsOfASyntheticStudy) {
 // bias's uncertainty (study_aggregate.h); none for a setting without a measured error.
 TEST(StudyAggregate, TheGroupsMeanKCarriesItsErrorBar) {
   const json ke = {{"applies", true},
-                   {"K_max", {{"bias_pct", 50.0}, {"bias_pct_range", {40.0, 60.0}}}},
+                   {"K_max", {{"bias_pct", 50.0}, {"bias_pct_range", {40.0, 60.0}}, {"limit_uncertainty_pct", 5.0}}},
                    {"K_residual", {{"bias_pct", 20.0}, {"bias_pct_range", {20.0, 20.0}}}}};
   std::vector<MemberData> ms;
   const double kmax[3] = {10, 12, 14};
@@ -202,10 +202,11 @@ TEST(StudyAggregate, TheGroupsMeanKCarriesItsErrorBar) {
   EXPECT_NEAR(e["quasi_static_mean"].get<double>(), qs, 1e-12);
   const double w = t975(2) * 2.0 / std::sqrt(3.0) / 1.5;      // sd 2, n 3
   const double u_b = 0.5 * 0.2 / 1.5;                         // biases 40-60%
-  const double half = std::sqrt(w * w + std::pow(1.96 * u_b * qs, 2));
+  const double u_0 = 0.05;                                    // the limit known to 5%
+  const double half = std::sqrt(w * w + std::pow(1.96 * qs, 2) * (u_b * u_b + u_0 * u_0));
   EXPECT_NEAR(e["interval_95"][0].get<double>(), qs - half, 1e-9);
   EXPECT_NEAR(e["interval_95"][1].get<double>(), qs + half, 1e-9);
-  // equal residuals and one bias: an interval of zero width around 6 / 1.2
+  // equal residuals, one bias and no limit uncertainty stated: an interval of zero width around 6 / 1.2
   const json& r = g["K_error"]["K_residual"];
   EXPECT_NEAR(r["quasi_static_mean"].get<double>(), 5.0, 1e-12);
   EXPECT_NEAR(r["interval_95"][1].get<double>() - r["interval_95"][0].get<double>(), 0.0, 1e-12);
