@@ -213,4 +213,25 @@ json k_error(const json& job, double K_max, double K_residual) {
   return out;
 }
 
+std::pair<double, double> averaged_peak(const std::vector<double>& u, const std::vector<double>& K,
+                                        double w) {
+  const double nan = std::nan("");
+  const std::size_t n = std::min(u.size(), K.size());
+  if (n < 2) return {nan, nan};
+  constexpr double kEps = 1e-12;  // as sweep.py's comparisons
+  std::vector<double> cs(n + 1, 0.0);  // prefix sums of K
+  for (std::size_t i = 0; i < n; ++i) cs[i + 1] = cs[i] + K[i];
+  double best = -INFINITY, at = nan;
+  std::size_t lo = 0, hi = 0;  // the window [lo, hi) of sample i, both moving forward with u
+  for (std::size_t i = 0; i < n; ++i) {
+    while (lo < n && u[lo] < u[i] - 0.5 * w - kEps) ++lo;
+    while (hi < n && u[hi] <= u[i] + 0.5 * w + kEps) ++hi;
+    if (u[i] < u[0] + 0.5 * w - kEps || u[i] > u[n - 1] - 0.5 * w + kEps) continue;
+    const double avg = (cs[hi] - cs[lo]) / static_cast<double>(std::max<std::size_t>(1, hi - lo));
+    if (avg > best) best = avg, at = u[i];
+  }
+  if (!std::isfinite(best)) return {nan, nan};
+  return {best, at};
+}
+
 }  // namespace api

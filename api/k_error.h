@@ -28,12 +28,27 @@
 // damping (the accurate preset's contact dashpot) at that preset's wall speed only. Any other
 // job gets "applies": false with the fields that differ.
 #pragma once
+#include <utility>
+#include <vector>
+
 #include <nlohmann/json.hpp>
 
 namespace api {
 
-// `job`: normalised (job_schema.h); K_max and K_residual as the summary has them (K_residual
-// NaN when the summary has none).
+// The u/h window over which the benchmark averages K before taking its peak (bench/accuracy/
+// sweep.py --k-window): the K_max of the tables, and so the K_max that K_error judges.
+constexpr double kKMaxWindow = 0.005;
+
+// The benchmark's K_max of a series (bench/accuracy/sweep.py, averaged_peak): the largest
+// Kavg(u_i) = mean of the K_j with |u_j - u_i| <= w/2, taken only at samples u_i whose whole
+// window lies inside the series (u_0 + w/2 <= u_i <= u_end - w/2); u ascending. Returns
+// (Kavg, u_i) at that peak, or (NaN, NaN) when no sample qualifies. A spike of a few samples
+// (the raw K_max of a push often lies in its first steps) counts only as its share of a window.
+std::pair<double, double> averaged_peak(const std::vector<double>& u, const std::vector<double>& K,
+                                        double w = kKMaxWindow);
+
+// `job`: normalised (job_schema.h); K_max the benchmark's (averaged_peak: the summary's
+// K_max_averaged) and K_residual as the summary has it (NaN when the summary has none).
 nlohmann::json k_error(const nlohmann::json& job, double K_max, double K_residual);
 
 }  // namespace api

@@ -474,8 +474,14 @@ void EarthPressureDriver::add_summary(json& sum, const Series& series,
   }
   sum["K_max"] = fin(kmax);
   sum["u_over_h_at_K_max"] = fin(ukmax);
+  // the benchmark's K_max: K averaged over kKMaxWindow of u/h before its peak (a raw peak is
+  // often a spike of the push's first steps), the one the accuracy tables and K_error judge
+  const auto [kavg, ukavg] = averaged_peak(uh, Kc);
+  // null when the push is shorter than the window
+  sum["K_max_averaged"] = std::isfinite(kavg) ? json(kavg) : json(nullptr);
+  sum["u_over_h_at_K_max_averaged"] = std::isfinite(ukavg) ? json(ukavg) : json(nullptr);
   // what is known of K's error: the bias of the wall speed, the scatter between packings
-  sum["K_error"] = k_error(job_, kmax, res_n > 0 ? res_sum / res_n : std::nan(""));
+  sum["K_error"] = k_error(job_, kavg, res_n > 0 ? res_sum / res_n : std::nan(""));
   if (res_n > 0) {
     sum["K_residual"] = fin(res_sum / res_n);
   } else {

@@ -261,8 +261,13 @@ static json mean_k_error(const std::vector<const MemberData*>& ok, const json& v
                           "packings' biases over 1 + b, u_0 the limit's relative uncertainty "
                           "(server/study_aggregate.cc)"}};
   for (const char* metric : {"K_max", "K_residual"}) {
-    if (!values.contains(metric) || !ke->contains(metric)) continue;
-    const json& v = values[metric];
+    // K_error judges the benchmark's K_max, the summary's K_max_averaged (api/k_error.h); a
+    // summary without it (an older one) has its raw K_max judged
+    const bool averaged = std::string(metric) == "K_max" && values.contains("K_max_averaged") &&
+                          values["K_max_averaged"].is_object() && values["K_max_averaged"]["mean"].is_number();
+    const char* of = averaged ? "K_max_averaged" : metric;
+    if (!values.contains(of) || !ke->contains(metric)) continue;
+    const json& v = values[of];
     const json& e = (*ke)[metric];
     if (!v.is_object() || !v["mean"].is_number() || !e.is_object() || !e["bias_pct"].is_number()) continue;
     const double b = e["bias_pct"].get<double>() / 100;
@@ -271,7 +276,7 @@ static json mean_k_error(const std::vector<const MemberData*>& ok, const json& v
     const double u_b = range.is_array() && range.size() == 2
                            ? 0.5 * (range[1].get<double>() - range[0].get<double>()) / 100 / (1 + b) : 0.0;
     const double u_0 = e.value("limit_uncertainty_pct", 0.0) / 100;
-    json r = {{"n", v["n"]}, {"bias_pct", e["bias_pct"]}, {"quasi_static_mean", qs}, {"interval_95", nullptr}};
+    json r = {{"n", v["n"]}, {"of", of}, {"bias_pct", e["bias_pct"]}, {"quasi_static_mean", qs}, {"interval_95", nullptr}};
     if (v["ci95_lo"].is_number() && v["ci95_hi"].is_number()) {
       const double w = 0.5 * (v["ci95_hi"].get<double>() - v["ci95_lo"].get<double>()) / (1 + b);
       const double half = std::sqrt(w * w + std::pow(1.96 * qs, 2) * (u_b * u_b + u_0 * u_0));

@@ -99,7 +99,7 @@ Table build_table(const std::vector<std::string>& varied,
 // pointer), "members": [indices], "succeeded": n, "values": {name: Stats}, "K_curve": CurveStats
 // or null, "K_error": the error bar of the group's mean K_max and K_residual or null}]}: the groups
 // in order of their first member; each summary number over the group's succeeded members that
-// have it. K_error: {"K_max": {"n", "bias_pct", "quasi_static_mean", "interval_95": [lo, hi] or
+// have it. K_error: {"K_max": {"n", "of" (the value whose mean it is: K_max_averaged where the summaries have it), "bias_pct", "quasi_static_mean", "interval_95": [lo, hi] or
 // null}, "K_residual": {...}, "formula"} where the members' setting has a measured error
 // (their summaries' K_error, api/k_error.h), else null.
 nlohmann::json aggregate(const std::vector<std::string>& varied, const std::string& replica_pointer,

@@ -506,9 +506,11 @@ export class JobView {
       // the scene's results, once the job has them (its summary)
       ...(element ? elementResults(j) : [
         ['K_max', summaryNum(j, 'K_max')], ['u/h at K_max', summaryNum(j, 'u_over_h_at_K_max')],
+        // the benchmark's K_max (K averaged over 0.005 of u/h), the one K_error judges
+        ['K_max averaged', summaryNum(j, 'K_max_averaged')],
         ['residual K', summaryNum(j, 'K_residual')], ['e0', summaryNum(j, 'e0')],
         ['contact fall', contactFall(j)],
-        ['K_max, quasi-static', kErrorOf(j, 'K_max')], ['residual K, quasi-static', kErrorOf(j, 'K_residual')]]),
+        ['K_max averaged, quasi-static', kErrorOf(j, 'K_max')], ['residual K, quasi-static', kErrorOf(j, 'K_residual')]]),
     ];
     const dl = $('#view-meta');
     if (dl.childElementCount !== meta.length) {

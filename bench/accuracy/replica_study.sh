@@ -37,8 +37,10 @@ s = json.load(urllib.request.urlopen(base + "/studies/" + sid))
 g = s["aggregates"]["groups"][0]
 print("study %s: %s, %d members, %.1f s" % (sid, s["state"], len(s["members"]), wall))
 for k in ("K_max", "K_residual"):
-    v, e = g["values"][k], (g["K_error"] or {}).get(k)
-    line = "%-10s mean %.3f sd %.3f" % (k, v["mean"], v["sd"] or 0)
+    e = (g["K_error"] or {}).get(k)
+    of = (e or {}).get("of", k)  # K_max: the averaged one that K_error judges
+    v = g["values"][of]
+    line = "%-10s mean %.3f sd %.3f" % (of, v["mean"], v["sd"] or 0)
     if e:
         iv = e["interval_95"]
         line += " -> quasi-static %.2f [%.2f, %.2f] (bias %+.1f%%)" % (e["quasi_static_mean"], iv[0], iv[1], e["bias_pct"])

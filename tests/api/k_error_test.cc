@@ -166,6 +166,48 @@ TEST(KError, TheTwoMillimetreBodyIsItsOwnAndQuotesOnlyADeterminedLimit) {
   EXPECT_EQ(c.at("why").get<std::string>().find("/params/d50"), std::string::npos) << c.dump();
 }
 
+// The benchmark's K_max: the peak of K averaged over a window of u/h, only where the whole window
+// lies inside the series.
+TEST(KError, TheAveragedPeakSmoothsASpikeAndKeepsToTheSeries) {
+  // a plateau of K = 2 sampled every 0.001 of u/h over 0-0.1, with a spike of one sample (K = 50)
+  // at u/h = 0.004 and a broad bump of K = 4 over 0.050-0.060
+  std::vector<double> u, K;
+  for (int i = 0; i <= 100; ++i) {
+    u.push_back(0.001 * i);
+    K.push_back(i == 4 ? 50.0 : (i >= 50 && i <= 60) ? 4.0 : 2.0);
+  }
+  const auto [kavg, at] = api::averaged_peak(u, K, 0.005);
+  // the window of 0.005 holds 5 or 6 samples (|u_j - u_i| <= 0.0025: i-2..i+2); the spike's
+  // windows average (4 * 2 + 50) / 5 = 11.6, the bump's whole windows 4
+  EXPECT_NEAR(kavg, 11.6, 1e-9);
+  EXPECT_NEAR(at, 0.003, 1e-12);  // the first of the spike's windows that lies inside the series (u >= 0.0025)
+  // without the spike the bump wins, at the first sample whose window lies inside it
+  K[4] = 2.0;
+  const auto [k2, at2] = api::averaged_peak(u, K, 0.005);
+  EXPECT_NEAR(k2, 4.0, 1e-9);
+  EXPECT_NEAR(at2, 0.052, 1e-12);
+  // the brute force of the definition, over a ragged series
+  std::vector<double> v = {0, 0.0007, 0.0011, 0.003, 0.0031, 0.0062, 0.0065, 0.009, 0.0121, 0.013};
+  std::vector<double> k = {1, 3, 2, 7, 5, 4, 9, 1, 6, 2};
+  double best = -1, best_u = -1;
+  const double w = 0.004;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (v[i] < v.front() + w / 2 || v[i] > v.back() - w / 2) continue;
+    double s = 0;
+    int n = 0;
+    for (std::size_t j = 0; j < v.size(); ++j)
+      if (std::abs(v[j] - v[i]) <= w / 2 + 1e-12) s += k[j], ++n;
+    if (s / n > best) best = s / n, best_u = v[i];
+  }
+  const auto [k3, at3] = api::averaged_peak(v, k, w);
+  EXPECT_NEAR(k3, best, 1e-12);
+  EXPECT_EQ(at3, best_u);
+  // a series shorter than the window has no averaged peak
+  const auto [k4, at4] = api::averaged_peak({0, 0.001, 0.002}, {1, 2, 3}, 0.005);
+  EXPECT_TRUE(std::isnan(k4) && std::isnan(at4));
+  EXPECT_TRUE(std::isnan(api::averaged_peak({0.1}, {1}).first));
+}
+
 TEST(KError, AMissingResidualHasNoValueAndNoInterval) {
   const json e = api::k_error(job_with(json::object()), 10, std::nan(""));
   ASSERT_TRUE(e.at("applies").get<bool>());

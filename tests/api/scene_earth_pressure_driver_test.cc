@@ -11,6 +11,7 @@
 #include "api/file_io.h"
 #include "api/job_runner.h"
 #include "api/job_schema.h"
+#include "api/k_error.h"
 
 namespace {
 
@@ -79,6 +80,26 @@ TEST(Loading, StepwiseSamplesEachStepAtEquilibrium) {
   EXPECT_EQ(pushed, 5);
   EXPECT_EQ(out_of_balance, ld["holds_out_of_balance"].get<int>());
   EXPECT_GT(s.r.summary["K_max"].get<double>(), 0);
+}
+
+TEST(Summary, TheAveragedKMaxIsTheSeriesPeakOverTheWindowAndTheOneKErrorJudges) {
+  // a constant push to u/h = 0.02: the summary's K_max_averaged is averaged_peak of its own
+  // series, no more than the raw K_max, and K_error's K_max is that value (the benchmark's K_max)
+  LoadingRun c = run("averaged", {{"mode", "constant"}});
+  ASSERT_EQ(c.r.status, api::RunResult::Status::kSucceeded) << c.r.error;
+  const std::size_t iu = c.col("u_over_h"), iK = c.col("K");
+  std::vector<double> u, K;
+  for (const auto& row : c.series["rows"]) u.push_back(row[iu]), K.push_back(row[iK]);
+  const auto [kavg, at] = api::averaged_peak(u, K);
+  ASSERT_TRUE(std::isfinite(kavg)) << "the push is longer than the window";
+  const json& sum = c.r.summary;
+  EXPECT_DOUBLE_EQ(sum["K_max_averaged"].get<double>(), kavg);
+  EXPECT_DOUBLE_EQ(sum["u_over_h_at_K_max_averaged"].get<double>(), at);
+  EXPECT_LE(kavg, sum["K_max"].get<double>());
+  ASSERT_TRUE(sum["K_error"].is_object());
+  if (sum["K_error"].value("applies", false)) {
+    EXPECT_DOUBLE_EQ(sum["K_error"]["K_max"]["value"].get<double>(), kavg);
+  }
 }
 
 TEST(Loading, AdaptiveSlowsToItsFloorWhenTheBodyNeverBalances) {

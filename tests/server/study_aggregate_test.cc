@@ -214,6 +214,14 @@ TEST(StudyAggregate, TheGroupsMeanKCarriesItsErrorBar) {
   const json one = aggregate({"/params/seed"}, "/params/seed", {ms[0]}, 3)["groups"][0]["K_error"]["K_max"];
   EXPECT_NEAR(one["quasi_static_mean"].get<double>(), 10.0 / 1.5, 1e-12);
   EXPECT_TRUE(one["interval_95"].is_null());
+  EXPECT_EQ(e["of"], "K_max");  // these summaries have no averaged K_max
+  // members with the benchmark's K_max (K_max_averaged): the error bar is that one's mean's
+  std::vector<MemberData> avg = ms;
+  const double kavg[3] = {8, 9, 10};
+  for (int s = 0; s < 3; ++s) avg[s].summary["K_max_averaged"] = kavg[s];
+  const json ea = aggregate({"/params/seed"}, "/params/seed", avg, 3)["groups"][0]["K_error"]["K_max"];
+  EXPECT_EQ(ea["of"], "K_max_averaged");
+  EXPECT_NEAR(ea["quasi_static_mean"].get<double>(), 9.0 / 1.5, 1e-12);
   // a setting with no measured error: null
   for (auto& m : ms) m.summary["K_error"] = {{"applies", false}, {"why", "differs"}};
   EXPECT_TRUE(aggregate({"/params/seed"}, "/params/seed", ms, 3)["groups"][0]["K_error"].is_null());
