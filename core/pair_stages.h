@@ -507,10 +507,10 @@ void spatial_pair_pass(const StepParams prm, const GrainArrays g, const PairArra
   // copied into the grains' arrays: the same additions in the same order. Both live in the
   // state (State::pass_state, pass_sums: sized by prepare_step)
   constexpr std::size_t kSums = SpatialBlock::kSums;
-  double* __restrict state = scratch.state;
+  const double* state = scratch.state;
   double* __restrict sum = scratch.sums;
   std::fill(sum, sum + kSums * n, 0.0);
-  SpatialBlock::pack_state(n, g, state);
+  SpatialBlock::pack_state(n, g, scratch.state);
   alignas(64) SpatialBlock blk;
   alignas(64) SpatialBlock::Out out;
   uint32_t a = 0;  // the i of the pairs being added, with its sums so far
