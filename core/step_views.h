@@ -93,12 +93,12 @@ struct StepParams {
   bool orientations;  // 3D: integrate the grains' orientations (Numerics::orientations)
 };
 
-// One step's views, made by thread 0 before the step (make_step_views).
 // The scratch of the one-thread 3D pass (State::pass_state, pass_sums).
 struct PassScratch {
   double *__restrict state, *__restrict sums;
 };
 
+// One step's views, made by thread 0 before the step (make_step_views).
 struct StepViews {
   GrainArrays g;
   PairArrays p;

@@ -177,7 +177,7 @@ TEST(KError, TheAveragedPeakSmoothsASpikeAndKeepsToTheSeries) {
     K.push_back(i == 4 ? 50.0 : (i >= 50 && i <= 60) ? 4.0 : 2.0);
   }
   const auto [kavg, at] = api::averaged_peak(u, K, 0.005);
-  // the window of 0.005 holds 5 or 6 samples (|u_j - u_i| <= 0.0025: i-2..i+2); the spike's
+  // the window of 0.005 holds 5 samples (|u_j - u_i| <= 0.0025: i-2..i+2); the spike's
   // windows average (4 * 2 + 50) / 5 = 11.6, the bump's whole windows 4
   EXPECT_NEAR(kavg, 11.6, 1e-9);
   EXPECT_NEAR(at, 0.003, 1e-12);  // the first of the spike's windows that lies inside the series (u >= 0.0025)

@@ -83,23 +83,32 @@ TEST(Loading, StepwiseSamplesEachStepAtEquilibrium) {
 }
 
 TEST(Summary, TheAveragedKMaxIsTheSeriesPeakOverTheWindowAndTheOneKErrorJudges) {
-  // a constant push to u/h = 0.02: the summary's K_max_averaged is averaged_peak of its own
-  // series, no more than the raw K_max, and K_error's K_max is that value (the benchmark's K_max)
-  LoadingRun c = run("averaged", {{"mode", "constant"}});
-  ASSERT_EQ(c.r.status, api::RunResult::Status::kSucceeded) << c.r.error;
+  // the seed scene's default job (a body the tables measured, so K_error applies; two threads, no
+  // frames: about 13 s): the summary's K_max_averaged is averaged_peak of its own series, no more
+  // than the raw K_max, and K_error's K_max is that value (the benchmark's K_max), not the raw one
+  json job = api::default_job("earth_pressure");
+  job["numerics"]["threads"] = 2;
+  job["output"] = {{"frames_at", json::array()}, {"frame_every", 0.0}};
+  api::RunOptions opt;
+  opt.out_dir = out_dir("averaged");
+  const api::RunResult r = api::run_job(job, opt);
+  ASSERT_EQ(r.status, api::RunResult::Status::kSucceeded) << r.error;
+  std::string text;
+  api::read_file(opt.out_dir + "/series.json", &text);
+  fs::remove_all(opt.out_dir);
+  LoadingRun c{r, json::parse(text, nullptr, false)};
   const std::size_t iu = c.col("u_over_h"), iK = c.col("K");
   std::vector<double> u, K;
   for (const auto& row : c.series["rows"]) u.push_back(row[iu]), K.push_back(row[iK]);
   const auto [kavg, at] = api::averaged_peak(u, K);
   ASSERT_TRUE(std::isfinite(kavg)) << "the push is longer than the window";
-  const json& sum = c.r.summary;
+  const json& sum = r.summary;
   EXPECT_DOUBLE_EQ(sum["K_max_averaged"].get<double>(), kavg);
   EXPECT_DOUBLE_EQ(sum["u_over_h_at_K_max_averaged"].get<double>(), at);
-  EXPECT_LE(kavg, sum["K_max"].get<double>());
-  ASSERT_TRUE(sum["K_error"].is_object());
-  if (sum["K_error"].value("applies", false)) {
-    EXPECT_DOUBLE_EQ(sum["K_error"]["K_max"]["value"].get<double>(), kavg);
-  }
+  EXPECT_LT(kavg, sum["K_max"].get<double>());  // its raw peak is a spike of the first steps
+  ASSERT_TRUE(sum["K_error"].value("applies", false)) << sum["K_error"].dump();
+  EXPECT_DOUBLE_EQ(sum["K_error"]["K_max"]["value"].get<double>(), kavg);
+  EXPECT_DOUBLE_EQ(sum["K_error"]["K_residual"]["value"].get<double>(), sum["K_residual"].get<double>());
 }
 
 TEST(Loading, AdaptiveSlowsToItsFloorWhenTheBodyNeverBalances) {
