@@ -49,7 +49,8 @@ std::vector<Field> common_fields() {
       {"/numerics/contact_damping", Type::kNumber, 0.0, 0, 1, false, true, "-",
        "normal viscous damping ratio zeta of a dashpot beside each contact's normal spring, not in the paper's law (0 = none; the layer's planar step only; earth_pressure settles without it, a biaxial test compacts with it; docs/physics.md, Contact damping)", {}},
       {"/numerics/skin", Type::kNumber, 0.0, 0, 1, false, false, "m",
-       "Verlet skin; 0 = 0.3 x mean radius while settling, 0.1 x in the push", {}},
+       "Verlet skin (changes no result, only the speed); 0 = 0.3 x mean radius while "
+       "settling, 0.1 x in the push and in the element tests", {}},
       {"/numerics/mass_scaling", Type::kNumber, 1.0, 1, 1e6, false, false, "-",
        "inertial density scaling: mass and inertia in Newton's law x this, weight unchanged; "
        "dt grows by its square root (docs/physics.md)", {}},

@@ -35,6 +35,8 @@ namespace {
 using nlohmann::json;
 
 constexpr double kPi = 3.14159265358979323846;
+// the element tests' Verlet skin where the job leaves it to the engine, over the mean radius [-]
+constexpr double kSkinOverMeanRadius = 0.1;
 // walls: 2a the low and 2a+1 the high wall of axis a (x, y = axial, z)
 const char* const kWallNames[6] = {"left", "right", "bottom", "top", "back", "front"};
 
@@ -236,6 +238,14 @@ std::string ElementTestDriver::build(const json& job, const PackingAccess& /*pac
   std::string err = dem::finalize_model(shear_);
   if (err.empty()) err = dem::finalize_model(compact_);
   if (!err.empty()) return err;
+  // the Verlet skin where the job leaves it to the engine (numerics.skin 0): 0.1 of the mean
+  // radius in both phases, as earth_pressure's push (push_skin), rather than the engine's 0.3.
+  // The grains move little between rebuilds here, so the thinner skin's fewer pairs (the law runs
+  // on every listed pair) outweigh its extra rebuilds: the default triaxial job ran 1.15 times as
+  // fast (docs/performance.md, "The triaxial job"). The skin changes no result: every pair in
+  // contact is listed at any skin (NeighborList.SkinChangesNoResult)
+  if (shear_.numerics.skin <= 0)
+    shear_.numerics.skin = compact_.numerics.skin = kSkinOverMeanRadius * shear_.r_mean;
   dem::init_state(shear_, state_);
   state_.x = g.x; state_.y = g.y; state_.z = g.z;
   grains_.clear();

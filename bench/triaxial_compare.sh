@@ -6,7 +6,11 @@
 # (equal bits show the same trajectory), then the medians and the median ratio new / old.
 #   bench/triaxial_compare.sh OLD [ROUNDS] [THREADS]     e.g. bench/triaxial_compare.sh main 3 1
 # OLD's `dem` is built in a git worktree /tmp/demd_commit_SHA (bench/lib/commit_build.sh), this
-# tree's in build/.
+# tree's in build/. Both run this tree's default triaxial job with the lateral servo
+# proportional only (servo_integral_steps 0, the servo of the first engine with the scene,
+# f52e6bf); the fields an older engine's schema does not know (`dem validate`) are left out of
+# its copy, so that both run the same test where the older engine has no newer feature:
+#   bench/triaxial_compare.sh f52e6bf 3 1    the 3D step of e641569 (f52e6bf changed no step)
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$here"
@@ -23,13 +27,36 @@ build/server/dem scene triaxial | /usr/bin/python3 -c "
 import json, sys
 j = json.load(sys.stdin)
 j['numerics']['threads'] = $threads
+j['params']['servo_integral_steps'] = 0
 json.dump(j, open('$work/job.json', 'w'))"
+# OLD's copy: without the fields its schema reports as unknown (one JSON pointer per line)
+/usr/bin/python3 - "$old" "$work" <<'PY'
+import json, re, subprocess, sys
+old, work = sys.argv[1], sys.argv[2]
+j = json.load(open(work + '/job.json'))
+for _ in range(20):
+    json.dump(j, open(work + '/job_old.json', 'w'))
+    r = subprocess.run([old, 'validate', work + '/job_old.json'], capture_output=True, text=True)
+    unknown = re.findall(r'^\s*(/\S+): unknown field', r.stdout + r.stderr, re.M)
+    if r.returncode == 0 or not unknown:
+        break
+    for ptr in unknown:
+        keys = ptr.strip('/').split('/')
+        node = j
+        for k in keys[:-1]:
+            node = node[k]
+        node.pop(keys[-1], None)
+        print('left out of the old engine\'s job:', ptr)
+if r.returncode != 0:
+    sys.exit('the old engine rejects the job: ' + r.stdout + r.stderr)
+PY
 out=$work/runs.csv
 for r in $(seq "$rounds"); do
   for v in old new; do
-    b=$old; [ $v = new ] && b=build/server/dem
+    b=$old; job=$work/job_old.json
+    [ $v = new ] && { b=build/server/dem; job=$work/job.json; }
     rm -rf "$work/$v"
-    "$b" run "$work/job.json" --out "$work/$v" > "$work/$v.json" 2> /dev/null
+    "$b" run "$job" --out "$work/$v" > "$work/$v.json" 2> /dev/null
     /usr/bin/python3 -c "
 import json
 d = json.load(open('$work/$v.json'))

@@ -67,7 +67,7 @@ struct Numerics {
   // Normal viscous damping ratio zeta [-], [0, 1): a dashpot beside the normal spring of the
   // layer's planar law (core/contact_law.h, planar_contact_kn); 0 = the paper's law
   double contact_damping = 0;
-  double skin = 0;               // Verlet skin [m]; 0 = 0.3 * mean radius (push_skin: 0.1 *)
+  double skin = 0;               // Verlet skin [m]; 0 = 0.3 * mean radius (push, element tests 0.1)
   // Inertial density scaling [-], >= 1: the grains' mass and moment of inertia in Newton's law
   // are multiplied by it while their weight is not, so the stable time step grows by its square
   // root and quasi-static results are unchanged as long as the inertial number stays small

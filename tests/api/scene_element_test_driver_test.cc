@@ -211,6 +211,31 @@ TEST(ElementTestScene, ServoThatCannotFollowTheShearStopsTheJob) {
 // A run cancelled in the shear and resumed from its checkpoint ends as the uninterrupted run: the
 // scene's checkpointed state (the shear's reference height and volume, e0, the hold monitor) and
 // the engine's bring back every sample to the bit.
+// The element tests list their pairs with a skin of 0.1 mean radius where the job leaves it to
+// the engine (numerics.skin 0), for speed; a thicker skin (the engine's 0.3 mean radius, about
+// 0.75 mm at d50 = 5 mm) lists more pairs and must give the same test to the bit: every pair in
+// contact is listed at either
+TEST(ElementTestScene, TheSkinChangesNoResult) {
+  for (const char* scene : {"triaxial", "biaxial"}) {
+    SceneRun thin = run(std::string("skin_thin_") + scene, small_job(scene, json::object()));
+    SceneRun thick = run(std::string("skin_thick_") + scene,
+                         small_job(scene, json::object(), {{"skin", 0.00075}}));
+    ASSERT_EQ(thin.r.status, api::RunResult::Status::kSucceeded) << thin.r.error;
+    ASSERT_EQ(thick.r.status, api::RunResult::Status::kSucceeded) << thick.r.error;
+    for (const char* k :
+         {"phi_peak_deg", "phi_residual_deg", "dilatancy_deg_at_peak", "e0", "e_end"})
+      EXPECT_EQ(thin.r.summary["element_test"][k], thick.r.summary["element_test"][k])
+          << scene << " " << k;
+    const json& a = thin.series["rows"];
+    const json& b = thick.series["rows"];
+    ASSERT_EQ(a.size(), b.size()) << scene;
+    ASSERT_GT(a.size(), 50u) << scene;
+    for (std::size_t r = 0; r < a.size(); ++r)  // all but the last column, the wall time
+      for (std::size_t c = 0; c + 1 < a[r].size(); ++c)
+        ASSERT_EQ(a[r][c], b[r][c]) << scene << " " << r << "," << c;
+  }
+}
+
 TEST(ElementTestScene, ResumedShearMatchesTheUninterruptedRun) {
   const json job = small_job("triaxial", json::object());
   api::RunOptions oa;
