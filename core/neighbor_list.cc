@@ -14,6 +14,11 @@ struct Grid {
   double lo[3] = {0, 0, 0};
   double inv_cell = 1;
   std::vector<uint32_t> cell_start, order, cell_of;
+  // the grains in cell order (order[k] is grain k's index): positions [m], radii [m] and whether
+  // the grain is prescribed (attached to a wall or blocked in every component), so that the scan
+  // of a cell reads consecutive entries rather than gathering them from the grains' arrays
+  std::vector<double> cx, cy, cz, cr;
+  std::vector<uint8_t> cfixed;
 };
 thread_local Grid g_grid;
 thread_local std::vector<uint32_t> g_tmp;
@@ -83,6 +88,13 @@ void build_pairs(const Model& m, State& s) {
     for (std::size_t i = 0; i < n; ++i) g.order[g_tmp[g.cell_of[i]]++] = static_cast<uint32_t>(i);
   }
 
+  g.cx.resize(n); g.cy.resize(n); g.cz.resize(n); g.cr.resize(n); g.cfixed.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const uint32_t j = g.order[k];
+    g.cx[k] = s.x[j]; g.cy[k] = s.y[j]; g.cz[k] = s.z[j]; g.cr[k] = m.radius[j];
+    g.cfixed[k] = m.attached_wall[j] >= 0 || m.blocked[j] == kDofAll;
+  }
+
   // keep the old list for history transfer
   std::swap(g_old, s.pairs);
   PairList& p = s.pairs;
@@ -90,35 +102,36 @@ void build_pairs(const Model& m, State& s) {
   p.j.clear();
   std::vector<uint32_t> cand;
   cand.reserve(64);
+  const double skin = s.skin;
+  const double *__restrict cx = g.cx.data(), *__restrict cy = g.cy.data(),
+                           *__restrict cz = g.cz.data(), *__restrict cr = g.cr.data();
+  const uint8_t* __restrict cfixed = g.cfixed.data();
+  const uint32_t *__restrict order = g.order.data(), *__restrict start = g.cell_start.data();
+  const int nx = g.n[0], ny = g.n[1], nz = g.n[2];
   for (std::size_t i = 0; i < n; ++i) {
     const uint32_t ci = g.cell_of[i];
-    const int cx = static_cast<int>(ci % g.n[0]);
-    const int cy = static_cast<int>((ci / g.n[0]) % g.n[1]);
-    const int cz = static_cast<int>(ci / (static_cast<uint32_t>(g.n[0]) * g.n[1]));
+    const int ix = static_cast<int>(ci % nx);
+    const int iy = static_cast<int>((ci / nx) % ny);
+    const int iz = static_cast<int>(ci / (static_cast<uint32_t>(nx) * ny));
     const bool fixed_i = m.attached_wall[i] >= 0 || m.blocked[i] == kDofAll;
+    const double xi = s.x[i], yi = s.y[i], zi = s.z[i], ri = m.radius[i] + skin;
     cand.clear();
-    for (int dz = -1; dz <= 1; ++dz) {
-      const int z = cz + dz;
-      if (z < 0 || z >= g.n[2]) continue;
-      for (int dy = -1; dy <= 1; ++dy) {
-        const int y = cy + dy;
-        if (y < 0 || y >= g.n[1]) continue;
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int x = cx + dx;
-          if (x < 0 || x >= g.n[0]) continue;
-          const uint32_t c = static_cast<uint32_t>((z * g.n[1] + y) * g.n[0] + x);
-          for (uint32_t k = g.cell_start[c]; k < g.cell_start[c + 1]; ++k) {
-            const uint32_t j = g.order[k];
-            if (j <= i) continue;
-            const bool fixed_j = m.attached_wall[j] >= 0 || m.blocked[j] == kDofAll;
-            if (fixed_i && fixed_j) continue;  // two prescribed grains never interact
-            const double ddx = s.x[j] - s.x[i], ddy = s.y[j] - s.y[i], ddz = s.z[j] - s.z[i];
-            const double cut = m.radius[i] + m.radius[j] + s.skin;
-            if (ddx * ddx + ddy * ddy + ddz * ddz < cut * cut) cand.push_back(j);
-          }
+    for (int z = std::max(iz - 1, 0); z <= std::min(iz + 1, nz - 1); ++z)
+      for (int y = std::max(iy - 1, 0); y <= std::min(iy + 1, ny - 1); ++y) {
+        // the cells x - 1 .. x + 1 of a row are consecutive: one run of grains
+        const uint32_t row = static_cast<uint32_t>((z * ny + y) * nx);
+        const uint32_t k0 = start[row + std::max(ix - 1, 0)];
+        const uint32_t k1 = start[row + std::min(ix + 1, nx - 1) + 1];
+        for (uint32_t k = k0; k < k1; ++k) {
+          const double ddx = cx[k] - xi, ddy = cy[k] - yi, ddz = cz[k] - zi;
+          const double cut = ri + cr[k];
+          if (ddx * ddx + ddy * ddy + ddz * ddz >= cut * cut) continue;
+          const uint32_t j = order[k];
+          // each pair once (i < j); two prescribed grains never interact
+          if (j <= i || (fixed_i && cfixed[k])) continue;
+          cand.push_back(j);
         }
       }
-    }
     std::sort(cand.begin(), cand.end());
     for (uint32_t j : cand) {
       p.i.push_back(static_cast<uint32_t>(i));
