@@ -6,6 +6,7 @@
 
 #include "api/accuracy_tables.h"
 #include "api/csv_table.h"
+#include "api/median.h"
 
 #include <cctype>
 #include <cmath>
@@ -479,13 +480,6 @@ double cell(const std::map<std::string, std::string>& row, const std::string& ke
   auto it = row.find(key);
   if (it == row.end() || it->second.empty()) return std::nan("");
   return std::round(std::stod(it->second) * 10) / 10;
-}
-
-double median(std::vector<double> v) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 // A body of the accuracy sweep: its grain size, the key of its median push time, whether its

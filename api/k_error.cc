@@ -9,6 +9,7 @@
 
 #include "api/accuracy_tables.h"
 #include "api/csv_table.h"
+#include "api/median.h"
 #include "api/job_schema.h"
 
 namespace api {
@@ -22,12 +23,6 @@ using Row = std::map<std::string, std::string>;
 double num(const Row& r, const std::string& key) {
   auto it = r.find(key);
   return it == r.end() || it->second.empty() ? std::nan("") : std::stod(it->second);
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 // to one decimal, as the catalog states its %: x10, rounded, /10 (it then prints with one decimal)

@@ -123,6 +123,23 @@ def test_series_fields_and_result_file_agree(client: demd.Client, done: str, tmp
     assert b"Xdmf" in xdmf.read_bytes()
 
 
+def test_the_summary_averages_K_max_as_the_benchmark_does(client: demd.Client, done: str) -> None:
+    # K_error judges the summary's K_max_averaged (api::averaged_peak, C++) against tables that
+    # bench/accuracy/sweep.py's averaged_peak measured: the two must agree on the job's own series
+    sys.path.insert(0, str(ROOT / "bench" / "accuracy"))
+    import sweep  # noqa: E402  (bench/accuracy/sweep.py)
+
+    summary = client.job(done)["summary"]
+    df = client.series(done)
+    k, at = sweep.averaged_peak(df["u_over_h"].to_numpy(), df["K"].to_numpy(), 0.005)
+    assert np.isfinite(k) and k > 0
+    assert summary["K_max_averaged"] == pytest.approx(k, rel=1e-12)
+    assert summary["u_over_h_at_K_max_averaged"] == pytest.approx(at, rel=1e-12)
+    # and the window is the benchmark's: a wider one gives another value
+    assert summary["K_max_averaged"] != pytest.approx(
+        sweep.averaged_peak(df["u_over_h"].to_numpy(), df["K"].to_numpy(), 0.02)[0], rel=1e-9)
+
+
 def test_watch_resumes_after_a_cut_connection_without_losing_or_repeating(
         client: demd.Client, daemon: Daemon) -> None:
     proxy = CuttingProxy(daemon.port, cut_after=3)
