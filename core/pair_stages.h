@@ -183,6 +183,7 @@ template <bool kRolling, bool kMinRadius_, bool kTwisting,
 struct SpatialPassPair {
   using Block = SpatialBlock;
   static constexpr bool kMinRadius = kMinRadius_;
+  static constexpr bool kTorques = true;  // (spatial_pair_pass adds the block's torques)
   template <bool kStore>
   static DEMD_ALWAYS_INLINE bool eval(const LawParams& lp, double dt, const PairArrays& p,
                                       const Block& blk, Block::Out* out, std::size_t q,
@@ -244,6 +245,91 @@ struct SpatialPassPair {
   }
 };
 
+// The 3D step's block for a law without friction and without contact moments (NormalPassPair):
+// j's position relative to i's [m], all that the law reads of the grains (no velocity, no spin).
+struct NormalBlock {
+  static constexpr std::size_t kSize = SpatialBlock::kSize;
+  double dx[kSize], dy[kSize], dz[kSize];
+  DEMD_NO_VECTORIZE_FN void fill(std::size_t n, const uint32_t* __restrict pi,
+                                 const uint32_t* __restrict pj, const GrainArrays& g) {
+    DEMD_NO_VECTORIZE_LOOP
+    for (std::size_t q = 0; q < n; ++q) {
+      const uint32_t a = pi[q], b = pj[q];
+      dx[q] = g.x[b] - g.x[a]; dy[q] = g.y[b] - g.y[a]; dz[q] = g.z[b] - g.z[a];
+    }
+  }
+  // from the packed state (SpatialBlock::pack_state), grain a's position kept while
+  // consecutive pairs share it
+  DEMD_NO_VECTORIZE_FN void fill(std::size_t n, const uint32_t* __restrict pi,
+                                 const uint32_t* __restrict pj, const double* __restrict st) {
+    constexpr std::size_t kS = SpatialBlock::kState;
+    uint32_t a = UINT32_MAX;
+    double xa = 0, ya = 0, za = 0;
+    DEMD_NO_VECTORIZE_LOOP
+    for (std::size_t q = 0; q < n; ++q) {
+      if (pi[q] != a) {
+        a = pi[q];
+        xa = st[kS * a]; ya = st[kS * a + 1]; za = st[kS * a + 2];
+      }
+      const double* b = st + kS * pj[q];
+      dx[q] = b[0] - xa; dy[q] = b[1] - ya; dz[q] = b[2] - za;
+    }
+  }
+};
+
+// The pair k (q of its block) of the 3D pass where the law has no friction (tan mu = 0: a
+// frictionless compaction) and no contact moments (Numerics::rolling off): eq. 1's normal force
+// alone. With mu = 0 the cap of eq. 4 holds the tangential spring at zero whatever its increment
+// and turn, so spatial_contact's spring, the torques of its tangential force and the grains'
+// spins all drop out: the same force and history as SpatialPassPair's but for the signs of
+// zeros (and a sum from +0 is never -0: the grains' sums are the same to the bit). Stores fn,
+// the force on j, the normal as the previous normal and a zero spring; the moments as
+// SpatialPassPair without rolling (left as they are in contact, zero where apart); the torques,
+// all zero, in the pair's arrays with kStore (the pass of several ranges) and nowhere otherwise
+// (kTorques: the one-range pass adds none).
+struct NormalPassPair {
+  using Block = NormalBlock;
+  static constexpr bool kMinRadius = false;  // (no moment cap)
+  static constexpr bool kTorques = false;
+  template <bool kStore>
+  static DEMD_ALWAYS_INLINE bool eval(const LawParams&, double, const PairArrays& p,
+                                      const Block& blk, SpatialBlock::Out*, std::size_t q,
+                                      std::size_t k, double& ratio) {
+    const double ra = p.ra[k], rb = p.rb[k];
+    const double dx = blk.dx[q], dy = blk.dy[q], dz = blk.dz[q];
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    const double rs = ra + rb;
+    const double d = std::sqrt(d2);
+    const bool c = d < rs;  // touching as in the per-pair loop
+    const double inv = 1.0 / d;
+    const double U = c ? rs - d : 0.0;
+    const double nx = dx * inv, ny = dy * inv, nz = dz * inv;
+    const double fn = p.kn[k] * U;  // eq. 1
+    p.fn[k] = c ? fn : 0.0;
+    p.fs_x[k] = 0.0; p.fs_y[k] = 0.0; p.fs_z[k] = 0.0;
+    if (!c) {
+      p.m_x[k] = 0.0; p.m_y[k] = 0.0; p.m_z[k] = 0.0; p.m_tw[k] = 0.0;
+    }
+    p.n_x[k] = c ? nx : 0.0; p.n_y[k] = c ? ny : 0.0; p.n_z[k] = c ? nz : 0.0;
+    p.f_x[k] = c ? fn * nx : 0.0; p.f_y[k] = c ? fn * ny : 0.0; p.f_z[k] = c ? fn * nz : 0.0;
+    if constexpr (kStore) {
+      p.ti_x[k] = 0.0; p.ti_y[k] = 0.0; p.ti_z[k] = 0.0;
+      p.tj_x[k] = 0.0; p.tj_y[k] = 0.0; p.tj_z[k] = 0.0;
+    }
+    ratio = U * p.inv_rmin[k];
+    return c;
+  }
+  static DEMD_ALWAYS_INLINE bool eval(const LawParams& lp, double dt, const PairArrays& p,
+                                      const Block& blk, std::size_t q, std::size_t k,
+                                      double& ratio) {
+    return eval<true>(lp, dt, p, blk, nullptr, q, k, ratio);
+  }
+};
+
+// Whether the grains' law without contact moments is eq. 1's normal force alone: no friction
+// (NormalPassPair). The step's variant then needs no tangential spring, no spin and no torque.
+inline bool normal_law_only(const LawParams& lp) { return lp.tan_mu == 0; }
+
 // The law's constants for a pass, with eq. 6's radius as the pass's constant.
 inline LawParams pass_law(LawParams lp, bool min_radius) {
   lp.rolling_min_radius = min_radius;
@@ -304,6 +390,7 @@ void pair_pass(const StepViews& v, std::size_t k0, std::size_t k1, StepSums& sum
                                    : &vectorised_pair_pass<SpatialPassPair<kR, true, false, kL>>)
                     : (lp.twisting ? &vectorised_pair_pass<SpatialPassPair<kR, false, true, kL>>
                                    : &vectorised_pair_pass<SpatialPassPair<kR, false, false, kL>>);
+    if (!kR && normal_law_only(lp)) pass = &vectorised_pair_pass<NormalPassPair>;
     pass(v.prm, v.g, v.p, k0, k1, sums);
   }
 }
@@ -511,7 +598,7 @@ void spatial_pair_pass(const StepParams prm, const GrainArrays g, const PairArra
   double* __restrict sum = scratch.sums;
   std::fill(sum, sum + kSums * n, 0.0);
   SpatialBlock::pack_state(n, g, scratch.state);
-  alignas(64) SpatialBlock blk;
+  alignas(64) typename Pair::Block blk;
   alignas(64) SpatialBlock::Out out;
   uint32_t a = 0;  // the i of the pairs being added, with its sums so far
   double fx = 0, fy = 0, fz = 0, tx = 0, ty = 0, tz = 0;
@@ -542,10 +629,10 @@ void spatial_pair_pass(const StepParams prm, const GrainArrays g, const PairArra
       }
       const double px = p.f_x[k], py = p.f_y[k], pz = p.f_z[k];
       fx -= px; fy -= py; fz -= pz;
-      tx += out.tix[q]; ty += out.tiy[q]; tz += out.tiz[q];
+      if constexpr (Pair::kTorques) { tx += out.tix[q]; ty += out.tiy[q]; tz += out.tiz[q]; }
       double* s = sum + kSums * j;
       s[0] += px; s[1] += py; s[2] += pz;
-      s[3] += out.tjx[q]; s[4] += out.tjy[q]; s[5] += out.tjz[q];
+      if constexpr (Pair::kTorques) { s[3] += out.tjx[q]; s[4] += out.tjy[q]; s[5] += out.tjz[q]; }
     }
   }
   close();
@@ -569,6 +656,7 @@ void spatial_pairs(const StepViews& v, StepSums& sums) {
                                  : &spatial_pair_pass<SpatialPassPair<kR, true, false, kL>>)
                   : (lp.twisting ? &spatial_pair_pass<SpatialPassPair<kR, false, true, kL>>
                                  : &spatial_pair_pass<SpatialPassPair<kR, false, false, kL>>);
+  if (!kR && normal_law_only(lp)) pass = &spatial_pair_pass<NormalPassPair>;
   pass(v.prm, v.g, v.p, v.scratch, v.p.part_grain[1], v.p.part_pair[1], sums);
 }
 

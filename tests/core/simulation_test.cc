@@ -237,12 +237,20 @@ TEST(Specialisation, PlanarKernelMatchesGeneralKernel) {
 }
 
 // Every array of the state that a step writes, byte for byte (state_hash leaves some out).
-void expect_same_state(const State& a, const State& b, const std::string& what) {
+// Every array of the two states to the bit; with spring_zero_signs, the pairs' tangential springs
+// by value instead (the frictionless pass stores +0 where the general law's cap of eq. 4 leaves
+// a spring of -0: zeros of either sign, which nothing downstream tells apart)
+void expect_same_state(const State& a, const State& b, const std::string& what,
+                       bool spring_zero_signs = false) {
   auto same = [&](const std::vector<double>& u, const std::vector<double>& v, const char* name) {
     ASSERT_EQ(u.size(), v.size()) << what << " " << name;
+    const bool by_value = spring_zero_signs && name[0] == 'f' && name[1] == 's';
     std::size_t differ = 0, first = u.size();
     for (std::size_t k = 0; k < u.size(); ++k)
-      if (std::memcmp(&u[k], &v[k], sizeof(double)) != 0) { ++differ; first = std::min(first, k); }
+      if (by_value ? u[k] != v[k] : std::memcmp(&u[k], &v[k], sizeof(double)) != 0) {
+        ++differ;
+        first = std::min(first, k);
+      }
     EXPECT_EQ(differ, 0u) << what << " " << name << ": first at " << first;
   };
   same(a.x, b.x, "x"); same(a.y, b.y, "y"); same(a.z, b.z, "z");
@@ -278,13 +286,15 @@ TEST(Specialisation, VectorLoopsMatchScalarLoopsToTheBit) {
     ASSERT_NO_FATAL_FAILURE(dense_box(m0, s0, planar ? 300 : 250, planar));
     // variants: 0 rolling, 1 none, 2 rolling and twisting, 3 rolling with the smaller radius in
     // eq. 6 and no damping, 4 twisting with the smaller radius, 5 the elastic moment law with
-    // twisting, 6 the total moment law with twisting, 7 (the layer only) the normal dashpot
-    for (int variant = 0; variant < 8; ++variant) {
-      if (variant == 7 && !planar) continue;
+    // twisting, 6 the total moment law with twisting, 7 (the layer only) the normal dashpot, 8
+    // (3D only) no friction and no rolling: the normal force alone (NormalPassPair)
+    for (int variant = 0; variant < 9; ++variant) {
+      if ((variant == 7 && !planar) || (variant == 8 && planar)) continue;
       for (int threads : {1, 2}) {
         Model m = m0;
         if (variant == 7) m.numerics.contact_damping = 0.2;
-        m.numerics.rolling = variant != 1;
+        if (variant == 8) m.material.friction_deg = 0;
+        m.numerics.rolling = variant != 1 && variant != 8;
         m.numerics.twisting = variant == 2 || variant >= 4;
         if (variant == 5) m.numerics.rolling_law = RollingLaw::kElastic;
         if (variant == 6) m.numerics.rolling_law = RollingLaw::kTotal;
@@ -303,7 +313,7 @@ TEST(Specialisation, VectorLoopsMatchScalarLoopsToTheBit) {
         set_scalar_loops(false);
         const bool vector = step_vector_loops(m);
         steps(m, b, 400, hook);
-        ASSERT_NO_FATAL_FAILURE(expect_same_state(a, b, what));
+        ASSERT_NO_FATAL_FAILURE(expect_same_state(a, b, what, variant == 8));
         // the vectorised passes did run where the build has 4-wide vectors (core/simulation.cc,
         // kVectorLoops); on one thread neither 3D loop stores per-pair torques, on two both size
         // them for every pair (the pass stores them all, the per-pair loop the crossing pairs')
