@@ -173,6 +173,20 @@ struct PlanarPassPair {
   }
 };
 
+// A pair of the 3D passes at centre distance d = |(dx, dy, dz)|: whether it touches (d < Ra + Rb
+// = rs, as in the per-pair loop; a NaN distance is apart), its overlap U (eq. 1; 0 where apart)
+// and 1/d for the normal. A value returned, not written through references: a simd loop gives
+// each addressable local an array per lane.
+struct PassGap {
+  bool c;
+  double inv, U;
+};
+DEMD_ALWAYS_INLINE PassGap pass_gap(double dx, double dy, double dz, double rs) {
+  const double d = std::sqrt(dx * dx + dy * dy + dz * dz);
+  const bool c = d < rs;
+  return {c, 1.0 / d, c ? rs - d : 0.0};
+}
+
 // The pair k (q of its block) of the 3D step's vectorised pass, as PlanarPassPair: the general
 // law (spatial_contact with Selects). Stores fn, the force on j and the history as the per-pair
 // loop leaves them, to the bit, and the torques on i and j: with kStore in the pair's arrays
@@ -190,12 +204,9 @@ struct SpatialPassPair {
                                       std::size_t k, double& ratio) {
     const double ra = p.ra[k], rb = p.rb[k];
     const double dx = blk.dx[q], dy = blk.dy[q], dz = blk.dz[q];
-    const double d2 = dx * dx + dy * dy + dz * dz;
-    const double rs = ra + rb;
-    const double d = std::sqrt(d2);
-    const bool c = d < rs;  // touching as in the per-pair loop
-    const double inv = 1.0 / d;
-    const double U = c ? rs - d : 0.0;
+    const PassGap gap = pass_gap(dx, dy, dz, ra + rb);
+    const bool c = gap.c;
+    const double inv = gap.inv, U = gap.U;
     const Vec3 fs0 = {p.fs_x[k], p.fs_y[k], p.fs_z[k]};
     const Vec3 np0 = {p.n_x[k], p.n_y[k], p.n_z[k]};
     // a pair apart starts from zero history; the moments only where the law updates them (the
@@ -297,12 +308,9 @@ struct NormalPassPair {
                                       std::size_t k, double& ratio) {
     const double ra = p.ra[k], rb = p.rb[k];
     const double dx = blk.dx[q], dy = blk.dy[q], dz = blk.dz[q];
-    const double d2 = dx * dx + dy * dy + dz * dz;
-    const double rs = ra + rb;
-    const double d = std::sqrt(d2);
-    const bool c = d < rs;  // touching as in the per-pair loop
-    const double inv = 1.0 / d;
-    const double U = c ? rs - d : 0.0;
+    const PassGap gap = pass_gap(dx, dy, dz, ra + rb);
+    const bool c = gap.c;
+    const double inv = gap.inv, U = gap.U;
     const double nx = dx * inv, ny = dy * inv, nz = dz * inv;
     const double fn = p.kn[k] * U;  // eq. 1
     p.fn[k] = c ? fn : 0.0;
