@@ -3,7 +3,10 @@
 # turns, on the dense 3D box held by walls (the box3d case of dem_bench_throughput scaling):
 #   bench/step3d_compare.sh OLD [ROUNDS] [N]      e.g. bench/step3d_compare.sh e641569 5 30000
 #   BENCH_ARGS="--orientations 0" bench/step3d_compare.sh ...  adds options to both benchmarks'
-#   runs (an option the old engine lacks is ignored: bench/throughput.cc)
+#   runs (an option the old engine lacks is ignored: bench/throughput.cc); with
+#   BENCH_ARGS="--packing3d FILE ..." both time the packing of FILE instead of the box (case
+#   packing3d, e.g. the triaxial job's compacted sample from bench/liggghts/triaxial_packing.py;
+#   N is then ignored)
 # OLD's engine is built in a git worktree /tmp/demd_step3d_SHA (kept between runs) with this
 # tree's bench/throughput.cc, so that both are timed by the same harness; this tree is built in
 # build/. Each round runs OLD then this tree: one and two threads by the wall clock, then one
@@ -30,9 +33,9 @@ rm -f "$out".*.csv
 run() {  # $1 label, $2 binary
   local b=$2
   # shellcheck disable=SC2086  # BENCH_ARGS: words
-  { $b scaling --n "$n" --steps 2000 --threads 1,2 --cases box3d ${BENCH_ARGS:-} 2>/dev/null | grep '^box3d,'
+  { $b scaling --n "$n" --steps 2000 --threads 1,2 --cases box3d ${BENCH_ARGS:-} 2>/dev/null | grep -E '^(box3d|packing3d),'
     $b scaling --n "$n" --steps 2000 --threads 1 --cases box3d --clock cpu ${BENCH_ARGS:-} 2>/dev/null |
-      grep '^box3d,' | sed 's/^box3d,\([^,]*\),\([^,]*\),1,/box3d,\1,\2,1cpu,/'
+      grep -E '^(box3d|packing3d),' | sed -E 's/^(box3d|packing3d),([^,]*),([^,]*),1,/\1,\2,\3,1cpu,/'
   } | tee >(sed "s/^/round $r $1: /" >&2) |
     awk -F, -v r="$r" -v l="$1" -v o="$out" '{t = $4; sub("cpu", "", t); f = o "." $2 ($4 ~ /cpu/ ? "+cpu_clock" : "") ".csv"; print r "," l "," t "," $6 "," $5 >> f}'
 }
@@ -40,7 +43,9 @@ for r in $(seq "$rounds"); do
   run old "$old/build/bench/dem_bench_throughput"
   run new build/bench/dem_bench_throughput
 done
-echo "old = $1 ($sha), new = this tree ($(git rev-parse --short HEAD)$(git diff --quiet HEAD -- core || echo ', modified')); box3d of $n grains${BENCH_ARGS:+; $BENCH_ARGS}"
+case3d="box3d of $n grains"
+case "${BENCH_ARGS:-}" in *--packing3d*) case3d="the packing of BENCH_ARGS" ;; esac
+echo "old = $1 ($sha), new = this tree ($(git rev-parse --short HEAD)$(git diff --quiet HEAD -- core || echo ', modified')); $case3d${BENCH_ARGS:+; $BENCH_ARGS}"
 echo "$(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')"
 for f in "$out".*.csv; do
   v=${f#"$out".}

@@ -10,7 +10,10 @@
 //   dem_bench_throughput scaling [--n 1000,10000,100000] [--steps S] [--cases layer,box3d]
 //       dense lattices held by walls, one-grain layer and 3D box, rolling on and off
 //       (--cases box3d: the 3D box only; --write-packing OUT: write the first lattice, its time
-//       step, material and walls for bench/liggghts/box3d_throughput.py, and stop)
+//       step, material and walls for bench/liggghts/box3d_throughput.py, and stop;
+//       --packing3d FILE: instead of the lattices, the grains and walls of FILE, in the format
+//       --write-packing writes, e.g. a compacted triaxial sample from
+//       bench/liggghts/triaxial_packing.py: case packing3d)
 //   either mode: --orientations 0: the 3D grains' orientations left as they are
 //       (Numerics::orientations, as the jobs run; default 1, integrated);
 //       --scalar-loops 1 runs the per-pair loops with branches instead of the
@@ -160,6 +163,73 @@ void dense_packing(std::size_t n, bool planar, dem::Model& m, dem::State& s) {
   for (int k = 0; k < 10; ++k) dem::step(m, s);
 }
 
+// A 3D packing held by walls, from FILE in the format of --write-packing: "# key value" lines
+// (dt [s], E_c [Pa], nu_c, friction_deg, density [kg/m^3], skin [m]; beta, eta if given),
+// "# wall nx ny nz px py pz friction_deg" lines, then "x,y,z,r" lines [m]. No gravity: the
+// grains rest between the walls as they were written (a sample in equilibrium stays so).
+// Returns false with a message on stderr for a file it cannot read.
+bool packing3d(const std::string& path, dem::Model& m, dem::State& s) {
+  FILE* f = std::fopen(path.c_str(), "r");
+  if (!f) { std::fprintf(stderr, "--packing3d: cannot read %s\n", path.c_str()); return false; }
+  m = dem::Model{};
+  m.gravity[0] = m.gravity[1] = m.gravity[2] = 0;
+  std::vector<double> x, y, z;
+  double dt = 0, skin = 0;
+  char line[512];
+  while (std::fgets(line, sizeof line, f)) {
+    char key[64];
+    double v[7];
+    if (line[0] == '#') {
+      if (std::sscanf(line, "# wall %lf %lf %lf %lf %lf %lf %lf", &v[0], &v[1], &v[2], &v[3], &v[4],
+                      &v[5], &v[6]) == 7) {
+        dem::Wall w;
+        w.name = "wall" + std::to_string(m.walls.size());
+        for (int k = 0; k < 3; ++k) { w.normal[k] = v[k]; w.point[k] = v[3 + k]; }
+        w.friction_deg = v[6];
+        m.walls.push_back(w);
+      } else if (std::sscanf(line, "# %63s %lf", key, &v[0]) == 2) {
+        const std::string k = key;
+        if (k == "dt") dt = v[0];
+        else if (k == "E_c") m.material.E_c = v[0];
+        else if (k == "nu_c") m.material.nu_c = v[0];
+        else if (k == "friction_deg") m.material.friction_deg = v[0];
+        else if (k == "density") m.material.density = v[0];
+        else if (k == "beta") m.material.beta = v[0];
+        else if (k == "eta") m.material.eta = v[0];
+        else if (k == "skin") skin = v[0];
+      }
+      continue;
+    }
+    if (std::sscanf(line, "%lf,%lf,%lf,%lf", &v[0], &v[1], &v[2], &v[3]) != 4) continue;
+    x.push_back(v[0]); y.push_back(v[1]); z.push_back(v[2]);
+    dem::add_sphere(m, v[3], 0);
+  }
+  std::fclose(f);
+  if (x.empty() || m.walls.empty() || !(dt > 0)) {
+    std::fprintf(stderr, "--packing3d: %s has no grains, no walls or no dt\n", path.c_str());
+    return false;
+  }
+  double lo[3] = {x[0], y[0], z[0]}, hi[3] = {x[0], y[0], z[0]};
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const double c[3] = {x[i], y[i], z[i]};
+    for (int k = 0; k < 3; ++k) { lo[k] = std::min(lo[k], c[k]); hi[k] = std::max(hi[k], c[k]); }
+  }
+  for (int k = 0; k < 3; ++k) {
+    const double pad = 0.5 * (hi[k] - lo[k]) + 0.01;
+    m.domain_lo[k] = lo[k] - pad;
+    m.domain_hi[k] = hi[k] + pad;
+  }
+  set_orientations(m.numerics, 0);
+  dem::finalize_model(m);
+  dem::init_state(m, s);
+  s.x = x; s.y = y; s.z = z;
+  s.dt = dt;
+  m.numerics.dt = dt;
+  if (skin > 0) dem::set_skin(m, s, skin);
+  for (int k = 0; k < 10; ++k) dem::step(m, s);
+  return true;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -174,6 +244,7 @@ int main(int argc, char** argv) {
   std::string order = "as-is";  // --order: the free grains' order (as-is, morton, shuffle)
   std::vector<long> threads = {1, 2}, ns = {1000, 10000, 100000};
   std::string cases = "layer,box3d";  // --cases (scaling)
+  std::string packing3d_file;  // --packing3d (scaling): a 3D packing with walls, not the lattices
   for (int i = 2; i + 1 < argc; i += 2) {
     std::string a = argv[i], v = argv[i + 1];
     if (a == "--d50") d50 = std::atof(v.c_str());
@@ -189,6 +260,7 @@ int main(int argc, char** argv) {
     else if (a == "--order") order = v;
     else if (a == "--scalar-loops") dem::set_scalar_loops(v == "1");
     else if (a == "--cases") cases = v;
+    else if (a == "--packing3d") packing3d_file = v;
     else if (a == "--clock") g_cpu_clock = v == "cpu";
     else if (a == "--orientations") g_orientations = v != "0";
   }
@@ -327,6 +399,22 @@ int main(int argc, char** argv) {
     r = measure(m, sc.state, steps);
     std::printf("earth_pressure_d50_%gmm,%s,%zu,1,%.2f,%.4g,%zu\n", d50 * 1000, dem::step_variant(m).c_str(),
                 m.size(), r.contacts_per_grain, r.pps, r.bytes_per_grain);
+    return 0;
+  }
+  if (!packing3d_file.empty()) {
+    dem::Model m;
+    dem::State s;
+    if (!packing3d(packing3d_file, m, s)) return 1;
+    for (bool rolling : {true, false}) {
+      m.numerics.rolling = rolling;
+      for (long t : threads) {
+        m.numerics.threads = static_cast<int>(t);
+        const Measured r = measure(m, s, steps);
+        std::printf("packing3d,%s,%zu,%ld,%.2f,%.4g,%zu\n", dem::step_variant(m).c_str(), m.size(), t,
+                    r.contacts_per_grain, r.pps, r.bytes_per_grain);
+        std::fflush(stdout);
+      }
+    }
     return 0;
   }
   for (long n : ns) {

@@ -5,7 +5,11 @@
 # bench/liggghts/compare3d.sh (never used by the tests).
 #   bench/liggghts/box3d_throughput.py PACKING STEPS [--ranks R] [--warmup W] [--keep DIR]
 # PACKING: the file of `dem_bench_throughput scaling --n N --cases box3d --write-packing PACKING`
-# ("# key value" lines: time step, material, skin, walls; then "x,y,z,r" lines). Prints one line
+# ("# key value" lines: time step, material, skin, walls; then "x,y,z,r" lines), or of
+# bench/liggghts/triaxial_packing.py (the triaxial job's compacted sample: unequal grains, whose
+# file gives d50; LIGGGHTS's hooke/stiffness then takes demd's K_n of two d50 grains, E_c d50/2,
+# for every contact, as push_throughput.py does, where demd's K_n = E_c 2RaRb/(Ra+Rb) varies
+# with the pair). Prints one line
 #   LIGGGHTS_RESULT ranks=R particle_steps_per_s=X grains=N steps=S ...
 # with the time from LIGGGHTS's own "Loop time of" lines (the median of --repeats runs of STEPS
 # steps after --warmup steps), as push_throughput.py.
@@ -59,7 +63,9 @@ def main():
     keys, walls, rows = read_packing(a.packing)
     r = rows[0][3]
     if any(abs(row[3] - r) > 1e-15 for row in rows):
-        sys.exit("box3d_throughput: the grains must be equal (box3d)")
+        if "d50" not in keys:
+            sys.exit("box3d_throughput: unequal grains need the packing's d50 (triaxial_packing.py)")
+        r = keys["d50"] / 2
     kn = keys["E_c"] * r                      # demd's K_n = E_c 2RaRb/(Ra+Rb) for Ra = Rb = R
     kt = keys["nu_c"] * kn
     mass = 4.0 / 3.0 * math.pi * r ** 3 * keys["density"]
