@@ -237,7 +237,9 @@ TEST(ElementTestScene, TheSkinChangesNoResult) {
 }
 
 TEST(ElementTestScene, ResumedShearMatchesTheUninterruptedRun) {
-  const json job = small_job("triaxial", json::object());
+  // a shear of several progress intervals (250 ms), so that an event comes in its middle: to
+  // 4% axial strain it took about 0.2 s here, and the cancel often came after its end
+  const json job = small_job("triaxial", {{"axial_strain_end", 0.12}});
   api::RunOptions oa;
   oa.out_dir = (fs::temp_directory_path() / ("demd_elem_full_" + std::to_string(::getpid()))).string();
   fs::remove_all(oa.out_dir);
