@@ -320,7 +320,7 @@ std::string ElementTestDriver::compact(RunLoop& loop) {
                  {"stress_error", stress_error(false)},
                  {"friction_deg", compact_.material.friction_deg}, {"e0", e0_},
                  {"cell_m", {len(0), len(1), len(2)}},
-                 {"walls_m", walls}};
+                 {"walls_m", walls}, {"skin_m", s.skin}};
   return "";
 }
 

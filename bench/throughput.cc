@@ -220,7 +220,11 @@ bool packing3d(const std::string& path, dem::Model& m, dem::State& s) {
     m.domain_hi[k] = hi[k] + pad;
   }
   set_orientations(m.numerics, 0);
-  dem::finalize_model(m);
+  const std::string err = dem::finalize_model(m);
+  if (!err.empty()) {
+    std::fprintf(stderr, "--packing3d: %s: %s\n", path.c_str(), err.c_str());
+    return false;
+  }
   dem::init_state(m, s);
   s.x = x; s.y = y; s.z = z;
   s.dt = dt;

@@ -293,7 +293,11 @@ struct NormalBlock {
 // alone. With mu = 0 the cap of eq. 4 holds the tangential spring at zero whatever its increment
 // and turn, so spatial_contact's spring, the torques of its tangential force and the grains'
 // spins all drop out: the same force and history as SpatialPassPair's but for the signs of
-// zeros (and a sum from +0 is never -0: the grains' sums are the same to the bit). Stores fn,
+// zeros (in the springs, the forces and the stored torques; a sum from +0 is never -0, so the
+// grains' sums are the same to the bit). Two exceptions, of no physical weight: a spring so
+// small that its squared length underflows (every component below about 1e-162 N), which the
+// general law's cap test leaves in place and this law zeroes, and grains whose centres coincide
+// (d = 0), where the general law's torques are not a number and these are zero. Stores fn,
 // the force on j, the normal as the previous normal and a zero spring; the moments as
 // SpatialPassPair without rolling (left as they are in contact, zero where apart); the torques,
 // all zero, in the pair's arrays with kStore (the pass of several ranges) and nowhere otherwise

@@ -222,6 +222,12 @@ TEST(ElementTestScene, TheSkinChangesNoResult) {
                          small_job(scene, json::object(), {{"skin", 0.00075}}));
     ASSERT_EQ(thin.r.status, api::RunResult::Status::kSucceeded) << thin.r.error;
     ASSERT_EQ(thick.r.status, api::RunResult::Status::kSucceeded) << thick.r.error;
+    // the skins did differ: 0.1 of the mean radius (about 0.25 mm at d50 = 5 mm) and the job's
+    const double thin_skin = thin.r.summary["element_test"]["compaction"]["skin_m"];
+    EXPECT_GT(thin_skin, 0.1 * 0.25 * 0.005) << scene;  // above 0.1 of the smallest radius
+    EXPECT_LT(thin_skin, 0.1 * 0.75 * 0.005) << scene;  // below 0.1 of the largest
+    EXPECT_EQ(thick.r.summary["element_test"]["compaction"]["skin_m"].get<double>(), 0.00075)
+        << scene;
     for (const char* k :
          {"phi_peak_deg", "phi_residual_deg", "dilatancy_deg_at_peak", "e0", "e_end"})
       EXPECT_EQ(thin.r.summary["element_test"][k], thick.r.summary["element_test"][k])

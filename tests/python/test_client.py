@@ -126,6 +126,7 @@ def test_series_fields_and_result_file_agree(client: demd.Client, done: str, tmp
 def test_the_summary_averages_K_max_as_the_benchmark_does(client: demd.Client, done: str) -> None:
     # K_error judges the summary's K_max_averaged (api::averaged_peak, C++) against tables that
     # bench/accuracy/sweep.py's averaged_peak measured: the two must agree on the job's own series
+    pytest.importorskip("matplotlib")  # (sweep.py draws its figures with it)
     sys.path.insert(0, str(ROOT / "bench" / "accuracy"))
     import sweep  # noqa: E402  (bench/accuracy/sweep.py)
 
