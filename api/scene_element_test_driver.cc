@@ -241,8 +241,8 @@ std::string ElementTestDriver::build(const json& job, const PackingAccess& /*pac
   // the Verlet skin where the job leaves it to the engine (numerics.skin 0): 0.1 of the mean
   // radius in both phases, as earth_pressure's push (push_skin), rather than the engine's 0.3.
   // The grains move little between rebuilds here, so the thinner skin's fewer pairs (the law runs
-  // on every listed pair) outweigh its extra rebuilds: the default triaxial job ran 1.15 times as
-  // fast (docs/performance.md, "The triaxial job"). The skin changes no result: every pair in
+  // on every listed pair) outweigh its extra rebuilds (docs/performance.md, "The triaxial job",
+  // measures the gain). The skin changes no result: every pair in
   // contact is listed at any skin (NeighborList.SkinChangesNoResult)
   if (shear_.numerics.skin <= 0)
     shear_.numerics.skin = compact_.numerics.skin = kSkinOverMeanRadius * shear_.r_mean;

@@ -11,6 +11,7 @@
 # f52e6bf); the fields an older engine's schema does not know (`dem validate`) are left out of
 # its copy, so that both run the same test where the older engine has no newer feature:
 #   bench/triaxial_compare.sh f52e6bf 3 1    the 3D step of e641569 (f52e6bf changed no step)
+# SCENE=biaxial runs the biaxial job (the one-grain layer) the same way.
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$here"
@@ -23,7 +24,7 @@ old=$commit_dir/build/server/dem
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
 cmake --build build -j2 --target dem > /dev/null
 work=$(mktemp -d /tmp/demd_triaxial_compare.XXXXXX)
-build/server/dem scene triaxial | /usr/bin/python3 -c "
+build/server/dem scene "${SCENE:-triaxial}" | /usr/bin/python3 -c "
 import json, sys
 j = json.load(sys.stdin)
 j['numerics']['threads'] = $threads
@@ -66,6 +67,6 @@ print('round $r $v: %.4g particle-steps/s, compaction %.2f s, shear %.2f s, phi_
 open('$out', 'a').write('$r,$v,$threads,%r\n' % d['particle_steps_per_s'])"
   done
 done
-echo "old = $1 ($(git rev-parse --short "$1")), new = this tree ($(git rev-parse --short HEAD)$(git diff --quiet HEAD -- core api || echo ', modified')); triaxial job, $threads thread(s)"
+echo "old = $1 ($(git rev-parse --short "$1")), new = this tree ($(git rev-parse --short HEAD)$(git diff --quiet HEAD -- core api || echo ', modified')); ${SCENE:-triaxial} job, $threads thread(s)"
 /usr/bin/python3 bench/in_turns.py "$out" new old
 rm -rf "$work"

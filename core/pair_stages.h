@@ -121,6 +121,10 @@ struct SpatialBlock {
     }
   }
   // the packed state of grains [0, n) into st (kState n doubles)
+  // (the packing spatial_pair_pass asks of its pair's Block)
+  static void pack(std::size_t n, const GrainArrays& g, double* __restrict st) {
+    pack_state(n, g, st);
+  }
   static void pack_state(std::size_t n, const GrainArrays& g, double* __restrict st) {
     for (std::size_t i = 0; i < n; ++i) {
       double* s = st + kState * i;
@@ -269,8 +273,15 @@ struct NormalBlock {
       dx[q] = g.x[b] - g.x[a]; dy[q] = g.y[b] - g.y[a]; dz[q] = g.z[b] - g.z[a];
     }
   }
-  // from the packed state (SpatialBlock::pack_state), grain a's position kept while
-  // consecutive pairs share it
+  // the positions of grains [0, n) into st, at their places in SpatialBlock's packed state (the
+  // rest of it is not read here)
+  static void pack(std::size_t n, const GrainArrays& g, double* __restrict st) {
+    constexpr std::size_t kS = SpatialBlock::kState;
+    for (std::size_t i = 0; i < n; ++i) {
+      st[kS * i] = g.x[i]; st[kS * i + 1] = g.y[i]; st[kS * i + 2] = g.z[i];
+    }
+  }
+  // from the packed state (pack), grain a's position kept while consecutive pairs share it
   DEMD_NO_VECTORIZE_FN void fill(std::size_t n, const uint32_t* __restrict pi,
                                  const uint32_t* __restrict pj, const double* __restrict st) {
     constexpr std::size_t kS = SpatialBlock::kState;
@@ -601,15 +612,15 @@ void spatial_pair_pass(const StepParams prm, const GrainArrays g, const PairArra
   const double dt = prm.dt;
   double mo = sums.overlap;
   int64_t nc = 0;
-  // the grains' state packed (SpatialBlock::pack_state) and their sums (SpatialBlock::kSums
-  // doubles a grain) added packed too, one or two cache lines a grain rather than six, then
-  // copied into the grains' arrays: the same additions in the same order. Both live in the
-  // state (State::pass_state, pass_sums: sized by prepare_step)
+  // the grains' state packed (SpatialBlock::pack_state; the pair's Block packs what it reads)
+  // and their sums (SpatialBlock::kSums doubles a grain) added packed too, one or two cache lines
+  // a grain rather than six, then copied into the grains' arrays: the same additions in the same
+  // order. Both live in the state (State::pass_state, pass_sums: sized by prepare_step)
   constexpr std::size_t kSums = SpatialBlock::kSums;
   const double* state = scratch.state;
   double* __restrict sum = scratch.sums;
   std::fill(sum, sum + kSums * n, 0.0);
-  SpatialBlock::pack_state(n, g, scratch.state);
+  Pair::Block::pack(n, g, scratch.state);
   alignas(64) typename Pair::Block blk;
   alignas(64) SpatialBlock::Out out;
   uint32_t a = 0;  // the i of the pairs being added, with its sums so far
