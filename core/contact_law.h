@@ -211,10 +211,11 @@ struct SpatialForces {
 // n: unit normal, U: overlap, dv = vb - va, wa and wb the angular velocities; `kn` is K_n of
 // eq. 3 (PairList::kn, or normal_stiffness). kTwisting adds the twisting moment (a flag read
 // in the loop would keep the compiler from vectorising it). Without kRolling the moments of
-// the history are left as they are. Always inlined: GCC would otherwise call it from the
-// vectorised loop one lane at a time.
+// the history are left as they are. Without kFriction (for tan_mu = 0 only: the vectorised
+// pass of frictionless walls, spatial_wall_pass) the tangential spring is not computed. Always
+// inlined: GCC would otherwise call it from the vectorised loop one lane at a time.
 template <bool kRolling, bool kTwisting, class Branch,
-          RollingLaw kLaw = RollingLaw::kIncremental>
+          RollingLaw kLaw = RollingLaw::kIncremental, bool kFriction = true>
 DEMD_ALWAYS_INLINE double spatial_contact(const LawParams& p, double tan_mu, double kn,
                                           const Vec3& n, double U, double ra, double rb,
                                           const Vec3& dv, const Vec3& wa, const Vec3& wb,
@@ -237,19 +238,31 @@ DEMD_ALWAYS_INLINE double spatial_contact(const LawParams& p, double tan_mu, dou
       Branch::when(m2 > 0, u, [&](Vec3& w) { w = w * std::sqrt(l2 / m2); });
     });
   };
-  rotate(h.fs);
-  // relative velocity at the contact: (vb + wb x (-rb n)) - (va + wa x (ra n))
-  const Vec3 vr = dv - cross(ra * wa + rb * wb, n);
-  h.fs = h.fs - ks * (vr - dot(vr, n) * n) * dt;  // eq. 2
-  const double cap = fn * tan_mu;                  // eq. 4
-  const double fsn2 = dot(h.fs, h.fs);
-  Branch::when(fsn2 > cap * cap, h.fs, [&](Vec3& v) { v = v * (cap / std::sqrt(fsn2)); });
-  out.f = fn * n + h.fs;
-  // torques of the tangential force about each centre (branches (ra-U/2) n and -(rb-U/2) n)
-  const double la = ra - 0.5 * U, lb = rb - 0.5 * U;
-  const Vec3 c = cross(n, h.fs);
-  out.ta = -la * c;  // (la n) x (-fs)
-  out.tb = -lb * c;  // (-lb n) x (fs)
+  if constexpr (kFriction) {
+    rotate(h.fs);
+    // relative velocity at the contact: (vb + wb x (-rb n)) - (va + wa x (ra n))
+    const Vec3 vr = dv - cross(ra * wa + rb * wb, n);
+    h.fs = h.fs - ks * (vr - dot(vr, n) * n) * dt;  // eq. 2
+    const double cap = fn * tan_mu;                  // eq. 4
+    const double fsn2 = dot(h.fs, h.fs);
+    Branch::when(fsn2 > cap * cap, h.fs, [&](Vec3& v) { v = v * (cap / std::sqrt(fsn2)); });
+    out.f = fn * n + h.fs;
+    // torques of the tangential force about each centre (branches (ra-U/2) n and -(rb-U/2) n)
+    const double la = ra - 0.5 * U, lb = rb - 0.5 * U;
+    const Vec3 c = cross(n, h.fs);
+    out.ta = -la * c;  // (la n) x (-fs)
+    out.tb = -lb * c;  // (-lb n) x (fs)
+  } else {
+    // tan_mu = 0 (the caller's promise): eq. 4's cap is zero, so the spring of eq. 2 is capped
+    // to zero at every step and the tangential force and its torques vanish. The same values
+    // as the branch above with tan_mu = 0, but for the signs of zeros (that branch leaves the
+    // spring's components as +-0, and adds them to the force)
+    (void)tan_mu; (void)dv;
+    h.fs = {0.0, 0.0, 0.0};
+    out.f = fn * n;
+    out.ta = {0.0, 0.0, 0.0};
+    out.tb = {0.0, 0.0, 0.0};
+  }
   if (kRolling) {
     const double kr = p.beta * ks * ra * rb;  // eq. 5
     rotate(h.mb);

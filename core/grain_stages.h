@@ -191,7 +191,7 @@ void grain_motion(const StepViews& v, uint32_t i, Vec3 f, Vec3 t, StepSums& sums
     g.fx[i] = f.x; g.fy[i] = f.y; g.tz[i] = t.z;
     if (!kPlanar) { g.fz[i] = f.z; g.tx[i] = t.x; g.ty[i] = t.y; }  // planar: they stay 0
     const double im = g.inv_mass[i], ii = g.inv_inertia[i];
-    const uint8_t bl = g.blocked[i];
+    const int bl = g.blocked[i];
     advance<kDamping>(g.vx[i], f.x * im, dt, alpha, bl & kDofX);
     advance<kDamping>(g.vy[i], f.y * im, dt, alpha, bl & kDofY);
     advance<kDamping>(g.wz[i], t.z * ii, dt, alpha, bl & kDofRZ);
@@ -355,7 +355,7 @@ struct WallBlock {
       nx[q] = -wl.normal[0]; ny[q] = -wl.normal[1]; nz[q] = -wl.normal[2];
       dvx[q] = W.vx[w] - g.vx[i]; dvy[q] = W.vy[w] - g.vy[i]; dvz[q] = W.vz[w] - g.vz[i];
       wax[q] = g.wx[i]; way[q] = g.wy[i]; waz[q] = g.wz[i];
-      tmu[q] = W.tan_mu[w];
+      tmu[q] = W.tan_mu[w];  // (not read by the pass of frictionless walls)
     }
   }
 };
@@ -365,28 +365,35 @@ struct WallBlock {
 // with Selects, without branches. A contact that does not touch gets zero force and history (as
 // wall_contact clears it). Stores the contact's history, fn and force on the grain, and the
 // force on the wall and the torque on the grain in the block.
-template <bool kRolling, bool kTwisting, RollingLaw kLaw>
+template <bool kRolling, bool kTwisting, RollingLaw kLaw, bool kFriction>
 DEMD_ALWAYS_INLINE double wall_pass_contact(const LawParams& lp, double dt, const WallArrays& W,
                                             const WallBlock& blk, WallBlock::Out& out,
                                             std::size_t q, std::size_t k) {
   const bool c = blk.c[q] != 0;
   const double ra = blk.ra[q];
-  // the history loaded, then selected: zero where the grain does not touch
-  const double fs0x = W.fs_x[k], fs0y = W.fs_y[k], fs0z = W.fs_z[k];
+  // the history loaded, then selected: zero where the grain does not touch (without kFriction
+  // the spring is zero: spatial_contact sets it without reading it)
+  SpatialHistory h{};
+  if constexpr (kFriction) {
+    const double fs0x = W.fs_x[k], fs0y = W.fs_y[k], fs0z = W.fs_z[k];
+    h.fs = {c ? fs0x : 0.0, c ? fs0y : 0.0, c ? fs0z : 0.0};
+  }
   const double mb0x = W.m_x[k], mb0y = W.m_y[k], mb0z = W.m_z[k], mtw0 = W.m_tw[k];
   const double np0x = W.n_x[k], np0y = W.n_y[k], np0z = W.n_z[k];
-  SpatialHistory h;
-  h.fs = {c ? fs0x : 0.0, c ? fs0y : 0.0, c ? fs0z : 0.0};
   h.mb = {c ? mb0x : 0.0, c ? mb0y : 0.0, c ? mb0z : 0.0};
   h.mtw = c ? mtw0 : 0.0;
   h.np = {c ? np0x : 0.0, c ? np0y : 0.0, c ? np0z : 0.0};
   SpatialForces o;
-  const double fnk = spatial_contact<kRolling, kTwisting, Selects, kLaw>(
+  const double fnk = spatial_contact<kRolling, kTwisting, Selects, kLaw, kFriction>(
       lp, blk.tmu[q], normal_stiffness(lp.E_c, ra, ra), {blk.nx[q], blk.ny[q], blk.nz[q]},
       blk.U[q], ra, ra, {blk.dvx[q], blk.dvy[q], blk.dvz[q]}, {blk.wax[q], blk.way[q], blk.waz[q]},
       {0.0, 0.0, 0.0}, dt, h, o);
   W.fn[k] = c ? fnk : 0.0;
-  W.fs_x[k] = c ? h.fs.x : 0.0; W.fs_y[k] = c ? h.fs.y : 0.0; W.fs_z[k] = c ? h.fs.z : 0.0;
+  if constexpr (kFriction) {
+    W.fs_x[k] = c ? h.fs.x : 0.0; W.fs_y[k] = c ? h.fs.y : 0.0; W.fs_z[k] = c ? h.fs.z : 0.0;
+  } else {
+    W.fs_x[k] = 0.0; W.fs_y[k] = 0.0; W.fs_z[k] = 0.0;
+  }
   W.m_x[k] = c ? h.mb.x : 0.0; W.m_y[k] = c ? h.mb.y : 0.0; W.m_z[k] = c ? h.mb.z : 0.0;
   W.m_tw[k] = c ? h.mtw : 0.0;
   W.n_x[k] = c ? h.np.x : 0.0; W.n_y[k] = c ? h.np.y : 0.0; W.n_z[k] = c ? h.np.z : 0.0;
@@ -399,8 +406,10 @@ DEMD_ALWAYS_INLINE double wall_pass_contact(const LawParams& lp, double dt, cons
 // Stage 3 of the 3D vectorised step for the wall contacts [k0, k1) (those of a range's grains,
 // CSR by grain): per block, the contacts' data copied (WallBlock), the law of every contact in a
 // loop without branches, then each touching contact's force and torque added to its grain's
-// sums in contact order: the additions of wall_contact, in its order, to the bit.
-template <bool kRolling, bool kTwisting, RollingLaw kLaw>
+// sums in contact order: the additions of wall_contact, in its order, to the bit. Without
+// kFriction (every wall frictionless: WallArrays::frictionless) the law skips the tangential
+// spring, which eq. 4 holds at zero: the same values but for the signs of zeros.
+template <bool kRolling, bool kTwisting, RollingLaw kLaw, bool kFriction>
 void spatial_wall_pass(const StepParams prm, const GrainArrays g, const WallArrays W,
                        std::size_t k0, std::size_t k1, StepSums& sums) {
   LawParams lp = prm.law;
@@ -416,7 +425,8 @@ void spatial_wall_pass(const StepParams prm, const GrainArrays g, const WallArra
     blk.fill(nb, kb, g, W);
 #pragma omp simd reduction(max : mo)
     for (std::size_t q = 0; q < nb; ++q)
-      mo = std::max(mo, wall_pass_contact<kRolling, kTwisting, kLaw>(lp, dt, W, blk, out, q, kb + q));
+      mo = std::max(mo, wall_pass_contact<kRolling, kTwisting, kLaw, kFriction>(lp, dt, W, blk, out,
+                                                                                q, kb + q));
     for (std::size_t q = 0; q < nb; ++q) {
       if (blk.c[q] == 0) continue;
       const uint32_t i = W.g[kb + q];
@@ -444,10 +454,15 @@ void walls_and_motion(const StepViews v, uint32_t g0, uint32_t g1, StepSums& sum
         g.fx[i] = f.x; g.fy[i] = f.y; g.tz[i] = t.z;
       }
     } else {
-      // the twisting moment as the model chose it (a template parameter of the loop)
+      // the twisting moment and the walls' friction as the model chose them (template
+      // parameters of the loop)
       constexpr bool kR = V::kRolling;
-      auto pass = kR && v.prm.law.twisting ? &spatial_wall_pass<kR, kR, V::kLaw>
-                                           : &spatial_wall_pass<kR, false, V::kLaw>;
+      constexpr RollingLaw kL = V::kLaw;
+      auto pass = kR && v.prm.law.twisting
+                      ? (W.frictionless ? &spatial_wall_pass<kR, kR, kL, false>
+                                        : &spatial_wall_pass<kR, kR, kL, true>)
+                      : (W.frictionless ? &spatial_wall_pass<kR, false, kL, false>
+                                        : &spatial_wall_pass<kR, false, kL, true>);
       pass(v.prm, g, W, W.off[g0], W.off[g1], acc);
     }
     // the attached grains of the range take their wall's velocity

@@ -93,7 +93,10 @@ struct Model {
   std::vector<double> radius;        // radius R [m] (N)
   std::vector<double> mass;          // mass m [kg] (N)
   std::vector<double> inertia;       // moment of inertia 2/5 m R^2 [kg m^2] (N)
-  std::vector<uint8_t> blocked;      // blocked DOF bits, Dof (N)
+  // blocked DOF bits, Dof (N); 4 bytes a grain, as attached_wall: the vectorised integration
+  // loops (grain_stages.h) take their width from their narrowest array, and one byte made GCC
+  // run 64 grains an iteration, leaving up to 63 to a scalar remainder with branches
+  std::vector<int32_t> blocked;
   std::vector<int32_t> attached_wall;  // wall index the grain moves with rigidly, or -1 (N)
 
   Material material;

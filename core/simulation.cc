@@ -176,13 +176,20 @@ void finish_step(const Model& m, State& s, double dt, const StepSums& all) {
   const WallPairList& WP = s.wall_pairs;
   const std::size_t nw = m.walls.size();
   for (std::size_t w = 0; w < nw; ++w) s.wall_fx[w] = s.wall_fy[w] = s.wall_fz[w] = 0;
-  for (std::size_t k = 0; k < WP.size(); ++k) {
-    const uint32_t w = WP.w[k];
-    s.wall_fx[w] -= WP.f_x[k]; s.wall_fy[w] -= WP.f_y[k]; s.wall_fz[w] -= WP.f_z[k];
+  // the contacts' forces, in order; a run of contacts on the same wall (neighbouring grains
+  // along a wall: the grains are numbered by cell) is summed in registers, and so are the
+  // attached grains' forces below (the scene's rows are runs): the same additions in the same
+  // order as one at a time into the wall's sums in memory, which waited on each store
+  const uint32_t* cw = WP.w.data();
+  const std::size_t nc = WP.size();
+  for (std::size_t k = 0; k < nc;) {
+    const uint32_t w = cw[k];
+    double fx = s.wall_fx[w], fy = s.wall_fy[w], fz = s.wall_fz[w];
+    for (; k < nc && cw[k] == w; ++k) {
+      fx -= WP.f_x[k]; fy -= WP.f_y[k]; fz -= WP.f_z[k];
+    }
+    s.wall_fx[w] = fx; s.wall_fy[w] = fy; s.wall_fz[w] = fz;
   }
-  // the attached grains' forces, in order; a run of grains on the same wall (the scene's
-  // rows are runs) is summed in registers: the same additions in the same order as one at a
-  // time into the wall's sums in memory, which waited on each store
   const uint32_t* att = m.attached_grains.data();
   const std::size_t na = m.attached_grains.size();
   for (std::size_t q = 0; q < na;) {

@@ -7,6 +7,7 @@
 // them might, for all it knows, change the view) and does not vectorise a loop whose base
 // addresses are reloaded.
 #pragma once
+#include <algorithm>
 #include <cstdint>
 
 #include "core/contact_law.h"
@@ -26,7 +27,7 @@ struct GrainArrays {
   double* __restrict rot_z;                                   // accumulated rotation about z
   const double *__restrict x_ref, *__restrict y_ref, *__restrict z_ref;  // at the list build
   const double *__restrict radius, *__restrict mass, *__restrict inv_mass, *__restrict inv_inertia;
-  const uint8_t* __restrict blocked;
+  const int32_t* __restrict blocked;
   const int* __restrict attached_wall;          // the wall a grain rides on, or -1
   const uint32_t* __restrict attached;          // the grains riding on a wall, sorted
   std::size_t n_attached;
@@ -69,6 +70,7 @@ struct WallArrays : ContactArrays {
   const uint32_t *__restrict g, *__restrict w, *__restrict off;  // grain, wall, CSR by grain
   const Wall* walls;
   const double* __restrict tan_mu;                               // per wall
+  bool frictionless;  // every wall's tan_mu is 0 (the vectorised 3D wall pass then skips eq. 2)
   const double *__restrict dx, *__restrict dy, *__restrict dz;  // the walls' displacements [m]
   const double *__restrict vx, *__restrict vy, *__restrict vz;  // and velocities [m/s]
 };
@@ -147,6 +149,8 @@ inline StepViews make_step_views(const Model& m, State& s, const LawParams& law)
   static_cast<ContactArrays&>(v.w) = contact_arrays(W);
   v.w.g = W.g.data(); v.w.w = W.w.data(); v.w.off = W.off.data();
   v.w.walls = m.walls.data(); v.w.tan_mu = m.wall_tan_mu.data();
+  v.w.frictionless = std::all_of(m.wall_tan_mu.begin(), m.wall_tan_mu.end(),
+                                 [](double t) { return t == 0; });
   v.w.dx = s.wall_dx.data(); v.w.dy = s.wall_dy.data(); v.w.dz = s.wall_dz.data();
   v.w.vx = s.wall_vx.data(); v.w.vy = s.wall_vy.data(); v.w.vz = s.wall_vz.data();
   v.prm = {law, s.dt, m.numerics.damping, {m.gravity[0], m.gravity[1], m.gravity[2]},

@@ -199,39 +199,45 @@ TEST(Settling, ReleaseTakesGravityDownBeforeTheEquilibriumIsJudged) {
 }
 
 TEST(Settling, ARunResumedDuringTheReleaseSettlesTheSamePacking) {
-  // a release long enough that a progress event comes while it lasts (events: 4 a second)
-  const json job = api::normalize_job(settling_job(0.5));
-  api::RunOptions oa;
-  oa.out_dir = out_dir("release_full");
-  api::RunResult ra = api::run_job(job, oa);
-  fs::remove_all(oa.out_dir);
-  ASSERT_EQ(ra.status, api::RunResult::Status::kSucceeded) << ra.error;
-  const double t_dep = (*stage(ra.summary["settle"], "deposition"))["time_s"];
-
+  // a run cancelled while the release lasts (at a progress event: 4 a second of wall time),
+  // resumed, must settle the packing of the run that never stopped. The release is made longer
+  // until an event comes while it lasts: a faster engine crosses a short one between two events.
   std::atomic<bool> cancel{false};
-  api::RunOptions ob;
-  ob.out_dir = out_dir("release_resumed");
-  ob.cancel = &cancel;
   api::RunCallbacks cb;
-  double cancelled_at = -1;
+  double t_dep = 0, release = 0, cancelled_at = -1;
   cb.on_progress = [&](const json& e) {
     const double t = e["time_s"];
-    if (e["phase"] == "settle" && t > t_dep && t < t_dep + 0.4 && !cancel) {
+    if (e["phase"] == "settle" && t > t_dep && t < t_dep + 0.8 * release && !cancel) {
       cancelled_at = t;
       cancel = true;
     }
   };
+  api::RunOptions ob;
+  ob.out_dir = out_dir("release_resumed");
+  ob.cancel = &cancel;
   bool inside = false;
-  for (int attempt = 0; attempt < 5 && !inside; ++attempt) {
-    fs::remove_all(ob.out_dir);
-    cancel = false;
-    cancelled_at = -1;
-    api::RunResult rb = api::run_job(job, ob, cb);
-    ASSERT_NE(rb.status, api::RunResult::Status::kFailed) << rb.error;
-    inside = rb.status == api::RunResult::Status::kCancelled && cancelled_at > 0 &&
-             fs::exists(ob.out_dir + "/checkpoint.bin");
+  json job;
+  api::RunResult ra;
+  for (double r = 0.5; r <= 8 && !inside; r *= 2) {
+    release = r;
+    job = api::normalize_job(settling_job(release));
+    api::RunOptions oa;
+    oa.out_dir = out_dir("release_full");
+    ra = api::run_job(job, oa);
+    fs::remove_all(oa.out_dir);
+    ASSERT_EQ(ra.status, api::RunResult::Status::kSucceeded) << ra.error;
+    t_dep = (*stage(ra.summary["settle"], "deposition"))["time_s"];
+    for (int attempt = 0; attempt < 2 && !inside; ++attempt) {
+      fs::remove_all(ob.out_dir);
+      cancel = false;
+      cancelled_at = -1;
+      api::RunResult rb = api::run_job(job, ob, cb);
+      ASSERT_NE(rb.status, api::RunResult::Status::kFailed) << rb.error;
+      inside = rb.status == api::RunResult::Status::kCancelled && cancelled_at > 0 &&
+               fs::exists(ob.out_dir + "/checkpoint.bin");
+    }
   }
-  ASSERT_TRUE(inside) << "in five tries no progress event came during the release";
+  ASSERT_TRUE(inside) << "no progress event came during a release of up to 8 s";
   cancel = false;
   ob.resume = true;
   api::RunResult rc = api::run_job(job, ob);

@@ -287,15 +287,20 @@ TEST(Specialisation, VectorLoopsMatchScalarLoopsToTheBit) {
     // variants: 0 rolling, 1 none, 2 rolling and twisting, 3 rolling with the smaller radius in
     // eq. 6 and no damping, 4 twisting with the smaller radius, 5 the elastic moment law with
     // twisting, 6 the total moment law with twisting, 7 (the layer only) the normal dashpot, 8
-    // (3D only) no friction and no rolling: the normal force alone (NormalPassPair)
-    for (int variant = 0; variant < 9; ++variant) {
-      if ((variant == 7 && !planar) || (variant == 8 && planar)) continue;
+    // (3D only) no friction and no rolling: the normal force alone (NormalPassPair); 9-11 (3D
+    // only) frictionless walls (the wall pass without eq. 2: WallArrays::frictionless) with
+    // rolling, without rolling, with rolling and twisting
+    for (int variant = 0; variant < 12; ++variant) {
+      if ((variant == 7 && !planar) || (variant >= 8 && planar)) continue;
+      const bool smooth_walls = variant >= 9;
       for (int threads : {1, 2}) {
         Model m = m0;
         if (variant == 7) m.numerics.contact_damping = 0.2;
         if (variant == 8) m.material.friction_deg = 0;
-        m.numerics.rolling = variant != 1 && variant != 8;
-        m.numerics.twisting = variant == 2 || variant >= 4;
+        if (smooth_walls)
+          for (Wall& w : m.walls) w.friction_deg = 0;
+        m.numerics.rolling = variant != 1 && variant != 8 && variant != 10;
+        m.numerics.twisting = (variant == 2 || variant >= 4) && variant != 9 && variant != 10;
         if (variant == 5) m.numerics.rolling_law = RollingLaw::kElastic;
         if (variant == 6) m.numerics.rolling_law = RollingLaw::kTotal;
         m.numerics.damping = variant == 3 ? 0.0 : 0.2;
@@ -314,6 +319,35 @@ TEST(Specialisation, VectorLoopsMatchScalarLoopsToTheBit) {
         const bool vector = step_vector_loops(m);
         steps(m, b, 400, hook);
         ASSERT_NO_FATAL_FAILURE(expect_same_state(a, b, what, variant == 8));
+        // the grain-wall contacts: the normal force and the moments to the bit, the spring and
+        // the force on the wall by value (without eq. 2 the wall pass stores +0 where the
+        // general law's zero cap leaves zeros of either sign)
+        const WallPairList &wa = a.wall_pairs, &wb = b.wall_pairs;
+        ASSERT_EQ(wa.g, wb.g) << what;
+        ASSERT_EQ(wa.w, wb.w) << what;
+        std::size_t wall_touching = 0, wall_moments = 0;
+        for (std::size_t k = 0; k < wa.size(); ++k) {
+          EXPECT_EQ(std::memcmp(&wa.fn[k], &wb.fn[k], sizeof(double)), 0) << what << " wall fn " << k;
+          for (auto v : {&WallPairList::m_x, &WallPairList::m_y, &WallPairList::m_z,
+                          &WallPairList::m_tw, &WallPairList::n_x, &WallPairList::n_y,
+                          &WallPairList::n_z})
+            EXPECT_EQ(std::memcmp(&(wa.*v)[k], &(wb.*v)[k], sizeof(double)), 0)
+                << what << " wall moment or normal " << k;
+          for (auto v : {&WallPairList::fs_x, &WallPairList::fs_y, &WallPairList::fs_z,
+                          &WallPairList::f_x, &WallPairList::f_y, &WallPairList::f_z})
+            EXPECT_EQ((wa.*v)[k], (wb.*v)[k]) << what << " wall spring or force " << k;
+          wall_touching += wb.fn[k] > 0;
+          wall_moments += wb.m_x[k] != 0 || wb.m_y[k] != 0 || wb.m_z[k] != 0;
+          if (smooth_walls) {
+            EXPECT_EQ(wb.fs_x[k], 0.0) << what;
+            EXPECT_EQ(wb.fs_y[k], 0.0) << what;
+            EXPECT_EQ(wb.fs_z[k], 0.0) << what;
+          }
+        }
+        EXPECT_GT(wall_touching, 10u) << what;
+        if (m.numerics.rolling) {
+          EXPECT_GT(wall_moments, 10u) << what;  // the walls' moments of eq. 5 were exercised
+        }
         // the vectorised passes did run where the build has 4-wide vectors (core/simulation.cc,
         // kVectorLoops); on one thread neither 3D loop stores per-pair torques, on two both size
         // them for every pair (the pass stores them all, the per-pair loop the crossing pairs')
