@@ -56,7 +56,7 @@ std::vector<Field> common_fields() {
        "inertial density scaling: mass and inertia in Newton's law x this, weight unchanged; "
        "dt grows by its square root (docs/physics.md)", {}},
       {"/numerics/threads", Type::kInteger, 0, 0, 256, false, false, "-",
-       "engine threads; 0 = the runner's choice (its threads, one below 2,000 grains; it "
+       "engine threads; 0 = the runner's choice (its threads, one below 1,000 grains; it "
        "switches to one thread while that runs faster)", {}},
       {"/numerics/rolling", Type::kBool, true, 0, 0, false, false, "-",
        "contact moments (paper eqs. 5-6)", {}},

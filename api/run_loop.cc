@@ -284,9 +284,11 @@ void RunLoop::store_prepared() {
 
 void RunLoop::choose_threads() {
   // the run's choice (numerics.threads = 0): the threads it was given, but one thread below
-  // 2,000 grains, where a second thread gains nothing (docs/performance.md, "Throughput"). The
-  // result does not depend on it: the step is bitwise the same for any thread count.
-  constexpr std::size_t kParallelFrom = 2000;
+  // 1,000 grains (the 1,000-grain triaxial job ran 1.48 times as fast on two threads of
+  // independent cores: docs/performance.md, "The triaxial job"; where they are not, the
+  // chooser below falls back to one). The result does not depend on it: the step is bitwise
+  // the same for any thread count.
+  constexpr std::size_t kParallelFrom = 1000;
   const int asked = job_["numerics"]["threads"].get<int>();
   const int threads = asked > 0 ? asked
                                 : (driver_->model().size() < kParallelFrom ? 1

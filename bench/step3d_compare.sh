@@ -13,7 +13,8 @@
 # thread by the process's CPU time (--clock cpu: on a shared machine, the time the process ran
 # rather than the time it waited for a core). Prints each round and, per variant (with and
 # without rolling resistance) and thread count, both medians and the median ratio new / old
-# over the rounds (bench/in_turns.py).
+# over the rounds (bench/in_turns.py); on stderr, before each round, the machine's own
+# two-thread figure (bench/lib/two_cores.sh).
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$here"
@@ -39,7 +40,9 @@ run() {  # $1 label, $2 binary
   } | tee >(sed "s/^/round $r $1: /" >&2) |
     awk -F, -v r="$r" -v l="$1" -v o="$out" '{t = $4; sub("cpu", "", t); f = o "." $2 ($4 ~ /cpu/ ? "+cpu_clock" : "") ".csv"; print r "," l "," t "," $6 "," $5 >> f}'
 }
+source bench/lib/two_cores.sh
 for r in $(seq "$rounds"); do
+  echo "round $r: $(two_cores)" >&2
   run old "$old/build/bench/dem_bench_throughput"
   run new build/bench/dem_bench_throughput
 done

@@ -3,7 +3,8 @@
 # strain, 1,000 grains, the general 3D step) run by another commit's engine (OLD) and by this
 # tree's, in turns, ROUNDS times, on THREADS engine threads; prints each run's throughput (the
 # summary's particle_steps_per_s), its compaction and shear times, and its peak friction angle
-# (equal bits show the same trajectory), then the medians and the median ratio new / old.
+# (equal bits show the same trajectory), then the medians and the median ratio new / old; on
+# two threads, before each round, the machine's own two-thread figure (bench/lib/two_cores.sh).
 #   bench/triaxial_compare.sh OLD [ROUNDS] [THREADS]     e.g. bench/triaxial_compare.sh main 3 1
 # OLD's `dem` is built in a git worktree /tmp/demd_commit_SHA (bench/lib/commit_build.sh), this
 # tree's in build/. Both run this tree's default triaxial job with the lateral servo
@@ -19,6 +20,7 @@ cd "$here"
 rounds=${2:-3}
 threads=${3:-1}
 source bench/lib/commit_build.sh
+source bench/lib/two_cores.sh
 commit_build "$1" dem
 old=$commit_dir/build/server/dem
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
@@ -53,6 +55,7 @@ if r.returncode != 0:
 PY
 out=$work/runs.csv
 for r in $(seq "$rounds"); do
+  [ "$threads" = 1 ] || echo "round $r: $(two_cores)"
   for v in old new; do
     b=$old; job=$work/job_old.json
     [ $v = new ] && { b=build/server/dem; job=$work/job.json; }
