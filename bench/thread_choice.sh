@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Wall time of a default job (dem run) with the runner's choice of threads (one or both,
 # api/thread_chooser.h) against two threads and one thread fixed, in turns
-# (docs/performance.md, "On a busy machine" and "Two threads"). Set BUSY=1 to run a busy loop
-# beside the jobs (another process holding a core), SCENE=triaxial (or biaxial) for that
-# scene's default job instead of the d50 = 5 mm earth-pressure job.
+# (docs/performance.md, "On a busy machine", and "The triaxial job" for SCENE=triaxial). Set
+# BUSY=1 to run a busy loop beside the jobs (another process holding a core), SCENE=triaxial
+# (or biaxial) for that scene's default job instead of the d50 = 5 mm earth-pressure job.
 #   bench/thread_choice.sh [ROUNDS]      (default 1)
 # Prints each job's wall time [s], its result (K_max, or the peak friction angle: equal bits, the
 # same trajectory) and, for the runner's choice, the steps it ran on each count; before each

@@ -256,7 +256,9 @@ DEMD_ALWAYS_INLINE double spatial_contact(const LawParams& p, double tan_mu, dou
     // tan_mu = 0 (the caller's promise): eq. 4's cap is zero, so the spring of eq. 2 is capped
     // to zero at every step and the tangential force and its torques vanish. The same values
     // as the branch above with tan_mu = 0, but for the signs of zeros (that branch leaves the
-    // spring's components as +-0, and adds them to the force)
+    // spring's components as +-0, and adds them to the force) and for a spring whose squared
+    // length underflows to 0 (every component below about 1e-162 N), which that branch keeps
+    // uncapped and this one zeroes (as NormalPassPair)
     (void)tan_mu; (void)dv;
     h.fs = {0.0, 0.0, 0.0};
     out.f = fn * n;

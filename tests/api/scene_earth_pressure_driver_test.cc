@@ -201,7 +201,8 @@ TEST(Settling, ReleaseTakesGravityDownBeforeTheEquilibriumIsJudged) {
 TEST(Settling, ARunResumedDuringTheReleaseSettlesTheSamePacking) {
   // a run cancelled while the release lasts (at a progress event: 4 a second of wall time),
   // resumed, must settle the packing of the run that never stopped. The release is made longer
-  // until an event comes while it lasts: a faster engine crosses a short one between two events.
+  // (to the schema's largest, 1 s) until an event comes while it lasts: a faster engine crosses
+  // a short one between two events.
   std::atomic<bool> cancel{false};
   api::RunCallbacks cb;
   double t_dep = 0, release = 0, cancelled_at = -1;
@@ -218,7 +219,8 @@ TEST(Settling, ARunResumedDuringTheReleaseSettlesTheSamePacking) {
   bool inside = false;
   json job;
   api::RunResult ra;
-  for (double r = 0.5; r <= 8 && !inside; r *= 2) {
+  for (double r : {0.5, 1.0}) {
+    if (inside) break;
     release = r;
     job = api::normalize_job(settling_job(release));
     api::RunOptions oa;
@@ -227,7 +229,7 @@ TEST(Settling, ARunResumedDuringTheReleaseSettlesTheSamePacking) {
     fs::remove_all(oa.out_dir);
     ASSERT_EQ(ra.status, api::RunResult::Status::kSucceeded) << ra.error;
     t_dep = (*stage(ra.summary["settle"], "deposition"))["time_s"];
-    for (int attempt = 0; attempt < 2 && !inside; ++attempt) {
+    for (int attempt = 0; attempt < 3 && !inside; ++attempt) {
       fs::remove_all(ob.out_dir);
       cancel = false;
       cancelled_at = -1;
@@ -237,7 +239,7 @@ TEST(Settling, ARunResumedDuringTheReleaseSettlesTheSamePacking) {
                fs::exists(ob.out_dir + "/checkpoint.bin");
     }
   }
-  ASSERT_TRUE(inside) << "no progress event came during a release of up to 8 s";
+  ASSERT_TRUE(inside) << "no progress event came during a release of 0.5 or 1 s (3 tries each)";
   cancel = false;
   ob.resume = true;
   api::RunResult rc = api::run_job(job, ob);

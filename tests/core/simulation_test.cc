@@ -261,6 +261,7 @@ void expect_same_state(const State& a, const State& b, const std::string& what,
   same(a.fx, b.fx, "fx"); same(a.fy, b.fy, "fy"); same(a.fz, b.fz, "fz");
   same(a.tx, b.tx, "tx"); same(a.ty, b.ty, "ty"); same(a.tz, b.tz, "tz");
   same(a.wall_fx, b.wall_fx, "wall_fx"); same(a.wall_fy, b.wall_fy, "wall_fy");
+  same(a.wall_fz, b.wall_fz, "wall_fz");
   const PairList &p = a.pairs, &q = b.pairs;
   ASSERT_EQ(p.i, q.i) << what;
   ASSERT_EQ(p.j, q.j) << what;
@@ -289,18 +290,21 @@ TEST(Specialisation, VectorLoopsMatchScalarLoopsToTheBit) {
     // twisting, 6 the total moment law with twisting, 7 (the layer only) the normal dashpot, 8
     // (3D only) no friction and no rolling: the normal force alone (NormalPassPair); 9-11 (3D
     // only) frictionless walls (the wall pass without eq. 2: WallArrays::frictionless) with
-    // rolling, without rolling, with rolling and twisting
-    for (int variant = 0; variant < 12; ++variant) {
+    // rolling, without rolling, with rolling and twisting; 12 (3D only) rolling and twisting
+    // with frictionless walls but the pushing one (the general wall pass: every wall must be
+    // frictionless for the other)
+    for (int variant = 0; variant < 13; ++variant) {
       if ((variant == 7 && !planar) || (variant >= 8 && planar)) continue;
-      const bool smooth_walls = variant >= 9;
+      const bool smooth_walls = variant >= 9 && variant <= 11;
       for (int threads : {1, 2}) {
         Model m = m0;
         if (variant == 7) m.numerics.contact_damping = 0.2;
         if (variant == 8) m.material.friction_deg = 0;
-        if (smooth_walls)
-          for (Wall& w : m.walls) w.friction_deg = 0;
+        if (variant >= 9)
+          for (std::size_t w = 0; w < m.walls.size(); ++w)
+            if (variant != 12 || w != 1) m.walls[w].friction_deg = 0;
         m.numerics.rolling = variant != 1 && variant != 8 && variant != 10;
-        m.numerics.twisting = (variant == 2 || variant >= 4) && variant != 9 && variant != 10;
+        m.numerics.twisting = variant == 2 || (variant >= 4 && variant != 9 && variant != 10);
         if (variant == 5) m.numerics.rolling_law = RollingLaw::kElastic;
         if (variant == 6) m.numerics.rolling_law = RollingLaw::kTotal;
         m.numerics.damping = variant == 3 ? 0.0 : 0.2;
@@ -319,13 +323,15 @@ TEST(Specialisation, VectorLoopsMatchScalarLoopsToTheBit) {
         const bool vector = step_vector_loops(m);
         steps(m, b, 400, hook);
         ASSERT_NO_FATAL_FAILURE(expect_same_state(a, b, what, variant == 8));
-        // the grain-wall contacts: the normal force and the moments to the bit, the spring and
-        // the force on the wall by value (without eq. 2 the wall pass stores +0 where the
-        // general law's zero cap leaves zeros of either sign)
+        // the grain-wall contacts: the normal force, the moments and the normal to the bit, the
+        // spring and the force on the wall too but with frictionless walls, by value there:
+        // without eq. 2 the wall pass stores +0 where the general law's zero cap leaves zeros of
+        // either sign (some -0 in the per-pair loop's run and none in the pass's show that the
+        // pass without eq. 2 ran)
         const WallPairList &wa = a.wall_pairs, &wb = b.wall_pairs;
         ASSERT_EQ(wa.g, wb.g) << what;
         ASSERT_EQ(wa.w, wb.w) << what;
-        std::size_t wall_touching = 0, wall_moments = 0;
+        std::size_t wall_touching = 0, wall_moments = 0, spring_minus_zeros = 0;
         for (std::size_t k = 0; k < wa.size(); ++k) {
           EXPECT_EQ(std::memcmp(&wa.fn[k], &wb.fn[k], sizeof(double)), 0) << what << " wall fn " << k;
           for (auto v : {&WallPairList::m_x, &WallPairList::m_y, &WallPairList::m_z,
@@ -334,17 +340,27 @@ TEST(Specialisation, VectorLoopsMatchScalarLoopsToTheBit) {
             EXPECT_EQ(std::memcmp(&(wa.*v)[k], &(wb.*v)[k], sizeof(double)), 0)
                 << what << " wall moment or normal " << k;
           for (auto v : {&WallPairList::fs_x, &WallPairList::fs_y, &WallPairList::fs_z,
-                          &WallPairList::f_x, &WallPairList::f_y, &WallPairList::f_z})
-            EXPECT_EQ((wa.*v)[k], (wb.*v)[k]) << what << " wall spring or force " << k;
+                          &WallPairList::f_x, &WallPairList::f_y, &WallPairList::f_z}) {
+            if (smooth_walls)
+              EXPECT_EQ((wa.*v)[k], (wb.*v)[k]) << what << " wall spring or force " << k;
+            else
+              EXPECT_EQ(std::memcmp(&(wa.*v)[k], &(wb.*v)[k], sizeof(double)), 0)
+                  << what << " wall spring or force " << k;
+          }
           wall_touching += wb.fn[k] > 0;
           wall_moments += wb.m_x[k] != 0 || wb.m_y[k] != 0 || wb.m_z[k] != 0;
           if (smooth_walls) {
-            EXPECT_EQ(wb.fs_x[k], 0.0) << what;
-            EXPECT_EQ(wb.fs_y[k], 0.0) << what;
-            EXPECT_EQ(wb.fs_z[k], 0.0) << what;
+            for (double f : {wb.fs_x[k], wb.fs_y[k], wb.fs_z[k]}) {
+              EXPECT_EQ(f, 0.0) << what;
+              EXPECT_FALSE(std::signbit(f)) << what << " wall spring " << k;
+            }
+            for (double f : {wa.fs_x[k], wa.fs_y[k], wa.fs_z[k]}) spring_minus_zeros += std::signbit(f);
           }
         }
         EXPECT_GT(wall_touching, 10u) << what;
+        if (smooth_walls) {
+          EXPECT_GT(spring_minus_zeros, 0u) << what;
+        }
         if (m.numerics.rolling) {
           EXPECT_GT(wall_moments, 10u) << what;  // the walls' moments of eq. 5 were exercised
         }
