@@ -350,7 +350,7 @@ std::string EarthPressureDriver::push(RunLoop& loop) {
   if (base.rot_ref.empty()) {  // start of the push
     base.rot_ref = s.rot_z;
     base.prev_x = s.x; base.prev_y = s.y;
-    dem::set_skin(m, s, dem::push_skin(m));
+    dem::set_skin(m, s, dem::quasi_static_skin(m));
     dem::choose_time_step(m, s);
     s.wall_vx[S_.wall] = v * ramp(0);
     loop.add_frame_marks(fevery, end);

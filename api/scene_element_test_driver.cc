@@ -28,6 +28,7 @@
 #include "api/scene_params.h"
 #include "api/series.h"
 #include "core/generate.h"
+#include "core/neighbor_list.h"
 
 namespace api {
 namespace {
@@ -35,8 +36,6 @@ namespace {
 using nlohmann::json;
 
 constexpr double kPi = 3.14159265358979323846;
-// the element tests' Verlet skin where the job leaves it to the engine, over the mean radius [-]
-constexpr double kSkinOverMeanRadius = 0.1;
 // walls: 2a the low and 2a+1 the high wall of axis a (x, y = axial, z)
 const char* const kWallNames[6] = {"left", "right", "bottom", "top", "back", "front"};
 
@@ -238,14 +237,11 @@ std::string ElementTestDriver::build(const json& job, const PackingAccess& /*pac
   std::string err = dem::finalize_model(shear_);
   if (err.empty()) err = dem::finalize_model(compact_);
   if (!err.empty()) return err;
-  // the Verlet skin where the job leaves it to the engine (numerics.skin 0): 0.1 of the mean
-  // radius in both phases, as earth_pressure's push (push_skin), rather than the engine's 0.3.
-  // The grains move little between rebuilds here, so the thinner skin's fewer pairs (the law runs
-  // on every listed pair) outweigh its extra rebuilds (docs/performance.md, "The triaxial job",
-  // measures the gain). The skin changes no result: every pair in
-  // contact is listed at any skin (NeighborList.SkinChangesNoResult)
-  if (shear_.numerics.skin <= 0)
-    shear_.numerics.skin = compact_.numerics.skin = kSkinOverMeanRadius * shear_.r_mean;
+  // both phases are quasi-static: the thin skin of earth_pressure's push where the job leaves
+  // it to the engine (numerics.skin 0), rather than the engine's 0.3 of the mean radius. The skin
+  // changes no result: every pair in contact is listed at any skin
+  // (NeighborList.SkinChangesNoResult)
+  shear_.numerics.skin = compact_.numerics.skin = dem::quasi_static_skin(shear_);
   dem::init_state(shear_, state_);
   state_.x = g.x; state_.y = g.y; state_.z = g.z;
   grains_.clear();

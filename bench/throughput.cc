@@ -273,7 +273,7 @@ int main(int argc, char** argv) {
     dem::EarthPressureParams p;
     p.d50 = d50;
     p.count = count > 0 ? count : (d50 < 0.0015 ? 62600 : d50 < 0.003 ? 15600 : 2600);
-    p.numerics.skin = skin;  // 0: the scene's (dem::push_skin)
+    p.numerics.skin = skin;  // 0: the scene's (dem::quasi_static_skin)
     dem::EarthPressureScene sc;
     // a settled packing, cached in a CSV (x,y,r of the free grains) so that repeated runs skip
     // the settling: the throughput is that of the dense body being pushed
@@ -378,7 +378,7 @@ int main(int argc, char** argv) {
     dem::choose_time_step(sc.push, sc.state);
     for (int k = 0; k < 2000; ++k) dem::step(sc.push, sc.state);
     sc.state.wall_vx[sc.wall] = p.wall_velocity;
-    dem::set_skin(sc.push, sc.state, dem::push_skin(sc.push));  // as the runner's push
+    dem::set_skin(sc.push, sc.state, dem::quasi_static_skin(sc.push));  // as the runner's push
     if (pwave) sc.state.dt = 0.5 * dem::pwave_dt(sc.push);
     for (long t : threads) {
       dem::Model m = sc.push;

@@ -1,6 +1,7 @@
 // model.cc: building and checking the immutable model; sizing the state.
 #include "core/model.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -61,6 +62,8 @@ std::string finalize_model(Model& m) {
       m.wall_tan_mu[w] = std::tan(wl.friction_deg * kDeg);
     }
   }
+  m.walls_frictionless = std::all_of(m.wall_tan_mu.begin(), m.wall_tan_mu.end(),
+                                     [](double t) { return t == 0; });
   m.inv_mass.assign(n, 0.0);
   m.inv_inertia.assign(n, 0.0);
   m.attached_grains.clear();

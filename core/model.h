@@ -112,6 +112,7 @@ struct Model {
   bool planar = false;               // every free grain has kDofPlanar blocked and walls are in-plane
   double tan_mu = 0;                 // tan(friction) grains [-]
   std::vector<double> wall_tan_mu;   // tan(friction) per wall [-]; +inf for kNoSlip
+  bool walls_frictionless = false;   // every wall_tan_mu is 0 (the 3D wall pass skips eq. 2)
   double r_min = 0, r_max = 0, r_mean = 0;  // [m]
   // inverse inertial mass and moment of inertia, 1/(mass_scaling m) and 1/(mass_scaling I)
   std::vector<double> inv_mass, inv_inertia;  // [1/kg], [1/(kg m^2)]; 0 for attached grains

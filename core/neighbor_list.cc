@@ -88,11 +88,13 @@ void build_pairs(const Model& m, State& s) {
     for (std::size_t i = 0; i < n; ++i) g.order[g_tmp[g.cell_of[i]]++] = static_cast<uint32_t>(i);
   }
 
+  // a prescribed grain: attached to a wall or blocked in every component
+  auto prescribed = [&](std::size_t j) { return m.attached_wall[j] >= 0 || m.blocked[j] == kDofAll; };
   g.cx.resize(n); g.cy.resize(n); g.cz.resize(n); g.cr.resize(n); g.cfixed.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
     const uint32_t j = g.order[k];
     g.cx[k] = s.x[j]; g.cy[k] = s.y[j]; g.cz[k] = s.z[j]; g.cr[k] = m.radius[j];
-    g.cfixed[k] = m.attached_wall[j] >= 0 || m.blocked[j] == kDofAll;
+    g.cfixed[k] = prescribed(j);
   }
 
   // keep the old list for history transfer
@@ -113,7 +115,7 @@ void build_pairs(const Model& m, State& s) {
     const int ix = static_cast<int>(ci % nx);
     const int iy = static_cast<int>((ci / nx) % ny);
     const int iz = static_cast<int>(ci / (static_cast<uint32_t>(nx) * ny));
-    const bool fixed_i = m.attached_wall[i] >= 0 || m.blocked[i] == kDofAll;
+    const bool fixed_i = prescribed(i);
     const double xi = s.x[i], yi = s.y[i], zi = s.z[i], ri = m.radius[i] + skin;
     cand.clear();
     for (int z = std::max(iz - 1, 0); z <= std::min(iz + 1, nz - 1); ++z)
@@ -203,6 +205,10 @@ void build_wall_pairs(const Model& m, State& s) {
 void set_skin(const Model& m, State& s, double skin) {
   s.skin = skin;
   rebuild_neighbor_lists(m, s);
+}
+
+double quasi_static_skin(const Model& m) {
+  return m.numerics.skin > 0 ? m.numerics.skin : 0.1 * m.r_mean;
 }
 
 void rebuild_neighbor_lists(const Model& m, State& s) {

@@ -22,6 +22,14 @@ void rebuild_neighbor_lists(const Model& m, State& s);
 // apart and the rebuild interval change.
 void set_skin(const Model& m, State& s, double skin);
 
+// The skin of a quasi-static phase [m] (earth_pressure's push, the element tests' compaction and
+// shear): Numerics::skin when given, else 0.1 x the mean radius (settling keeps the default
+// 0.3 x, rebuild_neighbor_lists). The grains creep there, so a thin skin still rebuilds the lists
+// rarely, and it lists fewer pairs that are apart, which the vectorised passes compute like the
+// others (5-10% of the push's time at d50 = 5 mm: dem_bench_throughput scene --skin S; about
+// 1.13 times on the triaxial job: docs/performance.md, "The triaxial job").
+double quasi_static_skin(const Model& m);
+
 // Fills the pair constants (PairList::kn, inv_rmin, ra, rb) from the radii; rebuild_neighbor_lists calls
 // it, and the step calls it when they are missing (e.g. after a state was restored).
 void fill_pair_constants(const Model& m, State& s);

@@ -211,8 +211,4 @@ BodyMeasure measure_body(const EarthPressureScene& sc, const Model& m, const Sta
   return b;
 }
 
-double push_skin(const Model& push) {
-  return push.numerics.skin > 0 ? push.numerics.skin : 0.1 * push.r_mean;
-}
-
 }  // namespace dem

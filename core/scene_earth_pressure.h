@@ -67,13 +67,6 @@ struct EarthPressureScene {
 // given ones). Returns "" or an error.
 std::string build_earth_pressure(const EarthPressureParams& p, EarthPressureScene* scene);
 
-// The skin of the push [m]: Numerics::skin when given, else 0.1 x the mean radius (settling keeps
-// the default 0.3 x, neighbor_list.cc). In the quasi-static push the grains creep, so a thin
-// skin still rebuilds the lists rarely, and it lists fewer pairs that are apart, which the
-// layer's vectorised pass computes like the others (5-10% of the push's time at d50 = 5 mm:
-// dem_bench_throughput scene --skin S).
-double push_skin(const Model& push);
-
 // Body geometry and density of the free grains: surface height (mean top of the highest grain
 // in columns 2 d50 wide), void ratios of the body rectangle [x_inner+u, length] x [y_inner, top]
 // from volumes (layer depth d50) and from areas (2D). Grains are counted whole (summary only;

@@ -7,7 +7,6 @@
 // them might, for all it knows, change the view) and does not vectorise a loop whose base
 // addresses are reloaded.
 #pragma once
-#include <algorithm>
 #include <cstdint>
 
 #include "core/contact_law.h"
@@ -70,7 +69,7 @@ struct WallArrays : ContactArrays {
   const uint32_t *__restrict g, *__restrict w, *__restrict off;  // grain, wall, CSR by grain
   const Wall* walls;
   const double* __restrict tan_mu;                               // per wall
-  bool frictionless;  // every wall's tan_mu is 0 (the vectorised 3D wall pass then skips eq. 2)
+  bool frictionless;  // Model::walls_frictionless (the vectorised 3D wall pass then skips eq. 2)
   const double *__restrict dx, *__restrict dy, *__restrict dz;  // the walls' displacements [m]
   const double *__restrict vx, *__restrict vy, *__restrict vz;  // and velocities [m/s]
 };
@@ -149,8 +148,7 @@ inline StepViews make_step_views(const Model& m, State& s, const LawParams& law)
   static_cast<ContactArrays&>(v.w) = contact_arrays(W);
   v.w.g = W.g.data(); v.w.w = W.w.data(); v.w.off = W.off.data();
   v.w.walls = m.walls.data(); v.w.tan_mu = m.wall_tan_mu.data();
-  v.w.frictionless = std::all_of(m.wall_tan_mu.begin(), m.wall_tan_mu.end(),
-                                 [](double t) { return t == 0; });
+  v.w.frictionless = m.walls_frictionless;
   v.w.dx = s.wall_dx.data(); v.w.dy = s.wall_dy.data(); v.w.dz = s.wall_dz.data();
   v.w.vx = s.wall_vx.data(); v.w.vy = s.wall_vy.data(); v.w.vz = s.wall_vz.data();
   v.prm = {law, s.dt, m.numerics.damping, {m.gravity[0], m.gravity[1], m.gravity[2]},

@@ -208,9 +208,6 @@ TEST(ElementTestScene, ServoThatCannotFollowTheShearStopsTheJob) {
   EXPECT_NE(s.r.error.find("cannot hold its stress"), std::string::npos) << s.r.error;
 }
 
-// A run cancelled in the shear and resumed from its checkpoint ends as the uninterrupted run: the
-// scene's checkpointed state (the shear's reference height and volume, e0, the hold monitor) and
-// the engine's bring back every sample to the bit.
 // The element tests list their pairs with a skin of 0.1 mean radius where the job leaves it to
 // the engine (numerics.skin 0), for speed; a thicker skin (the engine's 0.3 mean radius, about
 // 0.75 mm at d50 = 5 mm) lists more pairs and must give the same test to the bit: every pair in
@@ -242,6 +239,9 @@ TEST(ElementTestScene, TheSkinChangesNoResult) {
   }
 }
 
+// A run cancelled in the shear and resumed from its checkpoint ends as the uninterrupted run: the
+// scene's checkpointed state (the shear's reference height and volume, e0, the hold monitor) and
+// the engine's bring back every sample to the bit.
 TEST(ElementTestScene, ResumedShearMatchesTheUninterruptedRun) {
   // a shear of several progress intervals (250 ms), so that an event comes in its middle: to
   // 4% axial strain it took about 0.2 s here, and the cancel often came after its end

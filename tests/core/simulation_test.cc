@@ -584,7 +584,7 @@ TEST(NeighborList, FindsEveryTouchingPairAsBruteForce) {
 
 TEST(NeighborList, SkinChangesNoResult) {
   // every pair in contact is listed at any skin and the history is carried over a rebuild, so a
-  // thinner or thicker skin set in the middle of a run (as the push does: push_skin) gives the
+  // thinner or thicker skin set in the middle of a run (as the push does: quasi_static_skin) gives the
   // grains bitwise the same motion; only the pairs that are apart and the rebuilds differ
   for (int t : {1, 2}) {
     Model m;
